@@ -29,7 +29,11 @@ impl<S: Support> LinearMap<S> {
     /// users).
     #[track_caller]
     pub fn new(m: Mat<f64>, set: S) -> Self {
-        assert_eq!(m.ncols(), set.dim(), "LinearMap: matrix columns must match the set's dimension");
+        assert_eq!(
+            m.ncols(),
+            set.dim(),
+            "LinearMap: matrix columns must match the set's dimension"
+        );
         assert!(m.is_all_finite(), "LinearMap: matrix has a non-finite entry");
         LinearMap { m, set }
     }

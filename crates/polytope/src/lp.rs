@@ -15,8 +15,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use faer::{Col, ColRef, MatRef};
 
@@ -184,7 +183,11 @@ impl LpSolver {
             if c.iter().all(|&v| v == 0.0) {
                 return LpSolution { status: LpStatus::Optimal, x: Col::zeros(n), value: 0.0 };
             }
-            return LpSolution { status: LpStatus::Unbounded, x: Col::zeros(n), value: f64::NEG_INFINITY };
+            return LpSolution {
+                status: LpStatus::Unbounded,
+                x: Col::zeros(n),
+                value: f64::NEG_INFINITY,
+            };
         };
         for (qi, ci) in self.q.iter_mut().zip(c.iter()) {
             *qi = *ci;
@@ -205,7 +208,8 @@ impl LpSolver {
                     let row = &self.a[i * n..(i + 1) * n];
                     let ax: f64 = row.iter().zip(x.iter()).map(|(a, x)| a * x).sum();
                     let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    let scale = 1.0 + self.b[i].abs() + row.iter().map(|v| v.abs()).sum::<f64>() * xmax;
+                    let scale =
+                        1.0 + self.b[i].abs() + row.iter().map(|v| v.abs()).sum::<f64>() * xmax;
                     let viol = if i < self.n_eq { (ax - self.b[i]).abs() } else { ax - self.b[i] };
                     if viol > FEAS_CHECK * scale {
                         return failure(n);
@@ -214,11 +218,9 @@ impl LpSolver {
                 let value: f64 = c.iter().zip(x.iter()).map(|(c, x)| c * x).sum();
                 LpSolution { status: LpStatus::Optimal, x, value }
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => LpSolution {
-                status: LpStatus::Infeasible,
-                x: Col::zeros(n),
-                value: f64::INFINITY,
-            },
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                LpSolution { status: LpStatus::Infeasible, x: Col::zeros(n), value: f64::INFINITY }
+            }
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => LpSolution {
                 status: LpStatus::Unbounded,
                 x: Col::zeros(n),

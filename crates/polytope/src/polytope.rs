@@ -65,7 +65,11 @@ impl Polytope {
             return Err(Error::NoRows);
         }
         if b.nrows() != a.nrows() {
-            return Err(Error::Shape { what: "length of b", expected: a.nrows(), found: b.nrows() });
+            return Err(Error::Shape {
+                what: "length of b",
+                expected: a.nrows(),
+                found: b.nrows(),
+            });
         }
         check_finite_mat("A", a.as_ref())?;
         check_finite_col("b", b.as_ref())?;
@@ -250,7 +254,10 @@ impl Polytope {
                 if r >= cap * (1.0 - 1e-9) {
                     return Err(Error::Unbounded);
                 }
-                Ok(ChebyshevBall { center: Col::from_fn(self.dim(), |j| s.x[j]), radius: r.max(0.0) })
+                Ok(ChebyshevBall {
+                    center: Col::from_fn(self.dim(), |j| s.x[j]),
+                    radius: r.max(0.0),
+                })
             }
             status => Err(Error::Lp { status }),
         }
@@ -333,7 +340,9 @@ impl Polytope {
         assert_eq!(self.dim(), q.dim(), "intersection: dimensions differ");
         let (m1, m2) = (self.nrows(), q.nrows());
         Polytope {
-            a: Mat::from_fn(m1 + m2, self.dim(), |i, j| if i < m1 { self.a[(i, j)] } else { q.a[(i - m1, j)] }),
+            a: Mat::from_fn(m1 + m2, self.dim(), |i, j| {
+                if i < m1 { self.a[(i, j)] } else { q.a[(i - m1, j)] }
+            }),
             b: Col::from_fn(m1 + m2, |i| if i < m1 { self.b[i] } else { q.b[i - m1] }),
         }
     }

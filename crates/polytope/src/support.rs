@@ -249,7 +249,11 @@ impl Hyperrectangle {
     /// Non-finite entries, `lo > hi`, or shapes that differ.
     pub fn from_bounds(lo: ColRef<'_, f64>, hi: ColRef<'_, f64>) -> Result<Self> {
         if lo.nrows() != hi.nrows() {
-            return Err(Error::Shape { what: "hi length", expected: lo.nrows(), found: hi.nrows() });
+            return Err(Error::Shape {
+                what: "hi length",
+                expected: lo.nrows(),
+                found: hi.nrows(),
+            });
         }
         check_finite_col("lo", lo)?;
         check_finite_col("hi", hi)?;

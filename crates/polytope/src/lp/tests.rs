@@ -33,7 +33,10 @@ fn no_constraints_and_bad_objective() {
     let a = Mat::<f64>::zeros(0, 2);
     let b = Col::<f64>::zeros(0);
     assert_eq!(minimize(col![0.0, 0.0].as_ref(), a.as_ref(), b.as_ref()).status, LpStatus::Optimal);
-    assert_eq!(minimize(col![1.0, 0.0].as_ref(), a.as_ref(), b.as_ref()).status, LpStatus::Unbounded);
+    assert_eq!(
+        minimize(col![1.0, 0.0].as_ref(), a.as_ref(), b.as_ref()).status,
+        LpStatus::Unbounded
+    );
     let a = mat![[1.0]];
     let b = col![1.0];
     assert_eq!(

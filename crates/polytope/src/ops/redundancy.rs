@@ -30,7 +30,8 @@ impl Polytope {
             // Maximize a_row·x over the other kept rows plus a_row·x ≤ b_row + 1.
             let m = keep.len();
             let a = Mat::from_fn(m, n, |r, j| self.a()[(keep[r], j)]);
-            let b = Col::from_fn(m, |r| if r == i { self.b()[row] + 1.0 } else { self.b()[keep[r]] });
+            let b =
+                Col::from_fn(m, |r| if r == i { self.b()[row] + 1.0 } else { self.b()[keep[r]] });
             let c = Col::from_fn(n, |j| -self.a()[(row, j)]);
             let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
             match s.status {

@@ -2,7 +2,8 @@ use super::*;
 use faer::{col, mat};
 
 fn unit_box(n: usize) -> Polytope {
-    Polytope::from_bounds(Col::from_fn(n, |_| -1.0).as_ref(), Col::from_fn(n, |_| 1.0).as_ref()).unwrap()
+    Polytope::from_bounds(Col::from_fn(n, |_| -1.0).as_ref(), Col::from_fn(n, |_| 1.0).as_ref())
+        .unwrap()
 }
 
 #[test]
@@ -20,7 +21,10 @@ fn constructor_validates() {
         Polytope::new(mat![[1.0, 0.0]], col![f64::INFINITY]),
         Err(Error::NonFinite { what: "b", .. })
     ));
-    assert!(matches!(Polytope::new(mat![[1.0, 0.0], [0.0, 0.0]], col![1.0, 1.0]), Err(Error::ZeroRow { row: 1 })));
+    assert!(matches!(
+        Polytope::new(mat![[1.0, 0.0], [0.0, 0.0]], col![1.0, 1.0]),
+        Err(Error::ZeroRow { row: 1 })
+    ));
     let p = Polytope::new(mat![[2.0, 0.0], [0.0, -3.0]], col![4.0, 3.0]).unwrap();
     assert_eq!(p.a()[(0, 0)], 1.0);
     assert_eq!(p.b()[0], 2.0);
@@ -50,7 +54,9 @@ fn chebyshev_empty_bounded() {
 #[test]
 fn containment_preimage_image() {
     let b1 = unit_box(2);
-    let b2 = b1.pontryagin_difference(&crate::Ball::centered(crate::Norm::Inf, 2, 0.5).unwrap()).unwrap();
+    let b2 = b1
+        .pontryagin_difference(&crate::Ball::centered(crate::Norm::Inf, 2, 0.5).unwrap())
+        .unwrap();
     assert!(b2.is_subset_of(&b1, Tol::DEFAULT).unwrap());
     assert!(!b1.is_subset_of(&b2, Tol::DEFAULT).unwrap());
     // Preimage under 2·I is the box of half size.
@@ -61,7 +67,10 @@ fn containment_preimage_image() {
     assert!(b2.approx_eq(&half, Tol::DEFAULT).unwrap());
     // Image under 2·I is the box of double size.
     let img = b1.image(m.as_ref()).unwrap();
-    let dbl = unit_box(2).image(mat![[1.0, 0.0], [0.0, 1.0]].as_ref()).unwrap().preimage(mat![[0.5, 0.0], [0.0, 0.5]].as_ref());
+    let dbl = unit_box(2)
+        .image(mat![[1.0, 0.0], [0.0, 1.0]].as_ref())
+        .unwrap()
+        .preimage(mat![[0.5, 0.0], [0.0, 0.5]].as_ref());
     assert!(img.approx_eq(&dbl, Tol::DEFAULT).unwrap());
     assert!(matches!(b1.image(mat![[1.0, 1.0], [1.0, 1.0]].as_ref()), Err(Error::Singular)));
     // Preimage under a map with a zero row: {x : (x1, 0) ∈ box} is a slab.
@@ -72,7 +81,8 @@ fn containment_preimage_image() {
 
 #[test]
 fn bounding_box_and_support() {
-    let tri = Polytope::new(mat![[-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]], col![0.0, 0.0, 1.0]).unwrap();
+    let tri =
+        Polytope::new(mat![[-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]], col![0.0, 0.0, 1.0]).unwrap();
     let bb = tri.bounding_box().unwrap();
     assert!((bb.hi()[0] - 1.0).abs() < 1e-7 && bb.lo()[1].abs() < 1e-7);
     let h = tri.support(col![1.0, 2.0].as_ref()).unwrap();
