@@ -1,0 +1,157 @@
+//! Typed errors of the `mpc` crate.
+//!
+//! This module owns [`Error`], the one failure type of the crate. Answers
+//! (infeasible or unbounded QPs, a rejected initial state) are not errors:
+//! they come back as [`crate::QpStatus`] values.
+
+use crate::diagnostics::{Diagnostics, EmptyStage};
+
+/// Errors of the `mpc` crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A matrix or vector handed to a constructor has a NaN or infinite entry.
+    #[error("{what} has a non-finite entry at ({row}, {col})")]
+    NonFinite {
+        /// Which argument (`"A_c"`, `"Q"`, …).
+        what: &'static str,
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry (0 for vectors).
+        col: usize,
+    },
+    /// Arguments have inconsistent shapes.
+    #[error("{what}: expected {expected}, found {found}")]
+    Shape {
+        /// Which argument and which of its sizes.
+        what: &'static str,
+        /// Expected size.
+        expected: usize,
+        /// Size found.
+        found: usize,
+    },
+    /// The sampling period is not a positive finite number.
+    #[error("the sampling period must be positive and finite, found {period}")]
+    BadPeriod {
+        /// The value found.
+        period: f64,
+    },
+    /// The actuation delay is outside `[0, T]`.
+    #[error("the delay must lie in [0, {period}], found {delay}")]
+    BadDelay {
+        /// The value found.
+        delay: f64,
+        /// The sampling period.
+        period: f64,
+    },
+    /// An error bound ε is negative or not finite.
+    #[error("the error bound must be non-negative and finite, found {eps}")]
+    BadEps {
+        /// The value found.
+        eps: f64,
+    },
+    /// The MPC horizon is zero.
+    #[error("the horizon must be at least 1")]
+    ZeroHorizon,
+    /// A weight that must be symmetric positive (semi)definite is not.
+    #[error("{what} is not {requirement}")]
+    NotDefinite {
+        /// Which weight (`"Q"`, `"R"`).
+        what: &'static str,
+        /// `"positive definite"` or `"positive semidefinite"`.
+        requirement: &'static str,
+    },
+    /// The Riccati solver stopped before reaching the requested accuracy.
+    #[error("DARE did not converge in {iterations} iterations (residual {residual:e})")]
+    DareNotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// Relative residual of the last iterate.
+        residual: f64,
+    },
+    /// The pair (A, B) is not stabilizable (or the Riccati iteration diverged,
+    /// or the resulting closed loop is not Schur stable).
+    #[error("(A, B) is not stabilizable: closed-loop spectral radius {spectral_radius}")]
+    NotStabilizable {
+        /// Spectral radius of the closed loop from the last iterate
+        /// (`+∞` when the iteration diverged).
+        spectral_radius: f64,
+    },
+    /// An eigenvalue computation failed.
+    #[error("eigenvalue computation failed")]
+    Eigen,
+    /// The disturbance set has a non-finite support value (unbounded or
+    /// empty W) in a direction the tightening needs.
+    #[error(
+        "the disturbance set has support {value} in a tightening direction (stage {stage}, row {row})"
+    )]
+    BadDisturbance {
+        /// Stage j of the recursion.
+        stage: usize,
+        /// Constraint row.
+        row: usize,
+        /// The support value found.
+        value: f64,
+    },
+    /// A tightened constraint set or the terminal set of a mode is empty.
+    /// [`crate::ModeData::build`] returns this instead of a mode that could
+    /// never be feasible; callers turn it into an exclusion of the mode.
+    #[error("the {stage} set is empty (most violated row {row}, by {violation:e})")]
+    EmptySet {
+        /// Which set: a stage `Z_j(ε, ε)`, the terminal set `C` or `Z_f(ε, ε)`.
+        stage: EmptyStage,
+        /// The most violated constraint row at the Chebyshev-LP optimum.
+        row: usize,
+        /// By how much that row is violated there.
+        violation: f64,
+        /// The full per-stage diagnostics of the mode.
+        diagnostics: Box<Diagnostics>,
+    },
+    /// The terminal-set computation did not produce a usable invariant set
+    /// (the requested method did not converge and no fallback was allowed).
+    #[error("terminal set: {method:?} did not converge in {iterations} iterations")]
+    TerminalNotConverged {
+        /// The method that failed.
+        method: crate::terminal::TerminalChoice,
+        /// Iterations performed.
+        iterations: usize,
+    },
+    /// A feedback sequence has the wrong length.
+    #[error("feedback sequence: expected {expected} gains, found {found}")]
+    FeedbackLength {
+        /// Horizon N.
+        expected: usize,
+        /// Length found.
+        found: usize,
+    },
+    /// An LP solved by this crate failed.
+    #[error("LP failed with status {status:?}")]
+    Lp {
+        /// The LP's final status.
+        status: polytope::LpStatus,
+    },
+    /// A set operation failed.
+    #[error(transparent)]
+    Polytope(#[from] polytope::Error),
+    /// A support-function evaluation failed.
+    #[error(transparent)]
+    Support(#[from] polytope::SupportError),
+    /// Clarabel refused the problem data.
+    #[error("clarabel rejected the QP data")]
+    Clarabel,
+}
+
+/// Convenience alias.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Returns the first non-finite entry of `m` as an error.
+pub(crate) fn check_finite(what: &'static str, m: faer::MatRef<'_, f64>) -> Result<()> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            if !m[(i, j)].is_finite() {
+                return Err(Error::NonFinite { what, row: i, col: j });
+            }
+        }
+    }
+    Ok(())
+}

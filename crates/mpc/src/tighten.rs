@@ -1,0 +1,341 @@
+//! Constraint tightening as precomputed affine functions of the error bounds.
+//!
+//! This module owns [`Tightening`], paper eq. (10), (12) and (14). For a
+//! mode δ with candidate transition matrices $L_j$ (eq. 11) and
+//! $\mathcal Z = \{z : H z \le b\}$ with rows $h_i$, every tightened set has
+//! the form
+//! $$\mathcal Z_j(\varepsilon_k, \varepsilon) = \{z : H z \le b - c_j -
+//! \varepsilon d_j - \varepsilon_k g_j\},$$
+//! and the terminal set $\mathcal Z_f(\varepsilon_k, \varepsilon) =
+//! \mathcal C \ominus L_N \hat F \widehat{\mathcal W}(\varepsilon_k,
+//! \varepsilon)$ the same form on the rows of $\mathcal C$.
+//!
+//! # Derivation
+//! With $\|\cdot\|_*$ the dual of the error norm, $h_{\mathcal
+//! E(\varepsilon)}(\eta) = \varepsilon\|\eta\|_*$ and (Section VI-A)
+//! $h_{\widehat{\mathcal W}(\varepsilon_k, \varepsilon)}(\eta) =
+//! h_{\mathcal W}(\eta) + \varepsilon_k\|A^\top\eta\|_* +
+//! \varepsilon\|\eta\|_*$. Let $\eta_{j,i} = \hat F^\top L_j^\top h_i$.
+//! - (10a) $\mathcal Z_0 = \mathcal Z \ominus \hat F\mathcal E(\varepsilon_k)$:
+//!   $c_0 = d_0 = 0$, $g_{0,i} = \|\hat F^\top h_i\|_*$.
+//! - (10b) $\mathcal Z_{j+1}(\varepsilon_k, \varepsilon) = \mathcal
+//!   Z_j(\varepsilon, \varepsilon) \ominus L_j\hat F\widehat{\mathcal
+//!   W}(\varepsilon_k, \varepsilon)$. Inside the recursion both arguments of
+//!   $\mathcal Z_j$ are ε, so its ε-coefficient is $d_j + g_j$:
+//!   $c_{j+1} = c_j + h_{\mathcal W}(\eta_{j,i})$,
+//!   $d_{j+1} = d_j + g_j + \|\eta_{j,i}\|_*$,
+//!   $g_{j+1} = \|A^\top\eta_{j,i}\|_*$ (only the newest step sees
+//!   $\varepsilon_k$).
+//! - (12) on the rows $h^f_i$ of $\mathcal C$ with $\eta = \hat F^\top
+//!   L_N^\top h^f_i$: $c_f = h_{\mathcal W}(\eta)$, $d_f = \|\eta\|_*$,
+//!   $g_f = \|A^\top \eta\|_*$.
+//!
+//! Each Pontryagin difference of an H-polytope by a set $V$ shifts row $i$ by
+//! $h_V(h_i)$, exactly, whatever redundancy the H-representation has, so
+//! these vectors reproduce the explicit differences exactly.
+
+use crate::error::{Error, Result};
+use faer::{Col, Mat, MatRef};
+use polytope::{Norm, Polytope, Support};
+use std::sync::Arc;
+
+/// The disturbance set type used throughout: any support-function set.
+pub type Disturbance = Arc<dyn Support + Send + Sync>;
+
+/// The tightening coefficients of one set of rows.
+#[derive(Debug, Clone, PartialEq)]
+struct Coeffs {
+    c: Col<f64>,
+    d: Col<f64>,
+    g: Col<f64>,
+}
+
+/// Terminal-set coefficients (eq. 12) on the rows of $\mathcal C(\delta, \varepsilon)$.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TerminalTightening {
+    set: Polytope,
+    coeffs: Coeffs,
+}
+
+impl TerminalTightening {
+    /// The invariant set $\mathcal C$ whose rows are tightened.
+    pub fn invariant_set(&self) -> &Polytope {
+        &self.set
+    }
+    /// $c_f$, from $\mathcal W$.
+    pub fn c(&self) -> &Col<f64> {
+        &self.coeffs.c
+    }
+    /// $d_f$, the coefficient of ε.
+    pub fn d(&self) -> &Col<f64> {
+        &self.coeffs.d
+    }
+    /// $g_f$, the coefficient of $\varepsilon_k$.
+    pub fn g(&self) -> &Col<f64> {
+        &self.coeffs.g
+    }
+}
+
+/// Per-mode tightening vectors $c_j, d_j, g_j$ ($j = 0..N$) and, once a
+/// terminal set is attached, $c_f, d_f, g_f$.
+#[derive(Clone)]
+pub struct Tightening {
+    z: Polytope,
+    stages: Vec<Coeffs>,
+    terminal: Option<TerminalTightening>,
+    a: Mat<f64>,
+    lf_n: Mat<f64>,
+    w: Disturbance,
+    norm: Norm,
+}
+
+impl std::fmt::Debug for Tightening {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tightening")
+            .field("rows", &self.z.nrows())
+            .field("horizon", &self.horizon())
+            .field("norm", &self.norm)
+            .field("terminal_rows", &self.terminal.as_ref().map(|t| t.set.nrows()))
+            .finish()
+    }
+}
+
+/// `(c, d, g)` for rows `h` (r × nz) pushed through `m = L F̂` (nz × n).
+fn coeffs_for(
+    h: MatRef<'_, f64>,
+    m: MatRef<'_, f64>,
+    a: MatRef<'_, f64>,
+    w: &dyn Support,
+    dual: Norm,
+    stage: usize,
+) -> Result<Coeffs> {
+    // Column i is η_i = mᵀ h_i.
+    let dirs: Mat<f64> = m.transpose() * h.transpose();
+    let adirs: Mat<f64> = a.transpose() * &dirs;
+    let hw = w.support_many(dirs.as_ref())?;
+    for i in 0..hw.nrows() {
+        if !hw[i].is_finite() {
+            return Err(Error::BadDisturbance { stage, row: i, value: hw[i] });
+        }
+    }
+    let r = h.nrows();
+    let d = Col::from_fn(r, |i| dual.of(dirs.col(i)));
+    let g = Col::from_fn(r, |i| dual.of(adirs.col(i)));
+    Ok(Coeffs { c: hw, d, g })
+}
+
+impl Tightening {
+    /// Precomputes $c_j, d_j, g_j$ for $j = 0..N$ where `ls = [L_0, …, L_N]`.
+    ///
+    /// `a` is the plant's discrete $A = e^{A_c T}$ ($n \times n$), `f_hat` is
+    /// $\hat F$, `w` bounds $w_k$ and `norm` is the norm of the error balls
+    /// $\mathcal E(\varepsilon)$.
+    ///
+    /// # Algorithm
+    /// The recursion in the module docs (paper eq. 10, 14), one batch of
+    /// support evaluations of $\mathcal W$ per stage.
+    ///
+    /// # Errors
+    /// [`Error::BadDisturbance`] if $h_{\mathcal W}$ is not finite in a
+    /// needed direction, [`Error::Support`] if it fails.
+    ///
+    /// # Panics
+    /// If the shapes disagree or `ls` is empty.
+    #[track_caller]
+    pub fn new(
+        z: &Polytope,
+        a: MatRef<'_, f64>,
+        f_hat: MatRef<'_, f64>,
+        ls: &[Mat<f64>],
+        w: Disturbance,
+        norm: Norm,
+    ) -> Result<Self> {
+        let n = a.nrows();
+        assert!(!ls.is_empty(), "Tightening: need at least L_0");
+        assert_eq!(a.ncols(), n, "Tightening: A must be square");
+        assert_eq!(f_hat.ncols(), n, "Tightening: F̂ has the wrong number of columns");
+        assert_eq!(z.dim(), f_hat.nrows(), "Tightening: Z has the wrong dimension");
+        assert_eq!(w.dim(), n, "Tightening: W has the wrong dimension");
+        let dual = norm.dual();
+        let h = z.a();
+        let r = z.nrows();
+        let mut stages = Vec::with_capacity(ls.len());
+        // Stage 0 (10a): only Z ⊖ F̂E(ε_k).
+        let g0 = Col::from_fn(r, |i| {
+            let eta: Col<f64> = f_hat.transpose() * h.row(i).transpose();
+            dual.of(eta.as_ref())
+        });
+        stages.push(Coeffs { c: Col::zeros(r), d: Col::zeros(r), g: g0 });
+        for (j, l) in ls.iter().enumerate().take(ls.len() - 1) {
+            assert_eq!(
+                (l.nrows(), l.ncols()),
+                (z.dim(), z.dim()),
+                "Tightening: L_j has the wrong shape"
+            );
+            let lf = l * f_hat;
+            let step = coeffs_for(h, lf.as_ref(), a, &*w, dual, j + 1)?;
+            let prev = &stages[j];
+            let c = &prev.c + &step.c;
+            let d = &prev.d + &prev.g + &step.d;
+            stages.push(Coeffs { c, d, g: step.g });
+        }
+        let lf_n = &ls[ls.len() - 1] * f_hat;
+        Ok(Tightening { z: z.clone(), stages, terminal: None, a: a.to_owned(), lf_n, w, norm })
+    }
+
+    /// Attaches the terminal invariant set $\mathcal C(\delta, \varepsilon)$
+    /// and precomputes $c_f, d_f, g_f$ (eq. 12).
+    ///
+    /// # Errors
+    /// As [`Tightening::new`].
+    ///
+    /// # Panics
+    /// If `c.dim()` differs from the dimension of $z$.
+    #[track_caller]
+    pub fn with_terminal(mut self, c: &Polytope) -> Result<Self> {
+        assert_eq!(c.dim(), self.z.dim(), "Tightening: C has the wrong dimension");
+        let coeffs = coeffs_for(
+            c.a(),
+            self.lf_n.as_ref(),
+            self.a.as_ref(),
+            &*self.w,
+            self.norm.dual(),
+            self.horizon() + 1,
+        )?;
+        self.terminal = Some(TerminalTightening { set: c.clone(), coeffs });
+        Ok(self)
+    }
+
+    /// The horizon $N$ (the last stage index).
+    pub fn horizon(&self) -> usize {
+        self.stages.len() - 1
+    }
+    /// $\mathcal Z$, whose rows every stage set shares.
+    pub fn constraints(&self) -> &Polytope {
+        &self.z
+    }
+    /// The error norm.
+    pub fn norm(&self) -> Norm {
+        self.norm
+    }
+    /// $L_N \hat F$.
+    pub fn lf_n(&self) -> MatRef<'_, f64> {
+        self.lf_n.as_ref()
+    }
+    /// $c_j$. # Panics if `j > N`.
+    #[track_caller]
+    pub fn c(&self, j: usize) -> &Col<f64> {
+        &self.stages[j].c
+    }
+    /// $d_j$. # Panics if `j > N`.
+    #[track_caller]
+    pub fn d(&self, j: usize) -> &Col<f64> {
+        &self.stages[j].d
+    }
+    /// $g_j$. # Panics if `j > N`.
+    #[track_caller]
+    pub fn g(&self, j: usize) -> &Col<f64> {
+        &self.stages[j].g
+    }
+    /// The terminal coefficients, once attached.
+    pub fn terminal(&self) -> Option<&TerminalTightening> {
+        self.terminal.as_ref()
+    }
+
+    /// $b - c_j - \varepsilon d_j - \varepsilon_k g_j$, the right-hand side of
+    /// $\mathcal Z_j(\varepsilon_k, \varepsilon)$ on the rows of $\mathcal Z$.
+    ///
+    /// # Panics
+    /// If `j > N`.
+    #[track_caller]
+    pub fn stage_rhs(&self, j: usize, eps_k: f64, eps: f64) -> Col<f64> {
+        let s = &self.stages[j];
+        let b = self.z.b();
+        Col::from_fn(b.nrows(), |i| b[i] - s.c[i] - eps * s.d[i] - eps_k * s.g[i])
+    }
+
+    /// $\mathcal Z_j(\varepsilon_k, \varepsilon)$ as a polytope.
+    ///
+    /// # Panics
+    /// If `j > N` or an ε is not finite.
+    #[track_caller]
+    pub fn stage_set(&self, j: usize, eps_k: f64, eps: f64) -> Polytope {
+        assert!(eps_k.is_finite() && eps.is_finite(), "Tightening: ε must be finite");
+        match self.z.with_rhs(self.stage_rhs(j, eps_k, eps)) {
+            Ok(p) => p,
+            // The rhs is finite by construction (finite b, c, d, g and ε).
+            Err(_) => unreachable!("finite right-hand side"),
+        }
+    }
+
+    /// $b_{\mathcal C} - c_f - \varepsilon d_f - \varepsilon_k g_f$, the
+    /// right-hand side of $\mathcal Z_f(\varepsilon_k, \varepsilon)$ on the
+    /// rows of $\mathcal C$.
+    ///
+    /// # Panics
+    /// If no terminal set is attached.
+    #[track_caller]
+    pub fn terminal_rhs(&self, eps_k: f64, eps: f64) -> Col<f64> {
+        let t = self.terminal.as_ref().expect("Tightening: no terminal set attached");
+        let b = t.set.b();
+        let s = &t.coeffs;
+        Col::from_fn(b.nrows(), |i| b[i] - s.c[i] - eps * s.d[i] - eps_k * s.g[i])
+    }
+
+    /// $\mathcal Z_f(\varepsilon_k, \varepsilon)$ as a polytope.
+    ///
+    /// # Panics
+    /// If no terminal set is attached or an ε is not finite.
+    #[track_caller]
+    pub fn terminal_set(&self, eps_k: f64, eps: f64) -> Polytope {
+        assert!(eps_k.is_finite() && eps.is_finite(), "Tightening: ε must be finite");
+        let rhs = self.terminal_rhs(eps_k, eps);
+        let t = self.terminal.as_ref().expect("Tightening: no terminal set attached");
+        match t.set.with_rhs(rhs) {
+            Ok(p) => p,
+            // The rhs is finite by construction.
+            Err(_) => unreachable!("finite right-hand side"),
+        }
+    }
+
+    /// $\widehat{\mathcal W}(\varepsilon_k, \varepsilon) = \mathcal W \oplus
+    /// A\mathcal E(\varepsilon_k) \oplus (-\mathcal E(\varepsilon))$ as a lazy
+    /// support-function set in $\mathbb R^n$.
+    ///
+    /// # Errors
+    /// If an ε is negative or not finite.
+    pub fn w_hat(&self, eps_k: f64, eps: f64) -> Result<polytope::SumOf> {
+        w_hat(self.w.clone(), self.a.as_ref(), self.norm, eps_k, eps)
+    }
+}
+
+/// $\widehat{\mathcal W}(\varepsilon_k, \varepsilon)$ (Section III/VI-A) as a
+/// lazy set: $\mathcal W \oplus A\mathcal E(\varepsilon_k) \oplus
+/// (-I)\mathcal E(\varepsilon)$.
+///
+/// # Errors
+/// [`Error::BadEps`] for a negative or non-finite ε.
+pub fn w_hat(
+    w: Disturbance,
+    a: MatRef<'_, f64>,
+    norm: Norm,
+    eps_k: f64,
+    eps: f64,
+) -> Result<polytope::SumOf> {
+    for e in [eps_k, eps] {
+        if !(e.is_finite() && e >= 0.0) {
+            return Err(Error::BadEps { eps: e });
+        }
+    }
+    let n = a.nrows();
+    let e_k = polytope::Ball::centered(norm, n, eps_k)?;
+    let e = polytope::Ball::centered(norm, n, eps)?;
+    let minus = Mat::from_fn(n, n, |i, j| if i == j { -1.0 } else { 0.0 });
+    Ok(polytope::SumOf::new(n)
+        .with(w)
+        .with(polytope::LinearMap::new(a.to_owned(), e_k))
+        .with(polytope::LinearMap::new(minus, e)))
+}
+
+#[cfg(test)]
+mod tests;
