@@ -2,6 +2,8 @@
 
 #![deny(missing_docs)]
 
+pub mod estimator;
+pub mod plant;
 pub mod scenario;
 
 pub use scenario::{Scenario, ScenarioError};

@@ -1,0 +1,256 @@
+//! Simulated anytime estimator: the errors $e_k$ with $\hat x_k = x_k + e_k$
+//! and $e_k \in \mathcal E(\varepsilon_k)$.
+//!
+//! This module owns the estimator models of a scenario and the process-noise
+//! sampler for $w_k \in \mathcal W$ of paper eq. (2)–(3). Every model draws a
+//! *normalized* error $\tilde e_k$ with $\|\tilde e_k\| \le 1$ and applies
+//! $e_k = \varepsilon_k \tilde e_k$, so that runs of different controllers
+//! with the same seed see the same random stream (common random numbers),
+//! whatever modes they choose.
+
+use std::path::{Path, PathBuf};
+
+use faer::Col;
+use polytope::Norm;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::scenario::{
+    DisturbanceSpec, EstimatorSpec, FieldPath, Reason, Scenario, ScenarioError, Segment,
+};
+
+/// Slack allowed on ‖ẽ‖ ≤ 1 for replayed errors (CSV round-off).
+pub const REPLAY_NORM_SLACK: f64 = 1e-9;
+
+/// Draws $e_k = \varepsilon_k \tilde e_k$.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    model: Model,
+    norm: Norm,
+    n: usize,
+    rng: ChaCha8Rng,
+}
+
+#[derive(Debug, Clone)]
+enum Model {
+    Uniform,
+    Vertex,
+    Zero,
+    Replay { rows: Vec<Vec<f64>>, next: usize },
+}
+
+impl Estimator {
+    /// The estimator of `spec` for `n` states, error norm `norm`, seeded
+    /// with `seed`. A replay file is read and checked here: `n` values per
+    /// row, finite, $\|\tilde e_k\| \le 1$ (+ [`REPLAY_NORM_SLACK`]), at least
+    /// `steps` rows.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Io`] if the file cannot be read,
+    /// [`ScenarioError::Invalid`] on `estimator.path` for bad content (the
+    /// error names the file).
+    pub fn new(
+        spec: &EstimatorSpec,
+        norm: Norm,
+        n: usize,
+        seed: u64,
+        steps: usize,
+    ) -> Result<Self, ScenarioError> {
+        let model = match spec {
+            EstimatorSpec::Uniform {} => Model::Uniform,
+            EstimatorSpec::Vertex {} => Model::Vertex,
+            EstimatorSpec::Zero {} => Model::Zero,
+            EstimatorSpec::Replay { path } => {
+                Model::Replay { rows: read_replay(path, norm, n, steps)?, next: 0 }
+            }
+        };
+        Ok(Estimator { model, norm, n, rng: ChaCha8Rng::seed_from_u64(seed) })
+    }
+
+    /// The estimator a scenario describes.
+    ///
+    /// # Errors
+    /// As [`Estimator::new`].
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ScenarioError> {
+        Estimator::new(&s.estimator, s.error_norm.norm(), s.n(), s.seed, s.steps)
+    }
+
+    /// The next normalized error $\tilde e_k$ ($\|\tilde e_k\| \le 1$).
+    pub fn next_normalized(&mut self) -> Col<f64> {
+        let n = self.n;
+        match &mut self.model {
+            Model::Zero => Col::zeros(n),
+            Model::Uniform => uniform_in_ball(&mut self.rng, self.norm, n),
+            Model::Vertex => vertex_of_ball(&mut self.rng, self.norm, n),
+            Model::Replay { rows, next } => {
+                // `new` checked there are at least `steps` rows; past them
+                // the replay wraps around.
+                let r = &rows[*next % rows.len()];
+                *next += 1;
+                Col::from_fn(n, |i| r[i])
+            }
+        }
+    }
+
+    /// The next error $e_k = \varepsilon_k \tilde e_k \in \mathcal E(\varepsilon_k)$.
+    pub fn next_error(&mut self, eps: f64) -> Col<f64> {
+        let mut e = self.next_normalized();
+        for v in e.iter_mut() {
+            *v *= eps;
+        }
+        e
+    }
+}
+
+/// A point distributed uniformly in the unit ball of `norm` in $\mathbb R^n$.
+pub fn uniform_in_ball(rng: &mut ChaCha8Rng, norm: Norm, n: usize) -> Col<f64> {
+    match norm {
+        Norm::Inf => Col::from_fn(n, |_| rng.random_range(-1.0..=1.0)),
+        Norm::One => {
+            // (E_1, …, E_n) / (E_1 + … + E_{n+1}) with E_i ~ Exp(1) is uniform
+            // on the simplex {y ≥ 0, Σ y ≤ 1}; random signs fill the ball.
+            let ex: Vec<f64> = (0..=n).map(|_| -(1.0 - rng.random::<f64>()).ln()).collect();
+            let sum: f64 = ex.iter().sum();
+            Col::from_fn(n, |i| {
+                let s = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                s * ex[i] / sum
+            })
+        }
+        Norm::Two => {
+            let mut d = gaussian(rng, n);
+            let len = d.norm_l2();
+            let r = rng.random::<f64>().powf(1.0 / n as f64);
+            let scale = if len > 0.0 { r / len } else { 0.0 };
+            for v in d.iter_mut() {
+                *v *= scale;
+            }
+            d
+        }
+    }
+}
+
+/// A random extreme point of the unit ball of `norm`: sign vectors for ∞,
+/// $\pm e_i$ for 1, a uniformly distributed point of the sphere for 2.
+pub fn vertex_of_ball(rng: &mut ChaCha8Rng, norm: Norm, n: usize) -> Col<f64> {
+    match norm {
+        Norm::Inf => Col::from_fn(n, |_| if rng.random::<bool>() { 1.0 } else { -1.0 }),
+        Norm::One => {
+            let i = rng.random_range(0..n);
+            let s = if rng.random::<bool>() { 1.0 } else { -1.0 };
+            Col::from_fn(n, |j| if j == i { s } else { 0.0 })
+        }
+        Norm::Two => {
+            let mut d = gaussian(rng, n);
+            let len = d.norm_l2();
+            if len == 0.0 {
+                return Col::from_fn(n, |j| if j == 0 { 1.0 } else { 0.0 });
+            }
+            for v in d.iter_mut() {
+                *v /= len;
+            }
+            d
+        }
+    }
+}
+
+/// Standard normal samples (Box–Muller).
+fn gaussian(rng: &mut ChaCha8Rng, n: usize) -> Col<f64> {
+    Col::from_fn(n, |_| {
+        let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    })
+}
+
+/// Draws $w_k$ uniformly from $\mathcal W$ ($0$ for `none`).
+#[derive(Debug, Clone)]
+pub struct Disturbance {
+    spec: DisturbanceSpec,
+    n: usize,
+    rng: ChaCha8Rng,
+}
+
+impl Disturbance {
+    /// The sampler of `spec` in $\mathbb R^n$, on stream 1 of `seed` (the
+    /// estimator uses stream 0).
+    pub fn new(spec: &DisturbanceSpec, n: usize, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(1);
+        Disturbance { spec: spec.clone(), n, rng }
+    }
+
+    /// The next $w_k$.
+    pub fn next(&mut self) -> Col<f64> {
+        match &self.spec {
+            DisturbanceSpec::None {} => Col::zeros(self.n),
+            DisturbanceSpec::Box { lo, hi } => Col::from_fn(self.n, |i| {
+                if lo[i] < hi[i] { self.rng.random_range(lo[i]..=hi[i]) } else { lo[i] }
+            }),
+            DisturbanceSpec::Ball { norm, radius } => {
+                let mut w = uniform_in_ball(&mut self.rng, norm.norm(), self.n);
+                for v in w.iter_mut() {
+                    *v *= radius;
+                }
+                w
+            }
+        }
+    }
+}
+
+fn replay_field() -> FieldPath {
+    FieldPath(vec![Segment::Key("estimator"), Segment::Key("path")])
+}
+
+fn replay_err(file: &Path, reason: Reason) -> ScenarioError {
+    ScenarioError::Invalid { file: Some(file.to_path_buf()), field: replay_field(), reason }
+}
+
+/// Reads normalized errors: one row per step, `n` comma-separated values;
+/// blank lines and lines starting with `#` are skipped, and so is a first
+/// line that does not parse as numbers (a header).
+fn read_replay(
+    path: &PathBuf,
+    norm: Norm,
+    n: usize,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>, ScenarioError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ScenarioError::Io { file: path.clone(), source })?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let parsed: Result<Vec<f64>, _> =
+            line.split(',').map(|v| v.trim().parse::<f64>()).collect();
+        let Ok(vals) = parsed else {
+            if rows.is_empty() && i == 0 {
+                continue; // header
+            }
+            return Err(replay_err(path, Reason::Unparsable { line: i + 1 }));
+        };
+        let r = rows.len();
+        if vals.len() != n {
+            return Err(replay_err(
+                path,
+                Reason::RowLength { row: r, expected: n, found: vals.len() },
+            ));
+        }
+        if let Some((j, &value)) = vals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(replay_err(path, Reason::NonFinite { index: r * n + j, value }));
+        }
+        let nv = norm.of(Col::from_fn(n, |j| vals[j]).as_ref());
+        if nv > 1.0 + REPLAY_NORM_SLACK {
+            return Err(replay_err(path, Reason::NormAboveOne { row: r, norm: nv }));
+        }
+        rows.push(vals);
+    }
+    if rows.len() < steps {
+        return Err(replay_err(path, Reason::TooShort { found: rows.len(), needed: steps }));
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests;
