@@ -1,1 +1,85 @@
-//! Placeholder: see the crate's issue.
+//! Maximal robust positively invariant (RPI) and robust control invariant
+//! (RCI) polytopes for $z^+ = A z + B u + w$, $w \in \mathcal W$.
+//!
+//! The robust MPC of the paper ends its horizon in a terminal set
+//! $\mathcal C(\delta, \varepsilon)$ that is robust control invariant inside
+//! the tightened constraints (eq. 12–13). This crate computes such sets:
+//! [`max_rpi`] for a closed loop $u = K z$ (Gilbert–Tan), [`max_rci`] by the
+//! outside-in iteration $\Omega \leftarrow \Omega \cap \mathrm{Pre}(\Omega)$,
+//! and [`grow_rci`] by the inside-out growth
+//! $K \leftarrow \mathcal X \cap \mathrm{Pre}(K)$ from an RCI seed. Each
+//! returns a [`Report`] (set, [`Termination`], [`Method`], iterations, facets
+//! per iteration, time) and reports [`Progress`] to a callback that can stop
+//! it. [`verify_rpi`], [`verify_feedback`] and [`verify_rci`] check
+//! invariance independently of the iterations and return a [`Verdict`].
+//!
+//! # Example
+//! The double integrator $x^+ = \begin{bmatrix}1&1\\0&1\end{bmatrix}x +
+//! \begin{bmatrix}1\\0.5\end{bmatrix}u + w$ with $\|x\|_\infty \le 5$,
+//! $|u| \le 1$, $\|w\|_\infty \le 0.05$:
+//! ```
+//! use faer::{col, mat};
+//! use invariant::{grow_rci, max_rci, max_rpi, verify_rci, Options, Termination, VerifyOptions};
+//! use invariant::{feedback_constraints, System};
+//! use polytope::{Ball, Norm, Polytope};
+//! use std::ops::ControlFlow;
+//!
+//! let w = Ball::centered(Norm::Inf, 2, 0.05).unwrap();
+//! let sys = System::new(mat![[1.0, 1.0], [0.0, 1.0]], mat![[1.0], [0.5]], w).unwrap();
+//! let x = Polytope::from_bounds(col![-5.0, -5.0].as_ref(), col![5.0, 5.0].as_ref()).unwrap();
+//! let u = Polytope::from_bounds(col![-1.0].as_ref(), col![1.0].as_ref()).unwrap();
+//! let opts = Options { max_iter: 100, ..Default::default() };
+//!
+//! // The maximal RCI set (outside-in); Err(NotConverged) would carry an outer bound only.
+//! let rci = max_rci(&sys, &x, Some(&u), &opts, |_| ControlFlow::Continue(())).unwrap();
+//! assert_eq!(rci.termination, Termination::Converged);
+//!
+//! // The maximal RPI set of a stabilizing gain, then grown inside-out.
+//! let k = mat![[-0.52, -0.94]];
+//! let x_cl = feedback_constraints(&x, k.as_ref(), &u);
+//! let rpi = max_rpi(&sys.closed_loop(k.as_ref()), &x_cl, &opts, |_| ControlFlow::Continue(()))
+//!     .unwrap();
+//! let grown = grow_rci(&sys, &x, Some(&u), &rpi.set, &opts, |_| ControlFlow::Continue(()))
+//!     .unwrap();
+//! assert!(rpi.set.is_subset_of(&grown.set, opts.tol).unwrap());
+//! assert!(grown.set.is_subset_of(&rci.set, opts.tol.scaled(10.0)).unwrap());
+//!
+//! // Independent check.
+//! let v = verify_rci(&sys, &grown.set, Some(&u), &VerifyOptions::default()).unwrap();
+//! assert!(v.holds, "worst margin {}", v.worst_margin);
+//! ```
+//!
+//! # Design
+//! A non-converged outside-in (or Gilbert–Tan) iterate contains the maximal
+//! invariant set but is not invariant; it is only ever returned inside
+//! [`Error::NotConverged`] as an [`OuterBound`], so it cannot be used as a
+//! terminal set by accident. Inside-out iterates are invariant by
+//! construction, so [`grow_rci`] returns them in a `Report` whatever stopped
+//! it. Iterations test only the new rows for redundancy, skip LPs that a
+//! bounding box decides, and run independent LPs on rayon
+//! ([`Parallelism`]). Systems whose inputs are bounded inside the state (the
+//! paper's expanded state $z = (x, u_{k-1})$) pass `input = None`, i.e.
+//! $\mathcal U = \mathbb R^m$.
+//!
+//! # Features
+//! None; rayon is always on and chosen at run time through
+//! [`Options::parallelism`].
+
+#![deny(missing_docs)]
+
+mod batch;
+pub mod error;
+mod pre;
+mod rci;
+pub mod report;
+mod rpi;
+mod system;
+mod verify;
+
+pub use error::{Error, OuterBound, Result, Role};
+pub use pre::pre;
+pub use rci::{grow_rci, max_rci};
+pub use report::{Method, Options, Parallelism, Progress, Report, Termination};
+pub use rpi::max_rpi;
+pub use system::{System, feedback_constraints};
+pub use verify::{Verdict, VerifyOptions, Witness, verify_feedback, verify_rci, verify_rpi};

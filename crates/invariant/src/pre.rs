@@ -1,0 +1,168 @@
+//! The robust predecessor set (one-step backward reachable set).
+//!
+//! This module owns [`pre`]:
+//! $\mathrm{Pre}(\Omega) = \{z : \exists u \in \mathcal U,\ A z + B u \in \Omega \ominus \mathcal W\}$,
+//! the operator behind the outside-in and inside-out recursions for the
+//! paper's terminal set (eq. 13a: some admissible input keeps the successor in
+//! the set for every disturbance).
+
+use crate::error::Result;
+use crate::system::System;
+use faer::{Col, Mat};
+use polytope::{Polytope, Tol};
+
+/// Rows whose normal is below this norm are treated as zero.
+const ZERO_ROW: f64 = 1e-12;
+
+/// Builds $\{x : A x \le b\}$ from rows produced by an operation: zero rows
+/// are dropped when $b_i \ge -$`tol.abs` and make the set empty otherwise. With
+/// no row left the result is the whole space, represented by one far-away
+/// row.
+pub(crate) fn from_rows(a: Mat<f64>, b: Col<f64>, tol: Tol) -> Result<Polytope> {
+    let n = a.ncols();
+    let mut keep = Vec::with_capacity(a.nrows());
+    for i in 0..a.nrows() {
+        let norm = a.row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm <= ZERO_ROW {
+            if b[i] < -tol.abs {
+                return Ok(Polytope::empty(n));
+            }
+        } else {
+            keep.push(i);
+        }
+    }
+    if keep.is_empty() {
+        let a = Mat::from_fn(1, n, |_, j| if j == 0 { 1.0 } else { 0.0 });
+        return Ok(Polytope::new(a, Col::from_fn(1, |_| f64::MAX.sqrt()))?);
+    }
+    let a2 = Mat::from_fn(keep.len(), n, |i, j| a[(keep[i], j)]);
+    let b2 = Col::from_fn(keep.len(), |i| b[keep[i]]);
+    Ok(Polytope::new(a2, b2)?)
+}
+
+/// $\mathrm{Pre}(\Omega) = \{z : \exists u \in \mathcal U,\ A z + B u \in \Omega \ominus \mathcal W\}$,
+/// with $\mathcal U = \mathbb R^m$ when `input` is `None` (the paper's
+/// expanded state, whose inputs are bounded inside $\Omega$ itself).
+///
+/// The result has no redundant rows; an empty result is
+/// [`Polytope::empty`]. For a closed loop ($m = 0$) it is the preimage
+/// $A^{-1}(\Omega \ominus \mathcal W)$.
+///
+/// # Algorithm
+/// $\Omega \ominus \mathcal W$ by support functions (paper Section VI-A), then
+/// the lifted polytope
+/// $\{(z, u) : H A z + H B u \le h - h_{\mathcal W}(H),\ G u \le g\}$
+/// is projected onto $z$ by [`Polytope::project`] (Fourier–Motzkin with
+/// redundancy removal).
+///
+/// # Tolerance
+/// `tol` is used for emptiness and redundancy decisions only; the set itself
+/// is computed without slack.
+///
+/// # Errors
+/// [`crate::Error::Polytope`] or [`crate::Error::Support`] if an LP or a
+/// support evaluation fails.
+///
+/// # Panics
+/// If `omega.dim() != sys.dim()`, if `input` is given for a system without
+/// inputs, or if `input.dim() != sys.ninputs()`.
+#[track_caller]
+pub fn pre(sys: &System, omega: &Polytope, input: Option<&Polytope>, tol: Tol) -> Result<Polytope> {
+    let (n, m) = (sys.dim(), sys.ninputs());
+    assert_eq!(omega.dim(), n, "pre: the set's dimension differs from the system's");
+    if let Some(u) = input {
+        assert!(m > 0, "pre: an input set was given for a system without inputs");
+        assert_eq!(u.dim(), m, "pre: the input set's dimension differs from the system's");
+    }
+    let tight = omega.pontryagin_difference(sys.w())?;
+    if tight.is_empty(tol)? {
+        return Ok(Polytope::empty(n));
+    }
+    let ha = tight.a() * sys.a();
+    if m == 0 {
+        let p = from_rows(ha, tight.b().to_owned(), tol)?;
+        return Ok(p.remove_redundant(tol)?);
+    }
+    if let Some(u) = input
+        && u.is_empty(tol)?
+    {
+        return Ok(Polytope::empty(n));
+    }
+    let hb = tight.a() * sys.b();
+    let k = tight.nrows();
+    let p_rows = input.map_or(0, Polytope::nrows);
+    let lifted_a = Mat::from_fn(k + p_rows, n + m, |i, j| {
+        if i < k {
+            if j < n { ha[(i, j)] } else { hb[(i, j - n)] }
+        } else if j < n {
+            0.0
+        } else {
+            input.map_or(0.0, |u| u.a()[(i - k, j - n)])
+        }
+    });
+    let lifted_b = Col::from_fn(k + p_rows, |i| {
+        if i < k { tight.b()[i] } else { input.map_or(0.0, |u| u.b()[i - k]) }
+    });
+    let lifted = from_rows(lifted_a, lifted_b, tol)?;
+    if lifted.is_empty(tol)? {
+        return Ok(Polytope::empty(n));
+    }
+    let dims: Vec<usize> = (0..n).collect();
+    Ok(lifted.project(&dims, tol)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::{col, mat};
+    use polytope::{Ball, Norm, Point};
+
+    /// 1-D: Pre([-c, c]) for x⁺ = a x + b u + w, |u| ≤ ū, |w| ≤ w̄ is
+    /// |x| ≤ (c − w̄ + |b| ū) / |a| (when c ≥ w̄).
+    #[test]
+    fn pre_1d_closed_form() {
+        let (a, b, ubar, wbar, c) = (1.5, 0.5, 1.0, 0.2, 2.0);
+        let sys =
+            System::new(mat![[a]], mat![[b]], Ball::centered(Norm::Inf, 1, wbar).unwrap()).unwrap();
+        let omega = Polytope::from_bounds(col![-c].as_ref(), col![c].as_ref()).unwrap();
+        let u = Polytope::from_bounds(col![-ubar].as_ref(), col![ubar].as_ref()).unwrap();
+        let p = pre(&sys, &omega, Some(&u), Tol::DEFAULT).unwrap();
+        let r = (c - wbar + b * ubar) / a;
+        let expect = Polytope::from_bounds(col![-r].as_ref(), col![r].as_ref()).unwrap();
+        assert!(p.approx_eq(&expect, Tol::DEFAULT).unwrap());
+        // Without input bounds, any x can be steered into the set.
+        let free = pre(&sys, &omega, None, Tol::DEFAULT).unwrap();
+        assert!(!free.is_bounded(Tol::DEFAULT).unwrap());
+        assert!(free.contains(col![1e6].as_ref(), Tol::DEFAULT));
+    }
+
+    /// A disturbance wider than the set leaves nothing.
+    #[test]
+    fn pre_empty_when_disturbance_too_large() {
+        let sys = System::new(mat![[1.0]], mat![[1.0]], Ball::centered(Norm::Inf, 1, 3.0).unwrap())
+            .unwrap();
+        let omega = Polytope::from_bounds(col![-1.0].as_ref(), col![1.0].as_ref()).unwrap();
+        let p = pre(&sys, &omega, None, Tol::DEFAULT).unwrap();
+        assert!(p.is_empty(Tol::DEFAULT).unwrap());
+    }
+
+    /// For a closed loop, Pre is the preimage: membership agrees pointwise.
+    #[test]
+    fn pre_closed_loop_is_preimage() {
+        let a = mat![[0.5, 0.2], [-0.1, 0.9]];
+        let sys = System::autonomous(a.clone(), Point::origin(2)).unwrap();
+        let omega =
+            Polytope::from_bounds(col![-1.0, -2.0].as_ref(), col![1.0, 2.0].as_ref()).unwrap();
+        let p = pre(&sys, &omega, None, Tol::DEFAULT).unwrap();
+        for i in -10..=10 {
+            for j in -10..=10 {
+                let z = col![0.37 * i as f64, 0.41 * j as f64];
+                let next = &a * &z;
+                assert_eq!(
+                    p.contains(z.as_ref(), Tol::DEFAULT),
+                    omega.contains(next.as_ref(), Tol::DEFAULT)
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! Options, progress and reports of the invariant-set iterations.
+//!
+//! This module owns the data that goes in and out of [`crate::max_rpi`],
+//! [`crate::max_rci`] and [`crate::grow_rci`]: [`Options`] (tolerance,
+//! iteration cap, time budget, parallelism), the [`Progress`] handed to the
+//! progress callback after every iteration, and the [`Report`] with its typed
+//! [`Termination`] reason and the [`Method`] that produced the set.
+
+use polytope::{Polytope, Tol};
+use std::time::Duration;
+
+/// How independent LPs (redundancy and containment tests, verifier points)
+/// are run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Parallelism {
+    /// On the calling thread.
+    Sequential,
+    /// On rayon's global pool, in chunks (each chunk reuses one LP solver).
+    #[default]
+    Rayon,
+}
+
+/// Options shared by the iterations.
+///
+/// # Example
+/// ```
+/// use invariant::Options;
+/// let opts = Options { max_iter: 50, ..Default::default() };
+/// assert_eq!(opts.max_iter, 50);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Tolerance of every decision (redundancy, containment, emptiness,
+    /// convergence).
+    pub tol: Tol,
+    /// Largest number of iterations (Gilbert–Tan steps, or applications of
+    /// $\mathrm{Pre}$).
+    pub max_iter: usize,
+    /// Wall-clock budget, checked between iterations.
+    pub time_budget: Option<Duration>,
+    /// How independent LPs are run.
+    pub parallelism: Parallelism,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            tol: Tol::DEFAULT,
+            max_iter: 1000,
+            time_budget: None,
+            parallelism: Parallelism::default(),
+        }
+    }
+}
+
+/// The algorithm that produced a set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Maximal RPI set of a closed loop by Gilbert–Tan's recursion with the
+    /// finite-determination test ([`crate::max_rpi`]).
+    GilbertTan,
+    /// Maximal RCI set by $\Omega \leftarrow \Omega \cap \mathrm{Pre}(\Omega)$
+    /// ([`crate::max_rci`]).
+    OutsideIn,
+    /// RCI set grown by $K \leftarrow \mathcal X \cap \mathrm{Pre}(K)$ from an
+    /// RCI seed ([`crate::grow_rci`]).
+    InsideOut,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::GilbertTan => "Gilbert–Tan",
+            Method::OutsideIn => "outside-in",
+            Method::InsideOut => "inside-out",
+        })
+    }
+}
+
+/// Why an iteration ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Termination {
+    /// The convergence test passed up to [`Options::tol`].
+    Converged,
+    /// [`Options::max_iter`] iterations were performed.
+    MaxIterations,
+    /// [`Options::time_budget`] was exhausted.
+    TimeBudget,
+    /// The progress callback returned [`std::ops::ControlFlow::Break`].
+    Stopped,
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Termination::Converged => "converged",
+            Termination::MaxIterations => "iteration cap reached",
+            Termination::TimeBudget => "time budget exhausted",
+            Termination::Stopped => "stopped by the caller",
+        })
+    }
+}
+
+/// What the progress callback sees after every iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// The running algorithm.
+    pub method: Method,
+    /// Iterations completed so far.
+    pub iterations: usize,
+    /// Rows of the current iterate.
+    pub facets: usize,
+    /// Largest violation of the convergence test in this iteration (a
+    /// distance; at most `tol` once converged).
+    pub residual: f64,
+    /// Time since the computation started.
+    pub elapsed: Duration,
+}
+
+/// The result of an invariant-set computation.
+///
+/// For [`Method::GilbertTan`] and [`Method::OutsideIn`] a `Report` always has
+/// `termination == Converged` (a non-converged iterate comes back as
+/// [`crate::Error::NotConverged`]); for [`Method::InsideOut`] any termination
+/// is possible and `set` is robust control invariant in every case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The invariant set, with redundant rows removed.
+    pub set: Polytope,
+    /// Why the computation ended.
+    pub termination: Termination,
+    /// Which algorithm produced `set`.
+    pub method: Method,
+    /// Iterations performed.
+    pub iterations: usize,
+    /// Rows of each iterate: `facets[0]` is the starting set, `facets[k]` the
+    /// `k`-th iterate (for Gilbert–Tan, rows kept after pruning the new ones;
+    /// the last entry is the irredundant count of `set`).
+    pub facets: Vec<usize>,
+    /// Largest violation of the convergence test at the last iteration: at
+    /// most `tol` when converged. It is a solver-noise level (≈1e-9) for a
+    /// finitely determined set and up to `tol` for one that converges only
+    /// geometrically.
+    pub residual: f64,
+    /// Wall-clock time.
+    pub elapsed: Duration,
+}

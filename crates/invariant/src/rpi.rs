@@ -1,0 +1,195 @@
+//! The maximal robust positively invariant (RPI) set of a closed loop.
+//!
+//! This module owns [`max_rpi`]: for $z^+ = A z + w$, $w \in \mathcal W$,
+//! the largest set $O_\infty \subseteq \mathcal X$ with
+//! $A O_\infty \oplus \mathcal W \subseteq O_\infty$. Under a linear feedback
+//! $\kappa(z) = K z$ this is a terminal set satisfying the paper's eq. 13.
+
+use crate::batch::{self, BoxBound, RowTest};
+use crate::error::{Error, OuterBound, Result, Role};
+use crate::report::{Method, Options, Progress, Report, Termination};
+use crate::system::System;
+use faer::{Col, Mat};
+use polytope::Polytope;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+/// How many Gilbert–Tan steps between refreshes of the bounding box used to
+/// skip LPs.
+const BOX_REFRESH: usize = 8;
+
+/// Checks and cleans a constraint set: irredundant, non-empty, bounded, and
+/// large enough for the disturbance.
+pub(crate) fn prepare_constraints(sys: &System, x: &Polytope, opts: &Options) -> Result<Polytope> {
+    let tol = opts.tol;
+    if x.is_empty(tol)? {
+        return Err(Error::EmptyOperand { role: Role::Constraints });
+    }
+    if !x.is_bounded(tol)? {
+        return Err(Error::Unbounded { role: Role::Constraints });
+    }
+    let xw = x.pontryagin_difference(sys.w())?;
+    if xw.is_empty(tol)? {
+        return Err(Error::DisturbanceTooLarge);
+    }
+    Ok(x.remove_redundant(tol)?)
+}
+
+/// The maximal RPI set of the closed loop `sys` ($m = 0$, e.g. from
+/// [`System::closed_loop`]) inside `x`.
+///
+/// `on_progress` is called after every step; returning
+/// [`ControlFlow::Break`] stops the computation.
+///
+/// # Algorithm
+/// Gilbert and Tan's recursion (Gilbert & Tan 1991; Kolmanovsky & Gilbert
+/// 1998): with $\mathcal X = \{z : H z \le h\}$,
+/// $O_t = \{z : H A^s z \le h - \sum_{r<s} h_{\mathcal W}((A^r)^\top H^\top),\ s = 0..t\}$.
+/// Step $t+1$ tests only the new rows (mapped by $A^{t+1}$) against $O_t$, by
+/// a bounding-box bound first and an LP (rayon-parallel) when needed; the
+/// non-redundant ones are appended. When every new row is redundant,
+/// $O_{t+1} = O_t$, and then $O_t = O_\infty$ (finite determination). The
+/// result has its redundant rows removed.
+///
+/// # Tolerance
+/// A new row counts as redundant when $O_t$ exceeds it by at most
+/// `opts.tol`; the returned set may then exceed $O_\infty$ by that much.
+///
+/// # Errors
+/// [`Error::EmptyOperand`] / [`Error::Unbounded`] for an empty or unbounded
+/// `x`; [`Error::DisturbanceTooLarge`] if $\mathcal X \ominus \mathcal W$ is
+/// empty; [`Error::EmptySet`] if an iterate becomes empty (the closed loop
+/// has no RPI set in `x`, e.g. it is unstable or the disturbance
+/// accumulates beyond `x`); [`Error::NotConverged`] with the last iterate as
+/// an outer bound when the iteration cap, the time budget or the callback
+/// stops it; LP and support failures.
+///
+/// # Panics
+/// If `sys` has inputs or `x.dim() != sys.dim()`.
+#[track_caller]
+pub fn max_rpi(
+    sys: &System,
+    x: &Polytope,
+    opts: &Options,
+    mut on_progress: impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Report> {
+    assert_eq!(sys.ninputs(), 0, "max_rpi needs a closed loop: use System::closed_loop");
+    assert_eq!(x.dim(), sys.dim(), "max_rpi: the constraint set's dimension differs");
+    let start = Instant::now();
+    let (tol, n, method) = (opts.tol, sys.dim(), Method::GilbertTan);
+    let x = prepare_constraints(sys, x, opts)?;
+    let k = x.nrows();
+    // mt = H A^t (rows, unnormalized); acc[i] = Σ_{s<t} h_W((A^s)ᵀ H_iᵀ).
+    let mut mt: Mat<f64> = x.a().to_owned();
+    let mut acc = vec![0.0; k];
+    let mut set = x.clone();
+    let mut facets = vec![set.nrows()];
+    let mut bound = BoxBound::of(&set)?;
+    let mut residual;
+    let mut t = 0usize;
+    loop {
+        // Rows of step t + 1.
+        let h = sys.w().support_many(mt.transpose())?;
+        for i in 0..k {
+            acc[i] += h[i];
+        }
+        mt = &mt * sys.a();
+        let mut cand = Mat::<f64>::zeros(n, k);
+        let mut rhs = vec![0.0; k];
+        let mut live = Vec::with_capacity(k);
+        for i in 0..k {
+            let d = x.b()[i] - acc[i];
+            let norm = mt.row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm <= 1e-12 {
+                // 0·z ≤ d: redundant or infeasible.
+                if !tol.le(0.0, d) {
+                    return Err(Error::EmptySet { method, iteration: t + 1 });
+                }
+                continue;
+            }
+            for j in 0..n {
+                cand[(j, live.len())] = mt[(i, j)] / norm;
+            }
+            rhs[live.len()] = d / norm;
+            live.push(i);
+        }
+        let cand = cand.subcols(0, live.len());
+        let tests = match batch::test_rows(
+            &set,
+            Some(&bound),
+            cand,
+            &rhs[..live.len()],
+            tol,
+            opts.parallelism,
+        ) {
+            Err(Error::Lp { status: polytope::LpStatus::Infeasible }) => {
+                return Err(Error::EmptySet { method, iteration: t });
+            }
+            r => r?,
+        };
+        residual = tests.iter().map(|r| r.violation()).fold(f64::NEG_INFINITY, f64::max);
+        let new: Vec<usize> =
+            (0..live.len()).filter(|&j| matches!(tests[j], RowTest::Violated(_))).collect();
+        if new.is_empty() {
+            if set.is_empty(tol)? {
+                return Err(Error::EmptySet { method, iteration: t });
+            }
+            let set = set.remove_redundant(tol)?;
+            *facets.last_mut().expect("facets starts non-empty") = set.nrows();
+            return Ok(Report {
+                set,
+                termination: Termination::Converged,
+                method,
+                iterations: t,
+                facets,
+                residual,
+                elapsed: start.elapsed(),
+            });
+        }
+        let m1 = set.nrows();
+        let a = Mat::from_fn(m1 + new.len(), n, |r, j| {
+            if r < m1 { set.a()[(r, j)] } else { cand[(j, new[r - m1])] }
+        });
+        let b =
+            Col::from_fn(m1 + new.len(), |r| if r < m1 { set.b()[r] } else { rhs[new[r - m1]] });
+        set = Polytope::new(a, b)?;
+        t += 1;
+        facets.push(set.nrows());
+        if t % BOX_REFRESH == 0 {
+            bound = match BoxBound::of(&set) {
+                Err(Error::Polytope(polytope::Error::Empty)) => {
+                    return Err(Error::EmptySet { method, iteration: t });
+                }
+                r => r?,
+            };
+        }
+        let progress = Progress {
+            method,
+            iterations: t,
+            facets: set.nrows(),
+            residual,
+            elapsed: start.elapsed(),
+        };
+        let stop = if on_progress(&progress).is_break() {
+            Some(Termination::Stopped)
+        } else if t >= opts.max_iter {
+            Some(Termination::MaxIterations)
+        } else if opts.time_budget.is_some_and(|b| start.elapsed() >= b) {
+            Some(Termination::TimeBudget)
+        } else {
+            None
+        };
+        if let Some(termination) = stop {
+            let outer = set.remove_redundant(tol)?;
+            return Err(Error::NotConverged(Box::new(OuterBound {
+                outer_bound: outer,
+                method,
+                termination,
+                iterations: t,
+                facets,
+                residual,
+                elapsed: start.elapsed(),
+            })));
+        }
+    }
+}

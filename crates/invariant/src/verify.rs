@@ -1,0 +1,359 @@
+//! Independent verifiers of robust invariance.
+//!
+//! This module owns [`verify_rpi`] and [`verify_feedback`] (exact, by support
+//! functions, for a closed loop), [`verify_rci`] (by sampling extreme points
+//! and solving one LP per point for an input) and their [`Verdict`]. None of
+//! them uses [`crate::pre`] or a projection, so they can check the sets the
+//! iterations return. The property checked is eq. 13a of the paper.
+
+use crate::batch;
+use crate::error::{Error, Result, Role};
+use crate::report::Parallelism;
+use crate::system::System;
+use faer::{Col, Mat, MatRef};
+use polytope::lp::LpSolver;
+use polytope::{LpStatus, Polytope, Support, Tol};
+use rayon::prelude::*;
+
+/// Where the worst margin of a verification was found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Witness {
+    /// A row of the candidate set (or, for [`verify_feedback`], of the input
+    /// polytope when `input_row` is true).
+    Row {
+        /// Row index.
+        row: usize,
+        /// Whether the row belongs to the input polytope rather than the set.
+        input_row: bool,
+    },
+    /// A point of the candidate set.
+    Point {
+        /// The point $z$.
+        point: Col<f64>,
+        /// The best input found for it (`None` for systems without inputs).
+        input: Option<Col<f64>>,
+    },
+}
+
+/// The outcome of a verification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// Whether the property holds (up to the tolerance).
+    pub holds: bool,
+    /// The smallest slack over everything checked: a distance, positive when
+    /// strictly satisfied, negative when violated.
+    pub worst_margin: f64,
+    /// Where the worst margin occurs.
+    pub witness: Witness,
+}
+
+/// Options of [`verify_rci`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerifyOptions {
+    /// Accepted violation.
+    pub tol: Tol,
+    /// Random directions maximized over the set (on top of its facet normals
+    /// and the coordinate directions).
+    pub directions: usize,
+    /// Random convex combinations of the extreme points found.
+    pub combinations: usize,
+    /// Seed of the deterministic direction generator.
+    pub seed: u64,
+    /// How the per-point LPs are run.
+    pub parallelism: Parallelism,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        VerifyOptions {
+            tol: Tol::DEFAULT,
+            directions: 256,
+            combinations: 64,
+            seed: 1,
+            parallelism: Parallelism::default(),
+        }
+    }
+}
+
+fn margin_ok(tol: Tol, margin: f64, scale: f64) -> bool {
+    margin >= -tol.slack(scale)
+}
+
+/// Whether $A_{cl} C \oplus \mathcal W \subseteq C$, exactly.
+///
+/// # Algorithm
+/// For each row $c_i^\top z \le d_i$ of $C$, the slack
+/// $d_i - h_C(A_{cl}^\top c_i) - h_{\mathcal W}(c_i)$, with $h_C$ by LP (all
+/// on one solver).
+///
+/// # Tolerance
+/// Holds when every slack is at least `-tol.slack(d_i)`.
+///
+/// # Errors
+/// [`Error::EmptyOperand`] if `c` is empty, [`Error::Unbounded`] if it is
+/// unbounded along some $A_{cl}^\top c_i$; LP and support failures.
+///
+/// # Panics
+/// If the dimensions of `a_cl`, `w` and `c` differ.
+#[track_caller]
+pub fn verify_rpi(
+    a_cl: MatRef<'_, f64>,
+    w: &(impl Support + ?Sized),
+    c: &Polytope,
+    tol: Tol,
+) -> Result<Verdict> {
+    let n = c.dim();
+    assert!(a_cl.nrows() == n && a_cl.ncols() == n, "verify_rpi: A_cl must be n × n");
+    assert_eq!(w.dim(), n, "verify_rpi: W has the wrong dimension");
+    if c.is_empty(tol)? {
+        return Err(Error::EmptyOperand { role: Role::Candidate });
+    }
+    let dirs = a_cl.transpose() * c.a().transpose();
+    let hc = match batch::supports(c.a(), c.b(), dirs.as_ref(), Parallelism::Sequential) {
+        Err(Error::Lp { status: LpStatus::Infeasible }) => {
+            return Err(Error::EmptyOperand { role: Role::Candidate });
+        }
+        r => r?,
+    };
+    let hw = w.support_many(c.a().transpose())?;
+    let mut worst = (f64::INFINITY, 0usize, true);
+    for i in 0..c.nrows() {
+        if hc[i].is_nan() {
+            return Err(Error::Lp { status: LpStatus::NumericalFailure });
+        }
+        if hc[i] == f64::INFINITY {
+            return Err(Error::Unbounded { role: Role::Candidate });
+        }
+        let slack = c.b()[i] - hc[i] - hw[i];
+        let ok = margin_ok(tol, slack, c.b()[i]);
+        if slack < worst.0 {
+            worst = (slack, i, worst.2 && ok);
+        } else {
+            worst.2 &= ok;
+        }
+    }
+    Ok(Verdict {
+        holds: worst.2,
+        worst_margin: worst.0,
+        witness: Witness::Row { row: worst.1, input_row: false },
+    })
+}
+
+/// Whether $C$ is RCI under the linear law $u = K z$: $(A + BK) C \oplus
+/// \mathcal W \subseteq C$ and (if given) $K C \subseteq \mathcal U$,
+/// exactly.
+///
+/// # Algorithm
+/// [`verify_rpi`] on $A + BK$, plus the slacks $g_j - h_C(K^\top g_j)$ of the
+/// input rows.
+///
+/// # Tolerance
+/// As [`verify_rpi`].
+///
+/// # Errors
+/// As [`verify_rpi`].
+///
+/// # Panics
+/// On dimension mismatches.
+#[track_caller]
+pub fn verify_feedback(
+    sys: &System,
+    k: MatRef<'_, f64>,
+    c: &Polytope,
+    input: Option<&Polytope>,
+    tol: Tol,
+) -> Result<Verdict> {
+    let cl = sys.closed_loop(k);
+    let mut v = verify_rpi(cl.a(), cl.w(), c, tol)?;
+    if let Some(u) = input {
+        assert_eq!(
+            u.dim(),
+            sys.ninputs(),
+            "verify_feedback: the input set has the wrong dimension"
+        );
+        let dirs = k.transpose() * u.a().transpose();
+        let hc = batch::supports(c.a(), c.b(), dirs.as_ref(), Parallelism::Sequential)?;
+        for j in 0..u.nrows() {
+            if hc[j].is_nan() {
+                return Err(Error::Lp { status: LpStatus::NumericalFailure });
+            }
+            let slack = u.b()[j] - hc[j];
+            v.holds &= margin_ok(tol, slack, u.b()[j]);
+            if slack < v.worst_margin {
+                v.worst_margin = slack;
+                v.witness = Witness::Row { row: j, input_row: true };
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// SplitMix64: a tiny deterministic generator for the sampled directions.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Standard normal (Box–Muller).
+    fn normal(&mut self) -> f64 {
+        let u1 = self.unit().max(1e-300);
+        let u2 = self.unit();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// Points of $C$ to check: maximizers of perturbed facet normals, of the
+/// coordinate directions and of random directions (generically vertices),
+/// plus random convex combinations of them.
+fn sample_points(c: &Polytope, opts: &VerifyOptions) -> Result<Vec<Col<f64>>> {
+    let n = c.dim();
+    let mut rng = SplitMix(opts.seed);
+    let mut dirs: Vec<Col<f64>> = Vec::new();
+    for i in 0..c.nrows() {
+        // A small random tilt makes the maximizer a vertex of facet i rather
+        // than the centre of the face an interior-point solver would return.
+        dirs.push(Col::from_fn(n, |j| c.a()[(i, j)] + 1e-3 * rng.normal()));
+    }
+    for j in 0..n {
+        for s in [1.0, -1.0] {
+            dirs.push(Col::from_fn(n, |k| if k == j { s } else { 0.0 } + 1e-3 * rng.normal()));
+        }
+    }
+    for _ in 0..opts.directions {
+        dirs.push(Col::from_fn(n, |_| rng.normal()));
+    }
+    let d = Mat::from_fn(n, dirs.len(), |i, j| dirs[j][i]);
+    let mut lp = LpSolver::new(c.a(), c.b());
+    let mut pts = Vec::with_capacity(dirs.len() + opts.combinations);
+    for j in 0..d.ncols() {
+        let obj = Col::from_fn(n, |i| -d[(i, j)]);
+        let s = lp.minimize(obj.as_ref());
+        match s.status {
+            LpStatus::Optimal => pts.push(s.x),
+            LpStatus::Infeasible => return Err(Error::EmptyOperand { role: Role::Candidate }),
+            LpStatus::Unbounded => return Err(Error::Unbounded { role: Role::Candidate }),
+            status => return Err(Error::Lp { status }),
+        }
+    }
+    let base = pts.len();
+    for _ in 0..opts.combinations {
+        let picks = [0; 3].map(|_| (rng.next_u64() % base as u64) as usize);
+        let wts = [0; 3].map(|_| rng.unit() + 1e-3);
+        let sum: f64 = wts.iter().sum();
+        pts.push(Col::from_fn(n, |i| {
+            picks.iter().zip(wts.iter()).map(|(&p, &w)| w * pts[p][i]).sum::<f64>() / sum
+        }));
+    }
+    Ok(pts)
+}
+
+/// The best slack $\max_{u \in \mathcal U} \min_i (h'_i - H_i(Az + Bu))$ of
+/// one point, with the input that attains it.
+fn point_margin(
+    sys: &System,
+    tight: &Polytope,
+    input: Option<&Polytope>,
+    z: &Col<f64>,
+) -> Result<(f64, Option<Col<f64>>)> {
+    let (n, m, k) = (sys.dim(), sys.ninputs(), tight.nrows());
+    let az = sys.a() * z;
+    let r =
+        Col::from_fn(k, |i| tight.b()[i] - (0..n).map(|j| tight.a()[(i, j)] * az[j]).sum::<f64>());
+    if m == 0 {
+        let slack = r.iter().copied().fold(f64::INFINITY, f64::min);
+        return Ok((slack, None));
+    }
+    // min t  s.t.  H B u − t·1 ≤ r,  G u ≤ g;  slack = −t.
+    let hb = tight.a() * sys.b();
+    let p = input.map_or(0, Polytope::nrows);
+    let a = Mat::from_fn(k + p, m + 1, |i, j| {
+        if i < k {
+            if j < m { hb[(i, j)] } else { -1.0 }
+        } else if j < m {
+            input.map_or(0.0, |u| u.a()[(i - k, j)])
+        } else {
+            0.0
+        }
+    });
+    let b = Col::from_fn(k + p, |i| if i < k { r[i] } else { input.map_or(0.0, |u| u.b()[i - k]) });
+    let c = Col::from_fn(m + 1, |j| if j == m { 1.0 } else { 0.0 });
+    let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
+    match s.status {
+        LpStatus::Optimal => Ok((-s.value, Some(Col::from_fn(m, |j| s.x[j])))),
+        LpStatus::Unbounded => Ok((f64::INFINITY, None)),
+        LpStatus::Infeasible => Err(Error::EmptyOperand { role: Role::Input }),
+        status => Err(Error::Lp { status }),
+    }
+}
+
+/// Whether `c` is robust control invariant for `sys` with inputs in `input`
+/// ($\mathbb R^m$ when `None`): for every $z \in C$ some $u \in \mathcal U$
+/// has $A z + B u \in C \ominus \mathcal W$ (paper eq. 13a).
+///
+/// # Algorithm
+/// The property holds iff it holds at every vertex of $C$ (take the convex
+/// combination of the vertices' inputs). The verifier samples extreme points
+/// (maximizers over $C$ of tilted facet normals, tilted coordinate directions
+/// and `opts.directions` random directions, seeded), adds
+/// `opts.combinations` random convex combinations, and solves for each point
+/// the LP $\min_{u, t} t$ s.t. $H(Az + Bu) - h' \le t\mathbf 1$, $u \in \mathcal U$,
+/// where $C \ominus \mathcal W = \{y : H y \le h'\}$. It uses neither
+/// [`crate::pre`] nor a projection. Sampling checks a necessary condition: a
+/// vertex that no direction hits is not checked; `holds == false` is always a
+/// genuine counterexample.
+///
+/// # Tolerance
+/// Holds when every point's best slack is at least `-opts.tol.slack(1)`.
+///
+/// # Errors
+/// [`Error::EmptyOperand`] for an empty `c` or input set, [`Error::Unbounded`]
+/// for an unbounded `c`; LP and support failures.
+///
+/// # Panics
+/// On dimension mismatches.
+#[track_caller]
+pub fn verify_rci(
+    sys: &System,
+    c: &Polytope,
+    input: Option<&Polytope>,
+    opts: &VerifyOptions,
+) -> Result<Verdict> {
+    assert_eq!(c.dim(), sys.dim(), "verify_rci: the set's dimension differs from the system's");
+    if let Some(u) = input {
+        assert_eq!(u.dim(), sys.ninputs(), "verify_rci: the input set has the wrong dimension");
+    }
+    if c.is_empty(opts.tol)? {
+        return Err(Error::EmptyOperand { role: Role::Candidate });
+    }
+    let tight = c.pontryagin_difference(sys.w())?;
+    let pts = sample_points(c, opts)?;
+    let margins: Vec<Result<(f64, Option<Col<f64>>)>> = match opts.parallelism {
+        Parallelism::Sequential => {
+            pts.iter().map(|z| point_margin(sys, &tight, input, z)).collect()
+        }
+        Parallelism::Rayon => pts.par_iter().map(|z| point_margin(sys, &tight, input, z)).collect(),
+    };
+    let mut worst: Option<(f64, usize, Option<Col<f64>>)> = None;
+    for (i, r) in margins.into_iter().enumerate() {
+        let (slack, u) = r?;
+        if worst.as_ref().is_none_or(|w| slack < w.0) {
+            worst = Some((slack, i, u));
+        }
+    }
+    // `pts` is never empty: it holds at least the 2n coordinate maximizers.
+    let (slack, i, u) = worst.expect("at least 2n sample points");
+    Ok(Verdict {
+        holds: margin_ok(opts.tol, slack, 1.0),
+        worst_margin: slack,
+        witness: Witness::Point { point: pts[i].clone(), input: u },
+    })
+}
