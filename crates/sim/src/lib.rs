@@ -2,8 +2,12 @@
 
 #![deny(missing_docs)]
 
+pub mod closed_loop;
 pub mod estimator;
+pub mod metrics;
+pub mod output;
 pub mod plant;
 pub mod scenario;
+pub mod simulate;
 
 pub use scenario::{Scenario, ScenarioError};

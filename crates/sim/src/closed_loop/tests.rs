@@ -1,0 +1,152 @@
+use super::*;
+use crate::scenario::{EstimatorSpec, Scenario, to_col, to_mat};
+use polytope::Norm;
+
+/// A test policy: PD control on the estimate with saturation, switching
+/// mode every `period` steps (or never), or declaring infeasibility at
+/// given steps.
+struct Pd {
+    k: usize,
+    switch_every: Option<usize>,
+    infeasible_at: Vec<usize>,
+    seen: Vec<Vec<f64>>,
+}
+
+impl Policy for Pd {
+    fn step(&mut self, x_hat: ColRef<'_, f64>) -> PolicyStep {
+        self.seen.push(x_hat.iter().copied().collect());
+        let k = self.k;
+        self.k += 1;
+        if self.infeasible_at.contains(&k) {
+            return PolicyStep { choice: None, mode_costs: vec![None; 3] };
+        }
+        let u = Col::from_fn(2, |i| (-1.0 * x_hat[i] - 2.0 * x_hat[2 + i]).clamp(-10.0, 10.0));
+        let mode = self.switch_every.map_or(0, |p| (k / p) % 3);
+        PolicyStep { choice: Some(Choice { mode, input: u }), mode_costs: vec![Some(1.0); 3] }
+    }
+}
+
+fn setup(s: &Scenario) -> LoopSetup {
+    LoopSetup {
+        plant: Plant::from_scenario(s).unwrap(),
+        state_set: s.state_set().unwrap(),
+        input_set: s.input_set().unwrap(),
+        q: to_mat(&s.cost.q),
+        r: to_mat(&s.cost.r),
+        eps: s.modes.iter().map(|m| m.eps).collect(),
+        penalty: s.modes.iter().map(|m| m.penalty).collect(),
+        alpha: 2.0,
+        x0: to_col(&s.x0),
+        u_prev: to_col(&s.u_prev),
+        initial_mode: 1,
+        steps: 60,
+    }
+}
+
+fn pd(switch_every: Option<usize>, infeasible_at: Vec<usize>) -> Pd {
+    Pd { k: 0, switch_every, infeasible_at, seen: Vec::new() }
+}
+
+#[test]
+fn records_follow_equation_two_with_the_mode_in_force() {
+    let s = Scenario::builtin("paper").unwrap();
+    let su = setup(&s);
+    let est = Estimator::new(&EstimatorSpec::Uniform {}, Norm::Inf, 4, 3, su.steps).unwrap();
+    let mut pol = pd(Some(7), vec![]);
+    let run = run_closed_loop(
+        &su,
+        ControllerId::Anytime,
+        &mut pol,
+        est,
+        Disturbance::new(&s.disturbance, 4, 3),
+    );
+    assert_eq!(run.records.len(), su.steps);
+    // Replay the loop by hand from the records: x_{k+1} by eq. (2) with δ_k.
+    let mut u_prev = vec![0.0, 0.0];
+    for k in 0..su.steps {
+        let r = &run.records[k];
+        // Mode in force: the initial one, then the one chosen at k − 1.
+        let expect_mode = if k == 0 { 1 } else { ((k - 1) / 7) % 3 };
+        assert_eq!(r.mode, expect_mode, "step {k}");
+        let eps = s.modes[r.mode].eps;
+        for i in 0..4 {
+            assert!((r.x_hat[i] - r.x[i]).abs() <= eps, "estimate outside E(ε_k)");
+            assert_eq!(pol.seen[k][i], r.x_hat[i]);
+        }
+        let d = s.modes[r.mode].delay;
+        let t = s.plant.period;
+        let next =
+            if k + 1 < su.steps { run.records[k + 1].x.clone() } else { run.x_final.clone() };
+        for ax in 0..2 {
+            let (p, v) = (r.x[ax], r.x[2 + ax]);
+            let (a0, a1) = (u_prev[ax], r.u[ax]);
+            let p1 = p + t * v + (t * d - d * d / 2.0) * a0 + (t - d).powi(2) / 2.0 * a1;
+            let v1 = v + d * a0 + (t - d) * a1;
+            assert!((next[ax] - p1).abs() < 1e-10 && (next[2 + ax] - v1).abs() < 1e-10, "step {k}");
+        }
+        // Costs on the true state.
+        let l: f64 =
+            r.x.iter().map(|v| v * v).sum::<f64>() + 0.1 * r.u.iter().map(|v| v * v).sum::<f64>();
+        assert!((r.stage_cost - l).abs() < 1e-9 * l.max(1.0));
+        assert_eq!(r.estimation_cost, 2.0 * s.modes[r.mode].penalty);
+        assert!(r.feasible);
+        u_prev = r.u.clone();
+    }
+    // px ≤ 45 is the closest row at x0 = (30, 30, 0, 0)? |px − py| ≤ 30 gives 30/√2 ≈ 21.2,
+    // px ≤ 45 gives 15: the margin is 15.
+    assert!((run.records[0].state_margin - 15.0).abs() < 1e-9);
+    assert!(
+        (run.records[0].input_margin
+            - (10.0 - run.records[0].u[1].abs()).min(100.0 - run.records[0].u[0].abs()))
+        .abs()
+            < 1e-9
+    );
+}
+
+#[test]
+fn infeasible_steps_hold_input_and_mode() {
+    let s = Scenario::builtin("paper").unwrap();
+    let su = setup(&s);
+    let est = Estimator::new(&EstimatorSpec::Zero {}, Norm::Inf, 4, 3, su.steps).unwrap();
+    let mut pol = pd(Some(2), vec![5, 6]);
+    let run = run_closed_loop(
+        &su,
+        ControllerId::FixedMode(2),
+        &mut pol,
+        est,
+        Disturbance::new(&s.disturbance, 4, 3),
+    );
+    assert!(!run.records[5].feasible && !run.records[6].feasible && run.records[7].feasible);
+    assert_eq!(run.records[5].u, run.records[4].u);
+    assert_eq!(run.records[6].u, run.records[4].u);
+    assert_eq!(run.records[6].mode, run.records[5].mode);
+    assert_eq!(run.records[7].mode, run.records[5].mode);
+    assert_eq!(run.controller.to_string(), "fixed-mode-3");
+    // Zero error: the estimate is the state.
+    assert!(run.records.iter().all(|r| r.x == r.x_hat));
+}
+
+#[test]
+fn same_seed_same_errors_across_controllers() {
+    let s = Scenario::builtin("paper").unwrap();
+    let su = setup(&s);
+    let mk = || Estimator::new(&EstimatorSpec::Uniform {}, Norm::Inf, 4, 9, su.steps).unwrap();
+    let a = run_closed_loop(
+        &su,
+        ControllerId::Anytime,
+        &mut pd(None, vec![]),
+        mk(),
+        Disturbance::new(&s.disturbance, 4, 9),
+    );
+    let b = run_closed_loop(
+        &su,
+        ControllerId::Anytime,
+        &mut pd(None, vec![]),
+        mk(),
+        Disturbance::new(&s.disturbance, 4, 9),
+    );
+    assert_eq!(
+        a.records.iter().map(|r| r.x_hat.clone()).collect::<Vec<_>>(),
+        b.records.iter().map(|r| r.x_hat.clone()).collect::<Vec<_>>()
+    );
+}

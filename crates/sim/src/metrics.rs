@@ -1,0 +1,142 @@
+//! Closed-loop metrics of a [`Trace`].
+//!
+//! This module owns what is reported per controller: the cost
+//! $J = \sum_k \ell(x_k, u_k) + \alpha\,\pi(\delta_k)$ (paper Section III-C,
+//! weighted as in Algorithm 1, line 7) measured on the *true* states, its two
+//! parts, the histogram of modes in force, the minimum constraint margins in
+//! $\mathcal S$ and $\mathcal U$ (signed distances; negative means a
+//! violation), the number of infeasible steps and the controller's step
+//! times.
+
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::Run;
+use crate::simulate::Trace;
+
+/// The metrics of one controller's run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerMetrics {
+    /// `anytime` or `fixed-mode-<i>` (1-based).
+    pub controller: String,
+    /// `control_cost + estimation_cost`.
+    pub total_cost: f64,
+    /// $\sum_k \ell(x_k, u_k)$ on the true states.
+    pub control_cost: f64,
+    /// $\alpha \sum_k \pi(\delta_k)$.
+    pub estimation_cost: f64,
+    /// Steps spent in each mode (index 0 is mode 1).
+    pub mode_histogram: Vec<usize>,
+    /// Number of distinct modes in force.
+    pub modes_used: usize,
+    /// Number of mode changes.
+    pub mode_switches: usize,
+    /// Smallest margin of $x_k$ in $\mathcal S$, $k = 0, \dots, K$.
+    pub min_state_margin: f64,
+    /// Smallest margin of $u_k$ in $\mathcal U$.
+    pub min_input_margin: f64,
+    /// Steps at which no mode was feasible.
+    pub infeasible_steps: usize,
+    /// Median controller step time (µs); omitted in fixtures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_time_us_median: Option<f64>,
+    /// Largest controller step time (µs); omitted in fixtures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_time_us_max: Option<f64>,
+}
+
+/// Metrics of every controller of a trace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Metrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// Steps per run.
+    pub steps: usize,
+    /// One entry per controller, Algorithm 1 first.
+    pub controllers: Vec<ControllerMetrics>,
+}
+
+impl ControllerMetrics {
+    /// The metrics of `run` with `modes` modes.
+    pub fn of_run(run: &Run, modes: usize) -> Self {
+        let mut hist = vec![0usize; modes];
+        let mut control = 0.0;
+        let mut est = 0.0;
+        let mut min_s = run.final_state_margin;
+        let mut min_u = f64::INFINITY;
+        let mut infeasible = 0;
+        let mut switches = 0;
+        for (i, r) in run.records.iter().enumerate() {
+            if r.mode < modes {
+                hist[r.mode] += 1;
+            }
+            control += r.stage_cost;
+            est += r.estimation_cost;
+            min_s = min_s.min(r.state_margin);
+            min_u = min_u.min(r.input_margin);
+            infeasible += usize::from(!r.feasible);
+            if i > 0 && run.records[i - 1].mode != r.mode {
+                switches += 1;
+            }
+        }
+        let mut times: Vec<f64> =
+            run.records.iter().map(|r| r.step_time.as_secs_f64() * 1e6).collect();
+        times.sort_by(f64::total_cmp);
+        let median = if times.is_empty() {
+            None
+        } else if times.len() % 2 == 1 {
+            Some(times[times.len() / 2])
+        } else {
+            Some(0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2]))
+        };
+        ControllerMetrics {
+            controller: run.controller.to_string(),
+            total_cost: control + est,
+            control_cost: control,
+            estimation_cost: est,
+            modes_used: hist.iter().filter(|&&c| c > 0).count(),
+            mode_histogram: hist,
+            mode_switches: switches,
+            min_state_margin: min_s,
+            min_input_margin: min_u,
+            infeasible_steps: infeasible,
+            step_time_us_median: median,
+            step_time_us_max: times.last().copied(),
+        }
+    }
+}
+
+impl Metrics {
+    /// The same metrics without timings (deterministic, for fixtures).
+    #[must_use]
+    pub fn without_timings(mut self) -> Self {
+        for c in &mut self.controllers {
+            c.step_time_us_median = None;
+            c.step_time_us_max = None;
+        }
+        self
+    }
+
+    /// The entry of a controller by name.
+    pub fn get(&self, controller: &str) -> Option<&ControllerMetrics> {
+        self.controllers.iter().find(|c| c.controller == controller)
+    }
+}
+
+impl From<&Trace> for Metrics {
+    fn from(t: &Trace) -> Self {
+        Metrics {
+            scenario: t.scenario.name.clone(),
+            steps: t.scenario.steps,
+            controllers: t
+                .runs
+                .iter()
+                .map(|r| ControllerMetrics::of_run(r, t.scenario.modes.len()))
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
