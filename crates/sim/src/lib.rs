@@ -7,6 +7,7 @@ pub mod estimator;
 pub mod metrics;
 pub mod output;
 pub mod plant;
+pub mod plot;
 pub mod scenario;
 pub mod simulate;
 
