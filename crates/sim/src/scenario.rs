@@ -234,9 +234,31 @@ pub enum EstimatorSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerminalSpec {
-    /// Iteration cap of the invariant-set recursion.
+    /// The method (default `max-rci`).
+    #[serde(default)]
+    pub method: TerminalMethodSpec,
+    /// Iteration cap of the outside-in RCI and the RPI recursions.
     #[serde(default = "TerminalSpec::default_max_iter")]
     pub max_iter: usize,
+    /// Iteration cap of the inside-out growth.
+    #[serde(default = "TerminalSpec::default_growth_iter")]
+    pub growth_iter: usize,
+}
+
+/// Terminal-set methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TerminalMethodSpec {
+    /// The maximal RCI set (outside-in, paper Section VI-B); when it does not
+    /// converge within `max_iter`, inside-out growth from the LQR RPI set.
+    #[default]
+    MaxRci,
+    /// The maximal RCI set, failing when it does not converge.
+    MaxRciStrict,
+    /// Inside-out growth from the maximal RPI set of the LQR closed loop.
+    InsideOut,
+    /// The maximal RPI set of the LQR closed loop.
+    MaxRpiLqr,
 }
 
 impl Default for DisturbanceSpec {
@@ -255,11 +277,18 @@ impl TerminalSpec {
     fn default_max_iter() -> usize {
         200
     }
+    fn default_growth_iter() -> usize {
+        30
+    }
 }
 
 impl Default for TerminalSpec {
     fn default() -> Self {
-        TerminalSpec { max_iter: Self::default_max_iter() }
+        TerminalSpec {
+            method: TerminalMethodSpec::default(),
+            max_iter: Self::default_max_iter(),
+            growth_iter: Self::default_growth_iter(),
+        }
     }
 }
 
@@ -784,6 +813,9 @@ impl Scenario {
 
         if self.terminal.max_iter == 0 {
             return Err(invalid(FieldPath::key("terminal").then("max_iter"), Reason::Zero));
+        }
+        if self.terminal.growth_iter == 0 {
+            return Err(invalid(FieldPath::key("terminal").then("growth_iter"), Reason::Zero));
         }
         Ok(())
     }
