@@ -136,6 +136,9 @@ pub enum Error {
     /// A support-function evaluation failed.
     #[error(transparent)]
     Support(#[from] polytope::SupportError),
+    /// The invariant-set computation failed.
+    #[error(transparent)]
+    Invariant(#[from] invariant::Error),
     /// Clarabel refused the problem data.
     #[error("clarabel rejected the QP data")]
     Clarabel,

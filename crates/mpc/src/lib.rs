@@ -1,37 +1,75 @@
-//! Placeholder lib while modules land.
+//! Delayed discretization, candidate feedback, constraint tightening and the
+//! condensed robust MPC QPs of Nghiem, Pant and Mangharam, "Robust Model
+//! Predictive Control with Anytime Estimation".
+//!
+//! Offline, for every estimator mode (δ, ε), [`ModeData::build`] discretizes
+//! the plant with the actuation delay (eq. 2), expands the state with the
+//! previous input (eq. 8), picks the candidate gains $K_j(\delta)$ and their
+//! transition matrices $L_j$ (eq. 11), precomputes the tightening vectors of
+//! eq. (10)/(14), computes the terminal invariant set of eq. (13) (through
+//! the `invariant` crate, cached by a [`TerminalStore`]) and checks every
+//! tightened set for emptiness. For every pair of modes (δ_k, δ),
+//! [`CondensedQp::build`] eliminates the states of problem (9); online only
+//! the linear term and the right-hand side are formed and a [`QpSolver`]
+//! (clarabel: [`ClarabelQp`]) is re-solved.
+//!
+//! Symbols: `delay` is δ, `eps` is ε, `eps_k` is $\varepsilon_k$ (the error
+//! bound of the current estimate), `x_hat` is $\hat x_k$, `u_prev` is $u_{k-1}$.
+//!
+//! # Example
+//! ```
+//! use faer::{col, mat};
+//! use mpc::{ContinuousLti, discretize, ExpandedLti};
+//! let sys = ContinuousLti::new(mat![[0.0, 1.0], [0.0, 0.0]], mat![[0.0], [1.0]]).unwrap();
+//! let d = discretize(&sys, 0.02, 0.005).unwrap();
+//! let e = ExpandedLti::new(&d);
+//! assert_eq!(e.nz(), 3);
+//! // B2(δ) = ((T−δ)²/2, T−δ) for the double integrator.
+//! assert!((d.b2[(1, 0)] - 0.015).abs() < 1e-15);
+//! ```
+//!
+//! # Design
+//! - Empty tightened or terminal sets are reported by the typed error
+//!   [`Error::EmptySet`] `{ stage, row, violation, diagnostics }` from
+//!   [`ModeData::build`]: a built [`ModeData`] never holds an empty set, and
+//!   callers turn the error into an exclusion of the mode.
+//! - [`QpSolver::solve`] takes the condensed online data $(f, h)$ only; the
+//!   explicit-state clarabel form ([`QpForm::ExplicitState`]) rebuilds its
+//!   own sparse data from the same $(f, h)$ using deviation states
+//!   $\zeta_j = \Gamma_j U$, so both forms are interchangeable.
+//! - The terminal control law for [`shifted_candidate`] is $K z$ for the
+//!   LQR RPI set and a small LP on $\mathcal C$ otherwise.
+//! - [`FileStore`] is the only file-system access below `sim`.
+//!
+//! # Features
+//! - `serde`: reserved (no types are serialized yet).
+
 #![deny(missing_docs)]
-pub mod diagnostics {
-    //! tmp
-    /// tmp
-    #[derive(Debug, Clone, PartialEq)]
-    pub struct Diagnostics;
-    /// tmp
-    #[derive(Debug, Clone, Copy, PartialEq)]
-    pub enum EmptyStage {
-        /// tmp
-        Stage(usize),
-    }
-    impl std::fmt::Display for EmptyStage {
-        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            write!(f, "x")
-        }
-    }
-}
-pub mod terminal {
-    //! tmp
-    /// tmp
-    #[derive(Debug, Clone, Copy, PartialEq)]
-    pub enum TerminalChoice {
-        /// tmp
-        MaxRci,
-    }
-}
+
+pub mod candidate;
+pub mod condensed;
+pub mod diagnostics;
 pub mod error;
 pub mod expanded;
 pub mod lqr;
+pub mod mode;
 pub mod model;
+pub mod qp;
+pub mod terminal;
 pub mod tighten;
+
+pub use candidate::{Candidate, shifted_candidate};
+pub use condensed::{CondensedQp, MpcSolution};
+pub use diagnostics::{Diagnostics, EmptyStage, RowViolation, SetCheck};
 pub use error::{Error, Result};
 pub use expanded::ExpandedLti;
-pub use lqr::{DareOptions, Lqr, dlqr};
+pub use lqr::{DareOptions, Lqr, dlqr, transition_matrices};
+pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, discretize};
+pub use qp::clarabel::{ClarabelQp, QpForm};
+pub use qp::{QpSolution, QpSolver, QpStatus};
+pub use terminal::{
+    FileStore, MemoryStore, TerminalChoice, TerminalKey, TerminalMethod, TerminalOptions,
+    TerminalSet, TerminalStore,
+};
+pub use tighten::{Disturbance, TerminalTightening, Tightening, w_hat};

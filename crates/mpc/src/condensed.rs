@@ -1,0 +1,544 @@
+//! The condensed QP of one mode pair (δ_k, δ).
+//!
+//! This module owns [`CondensedQp`]: problem (9) with the states eliminated,
+//! so that the only variables are $U = (u_{k|k}, …, u_{k+N|k}) \in
+//! \mathbb R^{m(N+1)}$, and [`MpcSolution`]. With $\bar z_0 = (\hat x_k,
+//! u_{k-1})$, eq. (9b)–(9c) give $\bar z_j = \Phi_j \bar z_0 + \Gamma_j U$
+//! where $\Phi_1 = \hat A(\delta_k)$, $\Gamma_1 = \hat B(\delta_k) E_0$ and
+//! $\Phi_{j+1} = \hat A(\delta)\Phi_j$, $\Gamma_{j+1} = \hat A(\delta)\Gamma_j
+//! + \hat B(\delta) E_j$. The cost (9a) is $\tfrac12 U^\top H U + f^\top U +
+//! \bar z_0^\top C \bar z_0$ with $f = F_z \bar z_0$; the constraints
+//! $\bar z_j \in \mathcal Z_j(\varepsilon_k, \varepsilon)$, $j = 1..N$, and
+//! $\bar z_{N+1} \in \mathcal Z_f(\varepsilon_k, \varepsilon)$ (eq. 9f–g, 14)
+//! are $G U \le h_0 - \varepsilon_k h_g - G_z \bar z_0$. Everything but the
+//! two affine maps is built once, offline.
+
+use crate::error::{Error, Result};
+use crate::mode::{ModeData, RmpcConfig};
+use crate::qp::{QpSolution, QpSolver, QpStatus};
+use faer::{Col, ColMut, ColRef, Mat, MatRef};
+use std::time::Duration;
+
+/// Rows whose coefficients on $U$ have a norm below this are not normalized
+/// (they do not depend on $U$ at all).
+const ZERO_ROW: f64 = 1e-13;
+
+/// Feasibility accepted in a returned solution, relative to `1 + |h_i|`.
+pub const FEAS_CHECK: f64 = 1e-6;
+
+/// Problem (9) for one pair $(\delta_k, \delta)$ in condensed form.
+#[derive(Debug, Clone)]
+pub struct CondensedQp {
+    nx: usize,
+    nu: usize,
+    nz: usize,
+    horizon: usize,
+    eps: f64,
+    eps_k: f64,
+    hessian: Mat<f64>,
+    f_z: Mat<f64>,
+    c_z: Mat<f64>,
+    g: Mat<f64>,
+    g_z: Mat<f64>,
+    h0: Col<f64>,
+    hg: Col<f64>,
+    row_scale: Col<f64>,
+    row_stage: Vec<usize>,
+    row_normal: Mat<f64>,
+    n_stage_rows: usize,
+    phi: Mat<f64>,
+    gamma: Mat<f64>,
+    z_rows: Mat<f64>,
+    z_b: Col<f64>,
+    z_g0: Col<f64>,
+    a_first: Mat<f64>,
+    b_first: Mat<f64>,
+    a_mode: Mat<f64>,
+    b_mode: Mat<f64>,
+    q_tilde: Mat<f64>,
+    r: Mat<f64>,
+    tol: polytope::Tol,
+}
+
+/// The solution of problem (9) at one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcSolution {
+    /// How the solve ended. The other fields are meaningful only for
+    /// [`QpStatus::Solved`]; otherwise they are zero and `cost` is `+∞`.
+    pub status: QpStatus,
+    /// $u_{k|k}^\star$.
+    pub first_input: Col<f64>,
+    /// $u_{k+j|k}^\star$ in column $j$, $m \times (N+1)$.
+    pub inputs: Mat<f64>,
+    /// The nominal $\bar z_{k+j|k}$ in column $j$, $(n+m) \times (N+2)$.
+    pub states: Mat<f64>,
+    /// $J^\star$ of eq. (9a), including the constant $\hat x_k^\top Q \hat x_k$.
+    pub cost: f64,
+    /// Wall time of the QP solve.
+    pub elapsed: Duration,
+}
+
+#[inline]
+fn matvec_into(m: MatRef<'_, f64>, x: &[f64], out: &mut ColMut<'_, f64>) {
+    for i in 0..m.nrows() {
+        out[i] = 0.0;
+    }
+    for j in 0..m.ncols() {
+        let xj = x[j];
+        if xj != 0.0 {
+            for i in 0..m.nrows() {
+                out[i] += m[(i, j)] * xj;
+            }
+        }
+    }
+}
+
+impl CondensedQp {
+    /// Builds the QP for the pair `(first, mode)`: the first prediction step
+    /// uses the model of `first` ($\delta_k$), every later step the model of
+    /// `mode` (δ), whose tightening and terminal set give the constraints.
+    ///
+    /// # Algorithm
+    /// The recursion for $\Phi_j, \Gamma_j$ in the module docs; $H = 2(\sum_{j=1}^N
+    /// \Gamma_j^\top \tilde Q \Gamma_j + I_{N+1} \otimes R)$ with $\tilde Q =
+    /// \hat F Q \hat F^\top$; every constraint row is scaled so that its
+    /// coefficients on $U$ have unit norm. No row is removed (none is proven
+    /// redundant).
+    ///
+    /// # Errors
+    /// [`Error::Shape`] if the modes or the configuration disagree in size.
+    pub fn build(first: &ModeData, mode: &ModeData, cfg: &RmpcConfig) -> Result<Self> {
+        let ex = mode.expanded();
+        let ek = first.expanded();
+        let nz = ex.nz();
+        let nx = ex.nx();
+        let nu = ex.nu();
+        if ek.nz() != nz || ek.nu() != nu {
+            return Err(Error::Shape {
+                what: "first mode state dimension",
+                expected: nz,
+                found: ek.nz(),
+            });
+        }
+        if cfg.q.nrows() != nx || cfg.r.nrows() != nu {
+            return Err(Error::Shape { what: "cost weights", expected: nx, found: cfg.q.nrows() });
+        }
+        let n_h = mode.horizon();
+        let nv = nu * (n_h + 1);
+        // Φ_j, Γ_j stacked for j = 0..N+1.
+        let mut phi = Mat::<f64>::zeros(nz * (n_h + 2), nz);
+        let mut gamma = Mat::<f64>::zeros(nz * (n_h + 2), nv);
+        for i in 0..nz {
+            phi[(i, i)] = 1.0;
+        }
+        for j in 0..=n_h {
+            let (a, b) = if j == 0 { (&ek.a_hat, &ek.b_hat) } else { (&ex.a_hat, &ex.b_hat) };
+            let pj = phi.as_ref().subrows(j * nz, nz).to_owned();
+            let gj = gamma.as_ref().subrows(j * nz, nz).to_owned();
+            let p_next = a * &pj;
+            let mut g_next = a * &gj;
+            for r in 0..nz {
+                for c in 0..nu {
+                    g_next[(r, j * nu + c)] += b[(r, c)];
+                }
+            }
+            phi.as_mut().subrows_mut((j + 1) * nz, nz).copy_from(&p_next);
+            gamma.as_mut().subrows_mut((j + 1) * nz, nz).copy_from(&g_next);
+        }
+        let f_hat = &ex.f_hat;
+        let q_tilde = f_hat * &cfg.q * f_hat.transpose();
+        let mut hessian = Mat::<f64>::zeros(nv, nv);
+        let mut f_z = Mat::<f64>::zeros(nv, nz);
+        let mut c_z = Mat::<f64>::zeros(nz, nz);
+        for j in 0..=n_h {
+            let pj = phi.as_ref().subrows(j * nz, nz);
+            let gj = gamma.as_ref().subrows(j * nz, nz);
+            let qg = &q_tilde * gj;
+            hessian += gj.transpose() * &qg * 2.0;
+            f_z += qg.transpose() * pj * 2.0;
+            c_z += pj.transpose() * &q_tilde * pj;
+        }
+        for j in 0..=n_h {
+            for a in 0..nu {
+                for b in 0..nu {
+                    hessian[(j * nu + a, j * nu + b)] += 2.0 * cfg.r[(a, b)];
+                }
+            }
+        }
+        // Symmetrize.
+        let hessian = Mat::from_fn(nv, nv, |i, j| 0.5 * (hessian[(i, j)] + hessian[(j, i)]));
+        // Constraint rows.
+        let t = mode.tightening();
+        let eps = mode.eps();
+        let z = t.constraints();
+        let term =
+            t.terminal().ok_or(Error::Shape { what: "terminal set", expected: 1, found: 0 })?;
+        let cset = term.invariant_set();
+        let rz = z.nrows();
+        let rc = cset.nrows();
+        let nrows = rz * n_h + rc;
+        let mut row_normal = Mat::<f64>::zeros(nrows, nz);
+        let mut row_stage = Vec::with_capacity(nrows);
+        let mut h0 = Col::<f64>::zeros(nrows);
+        let mut hg = Col::<f64>::zeros(nrows);
+        let mut row = 0;
+        for j in 1..=n_h {
+            let rhs = t.stage_rhs(j, 0.0, eps);
+            for i in 0..rz {
+                row_normal.as_mut().row_mut(row).copy_from(z.a().row(i));
+                row_stage.push(j);
+                h0[row] = rhs[i];
+                hg[row] = t.g(j)[i];
+                row += 1;
+            }
+        }
+        let rhs_f = t.terminal_rhs(0.0, eps);
+        for i in 0..rc {
+            row_normal.as_mut().row_mut(row).copy_from(cset.a().row(i));
+            row_stage.push(n_h + 1);
+            h0[row] = rhs_f[i];
+            hg[row] = term.g()[i];
+            row += 1;
+        }
+        let mut g = Mat::<f64>::zeros(nrows, nv);
+        let mut g_z = Mat::<f64>::zeros(nrows, nz);
+        let mut row_scale = Col::<f64>::zeros(nrows);
+        for r in 0..nrows {
+            let s = row_stage[r];
+            let nrm = row_normal.as_ref().row(r);
+            let gr = nrm * gamma.as_ref().subrows(s * nz, nz);
+            let gzr = nrm * phi.as_ref().subrows(s * nz, nz);
+            let norm = gr.norm_l2();
+            let scale = if norm > ZERO_ROW { norm } else { 1.0 };
+            row_scale[r] = scale;
+            for c in 0..nv {
+                g[(r, c)] = gr[c] / scale;
+            }
+            for c in 0..nz {
+                g_z[(r, c)] = gzr[c] / scale;
+            }
+            h0[r] /= scale;
+            hg[r] /= scale;
+        }
+        Ok(CondensedQp {
+            nx,
+            nu,
+            nz,
+            horizon: n_h,
+            eps,
+            eps_k: first.eps(),
+            hessian,
+            f_z,
+            c_z,
+            g,
+            g_z,
+            h0,
+            hg,
+            row_scale,
+            row_stage,
+            row_normal,
+            n_stage_rows: rz * n_h,
+            phi,
+            gamma,
+            z_rows: z.a().to_owned(),
+            z_b: z.b().to_owned(),
+            z_g0: t.g(0).clone(),
+            a_first: ek.a_hat.clone(),
+            b_first: ek.b_hat.clone(),
+            a_mode: ex.a_hat.clone(),
+            b_mode: ex.b_hat.clone(),
+            q_tilde,
+            r: cfg.r.clone(),
+            tol: mode.tol(),
+        })
+    }
+
+    /// $H$ ($m(N+1)$ square, positive definite).
+    pub fn hessian(&self) -> MatRef<'_, f64> {
+        self.hessian.as_ref()
+    }
+    /// $G$, rows normalized to unit norm (except rows that do not depend on $U$).
+    pub fn constraint_matrix(&self) -> MatRef<'_, f64> {
+        self.g.as_ref()
+    }
+    /// Number of variables $m(N+1)$.
+    pub fn nvars(&self) -> usize {
+        self.hessian.nrows()
+    }
+    /// Number of constraint rows ($N$ times the rows of $\mathcal Z$, plus the rows of $\mathcal C$).
+    pub fn nrows(&self) -> usize {
+        self.g.nrows()
+    }
+    /// Number of stage rows (the first rows; terminal rows follow).
+    pub fn n_stage_rows(&self) -> usize {
+        self.n_stage_rows
+    }
+    /// The horizon N.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// $n$.
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+    /// $m$.
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+    /// $n + m$.
+    pub fn nz(&self) -> usize {
+        self.nz
+    }
+    /// ε of the mode.
+    pub fn eps(&self) -> f64 {
+        self.eps
+    }
+    /// ε of the first mode (the usual $\varepsilon_k$; any value may be passed online).
+    pub fn eps_first(&self) -> f64 {
+        self.eps_k
+    }
+    /// The stage (1..N, or N+1 for terminal rows) of each row.
+    pub fn row_stage(&self) -> &[usize] {
+        &self.row_stage
+    }
+    /// The unit normals (rows of $\mathcal Z$ or $\mathcal C$) of each row on $\bar z_{\text{stage}}$.
+    pub fn row_normals(&self) -> MatRef<'_, f64> {
+        self.row_normal.as_ref()
+    }
+    /// The positive factor each row was divided by.
+    pub fn row_scale(&self) -> ColRef<'_, f64> {
+        self.row_scale.as_ref()
+    }
+    /// $(\hat A(\delta_k), \hat B(\delta_k))$ and $(\hat A(\delta), \hat B(\delta))$.
+    pub fn models(&self) -> [(MatRef<'_, f64>, MatRef<'_, f64>); 2] {
+        [
+            (self.a_first.as_ref(), self.b_first.as_ref()),
+            (self.a_mode.as_ref(), self.b_mode.as_ref()),
+        ]
+    }
+    /// $\tilde Q = \hat F Q \hat F^\top$ and $R$.
+    pub fn weights(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
+        (self.q_tilde.as_ref(), self.r.as_ref())
+    }
+
+    #[track_caller]
+    fn z0(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> [f64; 64] {
+        assert_eq!(x_hat.nrows(), self.nx, "x_hat has the wrong length");
+        assert_eq!(u_prev.nrows(), self.nu, "u_prev has the wrong length");
+        assert!(self.nz <= 64, "state dimension above 64: use z0_vec");
+        let mut z = [0.0; 64];
+        for i in 0..self.nx {
+            z[i] = x_hat[i];
+        }
+        for i in 0..self.nu {
+            z[self.nx + i] = u_prev[i];
+        }
+        z
+    }
+
+    fn z0_vec(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Vec<f64> {
+        if self.nz <= 64 {
+            self.z0(x_hat, u_prev)[..self.nz].to_vec()
+        } else {
+            x_hat.iter().chain(u_prev.iter()).copied().collect()
+        }
+    }
+
+    /// $f = F_z \bar z_0$ into `out`.
+    ///
+    /// # Panics
+    /// On wrong lengths, or for $n + m > 64$ (use [`CondensedQp::linear_term`]).
+    #[track_caller]
+    pub fn linear_term_into(
+        &self,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        mut out: ColMut<'_, f64>,
+    ) {
+        assert_eq!(out.nrows(), self.nvars(), "linear term buffer has the wrong length");
+        let z = self.z0(x_hat, u_prev);
+        matvec_into(self.f_z.as_ref(), &z[..self.nz], &mut out);
+    }
+
+    /// $f = F_z \bar z_0$.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn linear_term(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Col<f64> {
+        let z = self.z0_vec(x_hat, u_prev);
+        let mut out = Col::zeros(self.nvars());
+        matvec_into(self.f_z.as_ref(), &z, &mut out.as_mut());
+        out
+    }
+
+    /// $h = h_0 - \varepsilon_k h_g - G_z \bar z_0$ into `out`.
+    ///
+    /// # Panics
+    /// On wrong lengths, or for $n + m > 64$ (use [`CondensedQp::rhs`]).
+    #[track_caller]
+    pub fn rhs_into(
+        &self,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        eps_k: f64,
+        mut out: ColMut<'_, f64>,
+    ) {
+        assert_eq!(out.nrows(), self.nrows(), "rhs buffer has the wrong length");
+        let z = self.z0(x_hat, u_prev);
+        self.rhs_core(&z[..self.nz], eps_k, &mut out);
+    }
+
+    fn rhs_core(&self, z: &[f64], eps_k: f64, out: &mut ColMut<'_, f64>) {
+        matvec_into(self.g_z.as_ref(), z, out);
+        for i in 0..self.nrows() {
+            out[i] = self.h0[i] - eps_k * self.hg[i] - out[i];
+        }
+    }
+
+    /// $h = h_0 - \varepsilon_k h_g - G_z \bar z_0$.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn rhs(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>, eps_k: f64) -> Col<f64> {
+        let z = self.z0_vec(x_hat, u_prev);
+        let mut out = Col::zeros(self.nrows());
+        self.rhs_core(&z, eps_k, &mut out.as_mut());
+        out
+    }
+
+    /// The worst margin of $\bar z_{k|k} = (\hat x_k, u_{k-1})$ in
+    /// $\mathcal Z_0(\varepsilon_k, \varepsilon) = \mathcal Z \ominus \hat F
+    /// \mathcal E(\varepsilon_k)$ (eq. 10a, 9f at $j = 0$), and its row:
+    /// $\min_i (b_i - \varepsilon_k g_{0,i} - h_i^\top \bar z_0)$. Negative
+    /// means the initial state is outside.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn initial_margin(
+        &self,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        eps_k: f64,
+    ) -> (f64, usize) {
+        let z = self.z0_vec(x_hat, u_prev);
+        let mut worst = (f64::INFINITY, 0);
+        for i in 0..self.z_rows.nrows() {
+            let hz: f64 = (0..self.nz).map(|j| self.z_rows[(i, j)] * z[j]).sum();
+            let m = self.z_b[i] - eps_k * self.z_g0[i] - hz;
+            if m < worst.0 || m.is_nan() {
+                worst = (m, i);
+            }
+        }
+        worst
+    }
+
+    /// The nominal states $\bar z_j = \Phi_j \bar z_0 + \Gamma_j U$, $j = 0..N+1$, as columns.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn states(
+        &self,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+    ) -> Mat<f64> {
+        assert_eq!(u.nrows(), self.nvars(), "U has the wrong length");
+        let z: Col<f64> =
+            Col::from_fn(self.nz, |i| if i < self.nx { x_hat[i] } else { u_prev[i - self.nx] });
+        let all: Col<f64> = &self.phi * &z + &self.gamma * u;
+        Mat::from_fn(self.nz, self.horizon + 2, |i, j| all[j * self.nz + i])
+    }
+
+    /// $\tfrac12 U^\top H U + f^\top U + \bar z_0^\top C \bar z_0$, the cost (9a).
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn cost(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>, u: ColRef<'_, f64>) -> f64 {
+        let z: Col<f64> =
+            Col::from_fn(self.nz, |i| if i < self.nx { x_hat[i] } else { u_prev[i - self.nx] });
+        let f = &self.f_z * &z;
+        let hu = &self.hessian * u;
+        let cz = &self.c_z * &z;
+        0.5 * (u.transpose() * &hu) + f.transpose() * u + z.transpose() * &cz
+    }
+
+    /// The largest violation $\max_i (G U - h)_i / (1 + |h_i|)$ and its row.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn max_violation(&self, u: ColRef<'_, f64>, h: ColRef<'_, f64>) -> (f64, usize) {
+        let gu = &self.g * u;
+        let mut worst = (f64::NEG_INFINITY, 0);
+        for i in 0..self.nrows() {
+            let v = (gu[i] - h[i]) / (1.0 + h[i].abs());
+            if v > worst.0 || v.is_nan() {
+                worst = (v, i);
+            }
+        }
+        worst
+    }
+
+    /// Solves problem (9) for $(\hat x_k, u_{k-1}, \varepsilon_k)$.
+    ///
+    /// # Algorithm
+    /// First the initial check $\bar z_{k|k} \in \mathcal Z_0(\varepsilon_k,
+    /// \varepsilon)$ ([`CondensedQp::initial_margin`]); a violation beyond the
+    /// tolerance returns [`QpStatus::InitialStateRejected`] without a QP.
+    /// Then $f$ and $h$ are formed and passed to `solver`; a solution reported
+    /// solved but violating a row by more than [`FEAS_CHECK`] (relative) is
+    /// reported as [`QpStatus::NumericalFailure`].
+    ///
+    /// # Panics
+    /// On wrong lengths, or if `solver` returns a vector of the wrong length.
+    #[track_caller]
+    pub fn solve(
+        &self,
+        solver: &mut dyn QpSolver,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        eps_k: f64,
+    ) -> MpcSolution {
+        let (margin, row) = self.initial_margin(x_hat, u_prev, eps_k);
+        if !(margin >= -self.tol.slack(self.z_b[row])) {
+            return self.failed(QpStatus::InitialStateRejected { row, margin }, Duration::ZERO);
+        }
+        let f = self.linear_term(x_hat, u_prev);
+        let h = self.rhs(x_hat, u_prev, eps_k);
+        let sol: QpSolution = solver.solve(f.as_ref(), h.as_ref());
+        if sol.status != QpStatus::Solved {
+            return self.failed(sol.status, sol.elapsed);
+        }
+        assert_eq!(sol.u.nrows(), self.nvars(), "QP solver returned a vector of the wrong length");
+        if !sol.u.is_all_finite() || self.max_violation(sol.u.as_ref(), h.as_ref()).0 > FEAS_CHECK {
+            return self.failed(QpStatus::NumericalFailure, sol.elapsed);
+        }
+        let inputs = Mat::from_fn(self.nu, self.horizon + 1, |i, j| sol.u[j * self.nu + i]);
+        let states = self.states(x_hat, u_prev, sol.u.as_ref());
+        let cost = self.cost(x_hat, u_prev, sol.u.as_ref());
+        MpcSolution {
+            status: QpStatus::Solved,
+            first_input: inputs.col(0).to_owned(),
+            inputs,
+            states,
+            cost,
+            elapsed: sol.elapsed,
+        }
+    }
+
+    fn failed(&self, status: QpStatus, elapsed: Duration) -> MpcSolution {
+        MpcSolution {
+            status,
+            first_input: Col::zeros(self.nu),
+            inputs: Mat::zeros(self.nu, self.horizon + 1),
+            states: Mat::zeros(self.nz, self.horizon + 2),
+            cost: f64::INFINITY,
+            elapsed,
+        }
+    }
+}

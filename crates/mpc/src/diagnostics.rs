@@ -1,0 +1,128 @@
+//! Emptiness diagnostics of the tightened sets of a mode.
+//!
+//! This module owns [`Diagnostics`]: for each stage set
+//! $\mathcal Z_j(\varepsilon, \varepsilon)$ ($j = 0..N$, eq. 10), the terminal
+//! invariant set $\mathcal C(\delta, \varepsilon)$ (eq. 13) and
+//! $\mathcal Z_f(\varepsilon, \varepsilon)$ (eq. 12), whether it is empty and
+//! which rows are most violated at the optimum of the Chebyshev-type LP
+//! $\min_{z,t} t$ s.t. $Hz - t\mathbf 1 \le b$, $t \ge -1$ (rows have unit
+//! norm, so $t^\star > 0$ is the distance by which the rows cannot all be met).
+
+use crate::error::{Error, Result};
+use faer::{Col, Mat};
+use polytope::lp::minimize;
+use polytope::{LpStatus, Polytope, Tol};
+
+/// Which set of a mode a check refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EmptyStage {
+    /// $\mathcal Z_j(\varepsilon, \varepsilon)$ for stage $j$.
+    Stage(usize),
+    /// The invariant set $\mathcal C(\delta, \varepsilon)$.
+    Invariant,
+    /// $\mathcal Z_f(\varepsilon, \varepsilon)$.
+    Terminal,
+}
+
+impl std::fmt::Display for EmptyStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EmptyStage::Stage(j) => write!(f, "stage Z_{j}(ε, ε)"),
+            EmptyStage::Invariant => write!(f, "invariant C(δ, ε)"),
+            EmptyStage::Terminal => write!(f, "terminal Z_f(ε, ε)"),
+        }
+    }
+}
+
+/// A constraint row and its violation at the LP optimum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowViolation {
+    /// Row index (in the set's H-representation).
+    pub row: usize,
+    /// $h_i^\top z^\star - b_i$; positive means violated.
+    pub violation: f64,
+}
+
+/// The emptiness check of one set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetCheck {
+    /// Which set.
+    pub stage: EmptyStage,
+    /// Whether it is empty (`depth > tol.abs`).
+    pub empty: bool,
+    /// $t^\star$: minus the inscribed-ball radius (capped at 1) when non-empty,
+    /// the common violation when empty.
+    pub depth: f64,
+    /// Up to [`MAX_ROWS`] rows with the largest $h_i^\top z^\star - b_i$, largest first.
+    pub worst_rows: Vec<RowViolation>,
+}
+
+/// How many rows a [`SetCheck`] lists.
+pub const MAX_ROWS: usize = 5;
+
+/// Emptiness checks of every set of a mode, in the order stages `0..=N`,
+/// then the invariant set and the terminal set when they were computed.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Diagnostics {
+    /// One check per set.
+    pub checks: Vec<SetCheck>,
+}
+
+impl Diagnostics {
+    /// The first empty set, if any.
+    pub fn first_empty(&self) -> Option<&SetCheck> {
+        self.checks.iter().find(|c| c.empty)
+    }
+    /// Whether every checked set is non-empty.
+    pub fn all_nonempty(&self) -> bool {
+        self.first_empty().is_none()
+    }
+    /// The check of one set.
+    pub fn get(&self, stage: EmptyStage) -> Option<&SetCheck> {
+        self.checks.iter().find(|c| c.stage == stage)
+    }
+}
+
+/// Checks one polytope for emptiness.
+///
+/// # Tolerance
+/// Empty when no point violates every row by less than `tol.abs`: errs toward
+/// "non-empty", as [`Polytope::is_empty`].
+///
+/// # Errors
+/// [`Error::Lp`] if the LP fails.
+pub fn check_set(p: &Polytope, stage: EmptyStage, tol: Tol) -> Result<SetCheck> {
+    let n = p.dim();
+    let r = p.nrows();
+    let a = p.a();
+    let amat = Mat::from_fn(r + 1, n + 1, |i, j| match (i < r, j < n) {
+        (true, true) => a[(i, j)],
+        (true, false) => -1.0,
+        (false, true) => 0.0,
+        (false, false) => -1.0,
+    });
+    let b = Col::from_fn(r + 1, |i| if i < r { p.b()[i] } else { 1.0 });
+    let c = Col::from_fn(n + 1, |j| if j == n { 1.0 } else { 0.0 });
+    let sol = minimize(c.as_ref(), amat.as_ref(), b.as_ref());
+    if sol.status != LpStatus::Optimal {
+        return Err(Error::Lp { status: sol.status });
+    }
+    let depth = sol.x[n];
+    let z = sol.x.subrows(0, n);
+    let mut rows: Vec<RowViolation> = (0..r)
+        .map(|i| {
+            let hz: f64 = (0..n).map(|j| a[(i, j)] * z[j]).sum();
+            RowViolation { row: i, violation: hz - p.b()[i] }
+        })
+        .collect();
+    rows.sort_by(|x, y| y.violation.total_cmp(&x.violation));
+    rows.truncate(MAX_ROWS);
+    Ok(SetCheck { stage, empty: depth > tol.abs, depth, worst_rows: rows })
+}
+
+/// The [`Error::EmptySet`] for the first empty set of `d`, if any.
+pub(crate) fn empty_error(d: &Diagnostics) -> Option<Error> {
+    let c = d.first_empty()?;
+    let (row, violation) = c.worst_rows.first().map_or((0, c.depth), |r| (r.row, r.violation));
+    Some(Error::EmptySet { stage: c.stage, row, violation, diagnostics: Box::new(d.clone()) })
+}

@@ -1,0 +1,418 @@
+//! Offline data of one estimator mode (δ, ε).
+//!
+//! This module owns [`RmpcConfig`] (the problem apart from the modes),
+//! [`Feedback`] (how the candidate gains $K_j(\delta)$ of eq. 11 are chosen)
+//! and [`ModeData`]: the delayed and expanded models (eq. 2, 8), the gains and
+//! transition matrices $L_j$ (eq. 11), the tightening vectors (eq. 10, 12,
+//! 14), the terminal set $\mathcal C(\delta, \varepsilon)$ (eq. 13) and the
+//! emptiness diagnostics of all of them.
+
+use crate::diagnostics::{Diagnostics, EmptyStage, check_set, empty_error};
+use crate::error::{Error, Result, check_finite};
+use crate::expanded::ExpandedLti;
+use crate::lqr::{DareOptions, dlqr, transition_matrices};
+use crate::model::{ContinuousLti, DelayedLti, discretize};
+use crate::terminal::{KeyInputs, TerminalKey, TerminalOptions, TerminalSet, TerminalStore};
+use crate::tighten::{Disturbance, Tightening};
+use faer::{Mat, MatRef};
+use polytope::{Norm, Polytope};
+use std::time::Duration;
+
+/// How the candidate feedback gains $K_j(\delta)$ ($j = 0..N-1$) are chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Feedback {
+    /// The discrete LQR gain of $(\hat A(\delta), \hat B(\delta))$ with these
+    /// weights on $z$ and $u$, for every $j$ (the case study's choice).
+    Lqr {
+        /// State weight ($n+m$ square, $\succeq 0$).
+        q: Mat<f64>,
+        /// Input weight ($m$ square, $\succ 0$).
+        r: Mat<f64>,
+    },
+    /// One gain ($m \times (n+m)$) for every $j$, the same for every δ.
+    Gain(Mat<f64>),
+    /// $K_0, …, K_{N-1}$ (exactly N gains), the same for every δ.
+    Sequence(Vec<Mat<f64>>),
+}
+
+/// The robust MPC problem apart from the estimator modes.
+#[derive(Clone)]
+pub struct RmpcConfig {
+    /// The continuous-time plant.
+    pub plant: ContinuousLti,
+    /// Sampling period T.
+    pub period: f64,
+    /// $\mathcal Z = \mathcal S \times \mathcal U$ on $z = (x, u_{k-1})$ ($n+m$ dimensions).
+    pub constraints: Polytope,
+    /// $\mathcal W$ bounding $w_k$ ($n$ dimensions); `Point::origin(n)` for $\{0\}$.
+    pub disturbance: Disturbance,
+    /// The norm of $\mathcal E(\varepsilon) = \{e : \|e\| \le \varepsilon\}$.
+    pub error_norm: Norm,
+    /// Stage cost $x^\top Q x$ ($n$ square, $\succeq 0$).
+    pub q: Mat<f64>,
+    /// Stage cost $u^\top R u$ ($m$ square, $\succ 0$).
+    pub r: Mat<f64>,
+    /// Horizon N ≥ 1.
+    pub horizon: usize,
+    /// Candidate feedback.
+    pub feedback: Feedback,
+    /// Terminal-set method, iteration caps and tolerance (also the
+    /// tolerance of the emptiness checks and of the initial-state check).
+    pub terminal: TerminalOptions,
+}
+
+impl std::fmt::Debug for RmpcConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RmpcConfig")
+            .field("nx", &self.plant.nx())
+            .field("nu", &self.plant.nu())
+            .field("period", &self.period)
+            .field("horizon", &self.horizon)
+            .field("error_norm", &self.error_norm)
+            .field("terminal", &self.terminal)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RmpcConfig {
+    /// Checks shapes and values.
+    ///
+    /// # Errors
+    /// [`Error::Shape`], [`Error::NonFinite`], [`Error::ZeroHorizon`],
+    /// [`Error::BadPeriod`], [`Error::FeedbackLength`].
+    pub fn validate(&self) -> Result<()> {
+        let n = self.plant.nx();
+        let m = self.plant.nu();
+        if !(self.period.is_finite() && self.period > 0.0) {
+            return Err(Error::BadPeriod { period: self.period });
+        }
+        if self.horizon == 0 {
+            return Err(Error::ZeroHorizon);
+        }
+        let shapes = [
+            ("constraints dimension", self.constraints.dim(), n + m),
+            ("disturbance dimension", self.disturbance.dim(), n),
+            ("Q rows", self.q.nrows(), n),
+            ("Q columns", self.q.ncols(), n),
+            ("R rows", self.r.nrows(), m),
+            ("R columns", self.r.ncols(), m),
+        ];
+        for (what, found, expected) in shapes {
+            if found != expected {
+                return Err(Error::Shape { what, expected, found });
+            }
+        }
+        check_finite("Q", self.q.as_ref())?;
+        check_finite("R", self.r.as_ref())?;
+        match &self.feedback {
+            Feedback::Lqr { q, r } => {
+                for (what, found, expected) in [
+                    ("feedback Q rows", q.nrows(), n + m),
+                    ("feedback Q columns", q.ncols(), n + m),
+                    ("feedback R rows", r.nrows(), m),
+                    ("feedback R columns", r.ncols(), m),
+                ] {
+                    if found != expected {
+                        return Err(Error::Shape { what, expected, found });
+                    }
+                }
+            }
+            Feedback::Gain(k) => check_gain(k, n + m, m)?,
+            Feedback::Sequence(ks) => {
+                if ks.len() != self.horizon {
+                    return Err(Error::FeedbackLength { expected: self.horizon, found: ks.len() });
+                }
+                for k in ks {
+                    check_gain(k, n + m, m)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_gain(k: &Mat<f64>, nz: usize, m: usize) -> Result<()> {
+    if k.nrows() != m {
+        return Err(Error::Shape { what: "feedback gain rows", expected: m, found: k.nrows() });
+    }
+    if k.ncols() != nz {
+        return Err(Error::Shape { what: "feedback gain columns", expected: nz, found: k.ncols() });
+    }
+    check_finite("feedback gain", k.as_ref())
+}
+
+/// What [`ModeData::build`] is doing, for progress displays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// δ of the mode.
+    pub delay: f64,
+    /// ε of the mode.
+    pub eps: f64,
+    /// The current phase.
+    pub phase: Phase,
+}
+
+/// A phase of [`ModeData::build`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Phase {
+    /// Discretization, gains, tightening and stage diagnostics.
+    Setup,
+    /// The terminal set was found in the store.
+    TerminalCached,
+    /// One iteration of a terminal-set recursion.
+    Terminal {
+        /// Iteration count so far.
+        iteration: usize,
+        /// Rows of the current iterate.
+        facets: usize,
+    },
+    /// Verifying the terminal set.
+    Verifying,
+    /// Finished.
+    Done,
+}
+
+/// The offline data of one mode (δ, ε).
+#[derive(Debug, Clone)]
+pub struct ModeData {
+    delay: f64,
+    eps: f64,
+    delayed: DelayedLti,
+    expanded: ExpandedLti,
+    gains: Vec<Mat<f64>>,
+    terminal_gain: Mat<f64>,
+    ls: Vec<Mat<f64>>,
+    tightening: Tightening,
+    terminal: TerminalSet,
+    key: TerminalKey,
+    diagnostics: Diagnostics,
+    tol: polytope::Tol,
+    build_time: Duration,
+}
+
+impl ModeData {
+    /// Computes everything about mode `(delay, eps)` that does not depend on
+    /// the current mode $(\delta_k, \varepsilon_k)$.
+    ///
+    /// # Algorithm
+    /// Eq. (2) and (8) for the models; $K_j$ from `cfg.feedback` and $L_j$ by
+    /// eq. (11); the tightening vectors of eq. (10)/(14); emptiness checks of
+    /// $\mathcal Z_j(\varepsilon, \varepsilon)$, $j = 0..N$; the terminal set
+    /// of eq. (13) from `store` or by `cfg.terminal.choice`, stored back;
+    /// then eq. (12) and the emptiness checks of $\mathcal C$ and
+    /// $\mathcal Z_f(\varepsilon, \varepsilon)$.
+    ///
+    /// # Errors
+    /// Besides the errors of the parts: [`Error::EmptySet`] when a stage set,
+    /// the invariant set or the terminal set is empty. This variant is the
+    /// crate's answer to "this mode can never be feasible": it carries the
+    /// stage, the most violated row and the full [`Diagnostics`], and callers
+    /// turn it into an exclusion of the mode. No `ModeData` ever holds an
+    /// empty set.
+    pub fn build(
+        cfg: &RmpcConfig,
+        delay: f64,
+        eps: f64,
+        store: Option<&dyn TerminalStore>,
+        on_progress: &mut dyn FnMut(&Progress),
+    ) -> Result<ModeData> {
+        let start = std::time::Instant::now();
+        cfg.validate()?;
+        if !(eps.is_finite() && eps >= 0.0) {
+            return Err(Error::BadEps { eps });
+        }
+        let progress = |phase| Progress { delay, eps, phase };
+        on_progress(&progress(Phase::Setup));
+        let delayed = discretize(&cfg.plant, cfg.period, delay)?;
+        let expanded = ExpandedLti::new(&delayed);
+        let n_h = cfg.horizon;
+        let (gains, terminal_gain) = match &cfg.feedback {
+            Feedback::Lqr { q, r } => {
+                let k = dlqr(
+                    expanded.a_hat.as_ref(),
+                    expanded.b_hat.as_ref(),
+                    q.as_ref(),
+                    r.as_ref(),
+                    &DareOptions::default(),
+                )?
+                .k;
+                (vec![k.clone(); n_h], k)
+            }
+            Feedback::Gain(k) => (vec![k.clone(); n_h], k.clone()),
+            Feedback::Sequence(ks) => (ks.clone(), ks[ks.len() - 1].clone()),
+        };
+        let ls = transition_matrices(expanded.a_hat.as_ref(), expanded.b_hat.as_ref(), &gains);
+        let tightening = Tightening::new(
+            &cfg.constraints,
+            delayed.a.as_ref(),
+            expanded.f_hat.as_ref(),
+            &ls,
+            cfg.disturbance.clone(),
+            cfg.error_norm,
+        )?;
+        let tol = cfg.terminal.tol;
+        let mut diagnostics = Diagnostics::default();
+        for j in 0..=n_h {
+            diagnostics.checks.push(check_set(
+                &tightening.stage_set(j, eps, eps),
+                EmptyStage::Stage(j),
+                tol,
+            )?);
+        }
+        if let Some(e) = empty_error(&diagnostics) {
+            return Err(e);
+        }
+        let z_n = tightening.stage_set(n_h, eps, eps);
+        let w_hat = tightening.w_hat(eps, eps)?;
+        let key = KeyInputs {
+            a_hat: expanded.a_hat.as_ref(),
+            b_hat: expanded.b_hat.as_ref(),
+            lf_n: tightening.lf_n(),
+            a: delayed.a.as_ref(),
+            w: &*cfg.disturbance,
+            norm: cfg.error_norm,
+            eps,
+            z_n: &z_n,
+            gain: terminal_gain.as_ref(),
+            opts: &cfg.terminal,
+        }
+        .key()?;
+        let cached = store.and_then(|s| s.load(&key)).filter(|t| t.set.dim() == z_n.dim());
+        let terminal = match cached {
+            Some(t) => {
+                on_progress(&progress(Phase::TerminalCached));
+                t
+            }
+            None => {
+                let problem = crate::terminal::TerminalProblem {
+                    a_hat: expanded.a_hat.as_ref(),
+                    b_hat: expanded.b_hat.as_ref(),
+                    w: std::sync::Arc::new(polytope::LinearMap::new(
+                        tightening.lf_n().to_owned(),
+                        w_hat,
+                    )),
+                    z_n: &z_n,
+                    gain: terminal_gain.as_ref(),
+                };
+                let mut cb = |iteration: usize, facets: usize| {
+                    on_progress(&progress(if facets == usize::MAX {
+                        Phase::Verifying
+                    } else {
+                        Phase::Terminal { iteration, facets }
+                    }))
+                };
+                let t = match crate::terminal::compute(&problem, &cfg.terminal, &mut cb) {
+                    Ok(t) => t,
+                    Err(Error::EmptySet { stage, row, violation, .. }) => {
+                        diagnostics.checks.push(crate::diagnostics::SetCheck {
+                            stage,
+                            empty: true,
+                            depth: violation,
+                            worst_rows: Vec::new(),
+                        });
+                        return Err(Error::EmptySet {
+                            stage,
+                            row,
+                            violation,
+                            diagnostics: Box::new(diagnostics),
+                        });
+                    }
+                    Err(e) => return Err(e),
+                };
+                if let Some(s) = store {
+                    s.store(&key, &t);
+                }
+                t
+            }
+        };
+        diagnostics.checks.push(check_set(&terminal.set, EmptyStage::Invariant, tol)?);
+        let tightening = tightening.with_terminal(&terminal.set)?;
+        diagnostics.checks.push(check_set(
+            &tightening.terminal_set(eps, eps),
+            EmptyStage::Terminal,
+            tol,
+        )?);
+        if let Some(e) = empty_error(&diagnostics) {
+            return Err(e);
+        }
+        on_progress(&progress(Phase::Done));
+        Ok(ModeData {
+            delay,
+            eps,
+            delayed,
+            expanded,
+            gains,
+            terminal_gain,
+            ls,
+            tightening,
+            terminal,
+            key,
+            diagnostics,
+            tol,
+            build_time: start.elapsed(),
+        })
+    }
+
+    /// δ.
+    pub fn delay(&self) -> f64 {
+        self.delay
+    }
+    /// ε.
+    pub fn eps(&self) -> f64 {
+        self.eps
+    }
+    /// The delayed model (eq. 2).
+    pub fn delayed(&self) -> &DelayedLti {
+        &self.delayed
+    }
+    /// The expanded model (eq. 8).
+    pub fn expanded(&self) -> &ExpandedLti {
+        &self.expanded
+    }
+    /// $K_0, …, K_{N-1}$.
+    pub fn gains(&self) -> &[Mat<f64>] {
+        &self.gains
+    }
+    /// The time-invariant gain used for the LQR RPI terminal set and its
+    /// control law (the LQR gain, the given gain, or the last of a sequence).
+    pub fn terminal_gain(&self) -> MatRef<'_, f64> {
+        self.terminal_gain.as_ref()
+    }
+    /// $L_j$, $j = 0..N$.
+    ///
+    /// # Panics
+    /// If `j > N`.
+    #[track_caller]
+    pub fn l(&self, j: usize) -> MatRef<'_, f64> {
+        self.ls[j].as_ref()
+    }
+    /// The horizon N.
+    pub fn horizon(&self) -> usize {
+        self.ls.len() - 1
+    }
+    /// The tightening vectors, with the terminal set attached.
+    pub fn tightening(&self) -> &Tightening {
+        &self.tightening
+    }
+    /// The terminal invariant set and how it was computed.
+    pub fn terminal(&self) -> &TerminalSet {
+        &self.terminal
+    }
+    /// The cache key of the terminal set.
+    pub fn terminal_key(&self) -> &TerminalKey {
+        &self.key
+    }
+    /// Emptiness diagnostics (all sets are non-empty in a built mode).
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+    /// The tolerance the mode was built with.
+    pub fn tol(&self) -> polytope::Tol {
+        self.tol
+    }
+    /// Wall time of [`ModeData::build`].
+    pub fn build_time(&self) -> Duration {
+        self.build_time
+    }
+}

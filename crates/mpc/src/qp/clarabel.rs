@@ -1,0 +1,306 @@
+//! The clarabel backend of [`QpSolver`].
+//!
+//! This module owns [`ClarabelQp`], one of the two places of the workspace
+//! that use clarabel. It poses a [`CondensedQp`] either as is
+//! ([`QpForm::Condensed`]: dense $H$ and $G$) or with explicit deviation
+//! states ([`QpForm::ExplicitState`]): with $\zeta_j = \Gamma_j U$ the
+//! variables are $(\zeta_1, …, \zeta_{N+1}, U)$, the dynamics
+//! $\zeta_1 = \hat B(\delta_k) u_0$, $\zeta_{j+1} = \hat A(\delta)\zeta_j +
+//! \hat B(\delta) u_j$ are sparse equalities, the cost is block diagonal and
+//! each constraint row touches one $\zeta_j$. Both take the same online data
+//! $(f, h)$ of the condensed form, so the explicit form is a drop-in backend.
+//!
+//! # Design
+//! Settings: `verbose(false)`, `presolve_enable(false)`,
+//! `input_sparse_dropzeros(false)` so that `update_q`/`update_b` re-solves
+//! are accepted; when an update is refused the solver is rebuilt.
+
+use crate::condensed::CondensedQp;
+use crate::error::{Error, Result};
+use crate::qp::{QpSolution, QpSolver, QpStatus};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use faer::{Col, ColRef};
+use std::time::Instant;
+
+/// How [`ClarabelQp`] poses the QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum QpForm {
+    /// Variables $U$ only; dense $H$, $G$.
+    Condensed,
+    /// Variables $(\zeta, U)$ with sparse dynamics equalities (the faster
+    /// one on the case study, hence the default; see the crate docs).
+    #[default]
+    ExplicitState,
+}
+
+/// A clarabel solver for one [`CondensedQp`].
+pub struct ClarabelQp {
+    form: QpForm,
+    p: CscMatrix<f64>,
+    a: CscMatrix<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    q: Vec<f64>,
+    b: Vec<f64>,
+    nv: usize,
+    nrows: usize,
+    /// Offset of U in the variable vector and of the inequalities in b.
+    u_off: usize,
+    ineq_off: usize,
+    scale: Vec<f64>,
+    solver: Option<DefaultSolver<f64>>,
+}
+
+impl std::fmt::Debug for ClarabelQp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClarabelQp")
+            .field("form", &self.form)
+            .field("nvars", &self.q.len())
+            .field("nrows", &self.b.len())
+            .finish()
+    }
+}
+
+fn settings() -> DefaultSettings<f64> {
+    match DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(200)
+        .build()
+    {
+        Ok(s) => s,
+        // The builder only fails on a missing field, and every field has a default.
+        Err(_) => unreachable!("static clarabel settings are valid"),
+    }
+}
+
+/// Triplets (row, col, value) to CSC, summing duplicates.
+fn csc(nrows: usize, ncols: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
+    t.sort_by_key(|&(r, c, _)| (c, r));
+    let mut colptr = vec![0usize; ncols + 1];
+    let mut rowval = Vec::with_capacity(t.len());
+    let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
+    let mut last: Option<(usize, usize)> = None;
+    for (r, c, v) in t {
+        if last == Some((r, c)) {
+            if let Some(x) = nzval.last_mut() {
+                *x += v;
+            }
+            continue;
+        }
+        last = Some((r, c));
+        rowval.push(r);
+        nzval.push(v);
+        colptr[c + 1] += 1;
+    }
+    for c in 0..ncols {
+        colptr[c + 1] += colptr[c];
+    }
+    CscMatrix::new(nrows, ncols, colptr, rowval, nzval)
+}
+
+impl ClarabelQp {
+    /// Poses `qp` in the given form.
+    ///
+    /// # Errors
+    /// [`Error::Clarabel`] if clarabel rejects the data.
+    pub fn new(qp: &CondensedQp, form: QpForm) -> Result<Self> {
+        let nv = qp.nvars();
+        let nrows = qp.nrows();
+        let mut s = match form {
+            QpForm::Condensed => Self::condensed(qp),
+            QpForm::ExplicitState => Self::explicit(qp),
+        };
+        s.nv = nv;
+        s.nrows = nrows;
+        s.rebuild()?;
+        Ok(s)
+    }
+
+    fn condensed(qp: &CondensedQp) -> Self {
+        let nv = qp.nvars();
+        let h = qp.hessian();
+        let mut pt = Vec::new();
+        for j in 0..nv {
+            for i in 0..=j {
+                if h[(i, j)] != 0.0 {
+                    pt.push((i, j, h[(i, j)]));
+                }
+            }
+        }
+        let g = qp.constraint_matrix();
+        let mut at = Vec::new();
+        for j in 0..nv {
+            for i in 0..g.nrows() {
+                if g[(i, j)] != 0.0 {
+                    at.push((i, j, g[(i, j)]));
+                }
+            }
+        }
+        ClarabelQp {
+            form: QpForm::Condensed,
+            p: csc(nv, nv, pt),
+            a: csc(g.nrows(), nv, at),
+            cones: vec![SupportedConeT::NonnegativeConeT(g.nrows())],
+            q: vec![0.0; nv],
+            b: vec![0.0; g.nrows()],
+            nv,
+            nrows: g.nrows(),
+            u_off: 0,
+            ineq_off: 0,
+            scale: vec![1.0; g.nrows()],
+            solver: None,
+        }
+    }
+
+    fn explicit(qp: &CondensedQp) -> Self {
+        let nz = qp.nz();
+        let nu = qp.nu();
+        let n_h = qp.horizon();
+        let n_zeta = nz * (n_h + 1);
+        let nv = nu * (n_h + 1);
+        let ntot = n_zeta + nv;
+        let u_off = n_zeta;
+        let zeta = |j: usize| (j - 1) * nz; // offset of ζ_j, j = 1..N+1
+        let (qt, r) = qp.weights();
+        let mut pt = Vec::new();
+        for j in 1..=n_h {
+            for a in 0..nz {
+                for b in a..nz {
+                    if qt[(a, b)] != 0.0 {
+                        pt.push((zeta(j) + a, zeta(j) + b, 2.0 * qt[(a, b)]));
+                    }
+                }
+            }
+        }
+        for j in 0..=n_h {
+            for a in 0..nu {
+                for b in a..nu {
+                    if r[(a, b)] != 0.0 {
+                        pt.push((u_off + j * nu + a, u_off + j * nu + b, 2.0 * r[(a, b)]));
+                    }
+                }
+            }
+        }
+        let [(_, b_first), (a_mode, b_mode)] = qp.models();
+        let mut at = Vec::new();
+        // Equalities: ζ_1 − B̂_k u_0 = 0; ζ_{j+1} − Â ζ_j − B̂ u_j = 0.
+        for j in 0..=n_h {
+            let row0 = j * nz;
+            let (bm, a_prev) = if j == 0 { (b_first, None) } else { (b_mode, Some(a_mode)) };
+            for i in 0..nz {
+                at.push((row0 + i, zeta(j + 1) + i, 1.0));
+                for c in 0..nu {
+                    if bm[(i, c)] != 0.0 {
+                        at.push((row0 + i, u_off + j * nu + c, -bm[(i, c)]));
+                    }
+                }
+                if let Some(a) = a_prev {
+                    for c in 0..nz {
+                        if a[(i, c)] != 0.0 {
+                            at.push((row0 + i, zeta(j) + c, -a[(i, c)]));
+                        }
+                    }
+                }
+            }
+        }
+        let ineq_off = n_zeta;
+        let normals = qp.row_normals();
+        let stage = qp.row_stage();
+        for r in 0..qp.nrows() {
+            for c in 0..nz {
+                let v = normals[(r, c)];
+                if v != 0.0 {
+                    at.push((ineq_off + r, zeta(stage[r]) + c, v));
+                }
+            }
+        }
+        let m = n_zeta + qp.nrows();
+        ClarabelQp {
+            form: QpForm::ExplicitState,
+            p: csc(ntot, ntot, pt),
+            a: csc(m, ntot, at),
+            cones: vec![
+                SupportedConeT::ZeroConeT(n_zeta),
+                SupportedConeT::NonnegativeConeT(qp.nrows()),
+            ],
+            q: vec![0.0; ntot],
+            b: vec![0.0; m],
+            nv,
+            nrows: qp.nrows(),
+            u_off,
+            ineq_off,
+            scale: qp.row_scale().iter().copied().collect(),
+            solver: None,
+        }
+    }
+
+    fn rebuild(&mut self) -> Result<()> {
+        self.solver = Some(
+            DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, settings())
+                .map_err(|_| Error::Clarabel)?,
+        );
+        Ok(())
+    }
+
+    /// The form in use.
+    pub fn form(&self) -> QpForm {
+        self.form
+    }
+}
+
+impl QpSolver for ClarabelQp {
+    #[track_caller]
+    fn solve(&mut self, f: ColRef<'_, f64>, h: ColRef<'_, f64>) -> QpSolution {
+        assert_eq!(f.nrows(), self.nv, "f has the wrong length");
+        assert_eq!(h.nrows(), self.nrows, "h has the wrong length");
+        let start = Instant::now();
+        let fail = |status, iterations| QpSolution {
+            status,
+            u: Col::zeros(f.nrows()),
+            objective: f64::NAN,
+            elapsed: start.elapsed(),
+            iterations,
+        };
+        if !(f.is_all_finite() && h.is_all_finite()) {
+            return fail(QpStatus::NumericalFailure, 0);
+        }
+        for i in 0..self.nv {
+            self.q[self.u_off + i] = f[i];
+        }
+        for i in 0..self.nrows {
+            self.b[self.ineq_off + i] = h[i] * self.scale[i];
+        }
+        let updated = match self.solver.as_mut() {
+            Some(s) => s.update_q(&self.q).is_ok() && s.update_b(&self.b).is_ok(),
+            None => false,
+        };
+        if !updated && self.rebuild().is_err() {
+            return fail(QpStatus::NumericalFailure, 0);
+        }
+        let Some(solver) = self.solver.as_mut() else {
+            return fail(QpStatus::NumericalFailure, 0);
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let iterations = sol.iterations;
+        let status = match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => QpStatus::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                QpStatus::Infeasible
+            }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                QpStatus::Unbounded
+            }
+            _ => QpStatus::NumericalFailure,
+        };
+        if status != QpStatus::Solved {
+            return fail(status, iterations);
+        }
+        let u = Col::from_fn(self.nv, |i| sol.x[self.u_off + i]);
+        QpSolution { status, u, objective: sol.obj_val, elapsed: start.elapsed(), iterations }
+    }
+}
