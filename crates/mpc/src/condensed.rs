@@ -108,8 +108,24 @@ impl CondensedQp {
     /// # Errors
     /// [`Error::Shape`] if the modes or the configuration disagree in size.
     pub fn build(first: &ModeData, mode: &ModeData, cfg: &RmpcConfig) -> Result<Self> {
+        Self::build_with_first_model(first.expanded(), first.eps(), mode, cfg)
+    }
+
+    /// [`CondensedQp::build`] from the first step's expanded model
+    /// $(\hat A(\delta_k), \hat B(\delta_k))$ and error bound $\varepsilon_k$
+    /// alone: the current mode need not have offline data of its own (e.g. an
+    /// initial mode whose own sets are empty, which is still the mode of the
+    /// first estimate).
+    ///
+    /// # Errors
+    /// As [`CondensedQp::build`].
+    pub fn build_with_first_model(
+        ek: &crate::ExpandedLti,
+        eps_k: f64,
+        mode: &ModeData,
+        cfg: &RmpcConfig,
+    ) -> Result<Self> {
         let ex = mode.expanded();
-        let ek = first.expanded();
         let nz = ex.nz();
         let nx = ex.nx();
         let nu = ex.nu();
@@ -226,7 +242,7 @@ impl CondensedQp {
             nz,
             horizon: n_h,
             eps,
-            eps_k: first.eps(),
+            eps_k,
             hessian,
             f_z,
             c_z,

@@ -1,0 +1,214 @@
+//! ModeData: caching, emptiness diagnostics, terminal sets.
+
+use crate::common::*;
+use faer::col;
+use mpc::*;
+use polytope::{Polytope, Tol};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+fn no_progress(_: &Progress) {}
+
+/// A store that counts hits, misses and writes.
+#[derive(Default)]
+struct Counting {
+    inner: MemoryStore,
+    hits: AtomicUsize,
+    misses: AtomicUsize,
+    stores: AtomicUsize,
+}
+impl TerminalStore for Counting {
+    fn load(&self, key: &TerminalKey) -> Option<TerminalSet> {
+        let r = self.inner.load(key);
+        if r.is_some() { &self.hits } else { &self.misses }.fetch_add(1, Ordering::SeqCst);
+        r
+    }
+    fn store(&self, key: &TerminalKey, set: &TerminalSet) {
+        self.stores.fetch_add(1, Ordering::SeqCst);
+        self.inner.store(key, set);
+    }
+}
+
+#[test]
+fn second_build_loads_the_terminal_set_from_the_store() {
+    let cfg = config_1d(4, 0.1, 0.01);
+    let store = Counting::default();
+    let mut phases = Vec::new();
+    let a = ModeData::build(&cfg, 0.1, 0.02, Some(&store), &mut |p| phases.push(p.phase)).unwrap();
+    assert_eq!(
+        (
+            store.hits.load(Ordering::SeqCst),
+            store.misses.load(Ordering::SeqCst),
+            store.stores.load(Ordering::SeqCst)
+        ),
+        (0, 1, 1)
+    );
+    assert!(!phases.contains(&Phase::TerminalCached));
+    phases.clear();
+    let b = ModeData::build(&cfg, 0.1, 0.02, Some(&store), &mut |p| phases.push(p.phase)).unwrap();
+    assert_eq!(
+        (
+            store.hits.load(Ordering::SeqCst),
+            store.misses.load(Ordering::SeqCst),
+            store.stores.load(Ordering::SeqCst)
+        ),
+        (1, 1, 1)
+    );
+    assert!(phases.contains(&Phase::TerminalCached));
+    assert_eq!(a.terminal_key(), b.terminal_key());
+    assert_eq!(a.terminal(), b.terminal());
+    // A different ε is a different key: a miss.
+    let c = ModeData::build(&cfg, 0.1, 0.03, Some(&store), &mut no_progress).unwrap();
+    assert_ne!(a.terminal_key(), c.terminal_key());
+    assert_eq!(store.misses.load(Ordering::SeqCst), 2);
+}
+
+#[test]
+fn file_store_round_trips() {
+    let dir = std::env::temp_dir().join(format!("mpc-it-filestore-{}", std::process::id()));
+    let store = FileStore::new(&dir);
+    let set = Polytope::new(
+        faer::mat![[1.0, 0.3, 0.0], [-1.0, 0.0, 0.2], [0.0, 1.0 / 3.0, -1.0], [0.0, -1.0, 0.0]],
+        col![0.1, 2.0 / 7.0, 1e-17, 3.0],
+    )
+    .unwrap();
+    let t = TerminalSet {
+        facets: set.nrows(),
+        set,
+        method: TerminalMethod::InsideOutGrowth { converged: false },
+        iterations: 17,
+        elapsed: std::time::Duration::from_millis(1234),
+        verified: Some(-3.5e-9),
+    };
+    let key = TerminalKey("abc123".into());
+    assert!(store.load(&key).is_none());
+    store.store(&key, &t);
+    let back = store.load(&key).expect("stored set loads");
+    assert_eq!(back.method, t.method);
+    assert_eq!(back.iterations, 17);
+    assert_eq!(back.verified, t.verified);
+    assert_eq!(back.elapsed, t.elapsed);
+    assert!(back.set.approx_eq(&t.set, Tol::DEFAULT).unwrap());
+    for i in 0..t.set.nrows() {
+        assert!((back.set.b()[i] - t.set.b()[i]).abs() < 1e-15);
+    }
+    // A corrupted file is a miss, not an error.
+    std::fs::write(dir.join("abc123.cset"), "garbage").unwrap();
+    assert!(store.load(&key).is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Large ε empties a stage set: the typed error names the first empty stage,
+/// and an independent emptiness test agrees (that stage empty, the one before not).
+#[test]
+fn empty_stage_is_reported_with_stage_and_row() {
+    let cfg = config_1d(6, 0.1, 0.01);
+    let err = ModeData::build(&cfg, 0.1, 1.2, None, &mut no_progress).unwrap_err();
+    let Error::EmptySet { stage, row, violation, diagnostics } = err else {
+        panic!("expected EmptySet, got {err:?}")
+    };
+    let EmptyStage::Stage(j) = stage else { panic!("expected a stage, got {stage:?}") };
+    assert!(violation > 0.0);
+    assert_eq!(diagnostics.first_empty().unwrap().stage, stage);
+    assert_eq!(diagnostics.first_empty().unwrap().worst_rows[0].row, row);
+    // Rebuild the tightening independently and check.
+    let d = discretize(&cfg.plant, cfg.period, 0.1).unwrap();
+    let e = ExpandedLti::new(&d);
+    let ls = transition_matrices(e.a_hat.as_ref(), e.b_hat.as_ref(), &vec![deadbeat_gain(0.1); 6]);
+    let t = Tightening::new(
+        &cfg.constraints,
+        d.a.as_ref(),
+        e.f_hat.as_ref(),
+        &ls,
+        cfg.disturbance.clone(),
+        cfg.error_norm,
+    )
+    .unwrap();
+    assert!(t.stage_set(j, 1.2, 1.2).is_empty(Tol::DEFAULT).unwrap());
+    if j > 0 {
+        assert!(!t.stage_set(j - 1, 1.2, 1.2).is_empty(Tol::DEFAULT).unwrap());
+    }
+    // The most violated row really is violated at the LP point by the common amount.
+    let check = diagnostics.first_empty().unwrap();
+    assert!((check.depth - violation).abs() < 1e-6);
+}
+
+#[test]
+fn modest_eps_builds_with_all_sets_nonempty() {
+    let cfg = config_1d(6, 0.1, 0.01);
+    let m = ModeData::build(&cfg, 0.1, 0.02, None, &mut no_progress).unwrap();
+    assert!(m.diagnostics().all_nonempty());
+    assert_eq!(m.diagnostics().checks.len(), 6 + 1 + 2);
+    // Deadbeat: L_j = 0 for j ≥ 3, so the tightening stops growing.
+    assert!(m.l(3).norm_max() < 1e-9);
+    let (d4, d5) = (m.tightening().d(4), m.tightening().d(5));
+    assert!((d4 - d5).norm_max() < 1e-12, "{d4:?} vs {d5:?}");
+    assert_eq!(m.terminal().method, TerminalMethod::Given);
+}
+
+#[test]
+fn feedback_sequence_of_wrong_length_is_rejected() {
+    let mut cfg = config_1d(4, 0.1, 0.01);
+    cfg.feedback = Feedback::Sequence(vec![deadbeat_gain(0.1); 3]);
+    assert!(matches!(
+        ModeData::build(&cfg, 0.1, 0.02, None, &mut no_progress),
+        Err(Error::FeedbackLength { expected: 4, found: 3 })
+    ));
+}
+
+/// Terminal sets of the case study (paper-scaled) with the invariant crate:
+/// LQR RPI set, verified and containing the origin. Runs when RUN_SLOW_TESTS is set.
+#[test]
+fn case_study_terminal_sets() {
+    if std::env::var_os("RUN_SLOW_TESTS").is_none() {
+        return;
+    }
+    for choice in [TerminalChoice::MaxRpiLqr, TerminalChoice::MaxRci { fallback: true }] {
+        let cfg = case_study(50, choice.clone());
+        for &(d, e) in &PAPER_SCALED {
+            let m = ModeData::build(&cfg, d, e, None, &mut no_progress);
+            match m {
+                Ok(m) => {
+                    let t = m.terminal();
+                    eprintln!(
+                        "{choice:?} (δ={d}, ε={e}): {:?}, {} iterations, {} facets, {:?}, verified {:?}, build {:?}",
+                        t.method,
+                        t.iterations,
+                        t.facets,
+                        t.elapsed,
+                        t.verified,
+                        m.build_time()
+                    );
+                    assert!(
+                        t.set.contains(col![0.0, 0.0, 0.0, 0.0, 0.0, 0.0].as_ref(), Tol::DEFAULT)
+                    );
+                    if let Some(v) = t.verified {
+                        assert!(v >= -1e-6, "verifier margin {v}");
+                    }
+                }
+                Err(err) => eprintln!("{choice:?} (δ={d}, ε={e}): {err}"),
+            }
+        }
+    }
+}
+
+/// The printed paper modes: each either builds or reports an empty set by stage and row.
+#[test]
+fn paper_modes_are_built_or_reported_empty() {
+    if std::env::var_os("RUN_SLOW_TESTS").is_none() {
+        return;
+    }
+    let cfg = case_study(50, TerminalChoice::MaxRpiLqr);
+    for &(d, e) in &[(0.010, 0.1), (0.005, 0.5), (0.0025, 1.0)] {
+        match ModeData::build(&cfg, d, e, None, &mut no_progress) {
+            Ok(m) => eprintln!(
+                "paper (δ={d}, ε={e}): built, terminal {:?} with {} facets",
+                m.terminal().method,
+                m.terminal().facets
+            ),
+            Err(Error::EmptySet { stage, row, violation, .. }) => {
+                eprintln!("paper (δ={d}, ε={e}): {stage} empty, row {row}, violation {violation:e}")
+            }
+            Err(other) => panic!("paper (δ={d}, ε={e}): unexpected {other}"),
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! The condensed QP against independent formulations.
+
+use crate::common::*;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use faer::{Col, ColRef, Mat, col};
+use mpc::*;
+use polytope::Polytope;
+
+fn no_progress(_: &Progress) {}
+
+/// Simulates eq. (9b) directly: z̄_0 = z0, first step with `first`'s model.
+fn simulate(first: &ModeData, mode: &ModeData, z0: &Col<f64>, u: ColRef<'_, f64>) -> Vec<Col<f64>> {
+    let m = mode.expanded().nu();
+    let mut zs = vec![z0.clone()];
+    for j in 0..=mode.horizon() {
+        let e = if j == 0 { first.expanded() } else { mode.expanded() };
+        let uj = u.subrows(j * m, m);
+        let next: Col<f64> = &e.a_hat * &zs[j] + &e.b_hat * uj;
+        zs.push(next);
+    }
+    zs
+}
+
+fn stage_cost(cfg: &RmpcConfig, zs: &[Col<f64>], u: ColRef<'_, f64>) -> f64 {
+    let n = cfg.plant.nx();
+    let m = cfg.plant.nu();
+    let mut j_cost = 0.0;
+    for j in 0..zs.len() - 1 {
+        let x = zs[j].subrows(0, n);
+        let uj = u.subrows(j * m, m);
+        let qx: Col<f64> = &cfg.q * x;
+        let ru: Col<f64> = &cfg.r * uj;
+        j_cost += x.transpose() * &qx + uj.transpose() * &ru;
+    }
+    j_cost
+}
+
+/// The same problem posed with explicit states z̄_0..z̄_{N+1} and equality
+/// constraints, straight from the Tightening sets (not from CondensedQp).
+/// Returns (J*, u_0).
+fn explicit_reference(
+    cfg: &RmpcConfig,
+    first: &ModeData,
+    mode: &ModeData,
+    z0: &Col<f64>,
+    eps_k: f64,
+) -> Option<(f64, Col<f64>)> {
+    let nz = mode.expanded().nz();
+    let nx = mode.expanded().nx();
+    let m = mode.expanded().nu();
+    let nh = mode.horizon();
+    let nzv = nz * (nh + 2);
+    let ntot = nzv + m * (nh + 1);
+    let zi = |j: usize| j * nz;
+    let ui = |j: usize| nzv + j * m;
+    let mut p = Mat::<f64>::zeros(ntot, ntot);
+    for j in 0..=nh {
+        for a in 0..nx {
+            for b in 0..nx {
+                p[(zi(j) + a, zi(j) + b)] = 2.0 * cfg.q[(a, b)];
+            }
+        }
+        for a in 0..m {
+            for b in 0..m {
+                p[(ui(j) + a, ui(j) + b)] = 2.0 * cfg.r[(a, b)];
+            }
+        }
+    }
+    let t = mode.tightening();
+    let mut eq_rows: Vec<(Vec<f64>, f64)> = Vec::new();
+    for i in 0..nz {
+        let mut r = vec![0.0; ntot];
+        r[zi(0) + i] = 1.0;
+        eq_rows.push((r, z0[i]));
+    }
+    for j in 0..=nh {
+        let e = if j == 0 { first.expanded() } else { mode.expanded() };
+        for i in 0..nz {
+            let mut r = vec![0.0; ntot];
+            r[zi(j + 1) + i] = 1.0;
+            for c in 0..nz {
+                r[zi(j) + c] -= e.a_hat[(i, c)];
+            }
+            for c in 0..m {
+                r[ui(j) + c] -= e.b_hat[(i, c)];
+            }
+            eq_rows.push((r, 0.0));
+        }
+    }
+    let mut in_rows: Vec<(Vec<f64>, f64)> = Vec::new();
+    let mut add = |set: &Polytope, j: usize| {
+        for i in 0..set.nrows() {
+            let mut r = vec![0.0; ntot];
+            for c in 0..nz {
+                r[zi(j) + c] = set.a()[(i, c)];
+            }
+            in_rows.push((r, set.b()[i]));
+        }
+    };
+    for j in 1..=nh {
+        add(&t.stage_set(j, eps_k, mode.eps()), j);
+    }
+    add(&t.terminal_set(eps_k, mode.eps()), nh + 1);
+    let all: Vec<&(Vec<f64>, f64)> = eq_rows.iter().chain(in_rows.iter()).collect();
+    let a = Mat::from_fn(all.len(), ntot, |i, j| all[i].0[j]);
+    let b: Vec<f64> = all.iter().map(|r| r.1).collect();
+    let to_csc = |m: &Mat<f64>, upper: bool| {
+        let mut colptr = vec![0];
+        let mut rowval = vec![];
+        let mut nzval = vec![];
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                if m[(i, j)] != 0.0 && (!upper || i <= j) {
+                    rowval.push(i);
+                    nzval.push(m[(i, j)]);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        CscMatrix::new(m.nrows(), m.ncols(), colptr, rowval, nzval)
+    };
+    let settings = DefaultSettingsBuilder::default().verbose(false).build().unwrap();
+    let cones =
+        [SupportedConeT::ZeroConeT(eq_rows.len()), SupportedConeT::NonnegativeConeT(in_rows.len())];
+    let q = vec![0.0; ntot];
+    let mut s = DefaultSolver::new(&to_csc(&p, true), &q, &to_csc(&a, false), &b, &cones, settings)
+        .unwrap();
+    s.solve();
+    if s.solution.status != SolverStatus::Solved {
+        return None;
+    }
+    let x = &s.solution.x;
+    Some((s.solution.obj_val, Col::from_fn(m, |i| x[ui(0) + i])))
+}
+
+fn case_study_modes(horizon: usize) -> (RmpcConfig, Vec<ModeData>) {
+    // Not invariant, but a valid polytope for comparing two formulations.
+    let mut cfg = case_study(horizon, TerminalChoice::Given(case_study_constraints()));
+    cfg.terminal.verify = false;
+    let modes = PAPER_SCALED
+        .iter()
+        .map(|&(d, e)| ModeData::build(&cfg, d, e, None, &mut no_progress).unwrap())
+        .collect();
+    (cfg, modes)
+}
+
+#[track_caller]
+fn check_against_reference(
+    cfg: &RmpcConfig,
+    first: &ModeData,
+    mode: &ModeData,
+    x: Col<f64>,
+    u_prev: Col<f64>,
+) {
+    let qp = CondensedQp::build(first, mode, cfg).unwrap();
+    let z0 = Col::from_fn(qp.nz(), |i| if i < qp.nx() { x[i] } else { u_prev[i - qp.nx()] });
+    let eps_k = first.eps();
+    let reference =
+        explicit_reference(cfg, first, mode, &z0, eps_k).expect("reference QP solvable");
+    for form in [QpForm::Condensed, QpForm::ExplicitState] {
+        let mut solver = ClarabelQp::new(&qp, form).unwrap();
+        let sol = qp.solve(&mut solver, x.as_ref(), u_prev.as_ref(), eps_k);
+        assert_eq!(sol.status, QpStatus::Solved, "{form:?}");
+        let rel = (sol.cost - reference.0).abs() / (1.0 + reference.0.abs());
+        assert!(rel < 1e-6, "{form:?}: cost {} vs reference {}", sol.cost, reference.0);
+        for i in 0..qp.nu() {
+            let d = (sol.first_input[i] - reference.1[i]).abs();
+            assert!(
+                d < 1e-4 * (1.0 + reference.1[i].abs()),
+                "{form:?} u0[{i}]: {} vs {}",
+                sol.first_input[i],
+                reference.1[i]
+            );
+        }
+        // The reported states follow the dynamics and the cost is their true cost.
+        let u = Col::from_fn(qp.nvars(), |i| sol.inputs[(i % qp.nu(), i / qp.nu())]);
+        let zs = simulate(first, mode, &z0, u.as_ref());
+        for (j, z) in zs.iter().enumerate() {
+            for i in 0..qp.nz() {
+                assert!((sol.states[(i, j)] - z[i]).abs() < 1e-8 * (1.0 + z[i].abs()));
+            }
+        }
+        let direct = stage_cost(cfg, &zs, u.as_ref());
+        assert!((direct - sol.cost).abs() < 1e-8 * (1.0 + direct.abs()));
+    }
+}
+
+#[test]
+fn condensed_matches_explicit_states_on_the_case_study() {
+    let (cfg, modes) = case_study_modes(10);
+    let x = col![30.0, 30.0, 0.0, 0.0];
+    let u_prev = col![0.0, 0.0];
+    for first in &modes {
+        for mode in &modes {
+            check_against_reference(&cfg, first, mode, x.clone(), u_prev.clone());
+        }
+    }
+    // A point where input bounds are active.
+    check_against_reference(
+        &cfg,
+        &modes[0],
+        &modes[2],
+        col![10.0, -5.0, 20.0, -30.0],
+        col![50.0, -5.0],
+    );
+}
+
+#[test]
+fn condensed_matches_explicit_states_on_the_1d_plant() {
+    let cfg_a = config_1d(6, 0.1, 0.01);
+    let first =
+        ModeData::build(&config_1d(6, 0.2, 0.01), 0.2, 0.05, None, &mut no_progress).unwrap();
+    let mode = ModeData::build(&cfg_a, 0.1, 0.02, None, &mut no_progress).unwrap();
+    check_against_reference(&cfg_a, &first, &mode, col![3.0, -1.0], col![0.5]);
+    check_against_reference(&cfg_a, &mode, &mode, col![-6.0, 2.0], col![-3.0]);
+}
+
+/// Online data against their definitions: cost = direct simulation, and
+/// G U − h is the (scaled) constraint residual of the simulated states.
+#[test]
+fn online_data_match_definitions() {
+    let (cfg, modes) = case_study_modes(8);
+    let qp = CondensedQp::build(&modes[1], &modes[2], &cfg).unwrap();
+    let mut g = Lcg(3);
+    let x = col![12.0, -3.0, 4.0, 1.0];
+    let u_prev = col![3.0, -1.0];
+    let eps_k = 0.004;
+    let z0 = Col::from_fn(6, |i| if i < 4 { x[i] } else { u_prev[i - 4] });
+    let mut f = Col::zeros(qp.nvars());
+    let mut h = Col::zeros(qp.nrows());
+    qp.linear_term_into(x.as_ref(), u_prev.as_ref(), f.as_mut());
+    qp.rhs_into(x.as_ref(), u_prev.as_ref(), eps_k, h.as_mut());
+    assert_eq!(f, qp.linear_term(x.as_ref(), u_prev.as_ref()));
+    assert_eq!(h, qp.rhs(x.as_ref(), u_prev.as_ref(), eps_k));
+    let t = modes[2].tightening();
+    for _ in 0..5 {
+        let u = Col::from_fn(qp.nvars(), |_| 5.0 * g.next());
+        let zs = simulate(&modes[1], &modes[2], &z0, u.as_ref());
+        let direct = stage_cost(&cfg, &zs, u.as_ref());
+        assert!(
+            (qp.cost(x.as_ref(), u_prev.as_ref(), u.as_ref()) - direct).abs()
+                < 1e-8 * (1.0 + direct)
+        );
+        let hu: Col<f64> = qp.hessian() * &u;
+        let quad = 0.5 * (u.transpose() * &hu) + f.transpose() * &u;
+        let c0 = qp.cost(x.as_ref(), u_prev.as_ref(), Col::<f64>::zeros(qp.nvars()).as_ref());
+        assert!((quad + c0 - direct).abs() < 1e-8 * (1.0 + direct));
+        let gu: Col<f64> = qp.constraint_matrix() * &u;
+        let mut row = 0;
+        for j in 1..=qp.horizon() + 1 {
+            let set = if j <= qp.horizon() {
+                t.stage_set(j, eps_k, modes[2].eps())
+            } else {
+                t.terminal_set(eps_k, modes[2].eps())
+            };
+            for i in 0..set.nrows() {
+                let hz: f64 = (0..6).map(|c| set.a()[(i, c)] * zs[j][c]).sum();
+                let expect = (hz - set.b()[i]) / qp.row_scale()[row];
+                let found = gu[row] - h[row];
+                assert!(
+                    (found - expect).abs() < 1e-7 * (1.0 + expect.abs()),
+                    "row {row}: {found} vs {expect}"
+                );
+                let gnorm: f64 = qp.constraint_matrix().row(row).norm_l2();
+                assert!((gnorm - 1.0).abs() < 1e-12 || gnorm < 1e-12);
+                row += 1;
+            }
+        }
+        assert_eq!(row, qp.nrows());
+    }
+}
+
+#[test]
+fn initial_state_outside_z0_is_rejected_before_the_qp() {
+    let (cfg, modes) = case_study_modes(5);
+    let qp = CondensedQp::build(&modes[0], &modes[0], &cfg).unwrap();
+    let mut solver = ClarabelQp::new(&qp, QpForm::default()).unwrap();
+    // px = 45 is on the boundary of S, so it is outside Z ⊖ F̂E(ε_k) for ε_k > 0.
+    let x = col![45.0, 30.0, 0.0, 0.0];
+    let (margin, row) = qp.initial_margin(x.as_ref(), col![0.0, 0.0].as_ref(), 0.001);
+    assert!((margin + 0.001).abs() < 1e-12 && row == 1, "{margin} {row}");
+    let sol = qp.solve(&mut solver, x.as_ref(), col![0.0, 0.0].as_ref(), 0.001);
+    assert!(
+        matches!(sol.status, QpStatus::InitialStateRejected { row: 1, .. }),
+        "{:?}",
+        sol.status
+    );
+    assert!(sol.cost.is_infinite());
+}
+
+#[test]
+fn unreachable_terminal_set_is_infeasible() {
+    // From p = 9 with |v| ≤ 5, |u| ≤ 4, T = 0.5 the origin cannot be reached in 2 steps.
+    let cfg = config_1d(1, 0.1, 0.0);
+    let mode = ModeData::build(&cfg, 0.1, 0.0, None, &mut no_progress).unwrap();
+    let qp = CondensedQp::build(&mode, &mode, &cfg).unwrap();
+    for form in [QpForm::Condensed, QpForm::ExplicitState] {
+        let mut solver = ClarabelQp::new(&qp, form).unwrap();
+        let sol = qp.solve(&mut solver, col![9.0, 4.0].as_ref(), col![0.0].as_ref(), 0.0);
+        assert_eq!(sol.status, QpStatus::Infeasible, "{form:?}");
+        // And a reachable point is solved by the same solver afterwards (warm re-solve).
+        let sol = qp.solve(&mut solver, col![0.0, 0.0].as_ref(), col![0.0].as_ref(), 0.0);
+        assert_eq!(sol.status, QpStatus::Solved, "{form:?}");
+        assert!(sol.cost.abs() < 1e-9);
+    }
+}
