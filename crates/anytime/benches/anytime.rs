@@ -1,0 +1,2 @@
+//! Benchmarks of one Algorithm 1 step (filled in below).
+fn main() {}

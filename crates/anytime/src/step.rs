@@ -1,0 +1,51 @@
+//! What one step of Algorithm 1 returns.
+
+use faer::Col;
+use mpc::QpStatus;
+use std::time::Duration;
+
+/// The outcome of one mode's problem $\mathbb P_{\delta,\varepsilon}$ at a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeOutcome {
+    /// Index of the mode in the table.
+    pub mode: usize,
+    /// How the solve ended.
+    pub status: QpStatus,
+    /// $J^\star_{\delta,\varepsilon}$ (eq. 9a); `+∞` unless solved.
+    pub cost: f64,
+    /// $J^\star + \alpha\,\pi(\delta)$ (Algorithm 1, line 7).
+    pub total: f64,
+    /// Wall time of this mode's solve (QP only).
+    pub elapsed: Duration,
+}
+
+/// The controller's decision at a step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Decision {
+    /// Apply `input` at the actuation instant and run the estimator in
+    /// `mode` at the next step (Algorithm 1, lines 9–11).
+    Apply {
+        /// The chosen mode $(\delta^\star, \varepsilon^\star)$.
+        mode: usize,
+        /// $u_k = u^\star_{k|k}$.
+        input: Col<f64>,
+    },
+    /// No mode's problem is feasible; [`Step::modes`] says why for each. By
+    /// Theorem 2 this cannot happen after a feasible step unless the
+    /// assumptions (error and disturbance bounds) were violated.
+    NoneFeasible,
+}
+
+/// Everything one step of Algorithm 1 produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// What to apply.
+    pub decision: Decision,
+    /// The mode $(\delta_k, \varepsilon_k)$ that produced this step's estimate.
+    pub current_mode: usize,
+    /// One entry per mode that was solved (excluded modes are absent), in
+    /// table order.
+    pub modes: Vec<ModeOutcome>,
+    /// Wall time of the whole step (forming and solving all problems).
+    pub elapsed: Duration,
+}

@@ -1,0 +1,227 @@
+//! Public-API tests of the `anytime` controller (Algorithm 1).
+
+use anytime::{Controller, Decision, Error, Mode, Options, Parallelism};
+use faer::{Col, Mat, col, mat};
+use mpc::{ContinuousLti, Feedback, QpStatus, RmpcConfig, TerminalChoice, TerminalOptions};
+use polytope::{Norm, Point, Polytope, Tol};
+use std::sync::Arc;
+
+/// A 1-D double integrator (position, velocity; acceleration input) with
+/// |p| ≤ 5, |v| ≤ 2, |u| ≤ 1 on z = (p, v, u_prev), T = 0.1, N = 20.
+fn double_integrator() -> RmpcConfig {
+    let plant = ContinuousLti::new(mat![[0.0, 1.0], [0.0, 0.0]], mat![[0.0], [1.0]]).unwrap();
+    let z = Polytope::from_bounds(col![-5.0, -2.0, -1.0].as_ref(), col![5.0, 2.0, 1.0].as_ref())
+        .unwrap();
+    RmpcConfig {
+        plant,
+        period: 0.1,
+        constraints: z,
+        disturbance: Arc::new(Point::origin(2)),
+        error_norm: Norm::Inf,
+        q: Mat::identity(2, 2),
+        r: mat![[0.1]],
+        horizon: 20,
+        feedback: Feedback::Lqr {
+            q: Mat::from_fn(3, 3, |i, j| if i == j && i < 2 { 1.0 } else { 0.0 }),
+            r: mat![[1.0]],
+        },
+        terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
+    }
+}
+
+fn modes() -> Vec<Mode> {
+    vec![Mode::new(0.05, 0.005, 0.5), Mode::new(0.02, 0.01, 0.2), Mode::new(0.005, 0.02, 0.05)]
+}
+
+fn ctrl(modes: &[Mode], alpha: f64, par: Parallelism) -> Controller {
+    let opts = Options { parallelism: par, ..Default::default() };
+    Controller::new(&double_integrator(), modes, alpha, 0, col![0.0].as_ref(), &opts).unwrap()
+}
+
+/// A deterministic pseudo-random sequence in [-1, 1] (xorshift), so the
+/// closed loops below are reproducible without a rand dependency.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Closed loop of Algorithm 1 on the true plant of eq. (2), with errors
+/// drawn in E(ε_k) (uniform, or at vertices when `vertices`). Returns the
+/// worst margin of the true states and inputs over the constraint set Z.
+fn closed_loop(c: &mut Controller, x0: Col<f64>, steps: usize, seed: u64, vertices: bool) -> f64 {
+    let cfg = double_integrator();
+    let z = &cfg.constraints;
+    let mut rng = Lcg(seed.max(1));
+    let mut x = x0;
+    let mut worst = f64::INFINITY;
+    for k in 0..steps {
+        let mode = c.current_mode();
+        let eps = c.modes()[mode].eps;
+        let e = Col::from_fn(2, |_| {
+            let r = rng.next();
+            eps * if vertices { r.signum() } else { r }
+        });
+        let x_hat = &x + &e;
+        let u_prev = c.previous_input().to_owned();
+        let step = c.step(x_hat.as_ref());
+        assert_eq!(step.current_mode, mode);
+        let Decision::Apply { input, .. } = step.decision else {
+            panic!("step {k}: no mode feasible: {:?}", step.modes);
+        };
+        // Theorem 1: u_k ∈ U and the next true state in S, checked on z = (x, u).
+        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
+        let zk = Col::from_fn(3, |i| if i < 2 { x[i] } else { input[0] });
+        worst = worst.min(-z.max_violation(zk.as_ref()));
+        assert!(z.contains(zk.as_ref(), Tol::DEFAULT), "step {k}: constraint violated by {zk:?}");
+    }
+    worst
+}
+
+#[test]
+fn theorem2_closed_loop_never_infeasible_and_safe() {
+    let mut c = ctrl(&modes(), 1.0, Parallelism::Rayon);
+    assert!(c.excluded().is_empty());
+    for seed in [1, 2, 3] {
+        c.reset(0, col![0.0].as_ref()).unwrap();
+        let m = closed_loop(&mut c, col![2.5, 0.0], 40, seed, false);
+        assert!(m >= -Tol::DEFAULT.abs, "seed {seed}: margin {m}");
+        c.reset(0, col![0.0].as_ref()).unwrap();
+        closed_loop(&mut c, col![-2.0, 0.5], 40, seed, true);
+    }
+}
+
+#[test]
+fn sequential_and_rayon_agree() {
+    let mut a = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    let mut b = ctrl(&modes(), 1.0, Parallelism::Rayon);
+    for x in [col![2.0, 0.0], col![1.0, -0.5], col![-2.0, 0.5]] {
+        let sa = a.step(x.as_ref());
+        let sb = b.step(x.as_ref());
+        assert_eq!(sa.decision, sb.decision);
+        for (p, q) in sa.modes.iter().zip(&sb.modes) {
+            assert_eq!(p.mode, q.mode);
+            assert_eq!(p.status, q.status);
+            assert_eq!(p.cost.to_bits(), q.cost.to_bits());
+        }
+    }
+}
+
+#[test]
+fn argmin_of_cost_plus_penalty_with_ties_to_lowest_index() {
+    let mut c = ctrl(&modes(), 3.0, Parallelism::Sequential);
+    let step = c.step(col![1.0, 0.0].as_ref());
+    let Decision::Apply { mode, .. } = step.decision else { panic!() };
+    let best = step.modes.iter().min_by(|a, b| a.total.total_cmp(&b.total)).unwrap();
+    assert_eq!(mode, best.mode);
+    for o in &step.modes {
+        assert_eq!(o.status, QpStatus::Solved);
+        let pi = modes()[o.mode].penalty;
+        assert!((o.total - (o.cost + 3.0 * pi)).abs() <= 1e-12 * o.total.abs().max(1.0));
+    }
+    assert_eq!(c.current_mode(), mode);
+
+    // Two identical modes: the lower index wins.
+    let m = Mode::new(0.02, 0.01, 0.0);
+    let mut c = ctrl(&[m, m], 0.0, Parallelism::Rayon);
+    let step = c.step(col![1.0, 0.0].as_ref());
+    assert_eq!(step.modes[0].cost, step.modes[1].cost);
+    assert!(matches!(step.decision, Decision::Apply { mode: 0, .. }));
+
+    // A huge α makes the cheapest estimator win.
+    let mut c = ctrl(&modes(), 1e6, Parallelism::Sequential);
+    let step = c.step(col![1.0, 0.0].as_ref());
+    assert!(matches!(step.decision, Decision::Apply { mode: 2, .. }));
+}
+
+#[test]
+fn fixed_mode_is_a_one_mode_table() {
+    let cfg = double_integrator();
+    let m = modes()[1];
+    let mut f = Controller::fixed_mode(&cfg, m, col![0.0].as_ref(), &Options::default()).unwrap();
+    assert_eq!(f.modes(), &[m]);
+    let s = f.step(col![1.5, 0.0].as_ref());
+    assert_eq!(s.modes.len(), 1);
+    // The same problem as the anytime controller's mode 1 when mode 1 is current.
+    let mut all = ctrl(&modes(), 0.0, Parallelism::Sequential);
+    all.reset(1, col![0.0].as_ref()).unwrap();
+    let a = all.step(col![1.5, 0.0].as_ref());
+    let o = a.modes.iter().find(|o| o.mode == 1).unwrap();
+    assert!((o.cost - s.modes[0].cost).abs() <= 1e-9 * o.cost.abs().max(1.0));
+}
+
+#[test]
+fn infeasible_estimate_is_reported_and_state_kept() {
+    let mut c = ctrl(&modes(), 0.0, Parallelism::Rayon);
+    let step = c.step(col![9.0, 0.0].as_ref());
+    assert_eq!(step.decision, Decision::NoneFeasible);
+    assert!(step.modes.iter().all(|o| matches!(o.status, QpStatus::InitialStateRejected { .. })));
+    assert_eq!(c.current_mode(), 0);
+    assert_eq!(c.previous_input()[0], 0.0);
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let cfg = double_integrator();
+    let u0 = col![0.0];
+    let o = Options::default();
+    assert!(matches!(Controller::new(&cfg, &[], 0.0, 0, u0.as_ref(), &o), Err(Error::NoModes)));
+    let bad = [Mode::new(0.2, 0.01, 0.0)];
+    assert!(matches!(
+        Controller::new(&cfg, &bad, 0.0, 0, u0.as_ref(), &o),
+        Err(Error::BadMode { index: 0, field: "delay", .. })
+    ));
+    let bad = [Mode::new(0.01, -1.0, 0.0)];
+    assert!(matches!(
+        Controller::new(&cfg, &bad, 0.0, 0, u0.as_ref(), &o),
+        Err(Error::BadMode { field: "eps", .. })
+    ));
+    let ok = modes();
+    assert!(matches!(
+        Controller::new(&cfg, &ok, f64::NAN, 0, u0.as_ref(), &o),
+        Err(Error::BadAlpha { .. })
+    ));
+    assert!(matches!(
+        Controller::new(&cfg, &ok, 0.0, 3, u0.as_ref(), &o),
+        Err(Error::InitialModeOutOfRange { index: 3, modes: 3 })
+    ));
+    assert!(matches!(
+        Controller::new(&cfg, &ok, 0.0, 0, col![0.0, 1.0].as_ref(), &o),
+        Err(Error::BadInitialInput { expected: 1 })
+    ));
+}
+
+#[test]
+fn modes_with_empty_sets_are_excluded() {
+    // ε = 3 leaves nothing of |p| ≤ 5 after the tightening of eq. (10).
+    let table = [Mode::new(0.05, 0.01, 0.0), Mode::new(0.02, 3.0, 0.0)];
+    let mut c = ctrl(&table, 0.0, Parallelism::Sequential);
+    assert_eq!(c.excluded().len(), 1);
+    assert_eq!(c.excluded()[0].mode, 1);
+    assert!(c.mode_data(1).is_none());
+    let step = c.step(col![1.0, 0.0].as_ref());
+    assert_eq!(step.modes.len(), 1);
+    assert!(matches!(step.decision, Decision::Apply { mode: 0, .. }));
+
+    // Starting in the excluded mode still works: its model serves the first step.
+    let o = Options::default();
+    let cfg = double_integrator();
+    let mut c = Controller::new(&cfg, &table, 0.0, 1, col![0.0].as_ref(), &o);
+    // With ε_0 = 3 the first estimate itself is too uncertain: Z_0(ε_0) is empty,
+    // so the first step must report infeasibility rather than panic.
+    if let Ok(c) = c.as_mut() {
+        let s = c.step(col![0.0, 0.0].as_ref());
+        assert_eq!(s.decision, Decision::NoneFeasible);
+    }
+
+    let all_bad = [Mode::new(0.02, 3.0, 0.0)];
+    assert!(matches!(
+        Controller::new(&cfg, &all_bad, 0.0, 0, col![0.0].as_ref(), &o),
+        Err(Error::AllModesExcluded { .. })
+    ));
+}
