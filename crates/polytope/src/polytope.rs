@@ -481,7 +481,7 @@ impl Polytope {
                 hi[j] = mid;
             }
         }
-        Ok(Hyperrectangle::from_bounds(lo.as_ref(), hi.as_ref())?)
+        Hyperrectangle::from_bounds(lo.as_ref(), hi.as_ref())
     }
 
     /// Support values of $P$ in the columns of `dirs`, on one reused LP.
