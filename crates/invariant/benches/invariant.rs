@@ -1,1 +1,134 @@
-fn main() {}
+//! Criterion benchmarks of the invariant-set computations: Pre, one
+//! outside-in iteration, and the maximal RPI / RCI sets of a 2-D double
+//! integrator and a 3-D chain.
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Mat, MatRef, col, mat};
+use invariant::{
+    Options, Parallelism, System, feedback_constraints, grow_rci, max_rci, max_rpi, pre,
+};
+use polytope::{Ball, Norm, Polytope, Tol};
+use std::hint::black_box;
+use std::ops::ControlFlow;
+
+fn go(_: &invariant::Progress) -> ControlFlow<()> {
+    ControlFlow::Continue(())
+}
+
+fn dlqr(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Mat<f64> {
+    let mut p = q.to_owned();
+    for _ in 0..100_000 {
+        let btp = b.transpose() * &p;
+        let k = (r + &btp * b).full_piv_lu().inverse() * (&btp * a);
+        let next = q + a.transpose() * &p * a - a.transpose() * &p * b * &k;
+        let d = (&next - &p).norm_max();
+        p = next;
+        if d < 1e-12 * (1.0 + p.norm_max()) {
+            break;
+        }
+    }
+    let btp = b.transpose() * &p;
+    -((r + &btp * b).full_piv_lu().inverse() * (&btp * a))
+}
+
+struct Case {
+    name: &'static str,
+    sys: System,
+    x: Polytope,
+    u: Polytope,
+    k: Mat<f64>,
+}
+
+fn cases() -> Vec<Case> {
+    let w2 = Ball::centered(Norm::Inf, 2, 0.1).unwrap();
+    let di = System::new(mat![[1.0, 1.0], [0.0, 1.0]], mat![[1.0], [0.5]], w2).unwrap();
+    let k2 = dlqr(di.a(), di.b(), Mat::<f64>::identity(2, 2).as_ref(), mat![[1.0]].as_ref());
+    let h = 0.5;
+    let w3 = Ball::centered(Norm::Inf, 3, 0.01).unwrap();
+    let chain = System::new(
+        mat![[1.0, h, 0.0], [0.0, 1.0, h], [0.0, 0.0, 1.0]],
+        mat![[0.0], [0.0], [h]],
+        w3,
+    )
+    .unwrap();
+    let k3 = dlqr(chain.a(), chain.b(), Mat::<f64>::identity(3, 3).as_ref(), mat![[1.0]].as_ref());
+    let u = Polytope::from_bounds(col![-1.0].as_ref(), col![1.0].as_ref()).unwrap();
+    vec![
+        Case {
+            name: "double_integrator",
+            sys: di,
+            x: Polytope::from_bounds(col![-5.0, -5.0].as_ref(), col![5.0, 5.0].as_ref()).unwrap(),
+            u: u.clone(),
+            k: k2,
+        },
+        Case {
+            name: "chain3",
+            sys: chain,
+            x: Polytope::from_bounds(col![-5.0, -2.0, -1.0].as_ref(), col![5.0, 2.0, 1.0].as_ref())
+                .unwrap(),
+            u,
+            k: k3,
+        },
+    ]
+}
+
+fn bench_rpi(c: &mut Criterion) {
+    for case in cases() {
+        let cl = case.sys.closed_loop(case.k.as_ref());
+        let x_cl = feedback_constraints(&case.x, case.k.as_ref(), &case.u);
+        for (par, tag) in [(Parallelism::Sequential, "seq"), (Parallelism::Rayon, "rayon")] {
+            let opts = Options { parallelism: par, ..Default::default() };
+            c.bench_function(&format!("invariant/max_rpi/{}/{tag}", case.name), |b| {
+                b.iter(|| black_box(max_rpi(&cl, &x_cl, &opts, go).unwrap()))
+            });
+        }
+    }
+}
+
+fn bench_rci(c: &mut Criterion) {
+    let opts = Options { max_iter: 200, ..Default::default() };
+    for case in cases() {
+        // Pre of the constraint set and one outside-in iteration.
+        c.bench_function(&format!("invariant/pre/{}/rows={}", case.name, case.x.nrows()), |b| {
+            b.iter(|| black_box(pre(&case.sys, &case.x, Some(&case.u), Tol::DEFAULT).unwrap()))
+        });
+        let one = Options { max_iter: 1, ..opts };
+        c.bench_function(&format!("invariant/max_rci_iteration/{}", case.name), |b| {
+            b.iter(|| black_box(max_rci(&case.sys, &case.x, Some(&case.u), &one, go).err()))
+        });
+        match max_rci(&case.sys, &case.x, Some(&case.u), &opts, go) {
+            Ok(_) => {
+                c.bench_function(&format!("invariant/max_rci/{}", case.name), |b| {
+                    b.iter(|| {
+                        black_box(max_rci(&case.sys, &case.x, Some(&case.u), &opts, go).unwrap())
+                    })
+                });
+            }
+            Err(e) => eprintln!("max_rci/{}: {e}", case.name),
+        }
+        let cl = case.sys.closed_loop(case.k.as_ref());
+        let x_cl = feedback_constraints(&case.x, case.k.as_ref(), &case.u);
+        let seed = max_rpi(&cl, &x_cl, &opts, go).unwrap().set;
+        let grow = Options { max_iter: 10, ..opts };
+        c.bench_function(&format!("invariant/grow_rci/{}/max_iter=10", case.name), |b| {
+            b.iter_batched(
+                || seed.clone(),
+                |s| black_box(grow_rci(&case.sys, &case.x, Some(&case.u), &s, &grow, go).unwrap()),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = bench_rpi, bench_rci
+}
+criterion_main!(benches);

@@ -155,7 +155,7 @@ pub fn max_rpi(
         set = Polytope::new(a, b)?;
         t += 1;
         facets.push(set.nrows());
-        if t % BOX_REFRESH == 0 {
+        if t.is_multiple_of(BOX_REFRESH) {
             bound = match BoxBound::of(&set) {
                 Err(Error::Polytope(polytope::Error::Empty)) => {
                     return Err(Error::EmptySet { method, iteration: t });

@@ -312,7 +312,8 @@ fn point_margin(
 /// genuine counterexample.
 ///
 /// # Tolerance
-/// Holds when every point's best slack is at least `-opts.tol.slack(1)`.
+/// Holds when every point's best slack is at least `-opts.tol.slack(s)`,
+/// with `s` the largest |right-hand side| of `c`.
 ///
 /// # Errors
 /// [`Error::EmptyOperand`] for an empty `c` or input set, [`Error::Unbounded`]
@@ -352,7 +353,7 @@ pub fn verify_rci(
     // `pts` is never empty: it holds at least the 2n coordinate maximizers.
     let (slack, i, u) = worst.expect("at least 2n sample points");
     Ok(Verdict {
-        holds: margin_ok(opts.tol, slack, 1.0),
+        holds: margin_ok(opts.tol, slack, c.b().iter().fold(0.0f64, |m, v| m.max(v.abs()))),
         worst_margin: slack,
         witness: Witness::Point { point: pts[i].clone(), input: u },
     })

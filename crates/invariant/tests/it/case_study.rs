@@ -1,0 +1,89 @@
+//! A smoke test of the case study's terminal-set shape: the 6-D expanded
+//! state z = (x, u_prev) of `case-study.md` with T = 0.02, δ = 0.005, inputs
+//! bounded inside the constraints (U = ℝᵐ for Pre), W a small ∞-ball on x.
+
+use super::*;
+
+/// Â = [[A, B1], [0, 0]], B̂ = [[B2], [I]] from the closed forms of
+/// case-study.md: A = exp(A_c T) = [[I, T I], [0, I]],
+/// B1 = [(Tδ − δ²/2) I; δ I], B2 = [((T − δ)²/2) I; (T − δ) I].
+pub(crate) fn expanded(t: f64, delta: f64) -> (Mat<f64>, Mat<f64>) {
+    let b1 = [t * delta - delta * delta / 2.0, delta];
+    let b2 = [(t - delta) * (t - delta) / 2.0, t - delta];
+    let mut a = Mat::<f64>::zeros(6, 6);
+    let mut b = Mat::<f64>::zeros(6, 2);
+    for i in 0..2 {
+        // positions i, velocities 2 + i, previous inputs 4 + i
+        a[(i, i)] = 1.0;
+        a[(i, 2 + i)] = t;
+        a[(2 + i, 2 + i)] = 1.0;
+        a[(i, 4 + i)] = b1[0];
+        a[(2 + i, 4 + i)] = b1[1];
+        b[(i, i)] = b2[0];
+        b[(2 + i, i)] = b2[1];
+        b[(4 + i, i)] = 1.0;
+    }
+    (a, b)
+}
+
+/// Z = S × U of case-study.md.
+pub(crate) fn constraints() -> Polytope {
+    let mut rows: Vec<([f64; 6], f64)> = Vec::new();
+    let e = |i: usize, s: f64| {
+        let mut r = [0.0; 6];
+        r[i] = s;
+        r
+    };
+    for (i, lo, hi) in [(0, -20.0, 45.0), (1, -20.0, 45.0), (2, -100.0, 100.0), (3, -100.0, 100.0)]
+    {
+        rows.push((e(i, 1.0), hi));
+        rows.push((e(i, -1.0), -lo));
+    }
+    rows.push(([1.0, -1.0, 0.0, 0.0, 0.0, 0.0], 30.0));
+    rows.push(([-1.0, 1.0, 0.0, 0.0, 0.0, 0.0], 30.0));
+    for (i, r) in [(4, 100.0), (5, 10.0)] {
+        rows.push((e(i, 1.0), r));
+        rows.push((e(i, -1.0), r));
+    }
+    let a = Mat::from_fn(rows.len(), 6, |i, j| rows[i].0[j]);
+    Polytope::new(a, Col::from_fn(rows.len(), |i| rows[i].1)).unwrap()
+}
+
+/// Returns (system, LQR gain) with Q_K = diag(1,1,1,1,0,0), R_K = 10 I.
+pub(crate) fn case_study_system(w: f64) -> (System, Mat<f64>) {
+    let (a, b) = expanded(0.02, 0.005);
+    let f = Mat::from_fn(6, 4, |i, j| if i == j { 1.0 } else { 0.0 });
+    let wset = LinearMap::new(f, Ball::centered(Norm::Inf, 4, w).unwrap());
+    let q = Mat::from_fn(6, 6, |i, j| if i == j && i < 4 { 1.0 } else { 0.0 });
+    let r = Mat::from_fn(2, 2, |i, j| if i == j { 10.0 } else { 0.0 });
+    let k = dlqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref());
+    (System::new(a, b, wset).unwrap(), k)
+}
+
+fn slow_tests() -> bool {
+    std::env::var_os("RUN_SLOW_TESTS").is_some()
+}
+
+/// Maximal RPI set of the LQR closed loop in Z: the Gilbert–Tan recursion
+/// needs well over a hundred steps. Prints time, steps and facets.
+#[test]
+fn case_study_6d_max_rpi() {
+    if !slow_tests() {
+        eprintln!("skipped: set RUN_SLOW_TESTS=1");
+        return;
+    }
+    let (sys, k) = case_study_system(1e-3);
+    let cl = sys.closed_loop(k.as_ref());
+    let z = constraints();
+    let r = max_rpi(&cl, &z, &Options::default(), go).unwrap();
+    eprintln!(
+        "6-D max_rpi: {:?}, {} Gilbert–Tan steps, {} facets (rows kept per step: {:?})",
+        r.elapsed,
+        r.iterations,
+        r.set.nrows(),
+        r.facets
+    );
+    check_converged(&r, Method::GilbertTan);
+    assert!(r.iterations > 50);
+    check_rpi(&cl, &r.set, &z);
+}
