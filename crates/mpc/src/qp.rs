@@ -6,6 +6,7 @@
 //! [`QpSolution`] / [`QpStatus`] are values, never errors.
 
 pub mod clarabel;
+pub mod dual;
 
 use faer::{Col, ColRef};
 use std::time::Duration;
