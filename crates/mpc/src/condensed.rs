@@ -5,8 +5,8 @@
 //! \mathbb R^{m(N+1)}$, and [`MpcSolution`]. With $\bar z_0 = (\hat x_k,
 //! u_{k-1})$, eq. (9b)–(9c) give $\bar z_j = \Phi_j \bar z_0 + \Gamma_j U$
 //! where $\Phi_1 = \hat A(\delta_k)$, $\Gamma_1 = \hat B(\delta_k) E_0$ and
-//! $\Phi_{j+1} = \hat A(\delta)\Phi_j$, $\Gamma_{j+1} = \hat A(\delta)\Gamma_j
-//! + \hat B(\delta) E_j$. The cost (9a) is $\tfrac12 U^\top H U + f^\top U +
+//! $\Phi_{j+1} = \hat A(\delta)\Phi_j$,
+//! $\Gamma_{j+1} = \hat A(\delta)\Gamma_j + \hat B(\delta) E_j$. The cost (9a) is $\tfrac12 U^\top H U + f^\top U +
 //! \bar z_0^\top C \bar z_0$ with $f = F_z \bar z_0$; the constraints
 //! $\bar z_j \in \mathcal Z_j(\varepsilon_k, \varepsilon)$, $j = 1..N$, and
 //! $\bar z_{N+1} \in \mathcal Z_f(\varepsilon_k, \varepsilon)$ (eq. 9f–g, 14)
@@ -521,7 +521,7 @@ impl CondensedQp {
         eps_k: f64,
     ) -> MpcSolution {
         let (margin, row) = self.initial_margin(x_hat, u_prev, eps_k);
-        if !(margin >= -self.tol.slack(self.z_b[row])) {
+        if margin.is_nan() || margin < -self.tol.slack(self.z_b[row]) {
             return self.failed(QpStatus::InitialStateRejected { row, margin }, Duration::ZERO);
         }
         let f = self.linear_term(x_hat, u_prev);

@@ -111,8 +111,10 @@ pub enum Error {
     /// (the requested method did not converge and no fallback was allowed).
     #[error("terminal set: {method:?} did not converge in {iterations} iterations")]
     TerminalNotConverged {
-        /// The method that failed.
-        method: crate::terminal::TerminalChoice,
+        /// The recursion that failed to converge: [`crate::TerminalMethod::MaxRci`]
+        /// for the outside-in iteration, [`crate::TerminalMethod::MaxRpiLqr`]
+        /// for Gilbert–Tan.
+        method: crate::terminal::TerminalMethod,
         /// Iterations performed.
         iterations: usize,
     },

@@ -195,10 +195,10 @@ pub fn dlqr(
     let (residual, k) = dare_residual(a, b, q, r, hk.as_ref()).ok_or(diverged.clone())?;
     let cl = a + b * &k;
     let rho = spectral_radius(cl.as_ref())?;
-    if !(rho < 1.0) {
+    if rho.is_nan() || rho >= 1.0 {
         return Err(Error::NotStabilizable { spectral_radius: rho });
     }
-    if !converged || !(residual <= opts.residual_tol) {
+    if !converged || residual.is_nan() || residual > opts.residual_tol {
         return Err(Error::DareNotConverged { iterations, residual });
     }
     Ok(Lqr { k, p: hk, iterations })

@@ -445,7 +445,7 @@ pub(crate) fn compute(
         let rpi = invariant::max_rpi(&cl, p.z_n, &inv(opts.max_iter), |pr| cb(pr, offset))
             .map_err(|e| match e {
                 invariant::Error::NotConverged(b) => crate::Error::TerminalNotConverged {
-                    method: TerminalChoice::MaxRpiLqr,
+                    method: TerminalMethod::MaxRpiLqr,
                     iterations: b.iterations,
                 },
                 other => map_err(other),
@@ -474,7 +474,7 @@ pub(crate) fn compute(
                     // Defensive: an outside-in report that is not converged is never used.
                     if !*fallback {
                         return Err(crate::Error::TerminalNotConverged {
-                            method: opts.choice.clone(),
+                            method: TerminalMethod::MaxRci,
                             iterations: r.iterations,
                         });
                     }
@@ -485,7 +485,7 @@ pub(crate) fn compute(
                 Err(invariant::Error::NotConverged(b)) => {
                     if !*fallback {
                         return Err(crate::Error::TerminalNotConverged {
-                            method: opts.choice.clone(),
+                            method: TerminalMethod::MaxRci,
                             iterations: b.iterations,
                         });
                     }
