@@ -126,3 +126,45 @@ pub(crate) fn empty_error(d: &Diagnostics) -> Option<Error> {
     let (row, violation) = c.worst_rows.first().map_or((0, c.depth), |r| (r.row, r.violation));
     Some(Error::EmptySet { stage: c.stage, row, violation, diagnostics: Box::new(d.clone()) })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::{col, mat};
+
+    /// A box of half-width 0.4 has Chebyshev radius 0.4, so depth −0.4.
+    #[test]
+    fn nonempty_box_depth_is_minus_the_inscribed_radius() {
+        let p = Polytope::from_bounds(col![-0.4, -1.0].as_ref(), col![0.4, 3.0].as_ref()).unwrap();
+        let c = check_set(&p, EmptyStage::Stage(3), Tol::DEFAULT).unwrap();
+        assert!(!c.empty);
+        assert!((c.depth + 0.4).abs() < 1e-7, "{}", c.depth);
+    }
+
+    /// x ≤ −1 and −x ≤ −2 (x ≥ 2) miss each other by 3: t* = 1.5 on both rows.
+    #[test]
+    fn empty_set_reports_the_common_violation_and_rows() {
+        let p = Polytope::new(mat![[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]], col![-1.0, -2.0, 5.0])
+            .unwrap();
+        let c = check_set(&p, EmptyStage::Terminal, Tol::DEFAULT).unwrap();
+        assert!(c.empty);
+        assert!((c.depth - 1.5).abs() < 1e-7);
+        let mut top: Vec<usize> = c.worst_rows.iter().take(2).map(|r| r.row).collect();
+        top.sort();
+        assert_eq!(top, vec![0, 1]);
+        assert!((c.worst_rows[0].violation - 1.5).abs() < 1e-6);
+        let d = Diagnostics { checks: vec![c] };
+        let Some(Error::EmptySet { stage: EmptyStage::Terminal, violation, .. }) = empty_error(&d)
+        else {
+            panic!("expected an EmptySet error")
+        };
+        assert!((violation - 1.5).abs() < 1e-6);
+    }
+
+    /// A single point is not empty (lower-dimensional sets count as non-empty).
+    #[test]
+    fn a_point_is_not_empty() {
+        let p = Polytope::from_bounds(col![1.0, 1.0].as_ref(), col![1.0, 1.0].as_ref()).unwrap();
+        assert!(!check_set(&p, EmptyStage::Invariant, Tol::DEFAULT).unwrap().empty);
+    }
+}

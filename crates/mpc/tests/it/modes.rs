@@ -162,10 +162,25 @@ fn case_study_terminal_sets() {
     if std::env::var_os("RUN_SLOW_TESTS").is_none() {
         return;
     }
+    let budget =
+        std::env::var("MPC_TERMINAL_BUDGET_S").ok().and_then(|s| s.parse().ok()).unwrap_or(120.0);
     for choice in [TerminalChoice::MaxRpiLqr, TerminalChoice::MaxRci { fallback: true }] {
-        let cfg = case_study(50, choice.clone());
+        let mut cfg = case_study(50, choice.clone());
+        cfg.terminal.time_budget = Some(std::time::Duration::from_secs_f64(budget));
         for &(d, e) in &PAPER_SCALED {
-            let m = ModeData::build(&cfg, d, e, None, &mut no_progress);
+            let t0 = std::time::Instant::now();
+            let mut last = 0;
+            let m = ModeData::build(&cfg, d, e, None, &mut |p| {
+                if let Phase::Terminal { iteration, facets } = p.phase {
+                    if iteration >= last + 10 {
+                        last = iteration;
+                        eprintln!(
+                            "  {choice:?} δ={d}: iteration {iteration}, {facets} facets, {:?}",
+                            t0.elapsed()
+                        );
+                    }
+                }
+            });
             match m {
                 Ok(m) => {
                     let t = m.terminal();
