@@ -128,3 +128,15 @@ impl Lcg {
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
+
+/// The 1-D problem of [`config_1d`] with the LQR gain of the expanded system
+/// and an invariant-crate terminal set.
+pub fn config_1d_lqr(horizon: usize, w: f64, choice: TerminalChoice) -> RmpcConfig {
+    let mut cfg = config_1d(horizon, 0.1, w);
+    cfg.feedback = Feedback::Lqr {
+        q: mat![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]],
+        r: mat![[1.0]],
+    };
+    cfg.terminal = TerminalOptions { choice, ..Default::default() };
+    cfg
+}

@@ -8,6 +8,7 @@ use proptest::prelude::*;
 use std::sync::OnceLock;
 
 struct Fixture {
+    w: f64,
     cfg: RmpcConfig,
     first: ModeData,
     mode: ModeData,
@@ -25,7 +26,27 @@ fn fixture() -> &'static Fixture {
         let mode = ModeData::build(&cfg, 0.1, 0.02, None, &mut |_| {}).unwrap();
         let qp_k = CondensedQp::build(&first, &mode, &cfg).unwrap();
         let qp_next = CondensedQp::build(&mode, &mode, &cfg).unwrap();
-        Fixture { cfg, first, mode, qp_k, qp_next }
+        Fixture { w: W, cfg, first, mode, qp_k, qp_next }
+    })
+}
+
+/// LQR gains; terminal set by the invariant crate (`kind` 0: LQR RPI set,
+/// κ = Kz; 1: inside-out growth, κ by LP).
+fn fixture_lqr(kind: usize) -> &'static Fixture {
+    static F: [OnceLock<Fixture>; 2] = [OnceLock::new(), OnceLock::new()];
+    F[kind].get_or_init(|| {
+        let w = 0.005;
+        let choice =
+            if kind == 0 { TerminalChoice::MaxRpiLqr } else { TerminalChoice::InsideOutGrowth };
+        let cfg = config_1d_lqr(8, w, choice);
+        let first = ModeData::build(&cfg, 0.25, 0.02, None, &mut |_| {}).unwrap();
+        let mode = ModeData::build(&cfg, 0.1, 0.01, None, &mut |_| {}).unwrap();
+        if let Some(v) = mode.terminal().verified {
+            assert!(v >= -1e-6, "terminal set fails its verifier: {v}");
+        }
+        let qp_k = CondensedQp::build(&first, &mode, &cfg).unwrap();
+        let qp_next = CondensedQp::build(&mode, &mode, &cfg).unwrap();
+        Fixture { w, cfg, first, mode, qp_k, qp_next }
     })
 }
 
@@ -37,14 +58,52 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(cases()))]
 
     #[test]
-    fn shifted_candidate_is_feasible(
+    fn shifted_candidate_is_feasible_deadbeat(
         p in -6.0f64..6.0, v in -3.0f64..3.0, u in -3.0f64..3.0,
         ek in prop::array::uniform2(-1.0f64..1.0),
         en in prop::array::uniform2(-1.0f64..1.0),
         w in prop::array::uniform2(-1.0f64..1.0),
         vertex in any::<bool>(),
     ) {
-        let f = fixture();
+        check(fixture(), p, v, u, ek, en, w, vertex)?;
+    }
+
+    #[test]
+    fn shifted_candidate_is_feasible_lqr_rpi(
+        p in -6.0f64..6.0, v in -3.0f64..3.0, u in -3.0f64..3.0,
+        ek in prop::array::uniform2(-1.0f64..1.0),
+        en in prop::array::uniform2(-1.0f64..1.0),
+        w in prop::array::uniform2(-1.0f64..1.0),
+        vertex in any::<bool>(),
+    ) {
+        check(fixture_lqr(0), p, v, u, ek, en, w, vertex)?;
+    }
+
+    #[test]
+    fn shifted_candidate_is_feasible_grown_rci(
+        p in -6.0f64..6.0, v in -3.0f64..3.0, u in -3.0f64..3.0,
+        ek in prop::array::uniform2(-1.0f64..1.0),
+        en in prop::array::uniform2(-1.0f64..1.0),
+        w in prop::array::uniform2(-1.0f64..1.0),
+        vertex in any::<bool>(),
+    ) {
+        check(fixture_lqr(1), p, v, u, ek, en, w, vertex)?;
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check(
+    f: &Fixture,
+    p: f64,
+    v: f64,
+    u: f64,
+    ek: [f64; 2],
+    en: [f64; 2],
+    w: [f64; 2],
+    vertex: bool,
+) -> Result<(), TestCaseError> {
+    {
+        let big_w = f.w;
         let _ = &f.cfg;
         let eps_k = f.first.eps();
         let eps = f.mode.eps();
@@ -59,11 +118,13 @@ proptest! {
         };
         let e_k = snap(ek, eps_k);
         let e_next = snap(en, eps);
-        let w_k = snap(w, W);
-        let cand = shifted_candidate(&sol, &f.mode, e_k.as_ref(), e_next.as_ref(), w_k.as_ref()).unwrap();
+        let w_k = snap(w, big_w);
+        let cand =
+            shifted_candidate(&sol, &f.mode, e_k.as_ref(), e_next.as_ref(), w_k.as_ref()).unwrap();
         // The true next state and the estimate agree with eq. (2) and (6).
         let d = f.first.delayed();
-        let x_true: Col<f64> = &d.a * (&x_hat + &e_k) + &d.b1 * &u_prev + &d.b2 * &sol.first_input + &w_k;
+        let x_true: Col<f64> =
+            &d.a * (&x_hat + &e_k) + &d.b1 * &u_prev + &d.b2 * &sol.first_input + &w_k;
         let x_hat_next: Col<f64> = &x_true - &e_next;
         for i in 0..2 {
             prop_assert!((x_hat_next[i] - cand.x_hat_next[i]).abs() < 1e-9);
@@ -73,7 +134,8 @@ proptest! {
         prop_assert!(f.cfg.constraints.contains(z_true.as_ref(), polytope::Tol::DEFAULT));
         let tol = 1e-6;
         // Initial condition of the next problem.
-        let (margin, row) = f.qp_next.initial_margin(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
+        let (margin, row) =
+            f.qp_next.initial_margin(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
         prop_assert!(margin >= -tol, "initial margin {} at row {}", margin, row);
         // Every constraint of the next problem holds for the candidate.
         let uvec = Col::from_fn(f.qp_next.nvars(), |i| cand.inputs[(0, i)]);
@@ -81,15 +143,24 @@ proptest! {
         let gu: Col<f64> = f.qp_next.constraint_matrix() * &uvec;
         for i in 0..h.nrows() {
             let viol = (gu[i] - h[i]) * f.qp_next.row_scale()[i];
-            prop_assert!(viol <= tol, "row {} (stage {}) violated by {}", i, f.qp_next.row_stage()[i], viol);
+            prop_assert!(
+                viol <= tol,
+                "row {} (stage {}) violated by {}",
+                i,
+                f.qp_next.row_stage()[i],
+                viol
+            );
         }
         prop_assert!(cand.kappa_margin >= -tol);
         // And the next QP is indeed solvable.
         let mut s2 = ClarabelQp::new(&f.qp_next, QpForm::default()).unwrap();
-        let next = f.qp_next.solve(&mut s2, cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
+        let next =
+            f.qp_next.solve(&mut s2, cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
         prop_assert_eq!(next.status, QpStatus::Solved);
         // The optimum is no worse than the candidate.
-        let cand_cost = f.qp_next.cost(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), uvec.as_ref());
+        let cand_cost =
+            f.qp_next.cost(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), uvec.as_ref());
         prop_assert!(next.cost <= cand_cost + 1e-6 * (1.0 + cand_cost));
     }
+    Ok(())
 }
