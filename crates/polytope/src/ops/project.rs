@@ -1,17 +1,102 @@
-//! Projection onto coordinates.
+//! Projection onto coordinates: $\pi_D(P) = \{x_D : x \in P\}$.
+//!
+//! This module owns [`Polytope::project`], Fourier–Motzkin elimination with
+//! Chernikov's history pruning (the "Imbert/Chernikov acceleration") and LP
+//! clean-up by [`Polytope::remove_redundant`]'s Clarkson algorithm. It is the
+//! hot path of the invariant-set recursion $\mathrm{Pre}(\Omega)$ (paper
+//! eq. 13), which projects a $(z, u)$ polytope onto $z$.
 
+use super::redundancy::{Engine, Irredundant};
 use crate::error::Result;
 use crate::polytope::Polytope;
 use crate::tol::Tol;
 use faer::{Col, Mat};
 
+/// Coefficients of the eliminated variable below this count as zero.
+const ZERO_COEF: f64 = 1e-12;
+/// Combined rows with a norm below this are `0ᵀx ≤ rhs`.
+const ZERO_NORM: f64 = 1e-10;
+/// Superset pruning of histories is quadratic in the row count; above this
+/// many rows it is left to the LP clean-up.
+const SUPERSET_MAX: usize = 1500;
+
+/// The rows of the current system with their Chernikov histories (bit sets
+/// over the rows of the irredundant input).
+struct System {
+    /// Full width (the input dimension); eliminated columns are zero.
+    n: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    /// `words` u64 per row.
+    hist: Vec<u64>,
+    words: usize,
+}
+
+impl System {
+    fn len(&self) -> usize {
+        self.b.len()
+    }
+    fn row(&self, i: usize) -> &[f64] {
+        &self.a[i * self.n..(i + 1) * self.n]
+    }
+    fn h(&self, i: usize) -> &[u64] {
+        &self.hist[i * self.words..(i + 1) * self.words]
+    }
+    fn retain(&mut self, keep: &[usize]) {
+        let (n, w) = (self.n, self.words);
+        let mut a = Vec::with_capacity(keep.len() * n);
+        let mut b = Vec::with_capacity(keep.len());
+        let mut h = Vec::with_capacity(keep.len() * w);
+        for &i in keep {
+            a.extend_from_slice(self.row(i));
+            b.push(self.b[i]);
+            h.extend_from_slice(self.h(i));
+        }
+        self.a = a;
+        self.b = b;
+        self.hist = h;
+    }
+    /// The rows restricted to columns `cols`, as a polytope (rows are already
+    /// unit vectors there because the other columns are zero).
+    fn polytope(&self, cols: &[usize]) -> Polytope {
+        let m = self.len();
+        let a = Mat::from_fn(m, cols.len(), |i, j| self.row(i)[cols[j]]);
+        let b = Col::from_fn(m, |i| self.b[i]);
+        Polytope::from_raw(a, b)
+    }
+}
+
+fn popcount(h: &[u64]) -> u32 {
+    h.iter().map(|w| w.count_ones()).sum()
+}
+
+fn subset(a: &[u64], b: &[u64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x & !y == 0)
+}
+
 impl Polytope {
     /// The projection $\{x_{\text{dims}} : x \in P\}$ onto the coordinates
-    /// `dims` (in that order).
+    /// `dims` (in that order), irredundant.
     ///
     /// # Algorithm
-    /// Fourier–Motzkin elimination of the other coordinates, with redundancy
-    /// removal after each step.
+    /// Fourier–Motzkin elimination (Dantzig & Eaves 1973) of the other
+    /// coordinates, after redundancy removal of $P$:
+    /// - each step eliminates the coordinate with the fewest
+    ///   positive × negative row pairs (greedy order);
+    /// - every row carries its history, the set of input rows it combines;
+    ///   after $k$ eliminations a combination whose history has more than
+    ///   $k + 1$ rows is redundant and never formed (Chernikov's rule, the
+    ///   first of Imbert's acceleration theorems), and a row whose history
+    ///   strictly contains another row's is dropped (Kohler's rule);
+    /// - when the system grows beyond `max(4m, 256)` rows, and always at the
+    ///   end, it is cleaned by [`Polytope::remove_redundant`] (Clarkson).
+    ///
+    /// The result is exact (up to rounding) for any input, bounded or not;
+    /// the empty set projects to [`Polytope::empty`].
+    ///
+    /// # Tolerance
+    /// As [`Polytope::remove_redundant`]: rows within `tol` of being implied
+    /// are dropped, so the result may exceed the true projection by `tol`.
     ///
     /// # Errors
     /// [`crate::Error::Lp`] if an LP fails.
@@ -28,50 +113,159 @@ impl Polytope {
             assert!(!seen[d], "project: coordinate {d} repeated");
             seen[d] = true;
         }
-        // Reorder columns: kept coordinates first, then eliminated ones.
-        let elim: Vec<usize> = (0..n).filter(|j| !seen[*j]).collect();
-        let order: Vec<usize> = dims.iter().copied().chain(elim.iter().copied()).collect();
-        let mut a = Mat::from_fn(self.nrows(), n, |i, j| self.a()[(i, order[j])]);
-        let mut b = self.b().to_owned();
-        for _ in 0..elim.len() {
-            let col = a.ncols() - 1;
-            let (mut pos, mut neg, mut zero) = (vec![], vec![], vec![]);
-            for i in 0..a.nrows() {
-                let v = a[(i, col)];
-                if v > 1e-12 {
-                    pos.push(i);
-                } else if v < -1e-12 {
-                    neg.push(i);
-                } else {
-                    zero.push(i);
-                }
-            }
-            let rows = zero.len() + pos.len() * neg.len();
-            let k = col;
-            let mut na = Mat::zeros(rows, k);
-            let mut nb = Col::zeros(rows);
-            let mut r = 0;
-            for &i in &zero {
-                for j in 0..k {
-                    na[(r, j)] = a[(i, j)];
-                }
-                nb[r] = b[i];
-                r += 1;
-            }
-            for &p in &pos {
-                for &q in &neg {
-                    let (lp, lq) = (-a[(q, col)], a[(p, col)]);
-                    for j in 0..k {
-                        na[(r, j)] = lp * a[(p, j)] + lq * a[(q, j)];
-                    }
-                    nb[r] = lp * b[p] + lq * b[q];
-                    r += 1;
-                }
-            }
-            let p = Polytope::from_raw(na, nb).remove_redundant(tol)?;
-            a = p.a().to_owned();
-            b = p.b().to_owned();
+        let kd = dims.len();
+        let rows = match self.irredundant_rows(tol, Engine::Simplex)? {
+            Irredundant::Empty => return Ok(Polytope::empty(kd)),
+            Irredundant::Rows(r) => r,
+        };
+        let m0 = rows.len();
+        let words = m0.div_ceil(64);
+        let mut sys = System { n, a: Vec::new(), b: Vec::new(), hist: Vec::new(), words };
+        for (t, &i) in rows.iter().enumerate() {
+            sys.a.extend((0..n).map(|j| self.a()[(i, j)]));
+            sys.b.push(self.b()[i]);
+            let mut h = vec![0u64; words];
+            h[t / 64] |= 1 << (t % 64);
+            sys.hist.extend_from_slice(&h);
         }
-        Ok(Polytope::from_raw(a, b))
+        let mut remaining: Vec<usize> = (0..n).filter(|j| !seen[*j]).collect();
+        let clean_at = (4 * m0).max(256);
+        let mut k = 0;
+        while !remaining.is_empty() {
+            // Greedy order: fewest positive × negative pairs.
+            let (pos_e, e) = remaining
+                .iter()
+                .enumerate()
+                .map(|(p, &e)| {
+                    let (mut np, mut nn) = (0usize, 0usize);
+                    for i in 0..sys.len() {
+                        let v = sys.row(i)[e];
+                        if v > ZERO_COEF {
+                            np += 1;
+                        } else if v < -ZERO_COEF {
+                            nn += 1;
+                        }
+                    }
+                    (np * nn, p, e)
+                })
+                .min()
+                .map(|(_, p, e)| (p, e))
+                .expect("remaining is non-empty");
+            remaining.remove(pos_e);
+            k += 1;
+            match eliminate(&sys, e, k) {
+                Some(next) => sys = next,
+                None => return Ok(Polytope::empty(kd)),
+            }
+            if sys.len() <= SUPERSET_MAX {
+                prune_supersets(&mut sys);
+            }
+            if !remaining.is_empty() && sys.len() > clean_at {
+                let mut cols: Vec<usize> = dims.to_vec();
+                cols.extend_from_slice(&remaining);
+                match sys.polytope(&cols).irredundant_rows(tol, Engine::Simplex)? {
+                    Irredundant::Empty => return Ok(Polytope::empty(kd)),
+                    Irredundant::Rows(r) => sys.retain(&r),
+                }
+            }
+        }
+        if sys.len() == 0 {
+            // No constraint survives: the projection is the whole space.
+            return Ok(Polytope::from_raw(Mat::zeros(1, kd), Col::zeros(1)));
+        }
+        sys.polytope(dims).remove_redundant(tol)
     }
+}
+
+/// One Fourier–Motzkin step on column `e`, the `k`-th elimination. `None`
+/// when a combination reads `0 ≤ rhs < 0` (the set is empty).
+fn eliminate(sys: &System, e: usize, k: usize) -> Option<System> {
+    let (n, w) = (sys.n, sys.words);
+    let (mut pos, mut neg) = (Vec::new(), Vec::new());
+    let mut out = System { n, a: Vec::new(), b: Vec::new(), hist: Vec::new(), words: w };
+    let scale = sys.b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    for i in 0..sys.len() {
+        let v = sys.row(i)[e];
+        if v > ZERO_COEF {
+            pos.push(i);
+        } else if v < -ZERO_COEF {
+            neg.push(i);
+        } else {
+            let start = out.a.len();
+            out.a.extend_from_slice(sys.row(i));
+            out.a[start + e] = 0.0;
+            out.b.push(sys.b[i]);
+            out.hist.extend_from_slice(sys.h(i));
+        }
+    }
+    let limit = (k + 1) as u32;
+    let mut h = vec![0u64; w];
+    let mut r = vec![0.0; n];
+    for &p in &pos {
+        let (ap, bp, hp) = (sys.row(p), sys.b[p], sys.h(p));
+        let lp = ap[e];
+        for &q in &neg {
+            let hq = sys.h(q);
+            let mut cnt = 0;
+            for t in 0..w {
+                h[t] = hp[t] | hq[t];
+                cnt += h[t].count_ones();
+            }
+            if cnt > limit {
+                continue;
+            }
+            let aq = sys.row(q);
+            let lq = -aq[e];
+            let mut nrm = 0.0;
+            for j in 0..n {
+                r[j] = lq * ap[j] + lp * aq[j];
+                nrm += r[j] * r[j];
+            }
+            r[e] = 0.0;
+            let rhs = lq * bp + lp * sys.b[q];
+            let nrm = (nrm - (lq * ap[e] + lp * aq[e]).powi(2)).max(0.0).sqrt();
+            if nrm <= ZERO_NORM {
+                if rhs < -ZERO_NORM * scale {
+                    return None;
+                }
+                continue;
+            }
+            out.a.extend(r.iter().map(|v| v / nrm));
+            out.b.push(rhs / nrm);
+            out.hist.extend_from_slice(&h);
+        }
+    }
+    Some(out)
+}
+
+/// Drops rows whose history strictly contains another row's, and all but
+/// the tightest of rows with equal histories.
+fn prune_supersets(sys: &mut System) {
+    let m = sys.len();
+    let pc: Vec<u32> = (0..m).map(|i| popcount(sys.h(i))).collect();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by_key(|&i| pc[i]);
+    let mut dead = vec![false; m];
+    for (oi, &i) in order.iter().enumerate() {
+        for &j in &order[..oi] {
+            if dead[j] {
+                continue;
+            }
+            if pc[j] <= pc[i]
+                && subset(sys.h(j), sys.h(i))
+                && (pc[j] < pc[i] || (sys.b[j] <= sys.b[i] && same_row(sys, i, j)))
+            {
+                dead[i] = true;
+                break;
+            }
+        }
+    }
+    if dead.iter().any(|&d| d) {
+        let keep: Vec<usize> = (0..m).filter(|&i| !dead[i]).collect();
+        sys.retain(&keep);
+    }
+}
+
+fn same_row(sys: &System, i: usize, j: usize) -> bool {
+    sys.row(i).iter().zip(sys.row(j)).all(|(x, y)| (x - y).abs() <= 1e-12)
 }

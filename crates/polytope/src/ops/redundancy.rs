@@ -1,52 +1,517 @@
-//! Redundancy removal.
+//! Redundancy removal: the irredundant H-representation of a polytope.
+//!
+//! This module owns [`Polytope::remove_redundant`] (Clarkson's
+//! output-sensitive algorithm with LP-free pre-filters) and the per-row-LP
+//! baseline it replaces. Row $i$ of $\{x : A x \le b\}$ is redundant when the
+//! other rows already imply $a_i^\top x \le b_i$, i.e. when
+//! $\max\{a_i^\top x : a_j^\top x \le b_j,\ j \ne i\} \le b_i$.
 
+use super::simplex::{self, Outcome, Rows};
 use crate::error::{Error, Result};
 use crate::lp::{LpSolver, LpStatus};
 use crate::polytope::Polytope;
 use crate::tol::Tol;
 use faer::{Col, Mat};
 
+/// Rows whose unit normals differ by at most this (in every entry) are
+/// treated as parallel duplicates; only the one with the smallest
+/// right-hand side is kept. The error this introduces is below
+/// `1e-12·‖x‖`, far under any useful tolerance.
+const DUP: f64 = 1e-12;
+
+/// A Chebyshev radius below `THIN · tol.abs` sends the set to the fallback
+/// for lower-dimensional (or nearly so) sets.
+const THIN: f64 = 100.0;
+
+/// Relative gap between the first and second hit of a ray for the first hit
+/// to certify a facet.
+const RAY_GAP: f64 = 1e-9;
+
+/// Outcome of the redundancy analysis: the set is empty, or these rows
+/// (indices into the input, increasing) form an irredundant representation.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Irredundant {
+    Empty,
+    Rows(Vec<usize>),
+}
+
+/// Which LP engine Clarkson's tests use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Engine {
+    /// The certified warm-started dense simplex, with clarabel as fallback.
+    Simplex,
+    /// Clarabel for every test (the reference; slower).
+    Clarabel,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum St {
+    Unknown,
+    Facet,
+    Kept,
+    Redundant,
+}
+
+/// Deterministic splitmix64 (seeded directions only; no global state).
+struct Mix(u64);
+impl Mix {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
 impl Polytope {
-    /// The same set with redundant rows removed.
+    /// The same set with every redundant row removed (rows keep their
+    /// relative order). An empty polytope comes back as [`Polytope::empty`].
     ///
-    /// A row is redundant when dropping it does not change the set. An empty
-    /// polytope comes back as [`Polytope::empty`].
+    /// # Algorithm
+    /// Clarkson's output-sensitive algorithm (K. L. Clarkson, "More
+    /// output-sensitive geometric algorithms", FOCS 1994; as in Fukuda's
+    /// polyhedral computation notes), after cheap filters:
+    /// 1. parallel duplicates (equal unit normals) keep only the smallest
+    ///    right-hand side;
+    /// 2. one LP for the Chebyshev center $c$ of the remaining rows gives an
+    ///    interior point (an empty set ends here);
+    /// 3. rays from $c$ along every row normal, the coordinate axes and
+    ///    seeded pseudo-random directions each cost $O(mn)$ and no LP: a row
+    ///    that a ray hits strictly first is a facet;
+    /// 4. rows implied by the bounding box of the facets found so far are
+    ///    dropped (their support over that box is at most $b_i$);
+    /// 5. each remaining row $i$ is tested by an LP over the facets found so
+    ///    far only: if $\max a_i^\top x \le b_i$ it is redundant; otherwise
+    ///    the ray from $c$ to the maximizer leaves $P$ through a new facet,
+    ///    which is added, and row $i$ is tested again.
+    ///
+    /// The LPs of step 5 are solved by a small warm-started dense simplex
+    /// whose answers are checked (primal feasibility and non-negative
+    /// multipliers, or a feasible ray); any unverified answer is re-solved by
+    /// clarabel. Sets whose Chebyshev radius is below `100·tol.abs`
+    /// (lower-dimensional or nearly so: a segment, a point, implicit
+    /// equalities) fall back to one clarabel LP per row after duplicate
+    /// removal, each over the rows still kept. Unbounded sets need no special
+    /// case: an LP over too few facets that is unbounded shows the row is not
+    /// implied.
     ///
     /// # Tolerance
-    /// A row is dropped only if the other rows keep $a_i^\top x \le b_i$ up to
-    /// `tol`; rows the LP is unsure of are kept.
+    /// A row is dropped only if the rows kept imply
+    /// $a_i^\top x \le b_i + $ `tol.slack(b_i)`; so the result contains the
+    /// input set and exceeds it by at most `tol` per dropped row's direction.
+    /// Rows an LP is unsure of are kept, so the result may keep a redundant
+    /// row in numerically hopeless cases but never drops a facet. Emptiness
+    /// follows [`Polytope::is_empty`].
     ///
     /// # Errors
-    /// [`Error::Lp`] if an LP fails.
+    /// [`Error::Lp`] if the LP for the interior point fails.
     pub fn remove_redundant(&self, tol: Tol) -> Result<Polytope> {
+        match self.irredundant_rows(tol, Engine::Simplex)? {
+            Irredundant::Empty => Ok(Polytope::empty(self.dim())),
+            Irredundant::Rows(r) => Ok(self.select_rows(&r)),
+        }
+    }
+
+    /// Clarkson's algorithm as [`Polytope::remove_redundant`], but with
+    /// clarabel for every LP (a reference for tests and benchmarks).
+    ///
+    /// # Errors
+    /// As [`Polytope::remove_redundant`].
+    #[doc(hidden)]
+    pub fn remove_redundant_clarabel(&self, tol: Tol) -> Result<Polytope> {
+        match self.irredundant_rows(tol, Engine::Clarabel)? {
+            Irredundant::Empty => Ok(Polytope::empty(self.dim())),
+            Irredundant::Rows(r) => Ok(self.select_rows(&r)),
+        }
+    }
+
+    /// The baseline: one clarabel LP per row over all rows still kept (kept
+    /// for benchmarks and as an independent cross-check in tests).
+    ///
+    /// # Errors
+    /// [`Error::Lp`] if the emptiness LP fails.
+    #[doc(hidden)]
+    pub fn remove_redundant_per_row_lp(&self, tol: Tol) -> Result<Polytope> {
         if self.is_empty(tol)? {
             return Ok(Polytope::empty(self.dim()));
         }
-        let n = self.dim();
-        let mut keep: Vec<usize> = (0..self.nrows()).collect();
-        let mut i = 0;
-        while i < keep.len() {
-            let row = keep[i];
-            // Maximize a_row·x over the other kept rows plus a_row·x ≤ b_row + 1.
-            let m = keep.len();
-            let a = Mat::from_fn(m, n, |r, j| self.a()[(keep[r], j)]);
-            let b =
-                Col::from_fn(m, |r| if r == i { self.b()[row] + 1.0 } else { self.b()[keep[r]] });
-            let c = Col::from_fn(n, |j| -self.a()[(row, j)]);
-            let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
-            match s.status {
-                LpStatus::Optimal => {
-                    if tol.le(-s.value, self.b()[row]) && -s.value <= self.b()[row] + tol.abs {
-                        keep.remove(i);
-                        continue;
+        let all: Vec<usize> = (0..self.nrows()).collect();
+        Ok(self.select_rows(&per_row_lp(self, all, tol)))
+    }
+
+    /// The irredundant rows of `self` (see [`Polytope::remove_redundant`]).
+    pub(crate) fn irredundant_rows(&self, tol: Tol, engine: Engine) -> Result<Irredundant> {
+        let (m, n) = (self.nrows(), self.dim());
+        let cand = dedup(self);
+        let sub = self.select_rows(&cand);
+        // Interior point: min t s.t. A x − t ≤ b, t ≥ −cap.
+        let cap = 1.0 + sub.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mc = cand.len();
+        let a = Mat::from_fn(mc + 1, n + 1, |i, j| {
+            if i < mc {
+                if j < n { sub.a()[(i, j)] } else { -1.0 }
+            } else if j == n {
+                -1.0
+            } else {
+                0.0
+            }
+        });
+        let b = Col::from_fn(mc + 1, |i| if i < mc { sub.b()[i] } else { cap });
+        let c = Col::from_fn(n + 1, |j| if j == n { 1.0 } else { 0.0 });
+        let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
+        if s.status != LpStatus::Optimal {
+            return Err(Error::Lp { status: s.status });
+        }
+        let t = s.x[n];
+        let scale = self.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if t > tol.slack(scale) {
+            return Ok(Irredundant::Empty);
+        }
+        let radius = -t;
+        let kept_local = if radius <= THIN * tol.abs || mc <= 1 {
+            per_row_lp(&sub, (0..mc).collect(), tol)
+        } else {
+            let center: Vec<f64> = (0..n).map(|j| s.x[j]).collect();
+            clarkson(&sub, &center, tol, engine)
+        };
+        let mut out: Vec<usize> = kept_local.into_iter().map(|k| cand[k]).collect();
+        out.sort_unstable();
+        debug_assert!(out.iter().all(|&i| i < m));
+        Ok(Irredundant::Rows(out))
+    }
+}
+
+/// Indices of the rows left after removing parallel duplicates (keeping the
+/// smallest right-hand side of each group), in increasing order.
+fn dedup(p: &Polytope) -> Vec<usize> {
+    let (m, n) = (p.nrows(), p.dim());
+    let a = p.a();
+    let mut idx: Vec<usize> = (0..m).collect();
+    idx.sort_by(|&i, &j| {
+        for k in 0..n {
+            let o = a[(i, k)].total_cmp(&a[(j, k)]);
+            if o != std::cmp::Ordering::Equal {
+                return o;
+            }
+        }
+        std::cmp::Ordering::Equal
+    });
+    let mut keep = Vec::with_capacity(m);
+    let mut g = 0;
+    while g < m {
+        let lead = idx[g];
+        let mut best = lead;
+        let mut h = g + 1;
+        while h < m && (0..n).all(|k| (a[(idx[h], k)] - a[(lead, k)]).abs() <= DUP) {
+            if p.b()[idx[h]] < p.b()[best] {
+                best = idx[h];
+            }
+            h += 1;
+        }
+        keep.push(best);
+        g = h;
+    }
+    keep.sort_unstable();
+    keep
+}
+
+/// One clarabel LP per row over the rows still kept: drop row `i` when
+/// $\max\{a_i^\top x : \text{kept rows but } i,\ a_i^\top x \le b_i + 1\} \le b_i$.
+/// Rows whose LP does not end optimal are kept.
+fn per_row_lp(p: &Polytope, mut keep: Vec<usize>, tol: Tol) -> Vec<usize> {
+    let n = p.dim();
+    let mut i = 0;
+    while i < keep.len() {
+        let row = keep[i];
+        let mk = keep.len();
+        let a = Mat::from_fn(mk, n, |r, j| p.a()[(keep[r], j)]);
+        let b = Col::from_fn(mk, |r| if r == i { p.b()[row] + 1.0 } else { p.b()[keep[r]] });
+        let c = Col::from_fn(n, |j| -p.a()[(row, j)]);
+        let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
+        if s.status == LpStatus::Optimal && tol.le(-s.value, p.b()[row]) {
+            keep.remove(i);
+            continue;
+        }
+        i += 1;
+    }
+    keep
+}
+
+/// First row hit by the ray `c + t d` (`t > 0`) among rows with `live[k]`,
+/// if it is hit strictly first. `s` holds the slacks `b − A c`.
+fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
+    let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+    let dn = simplex::dot(d, d).sqrt();
+    for k in 0..rows.len() {
+        if !live[k] {
+            continue;
+        }
+        let ad = rows.dot_row(k, d);
+        if ad > 1e-12 * dn {
+            let t = s[k] / ad;
+            if t < t1 {
+                t2 = t1;
+                t1 = t;
+                k1 = k;
+            } else if t < t2 {
+                t2 = t;
+            }
+        }
+    }
+    (k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) + 1e-300).then_some(k1)
+}
+
+/// Verdict of one Clarkson test.
+enum Test {
+    /// The facets found so far imply the row.
+    Implied,
+    /// This point satisfies the facets found so far and violates the row.
+    Violated(Vec<f64>),
+    /// No reliable answer.
+    Unsure,
+}
+
+struct Facets {
+    rows: Rows,
+    /// The last basis, and a cache of (objective, optimal basis) pairs: a
+    /// test starts from the basis whose objective is closest to its own.
+    last: Option<Vec<usize>>,
+    cache: Vec<(Vec<f64>, Vec<usize>)>,
+}
+
+impl Facets {
+    fn remember(&mut self, d: &[f64], basis: &[usize]) {
+        const CACHE: usize = 2048;
+        if self.cache.len() < CACHE {
+            self.cache.push((d.to_vec(), basis.to_vec()));
+        } else {
+            let slot = self.rows.len().wrapping_mul(7919).wrapping_add(basis[0]) % CACHE;
+            self.cache[slot] = (d.to_vec(), basis.to_vec());
+        }
+        self.last = Some(basis.to_vec());
+    }
+
+    fn push(&mut self, p: &Rows, k: usize) {
+        self.rows.push(p.row(k), p.b[k]);
+    }
+
+    fn test(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol, engine: Engine) -> Test {
+        let ak = p.row(k);
+        let bk = p.b[k];
+        if engine == Engine::Simplex {
+            let near = self
+                .cache
+                .iter()
+                .map(|(d, b)| (simplex::dot(d, ak), b))
+                .max_by(|x, y| x.0.total_cmp(&y.0))
+                .map(|(_, b)| b.as_slice());
+            let mut warm: Vec<&[usize]> = Vec::with_capacity(2);
+            warm.extend(near);
+            warm.extend(self.last.as_deref());
+            let stop = bk + tol.slack(bk.abs()) + tol.abs;
+            match simplex::maximize(&self.rows, ak, c, &warm, stop) {
+                Outcome::Optimal { x, basis, value } => {
+                    self.remember(ak, &basis);
+                    if tol.le(value, bk) {
+                        return Test::Implied;
+                    }
+                    return Test::Violated(x);
+                }
+                Outcome::Reached { x, basis } => {
+                    self.remember(ak, &basis);
+                    return Test::Violated(x);
+                }
+                Outcome::Unbounded { x, d } => {
+                    let ad = simplex::dot(ak, &d);
+                    let dn = simplex::dot(&d, &d).sqrt();
+                    let ok = ad > 1e-9 * dn
+                        && (0..self.rows.len()).all(|r| self.rows.dot_row(r, &d) <= 1e-9 * dn);
+                    if ok {
+                        let t = ((bk + 1.0 - simplex::dot(ak, &x)) / ad).max(0.0);
+                        let y: Vec<f64> = x.iter().zip(&d).map(|(xi, di)| xi + t * di).collect();
+                        return Test::Violated(y);
                     }
                 }
-                LpStatus::Infeasible => return Ok(Polytope::empty(n)),
-                LpStatus::Unbounded => {}
-                status => return Err(Error::Lp { status }),
+                Outcome::Failed => {}
             }
-            i += 1;
         }
-        Ok(self.select_rows(&keep))
+        // Clarabel over the facets plus a_k x ≤ b_k + 1 (which bounds the LP).
+        let n = p.n;
+        let mf = self.rows.len();
+        let a = Mat::from_fn(mf + 1, n, |i, j| if i < mf { self.rows.row(i)[j] } else { ak[j] });
+        let b = Col::from_fn(mf + 1, |i| if i < mf { self.rows.b[i] } else { bk + 1.0 });
+        let cc = Col::from_fn(n, |j| -ak[j]);
+        let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(cc.as_ref());
+        match s.status {
+            LpStatus::Optimal if tol.le(-s.value, bk) => Test::Implied,
+            LpStatus::Optimal => Test::Violated(s.x.iter().copied().collect()),
+            _ => Test::Unsure,
+        }
     }
+}
+
+/// Clarkson's algorithm from the interior point `c`; returns the kept rows
+/// (indices into `p`).
+fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: Engine) -> Vec<usize> {
+    let (m, n) = (p.nrows(), p.dim());
+    let mut rows = Rows::new(n);
+    for i in 0..m {
+        let r: Vec<f64> = (0..n).map(|j| p.a()[(i, j)]).collect();
+        rows.push(&r, p.b()[i]);
+    }
+    let s: Vec<f64> = (0..m).map(|k| p.b()[k] - rows.dot_row(k, c)).collect();
+    let mut st = vec![St::Unknown; m];
+    let mut facets = Facets { rows: Rows::new(n), last: None, cache: Vec::new() };
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| s[i].total_cmp(&s[j]));
+
+    // Seeding: rays along row normals (closest rows first), ±axes and
+    // pseudo-random directions; O(m·n) each, no LP.
+    let mut dirs: Vec<f64> = Vec::new();
+    let stride = m.div_ceil(4096);
+    for k in (0..m).step_by(stride) {
+        dirs.extend_from_slice(rows.row(k));
+    }
+    for j in 0..n {
+        for sgn in [1.0, -1.0] {
+            let mut e = vec![0.0; n];
+            e[j] = sgn;
+            dirs.extend_from_slice(&e);
+        }
+    }
+    let mut mix = Mix(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64);
+    for _ in 0..(4 * n).max(32) {
+        for _ in 0..n {
+            dirs.push(mix.next_f64());
+        }
+    }
+    let ndirs = dirs.len() / n;
+    // Batched A·D (faer matmul), then the first and second hit per column.
+    let amat = Mat::from_fn(m, n, |i, j| rows.row(i)[j]);
+    let block = 128;
+    let mut start = 0;
+    while start < ndirs {
+        let cols = block.min(ndirs - start);
+        let dm = Mat::from_fn(n, cols, |i, j| dirs[(start + j) * n + i]);
+        let ad = &amat * &dm;
+        for j in 0..cols {
+            let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+            let dn = dm.col(j).norm_l2();
+            for k in 0..m {
+                let v = ad[(k, j)];
+                if v > 1e-12 * dn {
+                    let t = s[k] / v;
+                    if t < t1 {
+                        t2 = t1;
+                        t1 = t;
+                        k1 = k;
+                    } else if t < t2 {
+                        t2 = t;
+                    }
+                }
+            }
+            if k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) && st[k1] == St::Unknown {
+                st[k1] = St::Facet;
+                facets.push(&rows, k1);
+            }
+        }
+        start += cols;
+    }
+
+    // Filter: rows implied by the bounding box of the facets found so far.
+    if facets.rows.len() >= n && engine == Engine::Simplex {
+        let mut lo = vec![f64::NEG_INFINITY; n];
+        let mut hi = vec![f64::INFINITY; n];
+        let mut warm: Option<Vec<usize>> = None;
+        for j in 0..n {
+            for sgn in [1.0, -1.0] {
+                let mut e = vec![0.0; n];
+                e[j] = sgn;
+                let w: Vec<&[usize]> = warm.iter().map(|b| b.as_slice()).collect();
+                if let Outcome::Optimal { value, basis, .. } =
+                    simplex::maximize(&facets.rows, &e, c, &w, f64::INFINITY)
+                {
+                    let v = value + 1e-9 * (1.0 + value.abs());
+                    if sgn > 0.0 {
+                        hi[j] = v;
+                    } else {
+                        lo[j] = -v;
+                    }
+                    warm = Some(basis);
+                }
+            }
+        }
+        for k in 0..m {
+            if st[k] != St::Unknown {
+                continue;
+            }
+            let r = rows.row(k);
+            let mut h = 0.0;
+            for j in 0..n {
+                let v = r[j];
+                if v > 0.0 {
+                    h += v * hi[j];
+                } else if v < 0.0 {
+                    h += v * lo[j];
+                }
+            }
+            if h.is_finite() && tol.le(h, rows.b[k]) {
+                st[k] = St::Redundant;
+            }
+        }
+    }
+
+    // Clarkson's loop.
+    let mut live: Vec<bool> = st.iter().map(|&x| x != St::Redundant).collect();
+    for &k in &order {
+        if st[k] != St::Unknown {
+            continue;
+        }
+        let mut perturb = 0;
+        loop {
+            match facets.test(&rows, k, c, tol, engine) {
+                Test::Implied => {
+                    st[k] = St::Redundant;
+                    live[k] = false;
+                    break;
+                }
+                Test::Unsure => {
+                    st[k] = St::Kept;
+                    facets.push(&rows, k);
+                    break;
+                }
+                Test::Violated(x) => {
+                    let mut d: Vec<f64> = x.iter().zip(c).map(|(xi, ci)| xi - ci).collect();
+                    if perturb > 0 {
+                        let dn = simplex::dot(&d, &d).sqrt();
+                        for v in d.iter_mut() {
+                            *v += 1e-3 * dn * mix.next_f64();
+                        }
+                    }
+                    match shoot(&rows, &s, &live, &d) {
+                        Some(j) if j == k => {
+                            st[k] = St::Facet;
+                            facets.push(&rows, k);
+                            break;
+                        }
+                        Some(j) if st[j] == St::Unknown => {
+                            st[j] = St::Facet;
+                            facets.push(&rows, j);
+                        }
+                        _ => {
+                            perturb += 1;
+                            if perturb > 4 {
+                                st[k] = St::Kept;
+                                facets.push(&rows, k);
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (0..m).filter(|&k| matches!(st[k], St::Facet | St::Kept)).collect()
 }

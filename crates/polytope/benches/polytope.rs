@@ -1,0 +1,156 @@
+//! Criterion benchmarks of the `polytope` hot paths.
+//!
+//! Inputs are built deterministically (splitmix64 directions), so every run
+//! measures the same sets.
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use faer::{Col, Mat};
+use polytope::{Ball, LinearMap, Norm, Polytope, Support, Tol};
+use std::hint::black_box;
+
+struct Mix(u64);
+impl Mix {
+    fn f(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+    fn unit(&mut self, n: usize) -> Vec<f64> {
+        loop {
+            let v: Vec<f64> = (0..n).map(|_| self.f()).collect();
+            let s = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if s > 0.1 && s <= 1.0 {
+                return v.iter().map(|x| x / s).collect();
+            }
+        }
+    }
+}
+
+/// `facets` rows tangent to the unit ball (±e_j included, so it is bounded),
+/// then `extra` implied rows: positive combinations of two facet rows,
+/// half touching (exact right-hand side), half pushed outward.
+fn tangent_polytope(n: usize, facets: usize, extra: usize, seed: u64) -> Polytope {
+    let mut g = Mix(seed);
+    let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+    for j in 0..n {
+        for s in [1.0, -1.0] {
+            let mut e = vec![0.0; n];
+            e[j] = s;
+            rows.push((e, 1.0));
+        }
+    }
+    while rows.len() < facets {
+        rows.push((g.unit(n), 1.0));
+    }
+    let nf = rows.len();
+    let mut k = 0;
+    while rows.len() < nf + extra {
+        let i = ((g.f() + 1.0) * 0.5 * nf as f64) as usize % nf;
+        let j = ((g.f() + 1.0) * 0.5 * nf as f64) as usize % nf;
+        let (wi, wj) = (g.f().abs() + 0.1, g.f().abs() + 0.1);
+        let a: Vec<f64> = (0..n).map(|t| wi * rows[i].0[t] + wj * rows[j].0[t]).collect();
+        let nrm = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if nrm < 1e-3 {
+            continue;
+        }
+        let push = if k % 2 == 0 { 0.0 } else { 0.5 * g.f().abs() };
+        k += 1;
+        rows.push((a.iter().map(|x| x / nrm).collect(), (wi + wj) / nrm + push));
+    }
+    let m = rows.len();
+    Polytope::new(Mat::from_fn(m, n, |i, j| rows[i].0[j]), Col::from_fn(m, |i| rows[i].1))
+        .expect("valid polytope")
+}
+
+/// The lifted set of a Pre step, `{(z, u) : Ω(A z + B u), |u|∞ ≤ 0.5,
+/// |z|∞ ≤ 5}`, with Ω a 6-D tangent polytope: 8-D, `omega + 16` rows.
+fn pre_lift(omega: usize, seed: u64) -> Polytope {
+    let om = tangent_polytope(6, omega, 0, seed);
+    let mut g = Mix(seed + 1);
+    let am = Mat::from_fn(6, 6, |i, j| if i == j { 0.9 } else { 0.0 } + 0.2 * g.f());
+    let bm = Mat::from_fn(6, 2, |_, _| g.f());
+    let m = om.nrows() + 4 + 12;
+    let mut a = Mat::<f64>::zeros(m, 8);
+    let mut b = Col::<f64>::zeros(m);
+    let (ab, bb) = (om.a() * &am, om.a() * &bm);
+    for i in 0..om.nrows() {
+        for j in 0..6 {
+            a[(i, j)] = ab[(i, j)];
+        }
+        for j in 0..2 {
+            a[(i, 6 + j)] = bb[(i, j)];
+        }
+        b[i] = om.b()[i];
+    }
+    let mut r = om.nrows();
+    for (j, bound) in
+        [(6, 0.5), (7, 0.5), (0, 5.0), (1, 5.0), (2, 5.0), (3, 5.0), (4, 5.0), (5, 5.0)]
+    {
+        a[(r, j)] = 1.0;
+        b[r] = bound;
+        a[(r + 1, j)] = -1.0;
+        b[r + 1] = bound;
+        r += 2;
+    }
+    Polytope::new(a, b).expect("valid polytope")
+}
+
+fn support(c: &mut Criterion) {
+    let p = tangent_polytope(6, 200, 0, 1);
+    let mut g = Mix(2);
+    let dirs = Mat::from_fn(6, 64, |_, _| g.f());
+    let d = dirs.col(0).to_owned();
+    c.bench_function("polytope/support/rows=200", |b| b.iter(|| p.support(black_box(d.as_ref()))));
+    c.bench_function("polytope/support_many/rows=200/dirs=64", |b| {
+        b.iter(|| p.support_many(black_box(dirs.as_ref())))
+    });
+}
+
+fn redundancy(c: &mut Criterion) {
+    let p = tangent_polytope(6, 100, 900, 7);
+    let tol = Tol::DEFAULT;
+    c.bench_function("polytope/remove_redundant/rows=1000", |b| {
+        b.iter(|| p.remove_redundant(black_box(tol)))
+    });
+    let mut g = c.benchmark_group("polytope/remove_redundant_reference");
+    g.sample_size(10);
+    g.bench_function("clarkson_clarabel/rows=1000", |b| {
+        b.iter(|| p.remove_redundant_clarabel(tol))
+    });
+    g.bench_function("per_row_lp/rows=1000", |b| b.iter(|| p.remove_redundant_per_row_lp(tol)));
+    g.finish();
+}
+
+fn pontryagin(c: &mut Criterion) {
+    let p = tangent_polytope(6, 100, 900, 7);
+    let mut g = Mix(3);
+    let m = Mat::from_fn(6, 6, |i, j| if i == j { 1.0 } else { 0.0 } + 0.3 * g.f());
+    let e = LinearMap::new(m, Ball::centered(Norm::Inf, 6, 0.05).expect("valid ball"));
+    c.bench_function("polytope/pontryagin_difference/rows=1000", |b| {
+        b.iter(|| p.pontryagin_difference(black_box(&e)))
+    });
+}
+
+fn projection(c: &mut Criterion) {
+    let tol = Tol::DEFAULT;
+    let mut g = c.benchmark_group("polytope/project");
+    g.sample_size(10);
+    // 8-D (z, u) sets of a Pre step with 40 + 16 and 184 + 16 rows.
+    for omega in [40, 184] {
+        let p = pre_lift(omega, 11);
+        g.bench_function(format!("dim=8/rows={}/keep=6", p.nrows()), |b| {
+            b.iter_batched(
+                || p.clone(),
+                |p| p.project(&[0, 1, 2, 3, 4, 5], tol),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, support, redundancy, pontryagin, projection);
+criterion_main!(benches);
