@@ -88,6 +88,82 @@ pub fn pre(sys: &System, omega: &Polytope, input: Option<&Polytope>, tol: Tol) -
     {
         return Ok(Polytope::empty(n));
     }
+    if input.is_none()
+        && let Some(mmat) = complement(sys.b())
+    {
+        return pre_unconstrained(sys, &tight, mmat, tol);
+    }
+    lifted_pre(sys, &tight, input, tol)
+}
+
+/// An orthogonal `n × n` matrix whose first `n − m` rows span
+/// `range(b)^⊥` and whose last `m` rows span `range(b)`, when `b` has full
+/// column rank `m < n`.
+fn complement(b: faer::MatRef<'_, f64>) -> Option<Mat<f64>> {
+    let (n, m) = (b.nrows(), b.ncols());
+    if m >= n {
+        return None;
+    }
+    let scale = b.norm_max().max(f64::MIN_POSITIVE);
+    let mut basis: Vec<Col<f64>> = Vec::with_capacity(n);
+    let push = |v: Col<f64>, basis: &mut Vec<Col<f64>>| -> bool {
+        let mut v = v;
+        for _ in 0..2 {
+            for q in basis.iter() {
+                let d: f64 = q.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
+                v -= q * d;
+            }
+        }
+        let nv = v.norm_l2();
+        if nv > 1e-9 {
+            basis.push(v / nv);
+            true
+        } else {
+            false
+        }
+    };
+    for j in 0..m {
+        let c = Col::from_fn(n, |i| b[(i, j)] / scale);
+        if !push(c, &mut basis) {
+            return None; // rank-deficient B: use the lifted projection
+        }
+    }
+    for i in 0..n {
+        if basis.len() == n {
+            break;
+        }
+        push(Col::from_fn(n, |k| if k == i { 1.0 } else { 0.0 }), &mut basis);
+    }
+    // Rows: first the complement N, then the basis of range(B).
+    (basis.len() == n).then(|| Mat::from_fn(n, n, |r, c| basis[(r + m) % n][c]))
+}
+
+/// Pre with $\mathcal U = \mathbb R^m$ and $B$ of full column rank: with
+/// $M = [N; Q]$ orthogonal, the rows of $N$ spanning $\mathrm{range}(B)^\perp$
+/// and those of $Q$ spanning $\mathrm{range}(B)$, $A z + B u \in \Omega'$ for
+/// some $u$ iff $N A z \in N\Omega'$, and $N\Omega'$ is the projection of
+/// $M\Omega' = \{y : H M^\top y \le h'\}$ onto its first $n - m$
+/// coordinates. This projects an $n$-dimensional polytope instead of the
+/// $(n+m)$-dimensional lifted one.
+fn pre_unconstrained(sys: &System, tight: &Polytope, mmat: Mat<f64>, tol: Tol) -> Result<Polytope> {
+    let (n, m) = (sys.dim(), sys.ninputs());
+    let rotated = tight.preimage(mmat.transpose());
+    let dims: Vec<usize> = (0..n - m).collect();
+    let y = rotated.project(&dims, tol)?;
+    let map = mmat.subrows(0, n - m) * sys.a();
+    let p = from_rows(y.a() * &map, y.b().to_owned(), tol)?;
+    Ok(p.remove_redundant(tol)?)
+}
+
+/// Pre by projecting the lifted polytope in $(z, u)$.
+fn lifted_pre(
+    sys: &System,
+    tight: &Polytope,
+    input: Option<&Polytope>,
+    tol: Tol,
+) -> Result<Polytope> {
+    let (n, m) = (sys.dim(), sys.ninputs());
+    let ha = tight.a() * sys.a();
     let hb = tight.a() * sys.b();
     let k = tight.nrows();
     let p_rows = input.map_or(0, Polytope::nrows);
@@ -134,6 +210,44 @@ mod tests {
         let free = pre(&sys, &omega, None, Tol::DEFAULT).unwrap();
         assert!(!free.is_bounded(Tol::DEFAULT).unwrap());
         assert!(free.contains(col![1e6].as_ref(), Tol::DEFAULT));
+    }
+
+    /// With U = ℝᵐ the reduced projection and the lifted one agree (the
+    /// expanded-state shape: the inputs are the last coordinates of z⁺).
+    #[test]
+    fn unconstrained_routes_agree() {
+        let a = mat![
+            [1.0, 0.1, 0.02, 0.0],
+            [0.0, 1.0, 0.1, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+            [0.3, 0.0, 0.0, 0.5]
+        ];
+        let b = mat![[0.005, 0.0], [0.1, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        let w = Ball::centered(Norm::Inf, 4, 0.01).unwrap();
+        let sys = System::new(a, b, w).unwrap();
+        let omega = Polytope::new(
+            mat![
+                [1.0, 0.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, -1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, -1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0, -1.0],
+                [1.0, 1.0, 0.5, 0.0],
+                [-1.0, 0.5, 0.0, 1.0]
+            ],
+            col![2.0, 1.0, 1.0, 1.5, 1.0, 1.0, 0.5, 0.5, 2.0, 1.0],
+        )
+        .unwrap();
+        let tol = Tol::DEFAULT;
+        let tight = omega.pontryagin_difference(sys.w()).unwrap();
+        let mmat = complement(sys.b()).unwrap();
+        let fast = pre_unconstrained(&sys, &tight, mmat, tol).unwrap();
+        let lifted = lifted_pre(&sys, &tight, None, tol).unwrap();
+        assert!(fast.approx_eq(&lifted, tol.scaled(100.0)).unwrap());
+        assert!(fast.nrows() > 0);
     }
 
     /// A disturbance wider than the set leaves nothing.

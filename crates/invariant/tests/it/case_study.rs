@@ -65,13 +65,10 @@ fn slow_tests() -> bool {
 }
 
 /// Maximal RPI set of the LQR closed loop in Z: the Gilbert–Tan recursion
-/// needs well over a hundred steps. Prints time, steps and facets.
+/// needs well over a hundred steps. Prints time, steps and facets (a few
+/// seconds in the `ci-test` profile, so it is not gated).
 #[test]
 fn case_study_6d_max_rpi() {
-    if !slow_tests() {
-        eprintln!("skipped: set RUN_SLOW_TESTS=1");
-        return;
-    }
     let (sys, k) = case_study_system(1e-3);
     let cl = sys.closed_loop(k.as_ref());
     let z = constraints();
@@ -86,4 +83,81 @@ fn case_study_6d_max_rpi() {
     check_converged(&r, Method::GilbertTan);
     assert!(r.iterations > 50);
     check_rpi(&cl, &r.set, &z);
+}
+
+/// Outside-in and inside-out RCI iterations on the 6-D case study with
+/// U = ℝᵐ (inputs bounded inside Z), under a time budget. Prints progress.
+#[test]
+fn case_study_6d_rci() {
+    if !slow_tests() {
+        eprintln!("skipped: set RUN_SLOW_TESTS=1");
+        return;
+    }
+    let (sys, k) = case_study_system(1e-3);
+    let z = constraints();
+    let budget = std::env::var("RCI_BUDGET_S").ok().and_then(|s| s.parse().ok()).unwrap_or(60);
+    let opts = Options { time_budget: Some(Duration::from_secs(budget)), ..Default::default() };
+    let log = |p: &invariant::Progress| {
+        eprintln!(
+            "  {} it {} facets {} residual {:.3e} at {:?}",
+            p.method, p.iterations, p.facets, p.residual, p.elapsed
+        );
+        ControlFlow::Continue(())
+    };
+    match max_rci(&sys, &z, None, &opts, log) {
+        Ok(r) => {
+            eprintln!(
+                "6-D max_rci: converged in {} iterations, {} facets, {:?}",
+                r.iterations,
+                r.set.nrows(),
+                r.elapsed
+            );
+            check_rci(&sys, &r.set, None);
+        }
+        Err(Error::NotConverged(ob)) => eprintln!(
+            "6-D max_rci: {} after {} iterations, facets {:?}, {:?}",
+            ob.termination, ob.iterations, ob.facets, ob.elapsed
+        ),
+        Err(e) => panic!("{e}"),
+    }
+    let cl = sys.closed_loop(k.as_ref());
+    let seed = max_rpi(&cl, &z, &Options::default(), go).unwrap();
+    let g = grow_rci(&sys, &z, None, &seed.set, &opts, log).unwrap();
+    eprintln!(
+        "6-D grow_rci: {} after {} iterations, facets {:?}, {:?}",
+        g.termination, g.iterations, g.facets, g.elapsed
+    );
+    assert!(seed.set.is_subset_of(&g.set, loose()).unwrap());
+    check_rci(&sys, &g.set, None);
+}
+
+/// Timing of one Pre on the 6-D case study (U = ℝᵐ).
+#[test]
+fn case_study_6d_pre() {
+    if !slow_tests() {
+        eprintln!("skipped: set RUN_SLOW_TESTS=1");
+        return;
+    }
+    let (sys, _) = case_study_system(1e-3);
+    let z = constraints();
+    let t = std::time::Instant::now();
+    let p = pre(&sys, &z, None, tol()).unwrap();
+    eprintln!("6-D pre(Z): {} rows in {:?}", p.nrows(), t.elapsed());
+    let q = z.intersection(&p).remove_redundant(tol()).unwrap();
+    let t = std::time::Instant::now();
+    let p2 = pre(&sys, &q, None, tol()).unwrap();
+    eprintln!("6-D pre(Ω₁) ({} rows): {} rows in {:?}", q.nrows(), p2.nrows(), t.elapsed());
+    let opts = Options { max_iter: 20, ..Default::default() };
+    let Err(Error::NotConverged(ob)) = max_rci(&sys, &z, None, &opts, go) else { panic!() };
+    let om = ob.outer_bound;
+    let t = std::time::Instant::now();
+    let p3 = pre(&sys, &om, None, tol()).unwrap();
+    eprintln!("6-D pre(Ω₂₀) ({} rows): {} rows in {:?}", om.nrows(), p3.nrows(), t.elapsed());
+    let t = std::time::Instant::now();
+    let both = om.intersection(&p3);
+    let r = both.remove_redundant(tol()).unwrap();
+    eprintln!("remove_redundant {} -> {} rows in {:?}", both.nrows(), r.nrows(), t.elapsed());
+    let t = std::time::Instant::now();
+    let sub = p3.is_subset_of(&om, tol()).unwrap();
+    eprintln!("is_subset_of {sub} in {:?}", t.elapsed());
 }
