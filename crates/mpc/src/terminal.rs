@@ -61,9 +61,14 @@ impl Default for TerminalChoice {
 pub struct TerminalOptions {
     /// The method.
     pub choice: TerminalChoice,
-    /// Iteration cap of the outside-in RCI and the RPI recursions.
+    /// Iteration cap of the outside-in RCI recursion.
     pub max_iter: usize,
-    /// Iteration cap of the inside-out growth.
+    /// Iteration cap of the Gilbert–Tan RPI recursion (the case study needs
+    /// 150–175 steps).
+    pub rpi_max_iter: usize,
+    /// Iteration cap of the inside-out growth; 0 means "use the LQR RPI set
+    /// itself" wherever growth would run (the fallback of
+    /// [`TerminalChoice::MaxRci`] and [`TerminalChoice::InsideOutGrowth`]).
     pub growth_iter: usize,
     /// The tolerance of every predicate (containment, emptiness, convergence).
     pub tol: Tol,
@@ -78,8 +83,9 @@ impl Default for TerminalOptions {
     fn default() -> Self {
         TerminalOptions {
             choice: TerminalChoice::default(),
-            max_iter: 200,
-            growth_iter: 30,
+            max_iter: 50,
+            rpi_max_iter: 1000,
+            growth_iter: 0,
             tol: Tol::DEFAULT,
             verify: true,
             time_budget: None,
@@ -234,6 +240,7 @@ impl<'a> KeyInputs<'a> {
             other => h.update(format!("{other:?}").as_bytes()),
         }
         h.update((o.max_iter as u64).to_le_bytes());
+        h.update((o.rpi_max_iter as u64).to_le_bytes());
         h.update((o.growth_iter as u64).to_le_bytes());
         h.update(o.tol.abs.to_bits().to_le_bytes());
         h.update(o.tol.rel.to_bits().to_le_bytes());
@@ -442,7 +449,7 @@ pub(crate) fn compute(
                          grow: bool|
      -> crate::Result<(Polytope, TerminalMethod, usize)> {
         let cl = sys.closed_loop(p.gain);
-        let rpi = invariant::max_rpi(&cl, p.z_n, &inv(opts.max_iter), |pr| cb(pr, offset))
+        let rpi = invariant::max_rpi(&cl, p.z_n, &inv(opts.rpi_max_iter), |pr| cb(pr, offset))
             .map_err(|e| match e {
                 invariant::Error::NotConverged(b) => crate::Error::TerminalNotConverged {
                     method: TerminalMethod::MaxRpiLqr,
@@ -450,7 +457,7 @@ pub(crate) fn compute(
                 },
                 other => map_err(other),
             })?;
-        if !grow {
+        if !grow || opts.growth_iter == 0 {
             return Ok((rpi.set, TerminalMethod::MaxRpiLqr, rpi.iterations));
         }
         let off2 = offset + rpi.iterations;

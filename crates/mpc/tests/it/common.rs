@@ -137,6 +137,6 @@ pub fn config_1d_lqr(horizon: usize, w: f64, choice: TerminalChoice) -> RmpcConf
         q: mat![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]],
         r: mat![[1.0]],
     };
-    cfg.terminal = TerminalOptions { choice, ..Default::default() };
+    cfg.terminal = TerminalOptions { choice, growth_iter: 20, ..Default::default() };
     cfg
 }

@@ -227,3 +227,30 @@ fn paper_modes_are_built_or_reported_empty() {
         }
     }
 }
+
+/// On the 1-D plant the three invariant-crate methods are ordered by
+/// inclusion: RPI(K) ⊆ grown ⊆ maximal RCI, and all verify.
+#[test]
+fn terminal_methods_are_nested_on_the_1d_plant() {
+    let build = |choice| {
+        let cfg = config_1d_lqr(8, 0.005, choice);
+        ModeData::build(&cfg, 0.1, 0.01, None, &mut no_progress).unwrap()
+    };
+    let rpi = build(TerminalChoice::MaxRpiLqr);
+    let grown = build(TerminalChoice::InsideOutGrowth);
+    let rci = build(TerminalChoice::MaxRci { fallback: false });
+    assert_eq!(rpi.terminal().method, TerminalMethod::MaxRpiLqr);
+    assert!(matches!(grown.terminal().method, TerminalMethod::InsideOutGrowth { .. }));
+    assert_eq!(rci.terminal().method, TerminalMethod::MaxRci);
+    let tol = Tol::DEFAULT.scaled(100.0);
+    assert!(rpi.terminal().set.is_subset_of(&grown.terminal().set, tol).unwrap());
+    assert!(grown.terminal().set.is_subset_of(&rci.terminal().set, tol).unwrap());
+    // The RCI set lies in Z_N(ε, ε) (eq. 13b).
+    let z_n = rci.tightening().stage_set(8, 0.01, 0.01);
+    assert!(rci.terminal().set.is_subset_of(&z_n, tol).unwrap());
+    for m in [&rpi, &grown, &rci] {
+        let v = m.terminal().verified.expect("verified by default");
+        assert!(v >= -1e-6, "{:?}: margin {v}", m.terminal().method);
+        assert_eq!(m.terminal().facets, m.terminal().set.nrows());
+    }
+}

@@ -41,6 +41,11 @@ fn fixture_lqr(kind: usize) -> &'static Fixture {
         let cfg = config_1d_lqr(8, w, choice);
         let first = ModeData::build(&cfg, 0.25, 0.02, None, &mut |_| {}).unwrap();
         let mode = ModeData::build(&cfg, 0.1, 0.01, None, &mut |_| {}).unwrap();
+        let expect_method = matches!(
+            (kind, mode.terminal().method),
+            (0, TerminalMethod::MaxRpiLqr) | (1, TerminalMethod::InsideOutGrowth { .. })
+        );
+        assert!(expect_method, "{:?}", mode.terminal().method);
         if let Some(v) = mode.terminal().verified {
             assert!(v >= -1e-6, "terminal set fails its verifier: {v}");
         }
