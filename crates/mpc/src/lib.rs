@@ -39,7 +39,30 @@
 //!   $\zeta_j = \Gamma_j U$, so both forms are interchangeable.
 //! - The terminal control law for [`shifted_candidate`] is $K z$ for the
 //!   LQR RPI set and a small LP on $\mathcal C$ otherwise.
-//! - [`FileStore`] is the only file-system access below `sim`.
+//! - [`FileStore`] is the only file-system access below `sim` (one text file
+//!   per [`TerminalKey`], floats in shortest round-trip notation; unreadable
+//!   files are cache misses).
+//! - Terminal sets: [`TerminalChoice::MaxRci`] runs the outside-in maximal RCI
+//!   recursion and is used only when it converged; otherwise (with
+//!   `fallback`) the maximal RPI set of the LQR closed loop is used, grown
+//!   inside-out for `growth_iter` steps ([`TerminalMethod`] records which).
+//!   On the case study the outside-in iteration has not converged after
+//!   tens of iterations and a minute, and one inside-out step from the
+//!   ~600-facet RPI set takes minutes, so the defaults (`max_iter = 50`,
+//!   `growth_iter = 0`) end at the LQR RPI set there.
+//!
+//! # Deviations from the agreed interface
+//! - [`TerminalOptions`] holds its own iteration caps (`max_iter`,
+//!   `rpi_max_iter`, `growth_iter`), `tol`, `verify` and `time_budget`
+//!   instead of an embedded `invariant::Options`, and [`TerminalChoice`] has
+//!   a `Given(Polytope)` variant for sets supplied by the caller.
+//! - [`CondensedQp::build`] takes $\hat A(\delta_k), \hat B(\delta_k)$ from
+//!   `first`; $\varepsilon_k$ is an argument of every online call (the pair's
+//!   QP is valid for any $\varepsilon_k$).
+//! - [`Feedback::Sequence`] holds exactly $N$ gains $K_0..K_{N-1}$ (only these
+//!   enter eq. 11); the terminal law of the LQR RPI set uses the last one.
+//! - [`shifted_candidate`] returns a [`Candidate`] (inputs, next estimate,
+//!   previous input, $\hat w_k$, the κ margin) rather than bare inputs.
 //!
 //! # Features
 //! - `serde`: reserved (no types are serialized yet).
@@ -59,7 +82,7 @@ pub mod terminal;
 pub mod tighten;
 
 pub use candidate::{Candidate, shifted_candidate};
-pub use condensed::{CondensedQp, MpcSolution};
+pub use condensed::{AffineMaps, CondensedQp, MpcSolution, QpOutcome, QpWorkspace};
 pub use diagnostics::{Diagnostics, EmptyStage, RowViolation, SetCheck};
 pub use error::{Error, Result};
 pub use expanded::ExpandedLti;
@@ -67,7 +90,8 @@ pub use lqr::{DareOptions, Lqr, dlqr, transition_matrices};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, discretize};
 pub use qp::clarabel::{ClarabelQp, QpForm};
-pub use qp::{QpSolution, QpSolver, QpStatus};
+pub use qp::dual::{DualActiveSet, DualSettings, DualSetupError, DualStop};
+pub use qp::{ParametricSolve, QpSolution, QpSolver, QpStatus};
 pub use terminal::{
     FileStore, MemoryStore, TerminalChoice, TerminalKey, TerminalMethod, TerminalOptions,
     TerminalSet, TerminalStore,
