@@ -10,10 +10,10 @@
 use crate::error::{Error, Exclusion, Result};
 use crate::mode::Mode;
 use crate::step::{Decision, ModeOutcome, Step};
-use faer::{Col, ColRef};
+use faer::{Col, ColRef, Mat};
 use mpc::{
-    ClarabelQp, CondensedQp, ModeData, MpcSolution, Progress, QpForm, QpSolver, QpStatus,
-    RmpcConfig, TerminalStore,
+    ClarabelQp, CondensedQp, DualActiveSet, DualSettings, ModeData, MpcSolution, Progress, QpForm,
+    QpOutcome, QpSolver, QpStatus, QpWorkspace, RmpcConfig, TerminalStore,
 };
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
@@ -29,13 +29,35 @@ pub enum Parallelism {
     Rayon,
 }
 
+/// Which QP solver a [`Controller`] uses for every mode pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Backend {
+    /// The dense dual active-set solver (`mpc::DualActiveSet`), warm-started
+    /// from the previous working set of the same pair; its settings carry the
+    /// real-time controls (iteration cap, time budget per solve).
+    DualActiveSet(DualSettings),
+    /// clarabel's interior-point method.
+    Clarabel {
+        /// Condensed or explicit-state form.
+        form: QpForm,
+        /// Gap and feasibility tolerance (`None`: clarabel's defaults).
+        tol: Option<f64>,
+    },
+}
+
+impl Default for Backend {
+    fn default() -> Self {
+        Backend::DualActiveSet(DualSettings::default())
+    }
+}
+
 /// Construction options of a [`Controller`].
 #[derive(Clone, Default)]
 pub struct Options {
     /// How a step solves its per-mode problems.
     pub parallelism: Parallelism,
-    /// Which form the clarabel backend poses (`None`: the backend's default).
-    pub qp_form: Option<QpForm>,
+    /// The QP solver.
+    pub backend: Backend,
     /// Cache of terminal sets, shared across controllers.
     pub store: Option<Arc<dyn TerminalStore>>,
 }
@@ -44,17 +66,31 @@ impl std::fmt::Debug for Options {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Options")
             .field("parallelism", &self.parallelism)
-            .field("qp_form", &self.qp_form)
+            .field("backend", &self.backend)
             .field("store", &self.store.is_some())
             .finish()
     }
 }
 
-/// One candidate mode's problem for a fixed current mode.
+/// One candidate mode's problem for a fixed current mode, with its solver
+/// and buffers (allocated once, reused at every step).
 struct Pair {
     mode: usize,
     qp: CondensedQp,
     solver: Box<dyn QpSolver>,
+    ws: QpWorkspace,
+    outcome: QpOutcome,
+}
+
+/// The plan chosen at the last step: enough to rebuild its nominal
+/// trajectory and shift it (eq. 15) if the next step's solves fail.
+struct Plan {
+    /// `pairs[current][slot]` that produced it.
+    current: usize,
+    slot: usize,
+    z0: Col<f64>,
+    u: Col<f64>,
+    valid: bool,
 }
 
 /// The controller of Algorithm 1 (or, with one mode, the fixed-mode robust MPC).
@@ -69,7 +105,9 @@ pub struct Controller {
     parallelism: Parallelism,
     current: usize,
     u_prev: Col<f64>,
-    last: Option<MpcSolution>,
+    plan: Plan,
+    /// The shifted plan being followed after a fallback.
+    shifted: Option<ShiftedPlan>,
 }
 
 const _: () = {
@@ -200,7 +238,7 @@ impl Controller {
                 }
             }
         }
-        let form = options.qp_form;
+        let backend = options.backend;
         let built_pairs: Vec<(usize, Result<Pair>)> = rows
             .par_iter()
             .map(|&(c, t)| {
@@ -215,15 +253,29 @@ impl Controller {
                     },
                     (None, false) => unreachable!("only the initial mode may lack data"),
                 };
-                let pair = qp
-                    .and_then(|qp| {
-                        let solver = match form {
-                            Some(f) => ClarabelQp::new(&qp, f),
-                            None => ClarabelQp::new(&qp, QpForm::default()),
-                        }?;
-                        Ok(Pair { mode: t, qp, solver: Box::new(solver) as Box<dyn QpSolver> })
-                    })
-                    .map_err(|source| Error::Mpc { mode: t, source });
+                let pair = qp.map_err(|source| Error::Mpc { mode: t, source }).and_then(|qp| {
+                    let solver: Box<dyn QpSolver> = match backend {
+                        Backend::DualActiveSet(settings) => Box::new(
+                            DualActiveSet::for_condensed(&qp, settings)
+                                .map_err(|source| Error::Dual { mode: t, source })?,
+                        ),
+                        Backend::Clarabel { form, tol } => {
+                            let mut c = ClarabelQp::new(&qp, form);
+                            if let Some(t) = tol {
+                                c = c.and_then(|c| c.with_tolerance(t));
+                            }
+                            Box::new(c.map_err(|source| Error::Mpc { mode: t, source })?)
+                        }
+                    };
+                    let ws = QpWorkspace::new(&qp);
+                    let outcome = QpOutcome {
+                        status: QpStatus::NumericalFailure,
+                        cost: f64::INFINITY,
+                        elapsed: Default::default(),
+                        iterations: 0,
+                    };
+                    Ok(Pair { mode: t, qp, solver, ws, outcome })
+                });
                 (c, pair)
             })
             .collect();
@@ -231,6 +283,7 @@ impl Controller {
         for (c, p) in built_pairs {
             pairs[c].push(p?);
         }
+        let (nz, nv) = (cfg.plant.nx() + nu, nu * (cfg.horizon + 1));
         Ok(Controller {
             modes: modes.to_vec(),
             alpha,
@@ -240,7 +293,8 @@ impl Controller {
             parallelism: options.parallelism,
             current: initial_mode,
             u_prev: u_prev.to_owned(),
-            last: None,
+            plan: Plan { current: 0, slot: 0, z0: Col::zeros(nz), u: Col::zeros(nv), valid: false },
+            shifted: None,
         })
     }
 
@@ -298,9 +352,43 @@ impl Controller {
         self.u_prev.as_ref()
     }
 
-    /// The full solution of the mode chosen at the last step.
-    pub fn last_solution(&self) -> Option<&MpcSolution> {
-        self.last.as_ref()
+    /// The full solution (inputs and nominal states) of the mode chosen at
+    /// the last step, rebuilt from the stored plan (this allocates).
+    pub fn last_solution(&self) -> Option<MpcSolution> {
+        if !self.plan.valid {
+            return None;
+        }
+        let pair = &self.pairs[self.plan.current][self.plan.slot];
+        let qp = &pair.qp;
+        let (nx, nu) = (qp.nx(), qp.nu());
+        let x = self.plan.z0.subrows(0, nx);
+        let up = self.plan.z0.subrows(nx, nu);
+        let u = self.plan.u.as_ref();
+        let inputs = Mat::from_fn(nu, qp.horizon() + 1, |i, j| u[j * nu + i]);
+        Some(MpcSolution {
+            status: QpStatus::Solved,
+            first_input: inputs.col(0).to_owned(),
+            states: qp.states(x, up, u),
+            cost: qp.cost(x, up, u),
+            inputs,
+            elapsed: pair.outcome.elapsed,
+        })
+    }
+
+    /// Real-time controls: an iteration cap and a wall-time budget for every
+    /// QP solve of later steps (`None`: no limit beyond the backend's
+    /// default). A solve that hits a limit counts as undecided; see
+    /// [`Controller::step_into`] for the fallback.
+    pub fn set_solver_limits(
+        &mut self,
+        max_iter: Option<usize>,
+        time_budget: Option<std::time::Duration>,
+    ) {
+        for row in &mut self.pairs {
+            for p in row {
+                p.solver.set_limits(max_iter, time_budget);
+            }
+        }
     }
 
     /// Sets how steps solve their per-mode problems.
@@ -324,67 +412,182 @@ impl Controller {
         }
         self.current = mode;
         self.u_prev = u_prev.to_owned();
-        self.last = None;
+        self.plan.valid = false;
+        self.shifted = None;
         Ok(())
     }
 
     /// One step of Algorithm 1 for the estimate `x_hat` (produced in the
     /// current mode): solves every surviving mode's problem, applies the
     /// argmin of $J^\star + \alpha\pi(\delta)$ (ties: lowest index) and moves
-    /// to that mode. On [`Decision::NoneFeasible`] the state is unchanged.
+    /// to that mode. This allocates the returned [`Step`]; a real-time loop
+    /// calls [`Controller::step_into`] with a reused one.
     ///
     /// # Panics
     /// If `x_hat` has the wrong length.
     #[track_caller]
     pub fn step(&mut self, x_hat: ColRef<'_, f64>) -> Step {
+        let mut out = Step::empty();
+        self.step_into(x_hat, &mut out);
+        out
+    }
+
+    /// [`Controller::step`] into a reused [`Step`]. After the first call with
+    /// the same `out`, a step that solves normally does not allocate
+    /// (with [`Parallelism::Sequential`] and the dual active-set backend).
+    ///
+    /// # Algorithm
+    /// Algorithm 1, lines 4–11. When no mode is solved but some solve stopped
+    /// without a verdict (iteration cap, time budget, numerical failure), and
+    /// the last step produced a plan, the controller does not trust a
+    /// truncated iterate: it applies the shifted previous plan of eq. (15),
+    /// feasible by Theorem 1, stays in the previous mode and sets
+    /// [`Step::fallback`]. Only when every solve is certified infeasible (or
+    /// rejected before the QP) is the decision [`Decision::NoneFeasible`];
+    /// the state is then unchanged.
+    ///
+    /// # Panics
+    /// If `x_hat` has the wrong length.
+    #[track_caller]
+    pub fn step_into(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
         let start = Instant::now();
         let eps_k = self.modes[self.current].eps;
         let u_prev = self.u_prev.as_ref();
-        let solve = |p: &mut Pair| -> (usize, MpcSolution) {
-            (p.mode, p.qp.solve(p.solver.as_mut(), x_hat, u_prev, eps_k))
+        let solve = |p: &mut Pair| {
+            p.outcome = p.qp.solve_into(p.solver.as_mut(), x_hat, u_prev, eps_k, &mut p.ws);
         };
         let row = &mut self.pairs[self.current];
-        let solutions: Vec<(usize, MpcSolution)> = match self.parallelism {
-            Parallelism::Sequential => row.iter_mut().map(solve).collect(),
-            Parallelism::Rayon => row.par_iter_mut().map(solve).collect(),
-        };
+        match self.parallelism {
+            Parallelism::Sequential => row.iter_mut().for_each(solve),
+            Parallelism::Rayon => row.par_iter_mut().for_each(solve),
+        }
         let mut best: Option<(usize, f64)> = None;
-        let mut outcomes = Vec::with_capacity(solutions.len());
-        for (mode, sol) in &solutions {
-            let solved = sol.status == QpStatus::Solved;
+        let mut undecided = false;
+        out.modes.clear();
+        for (slot, p) in row.iter().enumerate() {
+            let o = &p.outcome;
+            let solved = o.status == QpStatus::Solved;
             let total = if solved {
-                sol.cost + self.alpha * self.modes[*mode].penalty
+                o.cost + self.alpha * self.modes[p.mode].penalty
             } else {
                 f64::INFINITY
             };
             if solved && best.is_none_or(|(_, b)| total < b) {
-                best = Some((*mode, total));
+                best = Some((slot, total));
             }
-            outcomes.push(ModeOutcome {
-                mode: *mode,
-                status: sol.status,
-                cost: sol.cost,
+            undecided |= matches!(o.status, QpStatus::NumericalFailure | QpStatus::Unbounded);
+            out.modes.push(ModeOutcome {
+                mode: p.mode,
+                status: o.status,
+                cost: o.cost,
                 total,
-                elapsed: sol.elapsed,
+                elapsed: o.elapsed,
+                iterations: o.iterations,
             });
         }
-        let current_mode = self.current;
-        let decision = match best {
-            Some((mode, _)) => {
-                let sol = solutions
-                    .into_iter()
-                    .find(|(m, _)| *m == mode)
-                    .map(|(_, s)| s)
-                    .expect("the best mode was solved");
-                let input = sol.first_input.clone();
+        out.current_mode = self.current;
+        out.fallback = false;
+        match best {
+            Some((slot, _)) => {
+                let p = &row[slot];
+                let nu = self.u_prev.nrows();
+                let mode = p.mode;
+                for i in 0..nu {
+                    self.u_prev[i] = p.ws.u[i];
+                }
+                self.plan.current = self.current;
+                self.plan.slot = slot;
+                self.plan.z0.copy_from(&p.ws.z0);
+                self.plan.u.copy_from(&p.ws.u);
+                self.plan.valid = true;
+                self.shifted = None;
                 self.current = mode;
-                self.u_prev = input.clone();
-                self.last = Some(sol);
-                Decision::Apply { mode, input }
+                set_apply(&mut out.decision, mode, self.u_prev.as_ref());
             }
-            None => Decision::NoneFeasible,
+            None if undecided && (self.plan.valid || self.shifted.is_some()) => {
+                match self.shifted_plan_input(x_hat) {
+                    Some(mode) => {
+                        out.fallback = true;
+                        set_apply(&mut out.decision, mode, self.u_prev.as_ref());
+                    }
+                    None => out.decision = Decision::NoneFeasible,
+                }
+            }
+            None => out.decision = Decision::NoneFeasible,
+        }
+        out.elapsed = start.elapsed();
+    }
+
+    /// Follows the shifted previous plan (eq. 15) for one step: returns the
+    /// mode it belongs to, with `u_prev` set to the applied input.
+    fn shifted_plan_input(&mut self, x_hat: ColRef<'_, f64>) -> Option<usize> {
+        let nu = self.u_prev.nrows();
+        let nx = x_hat.nrows();
+        let (mode, sol) = match self.shifted.take() {
+            Some(plan) => {
+                let data = self.data[plan.mode].as_ref()?;
+                let states = simulate(data, plan.z0.as_ref(), &plan.inputs);
+                let sol = MpcSolution {
+                    status: QpStatus::Solved,
+                    first_input: plan.inputs.col(0).to_owned(),
+                    inputs: plan.inputs,
+                    states,
+                    cost: f64::NAN,
+                    elapsed: Default::default(),
+                };
+                (plan.mode, sol)
+            }
+            None => {
+                let sol = self.last_solution()?;
+                (self.pairs[self.plan.current][self.plan.slot].mode, sol)
+            }
         };
-        Step { decision, current_mode, modes: outcomes, elapsed: start.elapsed() }
+        let data = self.data[mode].as_ref()?;
+        // F̂ŵ_k = ẑ_{k+1} − z̄*_{k+1|k}: the input part is zero (u_k is known
+        // exactly), the state part is ŵ_k of eq. (6).
+        let w = Col::from_fn(nx, |i| x_hat[i] - sol.states[(i, 1)]);
+        let zero = Col::<f64>::zeros(nx);
+        let cand =
+            mpc::shifted_candidate(&sol, data, zero.as_ref(), zero.as_ref(), w.as_ref()).ok()?;
+        let z0 = Col::from_fn(nx + nu, |i| if i < nx { x_hat[i] } else { self.u_prev[i - nx] });
+        self.u_prev.copy_from(cand.inputs.col(0));
+        self.plan.valid = false;
+        self.shifted = Some(ShiftedPlan { mode, z0, inputs: cand.inputs });
+        self.current = mode;
+        Some(mode)
+    }
+}
+
+/// The nominal trajectory of `inputs` from `z0` under mode `data`'s model
+/// (every step in that mode, as for a plan followed after a fallback).
+fn simulate(data: &ModeData, z0: ColRef<'_, f64>, inputs: &Mat<f64>) -> Mat<f64> {
+    let ex = data.expanded();
+    let steps = inputs.ncols();
+    let mut states = Mat::zeros(z0.nrows(), steps + 1);
+    states.col_mut(0).copy_from(z0);
+    for j in 0..steps {
+        let next: Col<f64> = &ex.a_hat * states.col(j) + &ex.b_hat * inputs.col(j);
+        states.col_mut(j + 1).copy_from(&next);
+    }
+    states
+}
+
+/// A plan produced by eq. (15) after a fallback, followed until a solve succeeds.
+struct ShiftedPlan {
+    mode: usize,
+    /// $(\hat x, u_{k-1})$ of the step that produced it.
+    z0: Col<f64>,
+    /// Its inputs, $m \times (N+1)$.
+    inputs: Mat<f64>,
+}
+
+fn set_apply(decision: &mut Decision, mode: usize, u: ColRef<'_, f64>) {
+    match decision {
+        Decision::Apply { mode: m, input } if input.nrows() == u.nrows() => {
+            *m = mode;
+            input.copy_from(u);
+        }
+        _ => *decision = Decision::Apply { mode, input: u.to_owned() },
     }
 }
 

@@ -61,6 +61,15 @@ pub enum Error {
         /// Why, per mode.
         exclusions: Vec<Exclusion>,
     },
+    /// The dual active-set backend could not be set up for a mode pair.
+    #[error("mode {mode}: {source}")]
+    Dual {
+        /// The candidate mode of the pair.
+        mode: usize,
+        /// The failure.
+        #[source]
+        source: mpc::DualSetupError,
+    },
     /// An offline computation failed.
     #[error("mode {mode}: {source}")]
     Mpc {

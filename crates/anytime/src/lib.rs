@@ -64,7 +64,7 @@ mod error;
 mod mode;
 mod step;
 
-pub use controller::{Controller, Options, Parallelism, synchronized};
+pub use controller::{Backend, Controller, Options, Parallelism, synchronized};
 pub use error::{Error, Exclusion, Result};
 pub use mode::Mode;
 pub use step::{Decision, ModeOutcome, Step};

@@ -17,6 +17,8 @@ pub struct ModeOutcome {
     pub total: f64,
     /// Wall time of this mode's solve (QP only).
     pub elapsed: Duration,
+    /// QP solver iterations.
+    pub iterations: u32,
 }
 
 /// The controller's decision at a step.
@@ -48,4 +50,21 @@ pub struct Step {
     pub modes: Vec<ModeOutcome>,
     /// Wall time of the whole step (forming and solving all problems).
     pub elapsed: Duration,
+    /// Whether the input is the shifted previous plan of eq. (15), applied
+    /// because no mode's solve finished with a verdict (iteration cap, time
+    /// budget or numerical failure).
+    pub fallback: bool,
+}
+
+impl Step {
+    /// An empty step record, to be filled by [`crate::Controller::step_into`].
+    pub fn empty() -> Self {
+        Step {
+            decision: Decision::NoneFeasible,
+            current_mode: 0,
+            modes: Vec::new(),
+            elapsed: Duration::ZERO,
+            fallback: false,
+        }
+    }
 }

@@ -19,6 +19,9 @@ use crate::qp::{QpSolution, QpSolver, QpStatus};
 use faer::{Col, ColMut, ColRef, Mat, MatRef};
 use std::time::Duration;
 
+mod online;
+pub use online::{AffineMaps, QpOutcome, QpWorkspace};
+
 /// Rows whose coefficients on $U$ have a norm below this are not normalized
 /// (they do not depend on $U$ at all).
 const ZERO_ROW: f64 = 1e-13;

@@ -8,7 +8,7 @@
 pub mod clarabel;
 pub mod dual;
 
-use faer::{Col, ColRef};
+use faer::{Col, ColMut, ColRef};
 use std::time::Duration;
 
 /// How a QP solve ended.
@@ -55,4 +55,37 @@ pub trait QpSolver: Send {
     /// # Panics
     /// Implementations panic if `f` or `h` have the wrong length.
     fn solve(&mut self, f: ColRef<'_, f64>, h: ColRef<'_, f64>) -> QpSolution;
+
+    /// Sets the real-time limits of later solves: an iteration cap and a
+    /// wall-time budget per solve (`None`: the backend's default). A solve
+    /// that hits a limit returns [`QpStatus::NumericalFailure`], never a
+    /// truncated iterate. The default ignores the call (backends without
+    /// such controls).
+    fn set_limits(&mut self, _max_iter: Option<usize>, _time_budget: Option<Duration>) {}
+
+    /// Solves the QP of parameter $(\bar z_0, \varepsilon_k)$ directly, for
+    /// backends that hold the affine maps $f(\bar z_0)$, $h(\bar z_0,
+    /// \varepsilon_k)$ themselves (see [`crate::CondensedQp::affine_maps`]),
+    /// writing the minimizer into `u` without allocating. The default returns
+    /// `None`: the caller then forms $(f, h)$ and calls [`QpSolver::solve`].
+    fn solve_parametric(
+        &mut self,
+        _z0: ColRef<'_, f64>,
+        _eps_k: f64,
+        _u: ColMut<'_, f64>,
+    ) -> Option<ParametricSolve> {
+        None
+    }
+}
+
+/// The outcome of [`QpSolver::solve_parametric`] (the minimizer is written
+/// to the caller's buffer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParametricSolve {
+    /// How the solve ended.
+    pub status: QpStatus,
+    /// $\tfrac12 U^\top H U + f^\top U$.
+    pub objective: f64,
+    /// Solver iterations.
+    pub iterations: u32,
 }

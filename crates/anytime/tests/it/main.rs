@@ -1,8 +1,8 @@
 //! Public-API tests of the `anytime` controller (Algorithm 1).
 
-use anytime::{Controller, Decision, Error, Mode, Options, Parallelism};
+use anytime::{Backend, Controller, Decision, Error, Mode, Options, Parallelism};
 use faer::{Col, Mat, col, mat};
-use mpc::{ContinuousLti, Feedback, QpStatus, RmpcConfig, TerminalChoice, TerminalOptions};
+use mpc::{ContinuousLti, Feedback, QpForm, QpStatus, RmpcConfig, TerminalChoice, TerminalOptions};
 use polytope::{Norm, Point, Polytope, Tol};
 use std::sync::Arc;
 
@@ -224,4 +224,93 @@ fn modes_with_empty_sets_are_excluded() {
         Controller::new(&cfg, &all_bad, 0.0, 0, col![0.0].as_ref(), &o),
         Err(Error::AllModesExcluded { .. })
     ));
+}
+
+/// The dual active-set backend (default) and clarabel give the same closed
+/// loop: same decisions, costs to 1e-8 relative, inputs to 1e-6.
+#[test]
+fn dual_active_set_agrees_with_clarabel_on_a_closed_loop() {
+    let cfg = double_integrator();
+    let u0 = col![0.0];
+    let mk = |backend| {
+        let o = Options { backend, parallelism: Parallelism::Sequential, ..Default::default() };
+        Controller::new(&cfg, &modes(), 1.0, 0, u0.as_ref(), &o).unwrap()
+    };
+    let mut dual = mk(Backend::default());
+    let mut ipm = mk(Backend::Clarabel { form: QpForm::ExplicitState, tol: Some(1e-10) });
+    let mut rng = Lcg(7);
+    let mut x = col![2.5, -0.3];
+    for k in 0..40 {
+        let eps = dual.modes()[dual.current_mode()].eps;
+        let x_hat = Col::from_fn(2, |i| x[i] + eps * rng.next());
+        let u_prev = dual.previous_input().to_owned();
+        let delay = dual.modes()[dual.current_mode()].delay;
+        let a = dual.step(x_hat.as_ref());
+        let b = ipm.step(x_hat.as_ref());
+        for (p, q) in a.modes.iter().zip(&b.modes) {
+            assert_eq!(p.status, q.status, "step {k} mode {}", p.mode);
+            if p.status == QpStatus::Solved {
+                let rel = (p.cost - q.cost).abs() / q.cost.abs().max(1e-9);
+                assert!(rel <= 1e-8, "step {k} mode {}: cost {} vs {}", p.mode, p.cost, q.cost);
+            }
+        }
+        let (Decision::Apply { mode: ma, input: ua }, Decision::Apply { mode: mb, input: ub }) =
+            (&a.decision, &b.decision)
+        else {
+            panic!("step {k}: infeasible");
+        };
+        assert_eq!(ma, mb, "step {k}: different mode choice");
+        assert!((ua[0] - ub[0]).abs() <= 1e-6 * (1.0 + ub[0].abs()), "step {k}: {ua:?} vs {ub:?}");
+        let d = mpc::discretize(&cfg.plant, cfg.period, delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * ua;
+        // Keep the two controllers on the same trajectory.
+        ipm.reset(*ma, ua.as_ref()).unwrap();
+    }
+}
+
+/// With an iteration cap of zero no solve can finish: the controller applies
+/// the shifted previous plan (eq. 15), says so, stays in its mode, and the
+/// true closed loop keeps meeting the constraints (Theorem 1).
+#[test]
+fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
+    let cfg = double_integrator();
+    let mut c = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    let mut rng = Lcg(11);
+    let mut x = col![2.0, 0.0];
+    let mut fallbacks = 0;
+    for k in 0..25 {
+        if k == 3 {
+            c.set_solver_limits(Some(0), None);
+        }
+        if k == 18 {
+            c.set_solver_limits(None, None);
+        }
+        let mode = c.current_mode();
+        let eps = c.modes()[mode].eps;
+        let x_hat = Col::from_fn(2, |i| x[i] + eps * rng.next().signum());
+        let u_prev = c.previous_input().to_owned();
+        let step = c.step(x_hat.as_ref());
+        let Decision::Apply { mode: next, input } = step.decision else {
+            panic!("step {k}: no input at all");
+        };
+        if (3..18).contains(&k) {
+            assert!(step.fallback, "step {k} should fall back");
+            assert!(step.modes.iter().all(|o| o.status == QpStatus::NumericalFailure));
+            assert_eq!(next, mode, "a fallback keeps the mode");
+            fallbacks += 1;
+        } else {
+            assert!(!step.fallback, "step {k} solved normally");
+        }
+        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
+        let z = Col::from_fn(3, |i| if i < 2 { x[i] } else { input[0] });
+        assert!(cfg.constraints.contains(z.as_ref(), Tol::DEFAULT), "step {k}: {z:?}");
+    }
+    assert_eq!(fallbacks, 15);
+    // Without any previous plan there is nothing to fall back on.
+    let mut fresh = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    fresh.set_solver_limits(Some(0), None);
+    let s = fresh.step(col![1.0, 0.0].as_ref());
+    assert_eq!(s.decision, Decision::NoneFeasible);
+    assert!(!s.fallback);
 }

@@ -51,6 +51,8 @@ pub struct ClarabelQp {
     ineq_off: usize,
     scale: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
+    /// Gap and feasibility tolerance (`None`: clarabel's defaults, 1e-8).
+    tol: Option<f64>,
 }
 
 impl std::fmt::Debug for ClarabelQp {
@@ -63,14 +65,13 @@ impl std::fmt::Debug for ClarabelQp {
     }
 }
 
-fn settings() -> DefaultSettings<f64> {
-    match DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .max_iter(200)
-        .build()
-    {
+fn settings(tol: Option<f64>) -> DefaultSettings<f64> {
+    let mut b = DefaultSettingsBuilder::default();
+    b.verbose(false).presolve_enable(false).input_sparse_dropzeros(false).max_iter(200);
+    if let Some(t) = tol {
+        b.tol_gap_abs(t).tol_gap_rel(t).tol_feas(t).tol_ktratio(t.min(1e-6));
+    }
+    match b.build() {
         Ok(s) => s,
         // The builder only fails on a missing field, and every field has a default.
         Err(_) => unreachable!("static clarabel settings are valid"),
@@ -120,6 +121,18 @@ impl ClarabelQp {
         Ok(s)
     }
 
+    /// The same solver with clarabel's gap and feasibility tolerances set to
+    /// `tol` (e.g. 1e-10 for a reference solution to compare other solvers
+    /// against).
+    ///
+    /// # Errors
+    /// [`Error::Clarabel`] if clarabel rejects the settings.
+    pub fn with_tolerance(mut self, tol: f64) -> Result<Self> {
+        self.tol = Some(tol);
+        self.rebuild()?;
+        Ok(self)
+    }
+
     fn condensed(qp: &CondensedQp) -> Self {
         let nv = qp.nvars();
         let h = qp.hessian();
@@ -153,6 +166,7 @@ impl ClarabelQp {
             ineq_off: 0,
             scale: vec![1.0; g.nrows()],
             solver: None,
+            tol: None,
         }
     }
 
@@ -235,12 +249,13 @@ impl ClarabelQp {
             ineq_off,
             scale: qp.row_scale().iter().copied().collect(),
             solver: None,
+            tol: None,
         }
     }
 
     fn rebuild(&mut self) -> Result<()> {
         self.solver = Some(
-            DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, settings())
+            DefaultSolver::new(&self.p, &self.q, &self.a, &self.b, &self.cones, settings(self.tol))
                 .map_err(|_| Error::Clarabel)?,
         );
         Ok(())

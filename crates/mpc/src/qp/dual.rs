@@ -98,6 +98,20 @@ pub enum DualStop {
     TimeBudget,
 }
 
+/// $v_0 = V_z \bar z_0$ and $d = d_0 - \varepsilon_k d_g + D_z \bar z_0$.
+const NO_SLOT: u32 = u32::MAX;
+
+#[derive(Debug, Clone)]
+struct Parametric {
+    nz: usize,
+    /// V_z = L⁻¹ F_z, row-major n × nz.
+    vz: Vec<f64>,
+    /// D_z, row-major m × nz.
+    dz: Vec<f64>,
+    d0: Vec<f64>,
+    dg: Vec<f64>,
+}
+
 /// The dual active-set solver for one fixed $(H, G)$.
 #[derive(Debug, Clone)]
 pub struct DualActiveSet {
@@ -111,6 +125,8 @@ pub struct DualActiveSet {
     inv_norm: Vec<f64>,
     zero_row: Vec<bool>,
     settings: DualSettings,
+    /// Affine maps of the parameter (z̄_0, ε_k), when built from a CondensedQp.
+    param: Option<Parametric>,
     // --- workspace ---
     d: Vec<f64>,
     v0: Vec<f64>,
@@ -126,14 +142,34 @@ pub struct DualActiveSet {
     ldl_d: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    /// Cached Gram columns M M_iᵀ (r each), filled lazily when row i enters
+    /// the working set; `gram_slot[i]` is the column index or `NO_SLOT`.
+    gram: Vec<f64>,
+    gram_slot: Vec<u32>,
+    gram_used: usize,
+    gram_capacity: usize,
+    mu: Vec<f64>,
     last_iterations: u32,
     last_stop: Option<DualStop>,
 }
 
+/// Dot product with four independent accumulators (lets the compiler use
+/// SIMD and hides the latency of the additions).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for i in 0..a.len() {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let i = 4 * c;
+        acc[0] += a[i] * b[i];
+        acc[1] += a[i + 1] * b[i + 1];
+        acc[2] += a[i + 2] * b[i + 2];
+        acc[3] += a[i + 3] * b[i + 3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in 4 * chunks..n {
         s += a[i] * b[i];
     }
     s
@@ -191,6 +227,9 @@ impl DualActiveSet {
                 r.iter_mut().for_each(|v| *v /= norm);
             }
         }
+        // Gram columns for up to 4n distinct working-set rows (a few MB for the
+        // case study), preallocated so that solves never allocate.
+        let gram_capacity = m.min(4 * n);
         Ok(DualActiveSet {
             n,
             m,
@@ -199,6 +238,7 @@ impl DualActiveSet {
             inv_norm,
             zero_row,
             settings,
+            param: None,
             d: vec![0.0; m],
             v0: vec![0.0; n],
             u: vec![0.0; n],
@@ -210,9 +250,69 @@ impl DualActiveSet {
             ldl_d: vec![0.0; n],
             tmp: vec![0.0; n.max(1)],
             tmp2: vec![0.0; n.max(1)],
+            gram: vec![0.0; m * gram_capacity],
+            gram_slot: vec![NO_SLOT; m],
+            gram_used: 0,
+            gram_capacity,
+            mu: vec![0.0; m],
             last_iterations: 0,
             last_stop: None,
         })
+    }
+
+    /// A solver for the QP of `qp` that also holds its affine maps, so that
+    /// [`QpSolver::solve_parametric`] forms the least-distance data straight
+    /// from $(\bar z_0, \varepsilon_k)$ in $O(r(n+m+1))$ operations, without
+    /// forming $f$ and $h$.
+    ///
+    /// # Errors
+    /// As [`DualActiveSet::new`].
+    pub fn for_condensed(
+        qp: &crate::CondensedQp,
+        settings: DualSettings,
+    ) -> Result<Self, DualSetupError> {
+        let mut s = DualActiveSet::new(qp.hessian(), qp.constraint_matrix(), settings)?;
+        let maps = qp.affine_maps();
+        let (n, m, nz) = (s.n, s.m, maps.f_z.ncols());
+        // V_z = L⁻¹ F_z, column by column.
+        let mut vz = vec![0.0; n * nz];
+        let mut col = vec![0.0; n];
+        for c in 0..nz {
+            for r in 0..n {
+                col[r] = maps.f_z[(r, c)];
+            }
+            forward(&s.chol, n, &mut col);
+            for r in 0..n {
+                vz[r * nz + c] = col[r];
+            }
+        }
+        // D_z = M̃ V_z − diag(ν⁻¹) G_z (raw rows for vanishing ones).
+        let mut dz = vec![0.0; m * nz];
+        let mut d0 = vec![0.0; m];
+        let mut dg = vec![0.0; m];
+        for i in 0..m {
+            let (scale, mi) = if s.zero_row[i] {
+                (1.0, None)
+            } else {
+                (s.inv_norm[i], Some(&s.rows[i * n..(i + 1) * n]))
+            };
+            d0[i] = maps.h0[i] * scale;
+            dg[i] = maps.hg[i] * scale;
+            for c in 0..nz {
+                let mut v = -maps.g_z[(i, c)] * scale;
+                if let Some(mi) = mi {
+                    for r in 0..n {
+                        v += mi[r] * vz[r * nz + c];
+                    }
+                }
+                dz[i * nz + c] = v;
+            }
+        }
+        if !(vz.iter().chain(&dz).chain(&d0).chain(&dg).all(|v| v.is_finite())) {
+            return Err(DualSetupError::NonFinite);
+        }
+        s.param = Some(Parametric { nz, vz, dz, d0, dg });
+        Ok(s)
     }
 
     /// The settings.
@@ -299,6 +399,7 @@ impl DualActiveSet {
         self.ldl_d[k] = delta;
         self.active.push(j);
         self.in_active[j] = true;
+        self.cache_gram(j);
         true
     }
 
@@ -467,24 +568,78 @@ impl DualActiveSet {
                     }
                 }
             }
-            // Most violated row.
-            let mut worst = -self.settings.primal_tol;
-            let mut add = None;
-            for i in 0..self.m {
-                if self.in_active[i] || self.zero_row[i] {
-                    continue;
+            // Most violated row: s = d − M u with M u = −Σ_p λ_p (M M_pᵀ) when
+            // every multiplier's Gram column is cached (O(r·|A|)), else directly
+            // (O(r·n)).
+            let add = if self.gram_ready() {
+                self.slacks_from_gram()
+            } else {
+                let mut worst = -self.settings.primal_tol;
+                let mut add = None;
+                for i in 0..self.m {
+                    if self.in_active[i] || self.zero_row[i] {
+                        continue;
+                    }
+                    let s = self.d[i] - dot(&self.rows[i * n..(i + 1) * n], &self.u);
+                    if s < worst {
+                        worst = s;
+                        add = Some(i);
+                    }
                 }
-                let s = self.d[i] - dot(&self.rows[i * n..(i + 1) * n], &self.u);
-                if s < worst {
-                    worst = s;
-                    add = Some(i);
-                }
-            }
+                add
+            };
             match add {
                 None => return QpStatus::Solved,
                 Some(j) => pending = Some((j, 0.0)),
             }
         }
+    }
+
+    /// Caches the Gram column of row `i` if there is room.
+    fn cache_gram(&mut self, i: usize) {
+        if self.gram_slot[i] != NO_SLOT || self.gram_used >= self.gram_capacity {
+            return;
+        }
+        let n = self.n;
+        let slot = self.gram_used;
+        self.gram_used += 1;
+        self.gram_slot[i] = slot as u32;
+        let (m, mi) = (self.m, &self.rows[i * n..(i + 1) * n]);
+        let col = &mut self.gram[slot * m..(slot + 1) * m];
+        for r in 0..m {
+            col[r] = dot(&self.rows[r * n..(r + 1) * n], mi);
+        }
+    }
+
+    /// Whether every working-set row has a cached Gram column.
+    fn gram_ready(&self) -> bool {
+        self.active.iter().all(|&i| self.gram_slot[i] != NO_SLOT)
+    }
+
+    /// The most violated row from the cached Gram columns.
+    fn slacks_from_gram(&mut self) -> Option<usize> {
+        let m = self.m;
+        self.mu.copy_from_slice(&self.d);
+        for (p, &i) in self.active.iter().enumerate() {
+            let l = self.lam[p];
+            if l != 0.0 {
+                let slot = self.gram_slot[i] as usize;
+                let col = &self.gram[slot * m..(slot + 1) * m];
+                for r in 0..m {
+                    self.mu[r] += l * col[r];
+                }
+            }
+        }
+        let mut worst = -self.settings.primal_tol;
+        let mut add = None;
+        for r in 0..m {
+            let s = self.mu[r];
+            if s < worst && !self.in_active[r] && !self.zero_row[r] {
+                worst = s;
+                add = Some(r);
+            }
+        }
+        add
     }
 
     /// Row `j` depends on the working set (p in tmp2): move along (1, −p).
@@ -619,7 +774,72 @@ fn back_unit_transposed(l: &[f64], n: usize, k: usize, b: &mut [f64]) {
     }
 }
 
+impl DualActiveSet {
+    /// Forms `v0` and `d` from the parameter; false without affine maps.
+    fn form_parametric(&mut self, z0: ColRef<'_, f64>, eps_k: f64) -> bool {
+        let Some(p) = self.param.as_ref() else { return false };
+        let nz = p.nz;
+        assert_eq!(z0.nrows(), nz, "z0 has the wrong length");
+        for r in 0..self.n {
+            let row = &p.vz[r * nz..(r + 1) * nz];
+            let mut s = 0.0;
+            for c in 0..nz {
+                s += row[c] * z0[c];
+            }
+            self.v0[r] = s;
+        }
+        for i in 0..self.m {
+            let row = &p.dz[i * nz..(i + 1) * nz];
+            let mut s = p.d0[i] - eps_k * p.dg[i];
+            for c in 0..nz {
+                s += row[c] * z0[c];
+            }
+            self.d[i] = s;
+        }
+        true
+    }
+}
+
 impl QpSolver for DualActiveSet {
+    fn set_limits(&mut self, max_iter: Option<usize>, time_budget: Option<Duration>) {
+        self.settings.max_iter = max_iter.unwrap_or(DualSettings::default().max_iter);
+        self.settings.time_budget = time_budget;
+    }
+
+    fn solve_parametric(
+        &mut self,
+        z0: ColRef<'_, f64>,
+        eps_k: f64,
+        mut u: faer::ColMut<'_, f64>,
+    ) -> Option<crate::qp::ParametricSolve> {
+        let start = Instant::now();
+        if !z0.is_all_finite() || !eps_k.is_finite() {
+            return Some(crate::qp::ParametricSolve {
+                status: QpStatus::NumericalFailure,
+                objective: f64::NAN,
+                iterations: 0,
+            });
+        }
+        if !self.form_parametric(z0, eps_k) {
+            return None;
+        }
+        assert_eq!(u.nrows(), self.n, "u has the wrong length");
+        let status = self.solve_ldp(start);
+        let mut objective = f64::NAN;
+        if status == QpStatus::Solved {
+            let n = self.n;
+            for c in 0..n {
+                self.tmp[c] = self.u[c] - self.v0[c];
+            }
+            backward_transposed(&self.chol, n, &mut self.tmp[..n]);
+            for c in 0..n {
+                u[c] = self.tmp[c];
+            }
+            objective = 0.5 * dot(&self.u, &self.u) - 0.5 * dot(&self.v0, &self.v0);
+        }
+        Some(crate::qp::ParametricSolve { status, objective, iterations: self.last_iterations })
+    }
+
     #[track_caller]
     fn solve(&mut self, f: ColRef<'_, f64>, h: ColRef<'_, f64>) -> QpSolution {
         assert_eq!(f.nrows(), self.n, "f has the wrong length");
