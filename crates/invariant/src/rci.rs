@@ -10,7 +10,7 @@
 use crate::batch::{self, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
 use crate::pre::pre;
-use crate::report::{Method, Options, Progress, Report, Termination};
+use crate::report::{Method, Options, Progress, Report, Termination, over_budget};
 use crate::rpi::prepare_constraints;
 use crate::system::System;
 use polytope::{LpStatus, Polytope};
@@ -61,12 +61,15 @@ fn stop_reason(
     progress: &Progress,
     opts: &Options,
     start: Instant,
+    last: &mut Instant,
 ) -> Option<Termination> {
+    let step = last.elapsed();
+    *last = Instant::now();
     if on_progress(progress).is_break() {
         Some(Termination::Stopped)
     } else if progress.iterations >= opts.max_iter {
         Some(Termination::MaxIterations)
-    } else if opts.time_budget.is_some_and(|b| start.elapsed() >= b) {
+    } else if over_budget(opts.time_budget, start.elapsed(), step) {
         Some(Termination::TimeBudget)
     } else {
         None
@@ -119,6 +122,7 @@ pub fn max_rci(
     let mut omega = prepare_constraints(sys, x, opts)?;
     let mut facets = vec![omega.nrows()];
     let mut k = 0usize;
+    let mut last = Instant::now();
     loop {
         let p = pre(sys, &omega, input, opts.tol)?;
         if p.is_empty(opts.tol)? {
@@ -150,7 +154,8 @@ pub fn max_rci(
             residual,
             elapsed: start.elapsed(),
         };
-        if let Some(termination) = stop_reason(&mut on_progress, &progress, opts, start) {
+        if let Some(termination) = stop_reason(&mut on_progress, &progress, opts, start, &mut last)
+        {
             return Err(Error::NotConverged(Box::new(OuterBound {
                 outer_bound: omega,
                 method,
@@ -213,6 +218,7 @@ pub fn grow_rci(
     let mut kset = seed.remove_redundant(opts.tol)?;
     let mut facets = vec![kset.nrows()];
     let mut k = 0usize;
+    let mut last = Instant::now();
     loop {
         let p = pre(sys, &kset, input, opts.tol)?;
         let next = x.intersection(&p);
@@ -255,7 +261,8 @@ pub fn grow_rci(
             residual,
             elapsed: start.elapsed(),
         };
-        if let Some(termination) = stop_reason(&mut on_progress, &progress, opts, start) {
+        if let Some(termination) = stop_reason(&mut on_progress, &progress, opts, start, &mut last)
+        {
             return Ok(report(termination, facets, kset));
         }
     }

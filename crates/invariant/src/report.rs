@@ -36,7 +36,11 @@ pub struct Options {
     /// Largest number of iterations (Gilbert–Tan steps, or applications of
     /// $\mathrm{Pre}$).
     pub max_iter: usize,
-    /// Wall-clock budget, checked between iterations.
+    /// Wall-clock budget, checked between iterations: a computation stops
+    /// when the budget is spent or when the next iteration, predicted to last
+    /// as long as the previous one, would overrun it. One iteration (one
+    /// projection) is never interrupted, so a single long iteration can still
+    /// overrun.
     pub time_budget: Option<Duration>,
     /// How independent LPs are run.
     pub parallelism: Parallelism,
@@ -99,6 +103,12 @@ impl std::fmt::Display for Termination {
             Termination::Stopped => "stopped by the caller",
         })
     }
+}
+
+/// Whether the budget is spent, or would be by an iteration as long as the
+/// previous one (`last`).
+pub(crate) fn over_budget(budget: Option<Duration>, elapsed: Duration, last: Duration) -> bool {
+    budget.is_some_and(|b| elapsed >= b || elapsed + last > b)
 }
 
 /// What the progress callback sees after every iteration.

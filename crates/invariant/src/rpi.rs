@@ -7,7 +7,7 @@
 
 use crate::batch::{self, BoxBound, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
-use crate::report::{Method, Options, Progress, Report, Termination};
+use crate::report::{Method, Options, Progress, Report, Termination, over_budget};
 use crate::system::System;
 use faer::{Col, Mat};
 use polytope::Polytope;
@@ -87,6 +87,7 @@ pub fn max_rpi(
     let mut bound = BoxBound::of(&set)?;
     let mut residual;
     let mut t = 0usize;
+    let mut last = Instant::now();
     loop {
         // Rows of step t + 1.
         let h = sys.w().support_many(mt.transpose())?;
@@ -163,6 +164,8 @@ pub fn max_rpi(
                 r => r?,
             };
         }
+        let step = last.elapsed();
+        last = Instant::now();
         let progress = Progress {
             method,
             iterations: t,
@@ -174,7 +177,7 @@ pub fn max_rpi(
             Some(Termination::Stopped)
         } else if t >= opts.max_iter {
             Some(Termination::MaxIterations)
-        } else if opts.time_budget.is_some_and(|b| start.elapsed() >= b) {
+        } else if over_budget(opts.time_budget, start.elapsed(), step) {
             Some(Termination::TimeBudget)
         } else {
             None
