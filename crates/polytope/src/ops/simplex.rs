@@ -34,17 +34,32 @@ pub(crate) enum Outcome {
     Failed,
 }
 
-/// Inequalities `A x ≤ b`, row-major.
+/// Inequalities `A x ≤ b`, stored row-major and column-major (the latter
+/// makes `A d` a few vectorizable passes over contiguous memory).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Rows {
     pub n: usize,
     pub a: Vec<f64>,
     pub b: Vec<f64>,
+    cols: Vec<Vec<f64>>,
 }
 
 impl Rows {
     pub fn new(n: usize) -> Self {
-        Rows { n, a: Vec::new(), b: Vec::new() }
+        Rows { n, a: Vec::new(), b: Vec::new(), cols: vec![Vec::new(); n] }
+    }
+    /// `out = A d`.
+    pub fn mul(&self, d: &[f64], out: &mut [f64]) {
+        let m = self.len();
+        let out = &mut out[..m];
+        out.fill(0.0);
+        for (col, &dr) in self.cols.iter().zip(d) {
+            if dr != 0.0 {
+                for (o, &v) in out.iter_mut().zip(col) {
+                    *o += dr * v;
+                }
+            }
+        }
     }
     pub fn len(&self) -> usize {
         self.b.len()
@@ -52,6 +67,9 @@ impl Rows {
     pub fn push(&mut self, row: &[f64], rhs: f64) {
         debug_assert_eq!(row.len(), self.n);
         self.a.extend_from_slice(row);
+        for (c, &v) in self.cols.iter_mut().zip(row) {
+            c.push(v);
+        }
         self.b.push(rhs);
     }
     #[inline]
@@ -131,7 +149,9 @@ fn invert(m: &[f64], n: usize) -> Option<Vec<f64>> {
 
 fn feasible(rows: &Rows, x: &[f64]) -> bool {
     let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    (0..rows.len()).all(|i| rows.dot_row(i, x) - rows.b[i] <= FEAS * (1.0 + rows.b[i].abs() + xn))
+    let mut ax = vec![0.0; rows.len()];
+    rows.mul(x, &mut ax);
+    ax.iter().zip(&rows.b).all(|(v, b)| v - b <= FEAS * (1.0 + b.abs() + xn))
 }
 
 /// Walks from the feasible point `x0` to a vertex, never decreasing `cᵀx`.
@@ -142,6 +162,8 @@ fn crash(rows: &Rows, c: &[f64], x0: &[f64]) -> Result<(Vec<f64>, Vec<usize>), O
     let mut active: Vec<usize> = Vec::with_capacity(n);
     // Orthonormal basis of the span of the active rows.
     let mut q: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut ad = vec![0.0; rows.len()];
+    let mut ax = vec![0.0; rows.len()];
     let project = |v: &mut Vec<f64>, q: &[Vec<f64>]| {
         for _ in 0..2 {
             for qk in q {
@@ -191,10 +213,12 @@ fn crash(rows: &Rows, c: &[f64], x0: &[f64]) -> Result<(Vec<f64>, Vec<usize>), O
             }
             let mut tmin = f64::INFINITY;
             let mut jmin = usize::MAX;
+            rows.mul(&d, &mut ad);
+            rows.mul(&x, &mut ax);
             for j in 0..rows.len() {
-                let ad = rows.dot_row(j, &d);
-                if ad > STEP * dnorm {
-                    let t = (rows.b[j] - rows.dot_row(j, &x)).max(0.0) / ad;
+                let adj = ad[j];
+                if adj > STEP * dnorm {
+                    let t = (rows.b[j] - ax[j]).max(0.0) / adj;
                     if t < tmin {
                         tmin = t;
                         jmin = j;
@@ -293,8 +317,9 @@ pub(crate) fn maximize(
         let x: Vec<f64> =
             (0..n).map(|r| (0..n).map(|k| inv[r * n + k] * rows.b[basis[k]]).sum()).collect();
         if stale == 0 {
-            for j in 0..m {
-                slack[j] = rows.b[j] - rows.dot_row(j, &x);
+            rows.mul(&x, &mut slack);
+            for (s, b) in slack.iter_mut().zip(&rows.b) {
+                *s = b - *s;
             }
             stale = 16;
         } else {
@@ -334,30 +359,29 @@ pub(crate) fn maximize(
         let mut tmin = f64::INFINITY;
         let mut jmin = usize::MAX;
         let mut admin = 0.0;
+        rows.mul(&d, &mut ad);
+        let thr = STEP * dn;
         for j in 0..m {
-            let adj = rows.dot_row(j, &d);
-            ad[j] = adj;
-            if in_basis[j] {
+            let adj = ad[j];
+            if adj <= thr || in_basis[j] {
                 continue;
             }
-            if adj > STEP * dn {
-                let sj = slack[j].max(0.0);
-                if sj > (tmin + 1e-15) * adj {
-                    continue;
-                }
-                let t = sj / adj;
-                let take = if t < tmin - 1e-15 {
-                    true
-                } else if t <= tmin + 1e-15 {
-                    if bland { j < jmin } else { adj > admin }
-                } else {
-                    false
-                };
-                if take {
-                    tmin = t;
-                    jmin = j;
-                    admin = adj;
-                }
+            let sj = slack[j].max(0.0);
+            if sj > (tmin + 1e-15) * adj {
+                continue;
+            }
+            let t = sj / adj;
+            let take = if t < tmin - 1e-15 {
+                true
+            } else if t <= tmin + 1e-15 {
+                if bland { j < jmin } else { adj > admin }
+            } else {
+                false
+            };
+            if take {
+                tmin = t;
+                jmin = j;
+                admin = adj;
             }
         }
         if jmin == usize::MAX {
