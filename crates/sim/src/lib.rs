@@ -2,13 +2,18 @@
 
 #![deny(missing_docs)]
 
+pub mod cli;
 pub mod closed_loop;
+mod config;
+pub mod error;
 pub mod estimator;
 pub mod metrics;
+pub mod offline;
 pub mod output;
 pub mod plant;
 pub mod plot;
 pub mod scenario;
 pub mod simulate;
 
+pub use error::Error;
 pub use scenario::{Scenario, ScenarioError};

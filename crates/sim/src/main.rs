@@ -1,1 +1,31 @@
-fn main() {}
+//! `rmpc`: robust MPC with anytime estimation on the command line.
+//!
+//! Thin by design: parse ([`sim::cli::Cli`]), run ([`sim::cli::run`]), and
+//! map the outcome to an exit code: 0 on success (and on a broken pipe), 1
+//! on a runtime error, 2 on a usage error (clap's convention).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use sim::cli::{Cli, run};
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    match run(cli, &mut lock) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
+        Err(e) => {
+            let e = anyhow::Error::from(e);
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

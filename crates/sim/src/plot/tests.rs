@@ -52,7 +52,7 @@ pub(crate) fn small_trace() -> Trace {
             Disturbance::new(&s.disturbance, 4, 1),
         ),
     ];
-    Trace { scenario: s, runs, skipped: vec![] }
+    Trace { scenario: s, runs, skipped: vec![], exclusions: vec![] }
 }
 
 #[test]

@@ -1,0 +1,512 @@
+//! The `rmpc` command line: arguments, validation and the commands.
+//!
+//! This module owns the two layers of the command line (ripgrep's style):
+//! [`Cli`], the raw arguments parsed by clap, and [`run`], which validates
+//! them (a scenario name or file) and runs a command, writing data to `out`
+//! and progress to the terminal's stderr. `main.rs` only maps the outcome to
+//! an exit code: 0 on success, 1 on a runtime error, 2 on a usage error.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use std::sync::Arc;
+
+use anytime::Parallelism;
+
+use crate::metrics::Metrics;
+use crate::offline::{ModeStatus, OfflineReport, SetStore, offline_report};
+use crate::output::{Summary, write_csv, write_json};
+use crate::plot;
+use crate::scenario::{BUILTIN_NAMES, EstimatorSpec, Scenario, ScenarioError};
+use crate::simulate::{SimOptions, SkipReason, Trace, simulate};
+
+/// Robust MPC with anytime estimation: simulate Algorithm 1 of Nghiem, Pant
+/// and Mangharam on a scenario, inspect its offline sets, or start a
+/// scenario of your own from a built-in one.
+#[derive(Debug, Parser)]
+#[command(
+    name = "rmpc",
+    version,
+    about,
+    after_help = "Start with `rmpc simulate` (the default scenario `paper-scaled-cost`), then look at out/summary.json and the figures in out/.\nTo describe your own system: `rmpc scenario show paper-scaled > my.toml`, edit it, then `rmpc simulate --scenario my.toml`."
+)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run Algorithm 1 and every fixed-mode baseline that is feasible at
+    /// step 0 in closed loop on the true plant; print a table and write
+    /// summary.json, trace.csv and the figures.
+    Simulate(SimulateArgs),
+    /// Compute and report the offline data of every mode: gain K, tightening
+    /// vectors, terminal set and how it was computed, and which sets are
+    /// empty (stage and constraint row).
+    Sets(SetsArgs),
+    /// Built-in scenarios.
+    Scenario {
+        /// What to do.
+        #[command(subcommand)]
+        command: ScenarioCommand,
+    },
+}
+
+/// `rmpc scenario …`.
+#[derive(Debug, Subcommand)]
+pub enum ScenarioCommand {
+    /// Print a built-in scenario as TOML (a commented template for your own).
+    Show {
+        /// `paper`, `paper-scaled` or `paper-scaled-cost`.
+        name: String,
+    },
+    /// List the built-in scenarios.
+    List,
+    /// Check a scenario file (or name) and report the first invalid field.
+    Check {
+        /// A built-in name or a TOML file.
+        scenario: String,
+    },
+}
+
+/// Arguments shared by the commands that read a scenario.
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    /// A built-in scenario name (`paper`, `paper-scaled`, `paper-scaled-cost`)
+    /// or the path of a TOML scenario file.
+    #[arg(long, short = 's', default_value = "paper-scaled-cost", value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Folder caching computed terminal sets (the sets shipped for the
+    /// built-in scenarios are always read first).
+    #[arg(long, default_value = ".rmpc-cache", value_name = "DIR")]
+    pub cache: PathBuf,
+    /// Do not read or write the cache folder.
+    #[arg(long)]
+    pub no_cache: bool,
+    /// Log each step of the offline work as a line on stderr (useful when
+    /// stderr is not a terminal and the progress bar is hidden).
+    #[arg(long)]
+    pub log_progress: bool,
+}
+
+/// Estimator models selectable on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorArg {
+    /// Uniform in E(ε_k).
+    Uniform,
+    /// Random vertices of E(ε_k) (worst case).
+    Vertex,
+    /// No error.
+    Zero,
+}
+
+/// `rmpc simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Output folder for summary.json, trace.csv and the figures.
+    #[arg(long, short = 'o', default_value = "out", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the scenario's estimator model.
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
+    /// Override the number of steps.
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Run Algorithm 1 only, without the fixed-mode baselines.
+    #[arg(long)]
+    pub no_baselines: bool,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Solve the modes one after the other instead of in parallel.
+    #[arg(long)]
+    pub sequential: bool,
+}
+
+/// `rmpc sets`.
+#[derive(Debug, Args)]
+pub struct SetsArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Also write the full report (all tightening vectors) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// Errors of the command line.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// A library error.
+    #[error(transparent)]
+    Sim(#[from] crate::Error),
+    /// Writing to stdout failed (a broken pipe is not reported).
+    #[error("writing output: {0}")]
+    Stdout(#[from] std::io::Error),
+    /// No mode of the scenario can be used.
+    #[error("no mode of scenario `{scenario}` has non-empty offline sets (see `rmpc sets`)")]
+    NoModeLeft {
+        /// The scenario name.
+        scenario: String,
+    },
+}
+
+impl From<ScenarioError> for CliError {
+    fn from(e: ScenarioError) -> Self {
+        CliError::Sim(e.into())
+    }
+}
+
+impl CliError {
+    /// Whether this is a broken pipe on stdout (exit 0, as `head` closed it).
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, CliError::Stdout(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+}
+
+/// Resolves a `--scenario` value: a built-in name, else a file.
+///
+/// # Errors
+/// [`ScenarioError`]: unknown name (for a value that is not a path), or the
+/// file's errors (naming the file).
+pub fn load_scenario(arg: &str) -> Result<Scenario, ScenarioError> {
+    if BUILTIN_NAMES.contains(&arg) {
+        return Scenario::builtin(arg);
+    }
+    let p = Path::new(arg);
+    if p.exists() || arg.contains('/') || arg.contains('\\') || arg.ends_with(".toml") {
+        return Scenario::from_toml_file(p);
+    }
+    Err(ScenarioError::UnknownBuiltin { name: arg.to_owned() })
+}
+
+fn store(a: &ScenarioArgs) -> SetStore {
+    SetStore::standard(if a.no_cache { None } else { Some(a.cache.as_path()) })
+}
+
+/// A progress display for offline work on stderr (hidden when stderr is not
+/// a terminal).
+pub(crate) fn offline_progress(log: bool) -> (ProgressBar, impl FnMut(&mpc::Progress)) {
+    let start = std::time::Instant::now();
+    let pb = ProgressBar::new_spinner();
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed}] {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    let p2 = pb.clone();
+    let f = move |p: &mpc::Progress| {
+        let what = match p.phase {
+            mpc::Phase::Setup => "gains and tightening".to_owned(),
+            mpc::Phase::TerminalCached => "terminal set from cache".to_owned(),
+            mpc::Phase::Terminal { iteration, facets } => {
+                format!("terminal set: iteration {iteration}, {facets} facets")
+            }
+            mpc::Phase::Verifying => "verifying the terminal set".to_owned(),
+            _ => "done".to_owned(),
+        };
+        let msg = format!("mode (δ = {}, ε = {}): {what}", p.delay, p.eps);
+        if log {
+            eprintln!("[{:>8.1} s] {msg}", start.elapsed().as_secs_f64());
+        }
+        p2.set_message(msg);
+        p2.tick();
+    };
+    (pb, f)
+}
+
+/// Prints the offline report as text.
+///
+/// # Errors
+/// Only write errors.
+pub fn print_offline(s: &Scenario, r: &OfflineReport, out: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "scenario {}: {} modes, horizon N = {}, error norm {:?}",
+        s.name,
+        s.modes.len(),
+        s.horizon,
+        s.error_norm
+    )?;
+    for m in &r.modes {
+        writeln!(out)?;
+        writeln!(
+            out,
+            "mode {} (δ = {} s, ε = {}): {}",
+            m.mode,
+            m.delay,
+            m.eps,
+            match m.status {
+                ModeStatus::Ready => "ready",
+                ModeStatus::Excluded => "EXCLUDED",
+            }
+        )?;
+        if let Some(f) = &m.empty {
+            writeln!(
+                out,
+                "  empty set: {} — most violated row {} ({}), violated by {:.4e}",
+                f.set, f.row, f.row_meaning, f.violation
+            )?;
+            let last_ok = m.checks.iter().filter(|c| !c.empty).count();
+            writeln!(
+                out,
+                "  {last_ok} sets before it are non-empty; the mode can never be feasible and is excluded"
+            )?;
+        }
+        if let Some(d) = &m.data {
+            writeln!(
+                out,
+                "  K(δ) (terminal / candidate gain, rows of u, columns of z = (x, u_prev)):"
+            )?;
+            for row in &d.gain {
+                let cells: Vec<String> = row.iter().map(|v| format!("{v:>10.4}")).collect();
+                writeln!(out, "    [{}]", cells.join(" "))?;
+            }
+            let nrows = d.tightening.first().map_or(0, |t| t.c.len());
+            writeln!(
+                out,
+                "  tightening b − c_j − ε d_j − ε_k g_j over the {nrows} rows of Z (max over rows):"
+            )?;
+            let n = d.tightening.len();
+            for j in [0usize, 1, n / 2, n - 1] {
+                if let Some(t) = d.tightening.get(j) {
+                    let mx = |v: &[f64]| v.iter().copied().fold(0.0f64, f64::max);
+                    writeln!(
+                        out,
+                        "    j = {:>3}: max c = {:.4e}, max d = {:.4e}, max g = {:.4e}",
+                        t.stage,
+                        mx(&t.c),
+                        mx(&t.d),
+                        mx(&t.g)
+                    )?;
+                }
+            }
+            let t = &d.terminal;
+            write!(
+                out,
+                "  terminal set C(δ, ε): {}, {} iterations, {} facets",
+                t.method, t.iterations, t.facets
+            )?;
+            match t.verified_margin {
+                Some(v) => writeln!(out, ", invariance verified (worst margin {v:.3e})")?,
+                None => writeln!(out, ", not verified")?,
+            }
+            if let Some(sec) = t.seconds {
+                writeln!(
+                    out,
+                    "  terminal set computed in {sec:.2} s (cached sets keep the time of the original run)"
+                )?;
+            }
+        }
+    }
+    let ready = r.ready_modes();
+    writeln!(out)?;
+    if ready.is_empty() {
+        writeln!(out, "no mode remains: Algorithm 1 cannot run on this scenario")?;
+    } else {
+        writeln!(out, "modes that remain for Algorithm 1: {ready:?}")?;
+    }
+    Ok(())
+}
+
+/// Runs a parsed command line, writing data to `out`.
+///
+/// # Errors
+/// [`CliError`]; the caller maps it to exit code 1.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
+    match cli.command {
+        Command::Scenario { command } => match command {
+            ScenarioCommand::List => {
+                for n in BUILTIN_NAMES {
+                    let s = Scenario::builtin(n)?;
+                    writeln!(out, "{n:<20} {}", s.description)?;
+                }
+                Ok(())
+            }
+            ScenarioCommand::Show { name } => {
+                let text =
+                    Scenario::builtin_toml(&name).ok_or(ScenarioError::UnknownBuiltin { name })?;
+                out.write_all(text.as_bytes())?;
+                Ok(())
+            }
+            ScenarioCommand::Check { scenario } => {
+                let s = load_scenario(&scenario)?;
+                writeln!(
+                    out,
+                    "{scenario}: valid scenario `{}` ({} states, {} inputs, {} modes)",
+                    s.name,
+                    s.n(),
+                    s.m(),
+                    s.modes.len()
+                )?;
+                Ok(())
+            }
+        },
+        Command::Sets(a) => {
+            let s = load_scenario(&a.scenario.scenario)?;
+            let st = store(&a.scenario);
+            let (pb, mut cb) = offline_progress(a.scenario.log_progress);
+            let report = offline_report(&s, Some(&st), &mut cb);
+            pb.finish_and_clear();
+            let report = report?;
+            print_offline(&s, &report, out)?;
+            if let Some(p) = &a.json {
+                write_json(&report, p).map_err(crate::Error::from)?;
+                writeln!(out, "wrote {}", p.display())?;
+            }
+            Ok(())
+        }
+        Command::Simulate(a) => simulate_cmd(a, out),
+    }
+}
+
+fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let mut s = load_scenario(&a.scenario.scenario)?;
+    if let Some(seed) = a.seed {
+        s.seed = seed;
+    }
+    if let Some(e) = a.estimator {
+        s.estimator = match e {
+            EstimatorArg::Uniform => EstimatorSpec::Uniform {},
+            EstimatorArg::Vertex => EstimatorSpec::Vertex {},
+            EstimatorArg::Zero => EstimatorSpec::Zero {},
+        };
+    }
+    if let Some(k) = a.steps {
+        s.steps = k;
+    }
+    s.validate()?;
+    let (pb, cb) = offline_progress(a.scenario.log_progress);
+    let cb = std::sync::Mutex::new(cb);
+    let opts = SimOptions {
+        parallelism: if a.sequential { Parallelism::Sequential } else { Parallelism::Rayon },
+        baselines: !a.no_baselines,
+        store: Some(Arc::new(store(&a.scenario))),
+        on_progress: Some(Arc::new(move |_, p: &mpc::Progress| {
+            if let Ok(mut f) = cb.lock() {
+                f(p);
+            }
+        })),
+    };
+    let trace = simulate(&s, &opts);
+    pb.finish_and_clear();
+    let trace = match trace {
+        Ok(t) => t,
+        Err(crate::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
+            writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
+            for x in &exclusions {
+                writeln!(out, "  {}", describe_exclusion(&s, x))?;
+            }
+            return Err(CliError::NoModeLeft { scenario: s.name.clone() });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let metrics = Metrics::from(&trace);
+    print_table(&trace, &metrics, out)?;
+    let dir = &a.out;
+    let summary = Summary::new(&trace, &metrics, concat!("rmpc ", env!("CARGO_PKG_VERSION")));
+    write_json(&summary, dir.join("summary.json")).map_err(crate::Error::from)?;
+    write_csv(&trace, dir.join("trace.csv")).map_err(crate::Error::from)?;
+    writeln!(
+        out,
+        "wrote {} and {}",
+        dir.join("summary.json").display(),
+        dir.join("trace.csv").display()
+    )?;
+    if !a.no_plots {
+        let poly = s.state_set().ok().and_then(|p| plot::safe_polygon(&p));
+        let figs = plot::all(&trace, poly.as_deref(), dir).map_err(crate::Error::from)?;
+        let text = figs.iter().all(|f| f.text);
+        writeln!(
+            out,
+            "wrote {} figures (trajectory, velocities, inputs, modes; PNG and SVG) in {}{}",
+            figs.len(),
+            dir.display(),
+            if text { "" } else { " (without text: no usable system font)" }
+        )?;
+    }
+    Ok(())
+}
+
+/// One line about an excluded mode.
+pub fn describe_exclusion(s: &Scenario, x: &anytime::Exclusion) -> String {
+    let md = s.modes[x.mode];
+    let row = match x.stage {
+        mpc::EmptyStage::Stage(_) => crate::offline::describe_z_row(s, x.row),
+        _ => format!("row {}", x.row),
+    };
+    format!(
+        "mode {} (δ = {}, ε = {}): {} is empty; most violated row {} ({}) by {:.4e}",
+        x.mode + 1,
+        md.delay,
+        md.eps,
+        x.stage,
+        x.row,
+        row,
+        x.violation
+    )
+}
+
+/// Prints the comparison table of a simulation.
+///
+/// # Errors
+/// Only write errors.
+pub fn print_table(trace: &Trace, m: &Metrics, out: &mut dyn Write) -> std::io::Result<()> {
+    let s = &trace.scenario;
+    writeln!(out, "scenario {} — {} steps, alpha = {}, seed {}", s.name, s.steps, s.alpha, s.seed)?;
+    for x in &trace.exclusions {
+        writeln!(out, "excluded offline: {}", describe_exclusion(s, x))?;
+    }
+    for k in &trace.skipped {
+        let why = match k.reason {
+            SkipReason::Excluded => "its offline sets are empty",
+            SkipReason::InfeasibleAtStart => "its problem is infeasible at step 0",
+        };
+        writeln!(out, "not run: {} ({why})", k.controller)?;
+    }
+    writeln!(
+        out,
+        "{:<14} {:>14} {:>12} {:>14} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "controller",
+        "total cost",
+        "est. cost",
+        "steps/mode",
+        "min S marg.",
+        "min U marg.",
+        "infeasible",
+        "med. µs",
+        "max µs"
+    )?;
+    for c in &m.controllers {
+        let hist: Vec<String> = c.mode_histogram.iter().map(ToString::to_string).collect();
+        writeln!(
+            out,
+            "{:<14} {:>14.4} {:>12.4} {:>14} {:>12.4} {:>12.4} {:>10} {:>10.0} {:>10.0}",
+            c.controller,
+            c.total_cost,
+            c.estimation_cost,
+            hist.join("/"),
+            c.min_state_margin,
+            c.min_input_margin,
+            c.infeasible_steps,
+            c.step_time_us_median.unwrap_or(f64::NAN),
+            c.step_time_us_max.unwrap_or(f64::NAN)
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;
