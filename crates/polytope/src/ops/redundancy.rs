@@ -263,6 +263,37 @@ fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
     (k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) + 1e-300).then_some(k1)
 }
 
+/// Facet certificates for row `k` without LP: rays from `c` toward points of
+/// the hyperplane of row `k`, starting at its foot point `c + s_k a_k` and
+/// moving within the hyperplane past each row that blocks the ray (at most
+/// `steps` rays). Returns every row a ray hit strictly first.
+fn walk(rows: &Rows, s: &[f64], live: &[bool], c: &[f64], k: usize, steps: usize) -> Vec<usize> {
+    let ak = rows.row(k);
+    let mut z: Vec<f64> = c.iter().zip(ak).map(|(ci, ai)| ci + s[k] * ai).collect();
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let d: Vec<f64> = z.iter().zip(c).map(|(zi, ci)| zi - ci).collect();
+        let Some(j) = shoot(rows, s, live, &d) else { break };
+        out.push(j);
+        if j == k {
+            break;
+        }
+        // Move z within a_k·x = b_k onto a_j·x = b_j − 0.01 s_j.
+        let aj = rows.row(j);
+        let g = simplex::dot(aj, ak);
+        let denom = 1.0 - g * g;
+        if denom < 1e-9 {
+            break;
+        }
+        let viol = simplex::dot(aj, &z) - rows.b[j] + 0.01 * s[j];
+        let f = viol / denom;
+        for t in 0..z.len() {
+            z[t] -= f * (aj[t] - g * ak[t]);
+        }
+    }
+    out
+}
+
 /// Verdict of one Clarkson test.
 enum Test {
     /// The facets found so far imply the row.
@@ -465,9 +496,27 @@ fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: Engine) -> Vec<usize> {
 
     // Clarkson's loop.
     let mut live: Vec<bool> = st.iter().map(|&x| x != St::Redundant).collect();
+    let (mut walks, mut walk_hits) = (0usize, 0usize);
     for &k in &order {
         if st[k] != St::Unknown {
             continue;
+        }
+        // Cheap certificates first, while they pay off (at least one walk in
+        // five certifies its own row).
+        if walks < 32 || 5 * walk_hits >= walks {
+            walks += 1;
+            for j in walk(&rows, &s, &live, c, k, 4) {
+                if st[j] == St::Unknown {
+                    st[j] = St::Facet;
+                    facets.push(&rows, j);
+                    if j == k {
+                        walk_hits += 1;
+                    }
+                }
+            }
+            if st[k] != St::Unknown {
+                continue;
+            }
         }
         let mut perturb = 0;
         loop {

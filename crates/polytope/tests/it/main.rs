@@ -268,6 +268,44 @@ proptest! {
         prop_assert_eq!(base.nrows(), r.nrows());
     }
 
+    /// On larger sets (up to 6-D, ~100 rows, many touching implied rows)
+    /// Clarkson finds the same facets as the per-row-LP baseline, and the
+    /// same set.
+    #[test]
+    fn remove_redundant_matches_baseline_on_larger_sets(
+        (n, p, dirs) in (3usize..=6).prop_flat_map(|n| (
+            Just(n), redundant_polytope(n, 40, 50), proptest::collection::vec(direction(n), 4)))
+    ) {
+        let r = p.remove_redundant(Tol::DEFAULT).unwrap();
+        let base = p.remove_redundant_per_row_lp(Tol::DEFAULT).unwrap();
+        prop_assert_eq!(r.nrows(), base.nrows());
+        prop_assert!(r.approx_eq(&base, ttol(n)).unwrap());
+        for d in &dirs {
+            check_close(r.support(d.as_ref()).unwrap(), p.support(d.as_ref()).unwrap(), ttol(n), "support");
+        }
+    }
+
+    /// Two and three eliminations from 5-D sets with up to 22 rows: the
+    /// projection's supports are the lifted LP's.
+    #[test]
+    fn projection_of_larger_sets_has_lifted_supports(
+        (p, keep, dirs) in (bounded_polytope(5, 12), 2usize..=3,
+            proptest::collection::vec(direction(5), 4))
+    ) {
+        let dims: Vec<usize> = (0..keep).collect();
+        let q = p.project(&dims, Tol::DEFAULT).unwrap();
+        for d in &dirs {
+            let dk = Col::from_fn(keep, |i| d[i]);
+            let dk = &dk * faer::Scale(1.0 / dk.norm_l2().max(1e-9));
+            let dn = Col::from_fn(5, |j| if j < keep { dk[j] } else { 0.0 });
+            check_close(q.support(dk.as_ref()).unwrap(), p.support(dn.as_ref()).unwrap(),
+                Tol { abs: 1e-6, rel: 1e-6 }, "projected support");
+        }
+        for k in 0..q.nrows() {
+            prop_assert!(max_without_row(&q, k) > q.b()[k] + 1e-6, "projection keeps a redundant row");
+        }
+    }
+
     /// Projection keeps exactly the points that have a lift: checked by LP
     /// on random points and on points just inside/outside along random
     /// directions; supports agree with the lifted LP.
