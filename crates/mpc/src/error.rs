@@ -100,9 +100,13 @@ pub enum Error {
     EmptySet {
         /// Which set: a stage `Z_j(ε, ε)`, the terminal set `C` or `Z_f(ε, ε)`.
         stage: EmptyStage,
-        /// The most violated constraint row at the Chebyshev-LP optimum.
+        /// The most violated constraint row at the Chebyshev-LP optimum (for
+        /// the invariant set: of $\mathcal Z_N \ominus L_N\hat F\widehat{\mathcal
+        /// W}(\varepsilon, \varepsilon)$, the first step of the recursion; 0
+        /// when only a later iteration emptied the set).
         row: usize,
-        /// By how much that row is violated there.
+        /// By how much that row is violated there (`+∞` when a later
+        /// iteration of the invariant-set recursion emptied the set).
         violation: f64,
         /// The full per-stage diagnostics of the mode.
         diagnostics: Box<Diagnostics>,

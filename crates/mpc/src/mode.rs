@@ -304,13 +304,22 @@ impl ModeData {
                 };
                 let t = match crate::terminal::compute(&problem, &cfg.terminal, &mut cb) {
                     Ok(t) => t,
-                    Err(Error::EmptySet { stage, row, violation, .. }) => {
-                        diagnostics.checks.push(crate::diagnostics::SetCheck {
-                            stage,
-                            empty: true,
-                            depth: violation,
-                            worst_rows: Vec::new(),
-                        });
+                    Err(Error::EmptySet { stage, .. }) => {
+                        // The invariant recursion found no set. Name a row when
+                        // the first step already fails: Z_N ⊖ L_N F̂ Ŵ(ε, ε) empty.
+                        let first_step = z_n.pontryagin_difference(&*problem.w)?;
+                        let mut check = check_set(&first_step, stage, tol)?;
+                        if !check.empty {
+                            // Emptied by a later iteration: no single row to blame.
+                            check.empty = true;
+                            check.depth = f64::INFINITY;
+                            check.worst_rows.clear();
+                        }
+                        let (row, violation) = check
+                            .worst_rows
+                            .first()
+                            .map_or((0, check.depth), |r| (r.row, r.violation));
+                        diagnostics.checks.push(check);
                         return Err(Error::EmptySet {
                             stage,
                             row,

@@ -254,3 +254,24 @@ fn terminal_methods_are_nested_on_the_1d_plant() {
         assert_eq!(m.terminal().facets, m.terminal().set.nrows());
     }
 }
+
+/// ε = 0.42 on the 1-D plant: every Z_j(ε, ε) is non-empty but no robust
+/// invariant set exists; both recursions say so through the typed error, and
+/// the diagnostics carry the non-empty stage checks.
+#[test]
+fn empty_invariant_set_is_reported_after_nonempty_stages() {
+    for choice in [TerminalChoice::MaxRpiLqr, TerminalChoice::MaxRci { fallback: false }] {
+        let cfg = config_1d_lqr(8, 0.005, choice.clone());
+        let err = ModeData::build(&cfg, 0.1, 0.42, None, &mut no_progress).unwrap_err();
+        let Error::EmptySet { stage, diagnostics, .. } = err else { panic!("{choice:?}: {err:?}") };
+        assert_eq!(stage, EmptyStage::Invariant, "{choice:?}");
+        let stages: Vec<_> =
+            diagnostics.checks.iter().filter(|c| matches!(c.stage, EmptyStage::Stage(_))).collect();
+        assert_eq!(stages.len(), 9);
+        assert!(stages.iter().all(|c| !c.empty));
+        assert_eq!(diagnostics.first_empty().unwrap().stage, EmptyStage::Invariant);
+    }
+    // Just below, both methods find a set.
+    let cfg = config_1d_lqr(8, 0.005, TerminalChoice::MaxRci { fallback: false });
+    assert!(ModeData::build(&cfg, 0.1, 0.4, None, &mut no_progress).is_ok());
+}
