@@ -171,14 +171,14 @@ fn case_study_terminal_sets() {
             let t0 = std::time::Instant::now();
             let mut last = 0;
             let m = ModeData::build(&cfg, d, e, None, &mut |p| {
-                if let Phase::Terminal { iteration, facets } = p.phase {
-                    if iteration >= last + 10 {
-                        last = iteration;
-                        eprintln!(
-                            "  {choice:?} δ={d}: iteration {iteration}, {facets} facets, {:?}",
-                            t0.elapsed()
-                        );
-                    }
+                if let Phase::Terminal { iteration, facets } = p.phase
+                    && iteration >= last + 10
+                {
+                    last = iteration;
+                    eprintln!(
+                        "  {choice:?} δ={d}: iteration {iteration}, {facets} facets, {:?}",
+                        t0.elapsed()
+                    );
                 }
             });
             match m {
@@ -212,18 +212,23 @@ fn paper_modes_are_built_or_reported_empty() {
     if std::env::var_os("RUN_SLOW_TESTS").is_none() {
         return;
     }
-    let cfg = case_study(50, TerminalChoice::MaxRpiLqr);
-    for &(d, e) in &[(0.010, 0.1), (0.005, 0.5), (0.0025, 1.0)] {
-        match ModeData::build(&cfg, d, e, None, &mut no_progress) {
-            Ok(m) => eprintln!(
-                "paper (δ={d}, ε={e}): built, terminal {:?} with {} facets",
-                m.terminal().method,
-                m.terminal().facets
-            ),
-            Err(Error::EmptySet { stage, row, violation, .. }) => {
-                eprintln!("paper (δ={d}, ε={e}): {stage} empty, row {row}, violation {violation:e}")
+    for choice in [TerminalChoice::MaxRpiLqr, TerminalChoice::default()] {
+        let cfg = case_study(50, choice.clone());
+        eprintln!("terminal choice {choice:?}");
+        for &(d, e) in &[(0.010, 0.1), (0.005, 0.5), (0.0025, 1.0)] {
+            match ModeData::build(&cfg, d, e, None, &mut no_progress) {
+                Ok(m) => eprintln!(
+                    "paper (δ={d}, ε={e}): built, terminal {:?} with {} facets",
+                    m.terminal().method,
+                    m.terminal().facets
+                ),
+                Err(Error::EmptySet { stage, row, violation, .. }) => {
+                    eprintln!(
+                        "paper (δ={d}, ε={e}): {stage} empty, row {row}, violation {violation:e}"
+                    )
+                }
+                Err(other) => panic!("paper (δ={d}, ε={e}): unexpected {other}"),
             }
-            Err(other) => panic!("paper (δ={d}, ε={e}): unexpected {other}"),
         }
     }
 }
