@@ -91,6 +91,65 @@ fn bench_rpi(c: &mut Criterion) {
     }
 }
 
+/// The 6-D expanded state of the case study (T = 0.02, δ = 0.005), LQR
+/// closed loop with Q_K = diag(1,1,1,1,0,0), R_K = 10 I, W = 1e-3 ∞-ball on x.
+fn case_study() -> (System, Polytope, Mat<f64>) {
+    let (t, d) = (0.02, 0.005);
+    let (b1, b2) = ([t * d - d * d / 2.0, d], [(t - d) * (t - d) / 2.0, t - d]);
+    let mut a = Mat::<f64>::zeros(6, 6);
+    let mut b = Mat::<f64>::zeros(6, 2);
+    for i in 0..2 {
+        a[(i, i)] = 1.0;
+        a[(i, 2 + i)] = t;
+        a[(2 + i, 2 + i)] = 1.0;
+        a[(i, 4 + i)] = b1[0];
+        a[(2 + i, 4 + i)] = b1[1];
+        b[(i, i)] = b2[0];
+        b[(2 + i, i)] = b2[1];
+        b[(4 + i, i)] = 1.0;
+    }
+    let f = Mat::from_fn(6, 4, |i, j| if i == j { 1.0 } else { 0.0 });
+    let w = polytope::LinearMap::new(f, Ball::centered(Norm::Inf, 4, 1e-3).unwrap());
+    let q = Mat::from_fn(6, 6, |i, j| if i == j && i < 4 { 1.0 } else { 0.0 });
+    let r = Mat::from_fn(2, 2, |i, j| if i == j { 10.0 } else { 0.0 });
+    let k = dlqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref());
+    let lo = [-20.0, -20.0, -100.0, -100.0, -100.0, -10.0];
+    let hi = [45.0, 45.0, 100.0, 100.0, 100.0, 10.0];
+    let bx = Polytope::from_bounds(
+        faer::Col::from_fn(6, |i| lo[i]).as_ref(),
+        faer::Col::from_fn(6, |i| hi[i]).as_ref(),
+    )
+    .unwrap();
+    let diag = Polytope::new(
+        Mat::from_fn(2, 6, |i, j| match (i, j) {
+            (0, 0) | (1, 1) => 1.0,
+            (0, 1) | (1, 0) => -1.0,
+            _ => 0.0,
+        }),
+        faer::Col::from_fn(2, |_| 30.0),
+    )
+    .unwrap();
+    (System::new(a, b, w).unwrap(), bx.intersection(&diag), k)
+}
+
+fn bench_case_study(c: &mut Criterion) {
+    let (sys, z, k) = case_study();
+    let cl = sys.closed_loop(k.as_ref());
+    for (par, tag) in [(Parallelism::Sequential, "seq"), (Parallelism::Rayon, "rayon")] {
+        let opts = Options { parallelism: par, ..Default::default() };
+        c.bench_function(&format!("invariant/max_rpi/case_study_6d/{tag}"), |b| {
+            b.iter(|| black_box(max_rpi(&cl, &z, &opts, go).unwrap()))
+        });
+    }
+    let one = Options { max_iter: 1, ..Default::default() };
+    c.bench_function(&format!("invariant/pre/case_study_6d/rows={}", z.nrows()), |b| {
+        b.iter(|| black_box(pre(&sys, &z, None, Tol::DEFAULT).unwrap()))
+    });
+    c.bench_function("invariant/max_rci_iteration/case_study_6d", |b| {
+        b.iter(|| black_box(max_rci(&sys, &z, None, &one, go).err()))
+    });
+}
+
 fn bench_rci(c: &mut Criterion) {
     let opts = Options { max_iter: 200, ..Default::default() };
     for case in cases() {
@@ -129,6 +188,6 @@ fn bench_rci(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10);
-    targets = bench_rpi, bench_rci
+    targets = bench_rpi, bench_rci, bench_case_study
 }
 criterion_main!(benches);
