@@ -6,7 +6,7 @@
 //! hot path of the invariant-set recursion $\mathrm{Pre}(\Omega)$ (paper
 //! eq. 13), which projects a $(z, u)$ polytope onto $z$.
 
-use super::redundancy::{Engine, Irredundant};
+use super::redundancy::{Engine, Interior, Irredundant};
 use crate::error::Result;
 use crate::polytope::Polytope;
 use crate::tol::Tol;
@@ -114,9 +114,17 @@ impl Polytope {
             seen[d] = true;
         }
         let kd = dims.len();
-        let rows = match self.irredundant_rows(tol, Engine::Simplex)? {
-            Irredundant::Empty => return Ok(Polytope::empty(kd)),
-            Irredundant::Rows(r) => r,
+        let (rows, interior) = match self.irredundant_rows_from(tol, Engine::Simplex, None)? {
+            (Irredundant::Empty, _) => return Ok(Polytope::empty(kd)),
+            (Irredundant::Rows(r), i) => (r, i),
+        };
+        // A ball inside P projects to a ball of the same radius inside every
+        // intermediate projection: the clean-ups need no Chebyshev LP.
+        let hint_for = |cols: &[usize]| {
+            interior.as_ref().map(|i| Interior {
+                center: cols.iter().map(|&j| i.center[j]).collect(),
+                radius: i.radius,
+            })
         };
         let m0 = rows.len();
         let words = m0.div_ceil(64);
@@ -163,9 +171,14 @@ impl Polytope {
             if !remaining.is_empty() && sys.len() > clean_at {
                 let mut cols: Vec<usize> = dims.to_vec();
                 cols.extend_from_slice(&remaining);
-                match sys.polytope(&cols).irredundant_rows(tol, Engine::Simplex)? {
-                    Irredundant::Empty => return Ok(Polytope::empty(kd)),
-                    Irredundant::Rows(r) => sys.retain(&r),
+                let hint = hint_for(&cols);
+                match sys.polytope(&cols).irredundant_rows_from(
+                    tol,
+                    Engine::Simplex,
+                    hint.as_ref(),
+                )? {
+                    (Irredundant::Empty, _) => return Ok(Polytope::empty(kd)),
+                    (Irredundant::Rows(r), _) => sys.retain(&r),
                 }
             }
         }
@@ -173,7 +186,12 @@ impl Polytope {
             // No constraint survives: the projection is the whole space.
             return Ok(Polytope::from_raw(Mat::zeros(1, kd), Col::zeros(1)));
         }
-        sys.polytope(dims).remove_redundant(tol)
+        let out = sys.polytope(dims);
+        let hint = hint_for(dims);
+        match out.irredundant_rows_from(tol, Engine::Simplex, hint.as_ref())? {
+            (Irredundant::Empty, _) => Ok(Polytope::empty(kd)),
+            (Irredundant::Rows(r), _) => Ok(out.select_rows(&r)),
+        }
     }
 }
 

@@ -35,6 +35,13 @@ pub(crate) enum Irredundant {
     Rows(Vec<usize>),
 }
 
+/// A point with slack at least `radius` in every row of a polytope.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Interior {
+    pub center: Vec<f64>,
+    pub radius: f64,
+}
+
 /// Which LP engine Clarkson's tests use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Engine {
@@ -143,43 +150,68 @@ impl Polytope {
 
     /// The irredundant rows of `self` (see [`Polytope::remove_redundant`]).
     pub(crate) fn irredundant_rows(&self, tol: Tol, engine: Engine) -> Result<Irredundant> {
+        Ok(self.irredundant_rows_from(tol, engine, None)?.0)
+    }
+
+    /// As [`Polytope::irredundant_rows`], starting from a known interior
+    /// point when `hint` is one (its slacks are checked; otherwise the
+    /// Chebyshev LP runs). Also returns the interior point used.
+    pub(crate) fn irredundant_rows_from(
+        &self,
+        tol: Tol,
+        engine: Engine,
+        hint: Option<&Interior>,
+    ) -> Result<(Irredundant, Option<Interior>)> {
         let (m, n) = (self.nrows(), self.dim());
         let cand = dedup(self);
         let sub = self.select_rows(&cand);
-        // Interior point: min t s.t. A x − t ≤ b, t ≥ −cap.
-        let cap = 1.0 + sub.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mc = cand.len();
-        let a = Mat::from_fn(mc + 1, n + 1, |i, j| {
-            if i < mc {
-                if j < n { sub.a()[(i, j)] } else { -1.0 }
-            } else if j == n {
-                -1.0
-            } else {
-                0.0
+        let hinted = hint.and_then(|h| {
+            if h.center.len() != n {
+                return None;
             }
+            let x = Col::from_fn(n, |j| h.center[j]);
+            let r = -sub.max_violation(x.as_ref());
+            (r > THIN * tol.abs && r >= 0.5 * h.radius)
+                .then(|| Interior { center: h.center.clone(), radius: r })
         });
-        let b = Col::from_fn(mc + 1, |i| if i < mc { sub.b()[i] } else { cap });
-        let c = Col::from_fn(n + 1, |j| if j == n { 1.0 } else { 0.0 });
-        let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
-        if s.status != LpStatus::Optimal {
-            return Err(Error::Lp { status: s.status });
-        }
-        let t = s.x[n];
-        let scale = self.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if t > tol.slack(scale) {
-            return Ok(Irredundant::Empty);
-        }
-        let radius = -t;
-        let kept_local = if radius <= THIN * tol.abs || mc <= 1 {
+        let interior = match hinted {
+            Some(i) => i,
+            None => {
+                // Interior point: min t s.t. A x − t ≤ b, t ≥ −cap.
+                let cap = 1.0 + sub.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let a = Mat::from_fn(mc + 1, n + 1, |i, j| {
+                    if i < mc {
+                        if j < n { sub.a()[(i, j)] } else { -1.0 }
+                    } else if j == n {
+                        -1.0
+                    } else {
+                        0.0
+                    }
+                });
+                let b = Col::from_fn(mc + 1, |i| if i < mc { sub.b()[i] } else { cap });
+                let c = Col::from_fn(n + 1, |j| if j == n { 1.0 } else { 0.0 });
+                let s = LpSolver::new(a.as_ref(), b.as_ref()).minimize(c.as_ref());
+                if s.status != LpStatus::Optimal {
+                    return Err(Error::Lp { status: s.status });
+                }
+                let t = s.x[n];
+                let scale = self.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                if t > tol.slack(scale) {
+                    return Ok((Irredundant::Empty, None));
+                }
+                Interior { center: (0..n).map(|j| s.x[j]).collect(), radius: -t }
+            }
+        };
+        let kept_local = if interior.radius <= THIN * tol.abs || mc <= 1 {
             per_row_lp(&sub, (0..mc).collect(), tol)
         } else {
-            let center: Vec<f64> = (0..n).map(|j| s.x[j]).collect();
-            clarkson(&sub, &center, tol, engine)
+            clarkson(&sub, &interior.center, tol, engine)
         };
         let mut out: Vec<usize> = kept_local.into_iter().map(|k| cand[k]).collect();
         out.sort_unstable();
         debug_assert!(out.iter().all(|&i| i < m));
-        Ok(Irredundant::Rows(out))
+        Ok((Irredundant::Rows(out), Some(interior)))
     }
 }
 
