@@ -56,6 +56,11 @@ fn mpt3_rpi_autonomous() {
     assert_eq!(r.set.nrows(), 6);
     assert!(r.set.approx_eq(&expect, loose()).unwrap());
     check_rpi(&sys, &r.set, &x);
+    // Independent route: the outside-in iteration on the input-free system
+    // (Pre is then a preimage) converges to the same set.
+    let o = max_rci(&sys, &x, None, &Options::default(), go).unwrap();
+    check_converged(&o, Method::OutsideIn);
+    assert!(o.set.approx_eq(&expect, loose()).unwrap());
 }
 
 /// MPT3 `LTISystem.LQRSet` test: the double integrator with X = [−5,5]²,
@@ -85,6 +90,8 @@ fn mpt3_lqr_positively_invariant() {
     let expect = hpoly(&rows, &[1.0; 6]);
     assert!(r.set.approx_eq(&expect, loose()).unwrap());
     check_rpi(&cl, &r.set, &x_cl);
+    let o = max_rci(&cl, &x_cl, None, &Options::default(), go).unwrap();
+    assert!(o.set.approx_eq(&r.set, loose()).unwrap());
     let v = verify_feedback(&sys, k.as_ref(), &r.set, Some(&u), tol()).unwrap();
     assert!(v.holds, "{v:?}");
     check_rci(&sys, &r.set, Some(&u));
