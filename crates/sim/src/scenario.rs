@@ -631,7 +631,13 @@ impl Scenario {
             cost: CostSpec { q: eye(4, 1.0), r: eye(2, 0.1) },
             feedback: FeedbackSpec::Lqr { q: qk, r: eye(2, 10.0) },
             estimator: EstimatorSpec::Uniform {},
-            terminal: TerminalSpec::default(),
+            // The maximal RPI set of the LQR loop: the outside-in RCI
+            // iteration does not settle in reasonable time on this system
+            // (see the shipped files and docs/reproduction.md).
+            terminal: TerminalSpec {
+                method: TerminalMethodSpec::MaxRpiLqr,
+                ..TerminalSpec::default()
+            },
         })
     }
 

@@ -34,6 +34,7 @@ fn trace() -> Trace {
             controller: ControllerId::FixedMode(0),
             reason: SkipReason::InfeasibleAtStart,
         }],
+        exclusions: vec![],
     }
 }
 
