@@ -169,3 +169,57 @@ fn check(
     }
     Ok(())
 }
+
+/// The case-study plant (paper-scaled modes, N = 10, LQR RPI terminal set):
+/// slow to set up unoptimized, so it runs when RUN_SLOW_TESTS is set.
+fn fixture_case_study() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let cfg = case_study(10, TerminalChoice::MaxRpiLqr);
+        let (d0, e0) = PAPER_SCALED[0];
+        let (d, e) = PAPER_SCALED[2];
+        let first = ModeData::build(&cfg, d0, e0, None, &mut |_| {}).unwrap();
+        let mode = ModeData::build(&cfg, d, e, None, &mut |_| {}).unwrap();
+        let qp_k = CondensedQp::build(&first, &mode, &cfg).unwrap();
+        let qp_next = CondensedQp::build(&mode, &mode, &cfg).unwrap();
+        Fixture { w: 0.0, cfg, first, mode, qp_k, qp_next }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases().min(64)))]
+
+    #[test]
+    fn shifted_candidate_is_feasible_case_study(
+        dp in prop::array::uniform2(-5.0f64..5.0),
+        dv in prop::array::uniform2(-5.0f64..5.0),
+        du in prop::array::uniform2(-2.0f64..2.0),
+        ek in prop::array::uniform4(-1.0f64..1.0),
+        en in prop::array::uniform4(-1.0f64..1.0),
+        vertex in any::<bool>(),
+    ) {
+        if std::env::var_os("RUN_SLOW_TESTS").is_none() {
+            return Ok(());
+        }
+        let f = fixture_case_study();
+        let (eps_k, eps) = (f.first.eps(), f.mode.eps());
+        let x_hat = col![30.0 + dp[0], 30.0 + dp[1], dv[0], dv[1]];
+        let u_prev = col![du[0], du[1]];
+        let mut solver = ClarabelQp::new(&f.qp_k, QpForm::default()).unwrap();
+        let sol = f.qp_k.solve(&mut solver, x_hat.as_ref(), u_prev.as_ref(), eps_k);
+        prop_assume!(sol.status == QpStatus::Solved);
+        let snap = |a: [f64; 4], r: f64| Col::from_fn(4, |i| if vertex { a[i].signum() * r } else { a[i] * r });
+        let (e_k, e_next) = (snap(ek, eps_k), snap(en, eps));
+        let cand = shifted_candidate(&sol, &f.mode, e_k.as_ref(), e_next.as_ref(), Col::<f64>::zeros(4).as_ref()).unwrap();
+        let tol = 1e-6;
+        let (margin, row) = f.qp_next.initial_margin(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
+        prop_assert!(margin >= -tol, "initial margin {} at row {}", margin, row);
+        let uvec = Col::from_fn(f.qp_next.nvars(), |i| cand.inputs[(i % 2, i / 2)]);
+        let h = f.qp_next.rhs(cand.x_hat_next.as_ref(), cand.u_prev_next.as_ref(), eps);
+        let gu: Col<f64> = f.qp_next.constraint_matrix() * &uvec;
+        for i in 0..h.nrows() {
+            let viol = (gu[i] - h[i]) * f.qp_next.row_scale()[i];
+            prop_assert!(viol <= tol * (1.0 + h[i].abs() * f.qp_next.row_scale()[i]), "row {} (stage {}) violated by {}", i, f.qp_next.row_stage()[i], viol);
+        }
+    }
+}
