@@ -88,7 +88,9 @@ pub use error::{Error, Result};
 pub use expanded::ExpandedLti;
 pub use lqr::{DareOptions, Lqr, dlqr, transition_matrices};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
-pub use model::{ContinuousLti, DelayedLti, discretize};
+pub use model::{
+    ContinuousLti, DelayedLti, SampledDisturbance, discretize, discretize_disturbance,
+};
 pub use qp::clarabel::{ClarabelQp, QpForm};
 pub use qp::dual::{DualActiveSet, DualSettings, DualSetupError, DualStop};
 pub use qp::{ParametricSolve, QpSolution, QpSolver, QpStatus};

@@ -45,3 +45,55 @@ fn rejects_bad_arguments() {
         Err(Error::NonFinite { what: "A_c", .. })
     ));
 }
+
+/// A_c = 0: w_k = ∫ w_c, so h_W = T h_{W_c}, exactly.
+#[test]
+fn disturbance_of_a_pure_integrator_is_exact() {
+    use polytope::{Hyperrectangle, Support};
+    let sys = ContinuousLti::new(mat![[0.0, 0.0], [0.0, 0.0]], mat![[1.0], [0.0]]).unwrap();
+    let wc = Hyperrectangle::new(faer::col![0.1, -0.2], faer::col![1.0, 2.0]).unwrap();
+    let w = discretize_disturbance(&sys, 0.5, std::sync::Arc::new(wc.clone()), 3).unwrap();
+    for d in [faer::col![1.0, 0.0], faer::col![0.3, -2.0]] {
+        let exact = 0.5 * wc.support(d.as_ref()).unwrap();
+        assert!((w.support(d.as_ref()).unwrap() - exact).abs() < 1e-14);
+    }
+}
+
+/// Double integrator, box W_c: the bound is above every realized w_k from
+/// piecewise-constant w_c(t) (including bang-bang ones, which attain the
+/// support) and converges to the sampled maximum as the intervals refine.
+#[test]
+fn disturbance_bound_is_sound_and_tight() {
+    use polytope::{Hyperrectangle, Support};
+    let sys = double_integrator();
+    let t = 0.4;
+    let r = faer::col![0.0, 0.0, 1.0, 0.5];
+    let wc = std::sync::Arc::new(Hyperrectangle::new(faer::Col::zeros(4), r.clone()).unwrap());
+    let coarse = discretize_disturbance(&sys, t, wc.clone(), 4).unwrap();
+    let fine = discretize_disturbance(&sys, t, wc.clone(), 400).unwrap();
+    let dirs = [
+        faer::col![1.0, 0.0, 0.0, 0.0],
+        faer::col![0.0, 1.0, 0.0, 1.0],
+        faer::col![0.7, -0.2, 0.1, 0.0],
+    ];
+    for d in dirs {
+        // The best bang-bang input for direction d: w_c(T − s) = r ⊙ sign(e^{A_cᵀ s} d).
+        // For this plant e^{A_c s} = [[I, sI], [0, I]], so (e^{A_cᵀ s} d) = (d_p, s d_p + d_v).
+        let steps = 20_000;
+        let h = t / steps as f64;
+        let mut best = 0.0;
+        for i in 0..steps {
+            let s = (i as f64 + 0.5) * h;
+            for k in 0..2 {
+                best += h * r[2 + k] * (s * d[k] + d[2 + k]).abs();
+            }
+        }
+        let hc = coarse.support(d.as_ref()).unwrap();
+        let hf = fine.support(d.as_ref()).unwrap();
+        assert!(
+            hc >= best - 1e-9 && hf >= best - 1e-9,
+            "bound below a realizable value: {hc} {hf} < {best}"
+        );
+        assert!(hf - best < 1e-2 * best.max(1e-12) + 1e-9, "fine bound not tight: {hf} vs {best}");
+    }
+}
