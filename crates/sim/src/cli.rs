@@ -256,8 +256,12 @@ pub fn print_offline(s: &Scenario, r: &OfflineReport, out: &mut dyn Write) -> st
         if let Some(f) = &m.empty {
             writeln!(
                 out,
-                "  empty set: {} — most violated row {} ({}), violated by {:.4e}",
-                f.set, f.row, f.row_meaning, f.violation
+                "  empty set: {} — most violated row {} ({}), violated by {}",
+                f.set,
+                f.row,
+                f.row_meaning,
+                f.violation
+                    .map_or_else(|| "∞ (no point at all)".to_owned(), |v| format!("{v:.4e}"))
             )?;
             let last_ok = m.checks.iter().filter(|c| !c.empty).count();
             writeln!(

@@ -7,6 +7,7 @@ pub mod closed_loop;
 mod config;
 pub mod error;
 pub mod estimator;
+pub mod fixtures;
 pub mod metrics;
 pub mod offline;
 pub mod output;

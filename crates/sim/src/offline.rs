@@ -159,8 +159,9 @@ pub struct EmptyFinding {
     pub row: usize,
     /// What that row constrains, e.g. `S row 9: -0.707 px + 0.707 py <= 21.2`.
     pub row_meaning: String,
-    /// By how much that row is violated at the LP optimum.
-    pub violation: f64,
+    /// By how much that row is violated at the LP optimum (`None`: no
+    /// finite value, e.g. the recursion found the set empty outright).
+    pub violation: Option<f64>,
 }
 
 /// One emptiness check.
@@ -170,8 +171,9 @@ pub struct CheckLine {
     pub set: String,
     /// Whether it is empty.
     pub empty: bool,
-    /// Depth $t^\star$ (negative: an inscribed ball of radius $-t^\star$).
-    pub depth: f64,
+    /// Depth $t^\star$ (negative: an inscribed ball of radius $-t^\star$;
+    /// `None` when not finite).
+    pub depth: Option<f64>,
 }
 
 /// The offline report of every mode.
@@ -202,6 +204,10 @@ impl OfflineReport {
     }
 }
 
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
 fn method_name(m: TerminalMethod) -> String {
     match m {
         TerminalMethod::MaxRci => "max-rci",
@@ -222,7 +228,7 @@ fn to_rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
 fn checks(d: &Diagnostics) -> Vec<CheckLine> {
     d.checks
         .iter()
-        .map(|c| CheckLine { set: c.stage.to_string(), empty: c.empty, depth: c.depth })
+        .map(|c| CheckLine { set: c.stage.to_string(), empty: c.empty, depth: finite(c.depth) })
         .collect()
 }
 
@@ -265,7 +271,13 @@ fn finding(s: &Scenario, stage: EmptyStage, row: usize, violation: f64) -> Empty
         EmptyStage::Invariant => (None, format!("row {row} of the invariant-set iterate")),
         EmptyStage::Terminal => (None, format!("row {row} of C(δ, ε)")),
     };
-    EmptyFinding { set: stage.to_string(), stage: st, row, row_meaning: meaning, violation }
+    EmptyFinding {
+        set: stage.to_string(),
+        stage: st,
+        row,
+        row_meaning: meaning,
+        violation: finite(violation),
+    }
 }
 
 /// Builds the offline data of one mode (0-based `index`) and reports it.

@@ -1,0 +1,232 @@
+//! Benchmarks of the online step on the case study (`paper-scaled-cost`:
+//! 3 modes, N = 50), each next to clarabel measured in the same run.
+//!
+//! Groups:
+//! - `online/qp/{dual,clarabel}/{warm,cold}`: one QP of the pair (mode 3,
+//!   mode 3) along a recorded closed loop (warm: from the previous working
+//!   set; cold: working set cleared before every solve);
+//! - `online/step/{dual,clarabel}/{sequential,rayon}`: one Algorithm 1 step
+//!   (3 QPs), replaying the recorded estimates of a closed loop;
+//! - `online/closed_loop/dual/400`: a whole 400-step closed loop.
+//!
+//! After criterion's groups, the p50/p99 of the per-solve and per-step wall
+//! times are printed from a separate timing pass (criterion reports means
+//! and medians of batches, not tail latencies of single calls).
+
+use anytime::{Backend, Controller, Options, Parallelism, Step};
+use criterion::Criterion;
+use faer::{Col, ColRef};
+use mpc::{ClarabelQp, CondensedQp, DualActiveSet, DualSettings, QpForm, QpSolver, QpWorkspace};
+use sim::Scenario;
+use sim::closed_loop::ControllerId;
+use sim::offline::SetStore;
+use sim::simulate::{SimOptions, mode_table, simulate};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+struct Fixture {
+    cfg: mpc::RmpcConfig,
+    modes: Vec<anytime::Mode>,
+    alpha: f64,
+    initial: usize,
+    store: Arc<SetStore>,
+    /// (x̂_k, u_{k−1}, mode in force) along the reference closed loop.
+    trace: Vec<(Col<f64>, Col<f64>, usize)>,
+}
+
+fn fixture() -> Fixture {
+    let s = Scenario::builtin("paper-scaled-cost").expect("built-in scenario");
+    let store = Arc::new(SetStore::standard(None));
+    let opts = SimOptions {
+        parallelism: Parallelism::Sequential,
+        baselines: false,
+        store: Some(store.clone()),
+        on_progress: None,
+    };
+    let trace = simulate(&s, &opts).expect("reference closed loop");
+    let run = trace.run(ControllerId::Anytime).expect("anytime run");
+    let mut u_prev = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
+    let mut rec = Vec::new();
+    for r in &run.records {
+        let x_hat = Col::from_fn(r.x_hat.len(), |i| r.x_hat[i]);
+        rec.push((x_hat, u_prev.clone(), r.mode));
+        u_prev = Col::from_fn(r.u.len(), |i| r.u[i]);
+    }
+    Fixture {
+        cfg: s.rmpc_config().expect("config"),
+        modes: mode_table(&s),
+        alpha: s.alpha,
+        initial: s.initial_mode_index(),
+        store,
+        trace: rec,
+    }
+}
+
+fn controller(f: &Fixture, backend: Backend, par: Parallelism) -> Controller {
+    let opts = Options { parallelism: par, backend, store: Some(f.store.clone()) };
+    let u0 = f.trace[0].1.clone();
+    Controller::new(&f.cfg, &f.modes, f.alpha, f.initial, u0.as_ref(), &opts).expect("controller")
+}
+
+fn clarabel() -> Backend {
+    Backend::Clarabel { form: QpForm::ExplicitState, tol: None }
+}
+
+/// p50 and p99 of a sample of durations, in µs.
+fn percentiles(mut v: Vec<Duration>) -> (f64, f64) {
+    v.sort();
+    let at = |q: f64| v[((v.len() as f64 - 1.0) * q).round() as usize].as_secs_f64() * 1e6;
+    (at(0.5), at(0.99))
+}
+
+fn solve_one(
+    qp: &CondensedQp,
+    s: &mut dyn QpSolver,
+    ws: &mut QpWorkspace,
+    p: &(Col<f64>, Col<f64>, usize),
+    eps: f64,
+) {
+    let o = qp.solve_into(s, p.0.as_ref(), p.1.as_ref(), eps, ws);
+    black_box(o);
+}
+
+fn main() {
+    let f = fixture();
+    let mut c = Criterion::default().sample_size(30).configure_from_args();
+    let last = f.modes.len() - 1;
+    let eps = f.modes[last].eps;
+    // The pair (last, last): the mode Algorithm 1 settles in.
+    let owner = controller(&f, Backend::default(), Parallelism::Sequential);
+    let qp = owner.qp(last, last).expect("pair").clone();
+    let params: Vec<_> = f.trace.iter().filter(|p| p.2 == last).cloned().collect();
+    let mut report: Vec<(String, f64, f64)> = Vec::new();
+
+    for (name, make) in [
+        (
+            "dual",
+            Box::new(|| {
+                Box::new(DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap())
+                    as Box<dyn QpSolver>
+            }) as Box<dyn Fn() -> Box<dyn QpSolver>>,
+        ),
+        (
+            "clarabel",
+            Box::new(|| {
+                Box::new(ClarabelQp::new(&qp, QpForm::ExplicitState).unwrap()) as Box<dyn QpSolver>
+            }),
+        ),
+    ] {
+        let mut solver = make();
+        let mut ws = QpWorkspace::new(&qp);
+        // Warm up (fills the dual solver's Gram-column cache).
+        for p in &params {
+            solve_one(&qp, solver.as_mut(), &mut ws, p, eps);
+        }
+        let mut i = 0;
+        c.bench_function(&format!("online/qp/{name}/warm"), |b| {
+            b.iter(|| {
+                solve_one(&qp, solver.as_mut(), &mut ws, &params[i % params.len()], eps);
+                i += 1;
+            })
+        });
+        let mut samples = Vec::new();
+        for p in params.iter().cycle().take(2000) {
+            let t = Instant::now();
+            solve_one(&qp, solver.as_mut(), &mut ws, p, eps);
+            samples.push(t.elapsed());
+        }
+        let (p50, p99) = percentiles(samples);
+        report.push((format!("qp/{name}/warm"), p50, p99));
+        if name == "dual" {
+            let mut cold = DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap();
+            for p in &params {
+                solve_one(&qp, &mut cold, &mut ws, p, eps);
+            }
+            let mut i = 0;
+            c.bench_function("online/qp/dual/cold", |b| {
+                b.iter(|| {
+                    cold.clear_working_set();
+                    solve_one(&qp, &mut cold, &mut ws, &params[i % params.len()], eps);
+                    i += 1;
+                })
+            });
+            let mut samples = Vec::new();
+            for p in params.iter().cycle().take(500) {
+                cold.clear_working_set();
+                let t = Instant::now();
+                solve_one(&qp, &mut cold, &mut ws, p, eps);
+                samples.push(t.elapsed());
+            }
+            let (p50, p99) = percentiles(samples);
+            report.push(("qp/dual/cold".into(), p50, p99));
+            // The very first solve of a fresh solver also fills its Gram cache.
+            let t = Instant::now();
+            let mut fresh = DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap();
+            solve_one(&qp, &mut fresh, &mut ws, &params[0], eps);
+            let first = t.elapsed().as_secs_f64() * 1e6;
+            report.push(("qp/dual/first-ever (incl. setup)".into(), first, first));
+        }
+    }
+
+    // One Algorithm 1 step: replay the recorded estimates.
+    for (bname, backend) in [("dual", Backend::default()), ("clarabel", clarabel())] {
+        for (pname, par) in [("sequential", Parallelism::Sequential), ("rayon", Parallelism::Rayon)]
+        {
+            let mut ctrl = controller(&f, backend, par);
+            let mut step = Step::empty();
+            let replay = |ctrl: &mut Controller, step: &mut Step, k: usize| {
+                let (x_hat, _, _) = &f.trace[k];
+                ctrl.step_into(x_hat.as_ref(), step);
+            };
+            // Warm-up pass.
+            ctrl.reset(f.initial, f.trace[0].1.as_ref()).unwrap();
+            for k in 0..f.trace.len() {
+                replay(&mut ctrl, &mut step, k);
+            }
+            ctrl.reset(f.initial, f.trace[0].1.as_ref()).unwrap();
+            let mut k = 0;
+            c.bench_function(&format!("online/step/{bname}/{pname}"), |b| {
+                b.iter(|| {
+                    if k == f.trace.len() {
+                        k = 0;
+                        ctrl.reset(f.initial, f.trace[0].1.as_ref()).unwrap();
+                    }
+                    replay(&mut ctrl, &mut step, k);
+                    k += 1;
+                })
+            });
+            let mut samples = Vec::new();
+            let rounds = if bname == "dual" { 5 } else { 1 };
+            for _ in 0..rounds {
+                ctrl.reset(f.initial, f.trace[0].1.as_ref()).unwrap();
+                for k in 0..f.trace.len() {
+                    let t = Instant::now();
+                    replay(&mut ctrl, &mut step, k);
+                    samples.push(t.elapsed());
+                }
+            }
+            let (p50, p99) = percentiles(samples);
+            report.push((format!("step/{bname}/{pname}"), p50, p99));
+        }
+    }
+
+    // A whole closed loop (controller already built; replayed estimates).
+    let mut ctrl = controller(&f, Backend::default(), Parallelism::Sequential);
+    let mut step = Step::empty();
+    c.bench_function("online/closed_loop/dual/400", |b| {
+        b.iter(|| {
+            ctrl.reset(f.initial, f.trace[0].1.as_ref()).unwrap();
+            for (x_hat, _, _) in &f.trace {
+                ctrl.step_into(black_box(x_hat.as_ref()), &mut step);
+            }
+        })
+    });
+    c.final_summary();
+    println!("\nper-call wall time (separate pass):");
+    println!("{:<36} {:>10} {:>10}", "what", "p50 µs", "p99 µs");
+    for (w, p50, p99) in report {
+        println!("{w:<36} {p50:>10.1} {p99:>10.1}");
+    }
+    let _ = ColRef::<f64>::from_slice;
+}

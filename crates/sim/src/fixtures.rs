@@ -1,0 +1,224 @@
+//! Golden fixtures of the built-in scenarios.
+//!
+//! This module owns what `cargo xtask fixtures` writes to
+//! `tests/fixtures/<scenario>/` and what the end-to-end tests compare
+//! against: `offline.json` (the [`OfflineReport`] without wall times, with
+//! the tightening vectors of stages $0$, $1$ and $N$ only, to keep it small)
+//! and `closed-loop.json` (the closed-loop metrics without timings, or the
+//! exclusions when no mode remains). Both carry a `{schema, generator,
+//! scenario}` header. [`json_mismatch`] compares two JSON values with a
+//! tolerance on numbers.
+
+use std::path::PathBuf;
+
+use mpc::TerminalStore;
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+use crate::metrics::{ControllerMetrics, Metrics};
+use crate::offline::{OfflineReport, offline_report};
+use crate::output::SkippedEntry;
+use crate::output::Summary;
+use crate::scenario::Scenario;
+use crate::simulate::{SimOptions, simulate};
+
+/// Layout version of the fixtures.
+pub const FIXTURE_SCHEMA: u32 = 1;
+
+/// The generator named in fixture headers.
+pub const GENERATOR: &str = concat!("cargo xtask fixtures (sim ", env!("CARGO_PKG_VERSION"), ")");
+
+/// `tests/fixtures` of the workspace.
+pub fn fixtures_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures"))
+}
+
+/// `offline.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OfflineFixture {
+    /// [`FIXTURE_SCHEMA`].
+    pub schema: u32,
+    /// [`GENERATOR`].
+    pub generator: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// The report (no wall times; tightening of stages 0, 1 and N).
+    pub report: OfflineReport,
+}
+
+/// An excluded mode in `closed-loop.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExclusionEntry {
+    /// 1-based mode.
+    pub mode: usize,
+    /// The empty set.
+    pub set: String,
+    /// Its most violated row.
+    pub row: usize,
+    /// The violation (`None` if not finite).
+    pub violation: Option<f64>,
+}
+
+/// `closed-loop.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClosedLoopFixture {
+    /// [`FIXTURE_SCHEMA`].
+    pub schema: u32,
+    /// [`GENERATOR`].
+    pub generator: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Modes excluded offline.
+    pub excluded: Vec<ExclusionEntry>,
+    /// Metrics per controller without timings (empty when no mode remains).
+    pub controllers: Vec<ControllerMetrics>,
+    /// Baselines not run.
+    pub skipped: Vec<SkippedEntry>,
+}
+
+/// The offline fixture of scenario `s`.
+///
+/// # Errors
+/// As [`offline_report`].
+pub fn offline_fixture(
+    s: &Scenario,
+    store: Option<&dyn TerminalStore>,
+) -> Result<OfflineFixture, Error> {
+    let mut report = offline_report(s, store, &mut |_| {})?.without_timings();
+    for m in &mut report.modes {
+        if let Some(d) = &mut m.data {
+            let n = d.tightening.len().saturating_sub(1);
+            d.tightening.retain(|t| t.stage == 0 || t.stage == 1 || t.stage == n);
+        }
+    }
+    Ok(OfflineFixture {
+        schema: FIXTURE_SCHEMA,
+        generator: GENERATOR.to_owned(),
+        scenario: s.name.clone(),
+        report,
+    })
+}
+
+/// The closed-loop fixture of scenario `s` (Algorithm 1 and the baselines,
+/// the scenario's seed and estimator).
+///
+/// # Errors
+/// As [`simulate`], except that "every mode excluded" is a fixture too.
+pub fn closed_loop_fixture(
+    s: &Scenario,
+    store: Option<std::sync::Arc<dyn TerminalStore>>,
+) -> Result<ClosedLoopFixture, Error> {
+    let opts = SimOptions { baselines: true, store, ..SimOptions::default() };
+    let head = |excluded, controllers, skipped| ClosedLoopFixture {
+        schema: FIXTURE_SCHEMA,
+        generator: GENERATOR.to_owned(),
+        scenario: s.name.clone(),
+        seed: s.seed,
+        excluded,
+        controllers,
+        skipped,
+    };
+    let entry = |x: &anytime::Exclusion| ExclusionEntry {
+        mode: x.mode + 1,
+        set: x.stage.to_string(),
+        row: x.row,
+        violation: x.violation.is_finite().then_some(x.violation),
+    };
+    match simulate(s, &opts) {
+        Ok(trace) => {
+            let metrics = Metrics::from(&trace).without_timings();
+            let summary = Summary::new(&trace, &metrics, GENERATOR);
+            Ok(head(
+                trace.exclusions.iter().map(entry).collect(),
+                summary.controllers,
+                summary.skipped,
+            ))
+        }
+        Err(Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
+            Ok(head(exclusions.iter().map(entry).collect(), Vec::new(), Vec::new()))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The first difference between `expected` and `actual`, as a JSON path and
+/// the two values; numbers agree when $|a - b| \le$ `abs` $+$ `rel`
+/// $\max(|a|, |b|)$. Keys named `generator` are not compared.
+pub fn json_mismatch(
+    expected: &serde_json::Value,
+    actual: &serde_json::Value,
+    rel: f64,
+    abs: f64,
+) -> Option<String> {
+    use serde_json::Value as V;
+    fn go(e: &V, a: &V, rel: f64, abs: f64, path: &str) -> Option<String> {
+        match (e, a) {
+            (V::Number(x), V::Number(y)) => {
+                let (x, y) = (x.as_f64()?, y.as_f64()?);
+                ((x - y).abs() > abs + rel * x.abs().max(y.abs()))
+                    .then(|| format!("{path}: expected {x}, found {y}"))
+            }
+            (V::Array(x), V::Array(y)) => {
+                if x.len() != y.len() {
+                    return Some(format!(
+                        "{path}: expected {} entries, found {}",
+                        x.len(),
+                        y.len()
+                    ));
+                }
+                x.iter()
+                    .zip(y)
+                    .enumerate()
+                    .find_map(|(i, (p, q))| go(p, q, rel, abs, &format!("{path}[{i}]")))
+            }
+            (V::Object(x), V::Object(y)) => {
+                for k in x.keys().chain(y.keys()) {
+                    if k == "generator" {
+                        continue;
+                    }
+                    match (x.get(k), y.get(k)) {
+                        (Some(p), Some(q)) => {
+                            if let Some(m) = go(p, q, rel, abs, &format!("{path}.{k}")) {
+                                return Some(m);
+                            }
+                        }
+                        (Some(_), None) => return Some(format!("{path}.{k}: missing")),
+                        (None, Some(_)) => return Some(format!("{path}.{k}: unexpected")),
+                        (None, None) => {}
+                    }
+                }
+                None
+            }
+            _ => (e != a).then(|| format!("{path}: expected {e}, found {a}")),
+        }
+    }
+    go(expected, actual, rel, abs, "$")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mismatch_finds_the_first_difference() {
+        let a: serde_json::Value =
+            serde_json::json!({"x": [1.0, 2.0, {"y": "s"}], "generator": "a"});
+        let b: serde_json::Value =
+            serde_json::json!({"x": [1.0, 2.0 + 1e-12, {"y": "s"}], "generator": "b"});
+        assert_eq!(json_mismatch(&a, &b, 1e-9, 0.0), None);
+        let c: serde_json::Value = serde_json::json!({"x": [1.0, 2.1, {"y": "s"}]});
+        assert_eq!(
+            json_mismatch(&a, &c, 1e-9, 0.0).as_deref(),
+            Some("$.x[1]: expected 2, found 2.1")
+        );
+        let d: serde_json::Value = serde_json::json!({"x": [1.0, 2.0, {"y": "t"}]});
+        assert!(json_mismatch(&a, &d, 1e-9, 0.0).unwrap().starts_with("$.x[2].y"));
+        let e: serde_json::Value = serde_json::json!({"x": [1.0, 2.0]});
+        assert!(json_mismatch(&a, &e, 1e-9, 0.0).unwrap().contains("expected 3 entries"));
+    }
+}
