@@ -148,9 +148,11 @@ pub struct Report {
     /// the last entry is the irredundant count of `set`).
     pub facets: Vec<usize>,
     /// Largest violation of the convergence test at the last iteration: at
-    /// most `tol` when converged. It is a solver-noise level (≈1e-9) for a
-    /// finitely determined set and up to `tol` for one that converges only
-    /// geometrically.
+    /// most `tol` when converged (`-∞` when every test was decided by a
+    /// bounding box without an LP). It is at solver-noise level or negative
+    /// for a finitely determined set, and positive up to `tol` for one that
+    /// converges only geometrically: such an outside-in set is invariant only
+    /// up to that distance (see [`crate::max_rci`]).
     pub residual: f64,
     /// Wall-clock time.
     pub elapsed: Duration,

@@ -122,13 +122,18 @@ fn case_study_6d_rci() {
     }
     let cl = sys.closed_loop(k.as_ref());
     let seed = max_rpi(&cl, &z, &Options::default(), go).unwrap();
+    let t = std::time::Instant::now();
+    check_rci(&sys, &seed.set, None);
+    eprintln!("verify_rci of the {}-facet RPI set: {:?}", seed.set.nrows(), t.elapsed());
     let g = grow_rci(&sys, &z, None, &seed.set, &opts, log).unwrap();
     eprintln!(
         "6-D grow_rci: {} after {} iterations, facets {:?}, {:?}",
         g.termination, g.iterations, g.facets, g.elapsed
     );
     assert!(seed.set.is_subset_of(&g.set, loose()).unwrap());
+    let t = std::time::Instant::now();
     check_rci(&sys, &g.set, None);
+    eprintln!("verify_rci of the {}-facet grown set: {:?}", g.set.nrows(), t.elapsed());
 }
 
 /// Timing of one Pre on the 6-D case study (U = ℝᵐ).
