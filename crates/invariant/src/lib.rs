@@ -59,7 +59,16 @@
 //! bounding box decides, and run independent LPs on rayon
 //! ([`Parallelism`]). Systems whose inputs are bounded inside the state (the
 //! paper's expanded state $z = (x, u_{k-1})$) pass `input = None`, i.e.
-//! $\mathcal U = \mathbb R^m$.
+//! $\mathcal U = \mathbb R^m$; [`pre`] then projects the $n$-dimensional
+//! rotated set $\Omega \ominus \mathcal W$ along $\mathrm{range}(B)$ instead
+//! of the $(n+m)$-dimensional lifted one.
+//!
+//! On the case study's 6-D expanded state (T = 0.02 s, δ = 0.005 s,
+//! $\mathcal W$ a 10⁻³ ∞-ball on $x$) the maximal RPI set of the LQR closed
+//! loop takes 153 Gilbert–Tan steps and has 562 facets (about 2 s); the
+//! outside-in iteration grows by about six facets per iteration and has not
+//! converged after a minute, so the terminal set to use is the RPI set or
+//! its inside-out growth.
 //!
 //! # Features
 //! None; rayon is always on and chosen at run time through
@@ -83,3 +92,12 @@ pub use report::{Method, Options, Parallelism, Progress, Report, Termination};
 pub use rpi::max_rpi;
 pub use system::{System, feedback_constraints};
 pub use verify::{Verdict, VerifyOptions, Witness, verify_feedback, verify_rci, verify_rpi};
+
+// The types that cross threads (mode solves run on rayon) are Send + Sync.
+const _: () = {
+    const fn send_sync<T: Send + Sync>() {}
+    send_sync::<System>();
+    send_sync::<Report>();
+    send_sync::<Error>();
+    send_sync::<Verdict>();
+};
