@@ -20,12 +20,18 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// How the per-mode problems of one step are solved.
+///
+/// The default is sequential: with the dual active-set backend one mode's
+/// solve takes a few microseconds, less than handing work to rayon's pool
+/// costs (on the case study, one 3-mode step measured 59 µs sequential and
+/// 129 µs on rayon on a 2-core machine; see the `online` benchmark of
+/// `sim`). Rayon pays off with slow backends or many modes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Parallelism {
     /// One after the other on the calling thread.
+    #[default]
     Sequential,
     /// On rayon's global pool, one task per mode.
-    #[default]
     Rayon,
 }
 

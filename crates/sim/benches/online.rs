@@ -15,7 +15,7 @@
 
 use anytime::{Backend, Controller, Options, Parallelism, Step};
 use criterion::Criterion;
-use faer::{Col, ColRef};
+use faer::Col;
 use mpc::{ClarabelQp, CondensedQp, DualActiveSet, DualSettings, QpForm, QpSolver, QpWorkspace};
 use sim::Scenario;
 use sim::closed_loop::ControllerId;
@@ -228,5 +228,4 @@ fn main() {
     for (w, p50, p99) in report {
         println!("{w:<36} {p50:>10.1} {p99:>10.1}");
     }
-    let _ = ColRef::<f64>::from_slice;
 }
