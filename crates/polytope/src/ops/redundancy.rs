@@ -23,6 +23,10 @@ const DUP: f64 = 1e-12;
 /// for lower-dimensional (or nearly so) sets.
 const THIN: f64 = 100.0;
 
+/// Clarkson's LPs over more than `WS_MIN · n` facets go through a working
+/// set first.
+const WS_MIN: usize = 24;
+
 /// Relative gap between the first and second hit of a ray for the first hit
 /// to certify a facet.
 const RAY_GAP: f64 = 1e-9;
@@ -89,12 +93,21 @@ impl Polytope {
     ///    that a ray hits strictly first is a facet;
     /// 4. rows implied by the bounding box of the facets found so far are
     ///    dropped (their support over that box is at most $b_i$);
-    /// 5. each remaining row $i$ is tested by an LP over the facets found so
+    /// 5. before its LP, each remaining row gets a few more LP-free chances
+    ///    to prove itself a facet: rays toward points of its own hyperplane,
+    ///    moved past each row that blocked the previous ray (used while at
+    ///    least one such walk in five succeeds);
+    /// 6. each remaining row $i$ is tested by an LP over the facets found so
     ///    far only: if $\max a_i^\top x \le b_i$ it is redundant; otherwise
     ///    the ray from $c$ to the maximizer leaves $P$ through a new facet,
     ///    which is added, and row $i$ is tested again.
     ///
-    /// The LPs of step 5 are solved by a small warm-started dense simplex
+    /// A ray certifies a facet only when its first hit beats the second by
+    /// a relative gap of `1e-9`; ties (rays through lower-dimensional faces)
+    /// certify nothing and are retried with perturbed directions, and a row
+    /// still undecided after that is kept.
+    ///
+    /// The LPs of step 6 are solved by a small warm-started dense simplex
     /// whose answers are checked (primal feasibility and non-negative
     /// multipliers, or a feasible ray); any unverified answer is re-solved by
     /// clarabel. Sets whose Chebyshev radius is below `100·tol.abs`
@@ -276,12 +289,15 @@ fn per_row_lp(p: &Polytope, mut keep: Vec<usize>, tol: Tol) -> Vec<usize> {
 fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
     let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
     let dn = simplex::dot(d, d).sqrt();
+    let mut ads = vec![0.0; rows.len()];
+    rows.mul(d, &mut ads);
+    let thr = 1e-12 * dn;
     for k in 0..rows.len() {
-        if !live[k] {
+        let ad = ads[k];
+        if ad <= thr || !live[k] {
             continue;
         }
-        let ad = rows.dot_row(k, d);
-        if ad > 1e-12 * dn {
+        {
             let t = s[k] / ad;
             if t < t1 {
                 t2 = t1;
@@ -360,9 +376,101 @@ impl Facets {
         self.rows.push(p.row(k), p.b[k]);
     }
 
+    /// The LP over the facets by constraint generation: solve it over a
+    /// small working set `W ⊆ F` (the rows most aligned with `a_k`), add the
+    /// rows of `F` its answer violates, repeat. `W ⊆ F`, so "implied by `W`"
+    /// already proves "implied by `F`", and a point of `W` that satisfies all
+    /// of `F` is a point of `F`. `None` when it does not settle quickly.
+    fn test_working_set(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol) -> Option<Test> {
+        let n = p.n;
+        let ak = p.row(k);
+        let bk = p.b[k];
+        let mf = self.rows.len();
+        let mut vals = vec![0.0; mf];
+        self.rows.mul(ak, &mut vals);
+        let mut idx: Vec<usize> = (0..mf).collect();
+        let first = (4 * n).min(mf);
+        idx.select_nth_unstable_by(first - 1, |&i, &j| vals[j].total_cmp(&vals[i]));
+        let mut in_w = vec![false; mf];
+        let mut w: Vec<usize> = idx[..first].to_vec();
+        for &i in &w {
+            in_w[i] = true;
+        }
+        let stop = bk + tol.slack(bk.abs()) + tol.abs;
+        for _ in 0..10 {
+            let mut sub = Rows::new(n);
+            for &i in &w {
+                sub.push(self.rows.row(i), self.rows.b[i]);
+            }
+            // Rows of F to rank for addition: most violated at `x`, or most
+            // aligned with the ray `d`.
+            let score: Vec<f64> = match simplex::maximize(&sub, ak, c, &[], stop) {
+                Outcome::Optimal { x, value, .. } => {
+                    if tol.le(value, bk) {
+                        return Some(Test::Implied);
+                    }
+                    let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    self.rows.mul(&x, &mut vals);
+                    let viol: Vec<f64> = (0..mf)
+                        .map(|i| {
+                            let b = self.rows.b[i];
+                            let v = vals[i] - b;
+                            if v > 1e-9 * (1.0 + b.abs() + xn) { v } else { f64::NEG_INFINITY }
+                        })
+                        .collect();
+                    if viol.iter().all(|v| *v == f64::NEG_INFINITY) {
+                        return Some(Test::Violated(x));
+                    }
+                    viol
+                }
+                Outcome::Reached { x, .. } => {
+                    let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    self.rows.mul(&x, &mut vals);
+                    let viol: Vec<f64> = (0..mf)
+                        .map(|i| {
+                            let b = self.rows.b[i];
+                            let v = vals[i] - b;
+                            if v > 1e-9 * (1.0 + b.abs() + xn) { v } else { f64::NEG_INFINITY }
+                        })
+                        .collect();
+                    if viol.iter().all(|v| *v == f64::NEG_INFINITY) {
+                        return Some(Test::Violated(x));
+                    }
+                    viol
+                }
+                Outcome::Unbounded { d, .. } => {
+                    let dn = simplex::dot(&d, &d).sqrt();
+                    self.rows.mul(&d, &mut vals);
+                    (0..mf)
+                        .map(|i| if vals[i] > 1e-9 * dn { vals[i] } else { f64::NEG_INFINITY })
+                        .collect()
+                }
+                Outcome::Failed => return None,
+            };
+            let mut cand: Vec<usize> =
+                (0..mf).filter(|&i| !in_w[i] && score[i] > f64::NEG_INFINITY).collect();
+            if cand.is_empty() {
+                return None;
+            }
+            let add = (2 * n).min(cand.len());
+            cand.select_nth_unstable_by(add - 1, |&i, &j| score[j].total_cmp(&score[i]));
+            for &i in &cand[..add] {
+                in_w[i] = true;
+                w.push(i);
+            }
+        }
+        None
+    }
+
     fn test(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol, engine: Engine) -> Test {
         let ak = p.row(k);
         let bk = p.b[k];
+        if engine == Engine::Simplex
+            && self.rows.len() > WS_MIN * p.n
+            && let Some(t) = self.test_working_set(p, k, c, tol)
+        {
+            return t;
+        }
         if engine == Engine::Simplex {
             let near = self
                 .cache
