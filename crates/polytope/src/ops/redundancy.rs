@@ -110,7 +110,10 @@ impl Polytope {
     /// The LPs of step 6 are solved by a small warm-started dense simplex
     /// whose answers are checked (primal feasibility and non-negative
     /// multipliers, or a feasible ray); any unverified answer is re-solved by
-    /// clarabel. Sets whose Chebyshev radius is below `100·tol.abs`
+    /// clarabel. Over many facets (more than `24n`) an LP is first solved by
+    /// constraint generation on a working set of facets (those most aligned
+    /// with $a_i$, plus the ones each answer violates): implied by a subset
+    /// of the facets means implied by all of them. Sets whose Chebyshev radius is below `100·tol.abs`
     /// (lower-dimensional or nearly so: a segment, a point, implicit
     /// equalities) fall back to one clarabel LP per row after duplicate
     /// removal, each over the rows still kept. Unbounded sets need no special
