@@ -1,1 +1,18 @@
-//! End-to-end tests over the whole stack.
+//! End-to-end tests over the whole stack: scenario → offline sets →
+//! Algorithm 1 in closed loop on the true plant → metrics and files.
+//!
+//! - `theorem2`: the closed loop of Algorithm 1 and of every fixed mode meets
+//!   $\mathcal S$ and $\mathcal U$ at every step with the true states and is
+//!   never infeasible, for several seeds and for worst-case vertex errors
+//!   (paper Theorems 1 and 2).
+//! - `fixtures`: the golden files of `tests/fixtures` and the shipped
+//!   terminal sets are current, and each shipped set verifies as invariant.
+//! - `paper`: the `paper` scenario reports its empty sets instead of failing.
+//! - `errors`: bad scenario files give the documented errors, through the
+//!   library and the command line.
+
+mod common;
+mod errors;
+mod fixtures;
+mod paper;
+mod theorem2;

@@ -1,0 +1,25 @@
+//! Shared helpers.
+
+use std::sync::Arc;
+
+use sim::Scenario;
+use sim::offline::SetStore;
+use sim::simulate::{SimOptions, Trace, simulate};
+
+/// The built-in scenario with the shipped terminal sets (no user cache).
+pub fn options() -> SimOptions {
+    SimOptions {
+        baselines: true,
+        store: Some(Arc::new(SetStore::standard(None))),
+        ..SimOptions::default()
+    }
+}
+
+/// Runs `s` with every baseline.
+#[track_caller]
+pub fn run(s: &Scenario) -> Trace {
+    match simulate(s, &options()) {
+        Ok(t) => t,
+        Err(e) => panic!("simulate({}) failed: {e}", s.name),
+    }
+}

@@ -1,0 +1,97 @@
+//! Bad scenario files give the documented errors.
+
+use clap::Parser;
+use sim::Scenario;
+use sim::cli::{Cli, run};
+use sim::scenario::{Reason, ScenarioError};
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("e2e-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn base() -> String {
+    Scenario::builtin_toml("paper-scaled-cost").unwrap().to_owned()
+}
+
+#[track_caller]
+fn cli_error(path: &std::path::Path) -> String {
+    let cli = Cli::try_parse_from([
+        "rmpc",
+        "simulate",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--no-cache",
+    ])
+    .unwrap();
+    let mut out = Vec::new();
+    run(cli, &mut out).unwrap_err().to_string()
+}
+
+#[test]
+fn documented_errors() {
+    let cases: Vec<(&str, String, &str, fn(&ScenarioError) -> bool)> = vec![
+        ("unknown-key.toml", base().replacen("seed = 1", "seed = 1\nspeed = 3", 1), "speed", |e| {
+            matches!(e, ScenarioError::Parse { .. })
+        }),
+        (
+            "x0.toml",
+            base().replacen("x0 = [30.0, 30.0, 0.0, 0.0]", "x0 = [50.0, 30.0, 0.0, 0.0]", 1),
+            "x0",
+            |e| matches!(e.reason(), Some(Reason::NotInSet { set: "S", .. })),
+        ),
+        (
+            "initial.toml",
+            base().replacen("initial_mode = 1", "initial_mode = 7", 1),
+            "initial_mode",
+            |e| matches!(e.reason(), Some(Reason::IndexOutOfRange { value: 7, .. })),
+        ),
+        (
+            "delay.toml",
+            base().replacen("delay = 0.005", "delay = 0.025", 1),
+            "modes[1].delay",
+            |e| matches!(e.reason(), Some(Reason::OutOfRange { .. })),
+        ),
+        ("eps.toml", base().replacen("eps = 0.01", "eps = -0.01", 1), "modes[2].eps", |e| {
+            matches!(e.reason(), Some(Reason::OutOfRange { .. }))
+        }),
+        ("r.toml", base().replacen("[0.1, 0.0],", "[-0.1, 0.0],", 1), "cost.r", |e| {
+            matches!(e.reason(), Some(Reason::NotPd { .. }))
+        }),
+        (
+            "shape.toml",
+            base().replacen("u_prev = [0.0, 0.0]", "u_prev = [0.0, 0.0, 0.0]", 1),
+            "u_prev",
+            |e| matches!(e.reason(), Some(Reason::Length { expected: 2, found: 3 })),
+        ),
+    ];
+    for (file, text, field, ok) in cases {
+        let p = write(file, &text);
+        let e = Scenario::from_toml_file(&p).unwrap_err();
+        assert!(ok(&e), "{file}: wrong error {e:?}");
+        let msg = e.to_string();
+        assert!(msg.contains(file) && msg.contains(field), "{file}: message `{msg}`");
+        let cli = cli_error(&p);
+        assert!(cli.contains(file) && cli.contains(field), "{file}: CLI message `{cli}`");
+    }
+}
+
+#[test]
+fn replay_file_with_a_too_large_error() {
+    let csv = write("big.csv", &"0.5,0.5,0.5,1.5\n".repeat(400));
+    let text = base().replacen(
+        "[estimator]\nkind = \"uniform\"",
+        "[estimator]\nkind = \"replay\"\npath = \"big.csv\"",
+        1,
+    );
+    let p = write("replay.toml", &text);
+    let msg = cli_error(&p);
+    assert!(
+        msg.contains("big.csv") && msg.contains("estimator.path") && msg.contains("norm 1.5"),
+        "{msg}"
+    );
+    assert!(csv.exists());
+}

@@ -1,0 +1,99 @@
+//! The golden fixtures and the shipped terminal sets are current.
+//!
+//! Tolerances: offline numbers agree to a relative 1e-9, closed-loop
+//! metrics to 1e-6 (a 400-step closed loop amplifies round-off differences
+//! between machines); strings and integers exactly.
+
+use std::sync::{Arc, Mutex};
+
+use invariant::{System, verify_feedback};
+use mpc::{FileStore, ModeData, TerminalKey, TerminalSet, TerminalStore};
+use polytope::{LinearMap, Tol};
+use sim::Scenario;
+use sim::fixtures::{closed_loop_fixture, fixtures_dir, json_mismatch, offline_fixture};
+use sim::offline::{SetStore, shipped_sets_dir};
+use sim::scenario::BUILTIN_NAMES;
+
+const STALE: &str = "run `cargo xtask fixtures` and commit";
+
+#[track_caller]
+fn compare(path: std::path::PathBuf, fresh: serde_json::Value, rel: f64) {
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}; {STALE}", path.display()));
+    let old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(old["schema"], 1, "{}", path.display());
+    if let Some(m) = json_mismatch(&old, &fresh, rel, 1e-12) {
+        panic!("{} is stale: {m}; {STALE}", path.display());
+    }
+}
+
+#[test]
+fn golden_files_are_current() {
+    let store = Arc::new(SetStore::standard(None));
+    for name in BUILTIN_NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        let off = offline_fixture(&s, Some(&*store)).unwrap();
+        compare(
+            fixtures_dir().join(name).join("offline.json"),
+            serde_json::to_value(&off).unwrap(),
+            1e-9,
+        );
+        let cl = closed_loop_fixture(&s, Some(store.clone() as Arc<dyn TerminalStore>)).unwrap();
+        compare(
+            fixtures_dir().join(name).join("closed-loop.json"),
+            serde_json::to_value(&cl).unwrap(),
+            1e-6,
+        );
+    }
+}
+
+/// Reads the shipped folder only and records the keys asked for and found.
+struct Probe {
+    files: FileStore,
+    misses: Mutex<Vec<TerminalKey>>,
+}
+
+impl TerminalStore for Probe {
+    fn load(&self, key: &TerminalKey) -> Option<TerminalSet> {
+        let t = self.files.load(key);
+        if t.is_none()
+            && let Ok(mut m) = self.misses.lock()
+        {
+            m.push(key.clone());
+        }
+        t
+    }
+    fn store(&self, _: &TerminalKey, _: &TerminalSet) {}
+}
+
+#[test]
+fn shipped_terminal_sets_are_current_and_invariant() {
+    let probe = Probe { files: FileStore::new(shipped_sets_dir()), misses: Mutex::new(Vec::new()) };
+    let mut checked = 0;
+    for name in ["paper-scaled", "paper-scaled-cost"] {
+        let s = Scenario::builtin(name).unwrap();
+        let cfg = s.rmpc_config().unwrap();
+        for m in &s.modes {
+            let data = ModeData::build(&cfg, m.delay, m.eps, Some(&probe), &mut |_| {}).unwrap();
+            // Independent check of eq. (13): C is invariant for
+            // z⁺ = (Â + B̂K) z + L_N F̂ ŵ, ŵ ∈ Ŵ(ε, ε), and lies in Z_N(ε, ε).
+            let t = data.tightening();
+            let w = LinearMap::new(t.lf_n().to_owned(), t.w_hat(m.eps, m.eps).unwrap());
+            let e = data.expanded();
+            let sys = System::new(e.a_hat.clone(), e.b_hat.clone(), w).unwrap();
+            let c = &data.terminal().set;
+            let v = verify_feedback(&sys, data.terminal_gain(), c, None, Tol::DEFAULT).unwrap();
+            assert!(
+                v.holds,
+                "{name} mode δ = {}: shipped C is not invariant (margin {})",
+                m.delay, v.worst_margin
+            );
+            let zn = t.stage_set(s.horizon, m.eps, m.eps);
+            assert!(c.is_subset_of(&zn, Tol::DEFAULT).unwrap(), "{name}: C ⊄ Z_N(ε, ε)");
+            checked += 1;
+        }
+    }
+    let misses = probe.misses.lock().unwrap();
+    assert!(misses.is_empty(), "no shipped terminal set for keys {misses:?}; {STALE}");
+    assert_eq!(checked, 6);
+}

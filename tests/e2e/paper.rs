@@ -1,0 +1,81 @@
+//! The `paper` scenario: the printed ε values leave sets empty; the tool
+//! says which, where and by which row, and does not fail in any other way.
+
+use clap::Parser;
+use sim::Scenario;
+use sim::cli::{Cli, CliError, run};
+use sim::offline::{ModeStatus, SetStore, offline_report};
+use sim::simulate::simulate;
+
+use crate::common::options;
+
+#[test]
+fn paper_reports_its_empty_sets() {
+    let s = Scenario::builtin("paper").unwrap();
+    let store = SetStore::standard(None);
+    let report = offline_report(&s, Some(&store), &mut |_| {}).unwrap();
+    assert_eq!(report.modes.len(), 3);
+    for m in &report.modes {
+        assert_eq!(m.status, ModeStatus::Excluded, "mode {}", m.mode);
+        let f = m.empty.as_ref().expect("an excluded mode says why");
+        // The empty set is the first empty one among the checks, and every
+        // check before it is non-empty.
+        let first = m.checks.iter().position(|c| c.empty).unwrap();
+        assert_eq!(m.checks[first].set, f.set);
+        assert!(m.checks[..first].iter().all(|c| !c.empty));
+        if let Some(j) = f.stage {
+            assert!(j <= s.horizon);
+            assert!(f.row < s.z_set().unwrap().nrows());
+            assert!(
+                f.row_meaning.starts_with('S') || f.row_meaning.starts_with('U'),
+                "{}",
+                f.row_meaning
+            );
+        }
+    }
+    // Larger ε empties the stage sets earlier (mode 3 has the largest ε).
+    let stage = |i: usize| report.modes[i].empty.as_ref().and_then(|f| f.stage);
+    if let (Some(a), Some(b)) = (stage(1), stage(2)) {
+        assert!(b <= a, "mode 3 (ε = 1) empties at stage {b}, mode 2 (ε = 0.5) at {a}");
+    }
+    // simulate: a typed error carrying one exclusion per mode.
+    match simulate(&s, &options()) {
+        Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
+            assert_eq!(exclusions.iter().map(|x| x.mode).collect::<Vec<_>>(), vec![0, 1, 2]);
+            for (x, m) in exclusions.iter().zip(&report.modes) {
+                assert_eq!(x.stage.to_string(), m.empty.as_ref().unwrap().set);
+                assert_eq!(x.row, m.empty.as_ref().unwrap().row);
+            }
+        }
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("the paper scenario has no usable mode"),
+    }
+}
+
+#[test]
+fn paper_on_the_command_line() {
+    let mut out = Vec::new();
+    let cli = Cli::try_parse_from(["rmpc", "sets", "--scenario", "paper", "--no-cache"]).unwrap();
+    run(cli, &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    assert_eq!(text.matches("EXCLUDED").count(), 3, "{text}");
+    assert!(text.contains("no mode remains"), "{text}");
+
+    let dir = std::env::temp_dir().join(format!("e2e-paper-{}", std::process::id()));
+    let mut out = Vec::new();
+    let cli = Cli::try_parse_from([
+        "rmpc",
+        "simulate",
+        "-s",
+        "paper",
+        "--no-cache",
+        "--out",
+        dir.to_str().unwrap(),
+    ])
+    .unwrap();
+    let err = run(cli, &mut out).unwrap_err();
+    assert!(matches!(err, CliError::NoModeLeft { .. }), "{err}");
+    let text = String::from_utf8(out).unwrap();
+    assert_eq!(text.matches("is empty").count(), 3, "{text}");
+    assert!(!dir.join("summary.json").exists());
+}

@@ -1,0 +1,99 @@
+//! Theorem 2 (and Theorem 1 for the fixed modes) on the true closed loop.
+
+use polytope::Tol;
+use sim::Scenario;
+use sim::closed_loop::ControllerId;
+use sim::scenario::EstimatorSpec;
+
+use crate::common::run;
+
+/// Every run of the trace: no infeasible step, $x_k \in \mathcal S$ for
+/// $k = 0..K$, $u_k \in \mathcal U$, $\|\hat x_k - x_k\|_\infty \le
+/// \varepsilon_k$, and all four controllers ran.
+#[track_caller]
+fn check(s: &Scenario) {
+    let t = run(s);
+    let tol = Tol::DEFAULT.abs * 10.0;
+    assert!(t.skipped.is_empty(), "{}: baselines skipped: {:?}", s.name, t.skipped);
+    assert_eq!(t.runs.len(), 1 + s.modes.len());
+    assert_eq!(t.runs[0].controller, ControllerId::Anytime);
+    let sset = s.state_set().unwrap();
+    for run in &t.runs {
+        let who = format!("{} seed {} {:?}: {}", s.name, s.seed, s.estimator, run.controller);
+        assert_eq!(run.records.len(), s.steps, "{who}");
+        for r in &run.records {
+            assert!(r.feasible, "{who}: infeasible at step {}", r.k);
+            assert!(r.state_margin >= -tol, "{who}: x_{} leaves S by {}", r.k, -r.state_margin);
+            assert!(r.input_margin >= -tol, "{who}: u_{} leaves U by {}", r.k, -r.input_margin);
+            let eps = s.modes[r.mode].eps;
+            // x̂ = x + e is rounded: allow a few ulps of |x|.
+            let ulps = 1e-13 * r.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let err = r.x.iter().zip(&r.x_hat).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err <= eps + ulps, "{who}: estimation error {err} > ε = {eps}");
+            if let ControllerId::FixedMode(i) = run.controller {
+                assert_eq!(r.mode, i, "{who}: a fixed-mode run changed mode");
+            }
+        }
+        // Independent of the recorded margins: the final state is in S.
+        let xf = faer::Col::from_fn(run.x_final.len(), |i| run.x_final[i]);
+        assert!(sset.contains(xf.as_ref(), Tol::DEFAULT.scaled(10.0)), "{who}: x_K ∉ S");
+        // The controller drives the vehicle towards the origin.
+        let r0: f64 = run.records[0].x[..2].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rk: f64 = run.x_final[..2].iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(rk < 0.5 * r0, "{who}: position norm {r0} → {rk}");
+    }
+}
+
+#[test]
+fn random_errors_several_seeds() {
+    for name in ["paper-scaled", "paper-scaled-cost"] {
+        for seed in [1, 2, 3] {
+            let mut s = Scenario::builtin(name).unwrap();
+            s.seed = seed;
+            check(&s);
+        }
+    }
+}
+
+#[test]
+fn worst_case_vertex_errors() {
+    for name in ["paper-scaled", "paper-scaled-cost"] {
+        for seed in [1, 7] {
+            let mut s = Scenario::builtin(name).unwrap();
+            s.seed = seed;
+            s.estimator = EstimatorSpec::Vertex {};
+            check(&s);
+        }
+    }
+}
+
+#[test]
+fn replayed_errors_at_the_corner_of_e() {
+    // ẽ_k = (1, −1, 1, −1) at every step: a vertex of E(1), always the same.
+    let dir = std::env::temp_dir().join(format!("e2e-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("errors.csv");
+    let mut text = String::from("e1,e2,e3,e4\n");
+    for _ in 0..400 {
+        text.push_str("1,-1,1,-1\n");
+    }
+    std::fs::write(&csv, text).unwrap();
+    let mut s = Scenario::builtin("paper-scaled-cost").unwrap();
+    s.estimator = EstimatorSpec::Replay { path: csv };
+    let t = run(&s);
+    for run in &t.runs {
+        for r in &run.records {
+            let eps = s.modes[r.mode].eps;
+            let e: Vec<f64> = r.x_hat.iter().zip(&r.x).map(|(h, x)| h - x).collect();
+            for (i, sign) in [1.0, -1.0, 1.0, -1.0].iter().enumerate() {
+                assert!(
+                    (e[i] - sign * eps).abs() < 1e-9 * (1.0 + r.x[i].abs()),
+                    "step {}: e = {e:?}",
+                    r.k
+                );
+            }
+            assert!(r.feasible && r.state_margin >= -1e-6 && r.input_margin >= -1e-6);
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
