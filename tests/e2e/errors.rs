@@ -31,9 +31,12 @@ fn cli_error(path: &std::path::Path) -> String {
     run(cli, &mut out).unwrap_err().to_string()
 }
 
+/// File name, content, field named in the message, expected error.
+type Case = (&'static str, String, &'static str, fn(&ScenarioError) -> bool);
+
 #[test]
 fn documented_errors() {
-    let cases: Vec<(&str, String, &str, fn(&ScenarioError) -> bool)> = vec![
+    let cases: Vec<Case> = vec![
         ("unknown-key.toml", base().replacen("seed = 1", "seed = 1\nspeed = 3", 1), "speed", |e| {
             matches!(e, ScenarioError::Parse { .. })
         }),

@@ -192,7 +192,7 @@ pub fn run_closed_loop(
             }
             _ => (u_prev.clone(), mode, false),
         };
-        let w = disturbance.next();
+        let w = disturbance.sample();
         records.push(StepRecord {
             k,
             mode,

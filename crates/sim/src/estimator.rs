@@ -180,7 +180,7 @@ impl Disturbance {
     }
 
     /// The next $w_k$.
-    pub fn next(&mut self) -> Col<f64> {
+    pub fn sample(&mut self) -> Col<f64> {
         match &self.spec {
             DisturbanceSpec::None {} => Col::zeros(self.n),
             DisturbanceSpec::Box { lo, hi } => Col::from_fn(self.n, |i| {

@@ -20,7 +20,7 @@ impl Policy for Pd {
         if self.infeasible_at.contains(&k) {
             return PolicyStep { choice: None, mode_costs: vec![None; 3] };
         }
-        let u = Col::from_fn(2, |i| (-1.0 * x_hat[i] - 2.0 * x_hat[2 + i]).clamp(-10.0, 10.0));
+        let u = Col::from_fn(2, |i| (-x_hat[i] - 2.0 * x_hat[2 + i]).clamp(-10.0, 10.0));
         let mode = self.switch_every.map_or(0, |p| (k / p) % 3);
         PolicyStep { choice: Some(Choice { mode, input: u }), mode_costs: vec![Some(1.0); 3] }
     }

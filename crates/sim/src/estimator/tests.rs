@@ -91,7 +91,7 @@ fn disturbance_samples_lie_in_w() {
     let mut d = Disturbance::new(&bx, 2, 5);
     let mut seen_neg = false;
     for _ in 0..500 {
-        let w = d.next();
+        let w = d.sample();
         assert!((-0.1..=0.2).contains(&w[0]) && w[1] == 0.0);
         seen_neg |= w[0] < 0.0;
     }
@@ -99,10 +99,10 @@ fn disturbance_samples_lie_in_w() {
     let ball = DisturbanceSpec::Ball { norm: crate::scenario::ErrorNorm::Two, radius: 0.5 };
     let mut d = Disturbance::new(&ball, 3, 5);
     for _ in 0..500 {
-        assert!(d.next().norm_l2() <= 0.5 + 1e-12);
+        assert!(d.sample().norm_l2() <= 0.5 + 1e-12);
     }
     let mut none = Disturbance::new(&DisturbanceSpec::None {}, 3, 5);
-    assert_eq!(none.next().norm_l2(), 0.0);
+    assert_eq!(none.sample().norm_l2(), 0.0);
 }
 
 fn tmp(name: &str, text: &str) -> PathBuf {
