@@ -463,6 +463,11 @@ pub fn describe_exclusion(s: &Scenario, x: &anytime::Exclusion) -> String {
     )
 }
 
+/// Shows round-off (|v| < 1e-9) as 0 in the table.
+fn tidy(v: f64) -> f64 {
+    if v.abs() < 1e-9 { 0.0 } else { v }
+}
+
 /// Prints the comparison table of a simulation.
 ///
 /// # Errors
@@ -502,8 +507,8 @@ pub fn print_table(trace: &Trace, m: &Metrics, out: &mut dyn Write) -> std::io::
             c.total_cost,
             c.estimation_cost,
             hist.join("/"),
-            c.min_state_margin,
-            c.min_input_margin,
+            tidy(c.min_state_margin),
+            tidy(c.min_input_margin),
             c.infeasible_steps,
             c.step_time_us_median.unwrap_or(f64::NAN),
             c.step_time_us_max.unwrap_or(f64::NAN)

@@ -2,9 +2,11 @@
 //!
 //! This module owns the output formats. `trace.csv` has one row per step
 //! and controller:
-//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin`
-//! (`mode` is the 1-based mode in force at step `k`, `cost` is
-//! $\ell(x_k, u_k)$ on the true state). `summary.json` is a [`Summary`]:
+//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,J_1..J_K`
+//! (numbers in Rust's shortest round-trip form; `mode` is the 1-based mode in force at step `k`, `cost` is
+//! $\ell(x_k, u_k)$ on the true state, `J_i` the total $J^\star + \alpha\pi$
+//! the controller found for mode `i` at that step, empty when that problem
+//! was infeasible or not solved). `summary.json` is a [`Summary`]:
 //! a `{schema, generator, scenario}` header, the modes, and per controller
 //! the [`ControllerMetrics`].
 
@@ -131,19 +133,33 @@ pub fn csv_string(trace: &Trace) -> String {
     for i in 1..=m {
         let _ = write!(s, ",u_{i}");
     }
-    s.push_str(",cost,estimation_cost,feasible,state_margin,input_margin\n");
+    s.push_str(",cost,estimation_cost,feasible,state_margin,input_margin");
+    let k_modes = trace.scenario.modes.len();
+    for i in 1..=k_modes {
+        let _ = write!(s, ",J_{i}");
+    }
+    s.push('\n');
     for run in &trace.runs {
         let name = run.controller.to_string();
         for r in &run.records {
             let _ = write!(s, "{name},{},{}", r.k, r.mode + 1);
             for v in r.x.iter().chain(&r.x_hat).chain(&r.u) {
-                let _ = write!(s, ",{v}");
+                let _ = write!(s, ",{v:?}");
             }
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                ",{},{},{},{},{}",
+                ",{:?},{:?},{},{:?},{:?}",
                 r.stage_cost, r.estimation_cost, r.feasible, r.state_margin, r.input_margin
             );
+            for i in 0..k_modes {
+                match r.mode_costs.get(i).copied().flatten() {
+                    Some(j) => {
+                        let _ = write!(s, ",{j:?}");
+                    }
+                    None => s.push(','),
+                }
+            }
+            s.push('\n');
         }
     }
     s
