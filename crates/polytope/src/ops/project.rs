@@ -287,3 +287,66 @@ fn prune_supersets(sys: &mut System) {
 fn same_row(sys: &System, i: usize, j: usize) -> bool {
     sys.row(i).iter().zip(sys.row(j)).all(|(x, y)| (x - y).abs() <= 1e-12)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system(rows: &[(&[f64], f64, &[usize])], m0: usize) -> System {
+        let n = rows[0].0.len();
+        let words = m0.div_ceil(64);
+        let mut s = System { n, a: Vec::new(), b: Vec::new(), hist: Vec::new(), words };
+        for (a, b, h) in rows {
+            s.a.extend_from_slice(a);
+            s.b.push(*b);
+            let mut w = vec![0u64; words];
+            for &i in *h {
+                w[i / 64] |= 1 << (i % 64);
+            }
+            s.hist.extend_from_slice(&w);
+        }
+        s
+    }
+
+    #[test]
+    fn elimination_combines_pairs_and_detects_emptiness() {
+        // x + y ≤ 1, −x ≤ 0, y ≤ 5: eliminating x gives y ≤ 1 (history {0, 1}) and y ≤ 5.
+        let s = system(
+            &[(&[1.0, 1.0], 1.0, &[0]), (&[-1.0, 0.0], 0.0, &[1]), (&[0.0, 1.0], 5.0, &[2])],
+            3,
+        );
+        let e = eliminate(&s, 0, 1).expect("non-empty");
+        assert_eq!(e.len(), 2);
+        assert_eq!(e.row(0), &[0.0, 1.0]);
+        assert_eq!(e.b[0], 5.0);
+        assert_eq!(e.row(1), &[0.0, 1.0]);
+        assert!((e.b[1] - 1.0).abs() < 1e-15);
+        assert_eq!(popcount(e.h(1)), 2);
+        // x ≤ −1, −x ≤ 0: the combination reads 0 ≤ −1.
+        let s = system(&[(&[1.0, 0.0], -1.0, &[0]), (&[-1.0, 0.0], 0.0, &[1])], 2);
+        assert!(eliminate(&s, 0, 1).is_none());
+    }
+
+    #[test]
+    fn chernikov_limit_and_superset_pruning() {
+        // After one elimination, histories of size 3 are never formed.
+        let s = system(
+            &[
+                (&[1.0, 0.0], 1.0, &[0, 1]),
+                (&[-1.0, 0.5], 1.0, &[1, 2]),
+                (&[-1.0, 1.0], 1.0, &[3, 4]),
+            ],
+            5,
+        );
+        let e = eliminate(&s, 0, 1).expect("non-empty");
+        // {0,1} ∪ {1,2} has 3 rows > 1 + 1: dropped; {0,1} ∪ {3,4} has 4: dropped.
+        assert_eq!(e.len(), 0);
+        let e = eliminate(&s, 0, 2).expect("non-empty");
+        assert_eq!(e.len(), 1);
+        // Kohler: a row whose history strictly contains another's goes.
+        let mut s = system(&[(&[1.0, 0.0], 1.0, &[0, 1, 2]), (&[0.0, 1.0], 1.0, &[0, 2])], 3);
+        prune_supersets(&mut s);
+        assert_eq!(s.len(), 1);
+        assert_eq!(s.row(0), &[0.0, 1.0]);
+    }
+}
