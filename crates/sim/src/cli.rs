@@ -130,9 +130,10 @@ pub struct SimulateArgs {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
-    /// Solve the modes one after the other instead of in parallel.
+    /// Solve the modes of each step in parallel (rayon) instead of one
+    /// after the other (the default, measured faster for three small QPs).
     #[arg(long)]
-    pub sequential: bool,
+    pub parallel: bool,
 }
 
 /// `rmpc sets`.
@@ -395,7 +396,7 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let (pb, cb) = offline_progress(a.scenario.log_progress);
     let cb = std::sync::Mutex::new(cb);
     let opts = SimOptions {
-        parallelism: if a.sequential { Parallelism::Sequential } else { Parallelism::Rayon },
+        parallelism: if a.parallel { Parallelism::Rayon } else { Parallelism::Sequential },
         baselines: !a.no_baselines,
         store: Some(Arc::new(store(&a.scenario))),
         on_progress: Some(Arc::new(move |_, p: &mpc::Progress| {
