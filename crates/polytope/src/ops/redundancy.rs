@@ -297,18 +297,16 @@ fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
     let thr = 1e-12 * dn;
     for k in 0..rows.len() {
         let ad = ads[k];
-        if ad <= thr || !live[k] {
+        if ad <= thr || !live[k] || s[k] >= t2 * ad {
             continue;
         }
-        {
-            let t = s[k] / ad;
-            if t < t1 {
-                t2 = t1;
-                t1 = t;
-                k1 = k;
-            } else if t < t2 {
-                t2 = t;
-            }
+        let t = s[k] / ad;
+        if t < t1 {
+            t2 = t1;
+            t1 = t;
+            k1 = k;
+        } else {
+            t2 = t;
         }
     }
     (k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) + 1e-300).then_some(k1)
@@ -575,13 +573,14 @@ fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: Engine) -> Vec<usize> {
             let dn = dm.col(j).norm_l2();
             for k in 0..m {
                 let v = ad[(k, j)];
-                if v > 1e-12 * dn {
+                // `s_k / v < t2` without dividing for the many rows hit late.
+                if v > 1e-12 * dn && s[k] < t2 * v {
                     let t = s[k] / v;
                     if t < t1 {
                         t2 = t1;
                         t1 = t;
                         k1 = k;
-                    } else if t < t2 {
+                    } else {
                         t2 = t;
                     }
                 }
