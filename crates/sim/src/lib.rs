@@ -1,4 +1,47 @@
-//! Scenarios, closed-loop simulation, metrics, figures and the `rmpc` command line.
+//! Scenarios, closed-loop simulation, metrics, figures and the `rmpc`
+//! command line for robust MPC with anytime estimation.
+//!
+//! A [`Scenario`] (TOML, see [`scenario`]) describes a plant, its
+//! constraints and the modes $(\delta_i, \varepsilon_i, \pi_i)$ of an anytime
+//! estimator. [`simulate`](simulate::simulate) builds Algorithm 1 of the paper
+//! ([`anytime::Controller`]) and the fixed-mode baselines, runs them in closed
+//! loop on the true plant of eq. (2) with simulated estimation errors
+//! ([`estimator`]), and returns a [`Trace`](simulate::Trace); [`metrics`]
+//! turns it into costs on the true states, mode histograms, constraint
+//! margins and step times; [`output`] writes `trace.csv` and `summary.json`;
+//! [`plot`] draws the paper's Fig. 3–6; [`offline`] reports the per-mode
+//! offline data and which sets are empty; [`cli`] is the `rmpc` binary.
+//!
+//! # Example
+//! ```
+//! use sim::Scenario;
+//! let s = Scenario::builtin("paper-scaled-cost").unwrap();
+//! assert_eq!((s.modes.len(), s.alpha, s.horizon), (3, 100.0, 50));
+//! // Every field is validated, and errors name the field.
+//! let bad = Scenario::builtin_toml("paper-scaled").unwrap().replacen("eps = 0.005", "eps = -1.0", 1);
+//! let e = Scenario::from_toml_str(&bad).unwrap_err();
+//! assert!(e.to_string().contains("modes[1].eps"));
+//! ```
+//!
+//! Running it (a few seconds with the shipped terminal sets):
+//! ```no_run
+//! use std::sync::Arc;
+//! use sim::{Metrics, Scenario, offline::SetStore, simulate::{SimOptions, simulate}};
+//! let s = Scenario::builtin("paper-scaled-cost").unwrap();
+//! let opts = SimOptions { baselines: true, store: Some(Arc::new(SetStore::standard(None))), ..Default::default() };
+//! let trace = simulate(&s, &opts).unwrap();
+//! let m = Metrics::from(&trace);
+//! println!("{:?}", m.get("anytime").map(|c| c.total_cost));
+//! ```
+//!
+//! # Design
+//! The closed loop is written against a small [`Policy`](closed_loop::Policy)
+//! trait, so that the loop, the metrics and the outputs are tested with
+//! simple controllers independently of the MPC stack, and Algorithm 1 and a
+//! fixed-mode controller are just two implementations. Estimation errors are
+//! drawn normalized ($\|\tilde e_k\| \le 1$) and scaled by $\varepsilon_k$, so
+//! every controller of a run sees the same random stream whatever modes it
+//! picks. Costs are measured on the true states, never on estimates.
 
 #![deny(missing_docs)]
 
@@ -17,4 +60,6 @@ pub mod scenario;
 pub mod simulate;
 
 pub use error::Error;
+pub use metrics::Metrics;
 pub use scenario::{Scenario, ScenarioError};
+pub use simulate::{SimOptions, Trace, simulate};
