@@ -87,7 +87,8 @@ impl Polytope {
     /// 1. parallel duplicates (equal unit normals) keep only the smallest
     ///    right-hand side;
     /// 2. one LP for the Chebyshev center $c$ of the remaining rows gives an
-    ///    interior point (an empty set ends here);
+    ///    interior point (an empty set ends here); it runs on the dense
+    ///    simplex below, and on clarabel when that gives no verified answer;
     /// 3. rays from $c$ along every row normal, the coordinate axes and
     ///    seeded pseudo-random directions each cost $O(mn)$ and no LP: a row
     ///    that a ray hits strictly first is a facet;
@@ -191,8 +192,11 @@ impl Polytope {
             (r > THIN * tol.abs && r >= 0.5 * h.radius)
                 .then(|| Interior { center: h.center.clone(), radius: r })
         });
-        let interior = match hinted {
-            Some(i) => i,
+        let scale = self.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let interior = match hinted.or_else(|| chebyshev_simplex(&sub)) {
+            Some(i) if i.radius >= 0.0 => i,
+            Some(i) if -i.radius > tol.slack(scale) => return Ok((Irredundant::Empty, None)),
+            Some(i) => Interior { radius: 0.0, ..i },
             None => {
                 // Interior point: min t s.t. A x − t ≤ b, t ≥ −cap.
                 let cap = 1.0 + sub.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -212,7 +216,6 @@ impl Polytope {
                     return Err(Error::Lp { status: s.status });
                 }
                 let t = s.x[n];
-                let scale = self.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 if t > tol.slack(scale) {
                     return Ok((Irredundant::Empty, None));
                 }
@@ -228,6 +231,39 @@ impl Polytope {
         out.sort_unstable();
         debug_assert!(out.iter().all(|&i| i < m));
         Ok((Irredundant::Rows(out), Some(interior)))
+    }
+}
+
+/// The Chebyshev ball $\max\{r : a_i^\top x + r \le b_i,\ |r| \le R\}$
+/// by the dense simplex, from the feasible point $(0, \min_i b_i)$. The
+/// radius is negative for an empty set. `None` when the simplex gives no
+/// verified answer (e.g. the set contains a line); callers then use clarabel.
+fn chebyshev_simplex(p: &Polytope) -> Option<Interior> {
+    let (m, n) = (p.nrows(), p.dim());
+    let cap = 1.0 + p.b().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut rows = Rows::new(n + 1);
+    let mut r = vec![0.0; n + 1];
+    for i in 0..m {
+        for j in 0..n {
+            r[j] = p.a()[(i, j)];
+        }
+        r[n] = 1.0;
+        rows.push(&r, p.b()[i]);
+    }
+    r.fill(0.0);
+    r[n] = 1.0;
+    rows.push(&r, cap);
+    r[n] = -1.0;
+    rows.push(&r, cap);
+    let mut x0 = vec![0.0; n + 1];
+    x0[n] = p.b().iter().fold(f64::INFINITY, |a, &v| a.min(v)).min(cap) - 1e-3;
+    let mut c = vec![0.0; n + 1];
+    c[n] = 1.0;
+    match simplex::maximize(&rows, &c, &x0, &[], f64::INFINITY) {
+        Outcome::Optimal { x, value, .. } if value < cap * (1.0 - 1e-9) => {
+            Some(Interior { center: x[..n].to_vec(), radius: value })
+        }
+        _ => None,
     }
 }
 
