@@ -348,6 +348,13 @@ impl Controller {
         self.pairs.get(current)?.iter().find(|p| p.mode == target).map(|p| &p.qp)
     }
 
+    /// The input sequence $U = (u_{k|k}, …, u_{k+N|k})$ of the last solve of
+    /// candidate mode `target` when `current` was the current mode (valid
+    /// when that solve's status was solved).
+    pub fn last_inputs(&self, current: usize, target: usize) -> Option<ColRef<'_, f64>> {
+        self.pairs.get(current)?.iter().find(|p| p.mode == target).map(|p| p.ws.u.as_ref())
+    }
+
     /// The current mode $(\delta_k, \varepsilon_k)$.
     pub fn current_mode(&self) -> usize {
         self.current
