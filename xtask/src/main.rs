@@ -17,6 +17,23 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    // The `cargo xtask` alias builds in the dev profile, where the set
+    // computations are slow: re-run the same command optimized.
+    if cfg!(debug_assertions) && std::env::var_os("XTASK_IN_RELEASE").is_none() {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let status = std::process::Command::new(cargo)
+            .args(["run", "--release", "--quiet", "--package", "xtask", "--bin", "xtask", "--"])
+            .args(&args)
+            .env("XTASK_IN_RELEASE", "1")
+            .status();
+        return match status {
+            Ok(s) => ExitCode::from(s.code().and_then(|c| u8::try_from(c).ok()).unwrap_or(1)),
+            Err(e) => {
+                eprintln!("error: cannot run cargo: {e}");
+                ExitCode::from(1)
+            }
+        };
+    }
     let result = match args.first().map(String::as_str) {
         Some("fixtures") => match &args[1..] {
             [] => fixtures::run(false),
