@@ -38,6 +38,13 @@ fn lift_violation(p: &Polytope, dims: &[usize], y: &Col<f64>) -> f64 {
     s.value
 }
 
+/// How far a kept row must stick out (dropping it must enlarge the set by
+/// more than this) to count as needed: above clarabel's accuracy (1e-8), so
+/// that weakly redundant rows (which touch the set, excess 0) are caught.
+/// A genuine facet may stick out by less than `Tol::DEFAULT.abs` (one in the
+/// regression file sticks out by 9e-7), so the bar is not the tolerance.
+const NEEDED: f64 = 1e-8;
+
 /// `max a_k x` over the rows of `p` except `k` (capped by `a_k x ≤ b_k + 1`).
 fn max_without_row(p: &Polytope, k: usize) -> f64 {
     let (m, n) = (p.nrows(), p.dim());
@@ -261,7 +268,7 @@ proptest! {
         }
         for k in 0..r.nrows() {
             let h = max_without_row(&r, k);
-            prop_assert!(h > r.b()[k] + 1e-6, "row {k} redundant: {h} vs {}", r.b()[k]);
+            prop_assert!(h > r.b()[k] + NEEDED, "row {k} redundant: {h} vs {}", r.b()[k]);
         }
         // Facets are unique: the per-row-LP baseline finds as many.
         let base = p.remove_redundant_per_row_lp(Tol::DEFAULT).unwrap();
@@ -302,7 +309,8 @@ proptest! {
                 Tol { abs: 1e-6, rel: 1e-6 }, "projected support");
         }
         for k in 0..q.nrows() {
-            prop_assert!(max_without_row(&q, k) > q.b()[k] + 1e-6, "projection keeps a redundant row");
+            let h = max_without_row(&q, k);
+            prop_assert!(h > q.b()[k] + NEEDED, "projection keeps a redundant row {k}: {h} vs {}", q.b()[k]);
         }
     }
 
