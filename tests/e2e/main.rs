@@ -10,9 +10,12 @@
 //! - `paper`: the `paper` scenario reports its empty sets instead of failing.
 //! - `errors`: bad scenario files give the documented errors, through the
 //!   library and the command line.
+//! - `realtime`: the dual active-set backend agrees with clarabel on every
+//!   step of whole closed loops of the case study.
 
 mod common;
 mod errors;
 mod fixtures;
 mod paper;
+mod realtime;
 mod theorem2;
