@@ -6,6 +6,8 @@
 //! and progress to the terminal's stderr. `main.rs` only maps the outcome to
 //! an exit code: 0 on success, 1 on a runtime error, 2 on a usage error.
 
+mod qp;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -50,6 +52,10 @@ pub enum Command {
     /// vectors, terminal set and how it was computed, and which sets are
     /// empty (stage and constraint row).
     Sets(SetsArgs),
+    /// Write the condensed QP of one step and candidate mode of the closed
+    /// loop (H, f, G, h and the dual active-set solution) as JSON, to check
+    /// it with any other QP solver.
+    Qp(qp::QpArgs),
     /// Built-in scenarios.
     Scenario {
         /// What to do.
@@ -162,6 +168,22 @@ pub enum CliError {
     NoModeLeft {
         /// The scenario name.
         scenario: String,
+    },
+    /// A command-line value is out of range.
+    #[error("{what} {value}: {reason}")]
+    BadArgument {
+        /// The option.
+        what: &'static str,
+        /// The value given.
+        value: usize,
+        /// What is required.
+        reason: &'static str,
+    },
+    /// The QP solver could not be set up.
+    #[error("QP solver: {reason}")]
+    Solver {
+        /// Why.
+        reason: String,
     },
 }
 
@@ -374,6 +396,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
             Ok(())
         }
         Command::Simulate(a) => simulate_cmd(a, out),
+        Command::Qp(a) => qp::qp_cmd(a, out),
     }
 }
 

@@ -88,3 +88,72 @@ fn usage_errors_exit_with_two() {
         assert!(sim_help.contains(word), "simulate help lacks `{word}`");
     }
 }
+
+/// `rmpc qp` writes a QP whose stored solution is feasible and optimal for
+/// the stored data (KKT residual checked here, independently of the solver),
+/// and rejects out-of-range options.
+#[test]
+fn qp_export_is_a_consistent_problem() {
+    let dir = std::env::temp_dir().join(format!("sim-cli-qp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("qp.json");
+    let path = p.to_str().unwrap();
+    let (r, out) =
+        run_args(&["rmpc", "qp", "--no-cache", "--step", "3", "--mode", "3", "--json", path]);
+    r.unwrap();
+    assert!(out.contains("Solved"), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    let mat = |k: &str| -> Vec<Vec<f64>> {
+        v[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
+            .collect()
+    };
+    let vec = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let (hm, g) = (mat("h_matrix"), mat("g"));
+    let (f, h, u) = (vec(&v["f"]), vec(&v["h"]), vec(&v["solution"]["u"]));
+    let n = f.len();
+    assert_eq!(u.len(), n);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    // Feasibility and the stored objective.
+    let hu: Vec<f64> = hm.iter().map(|r| dot(r, &u)).collect();
+    let obj = 0.5 * dot(&u, &hu) + dot(&f, &u);
+    let stored = v["solution"]["objective"].as_f64().unwrap();
+    assert!((obj - stored).abs() <= 1e-9 * stored.abs().max(1.0));
+    let active: Vec<usize> = (0..g.len()).filter(|&i| h[i] - dot(&g[i], &u) < 1e-9).collect();
+    for i in 0..g.len() {
+        assert!(dot(&g[i], &u) - h[i] <= 1e-9, "row {i} violated");
+    }
+    // Stationarity: −(HU + f) is a non-negative combination of the active rows
+    // (projected gradient: minimize ‖Gₐᵀλ + HU + f‖ over λ ≥ 0 by NNLS
+    // coordinate descent).
+    let grad: Vec<f64> = (0..n).map(|j| hu[j] + f[j]).collect();
+    let mut lam = vec![0.0; active.len()];
+    let mut r = grad.clone();
+    for _ in 0..2000 {
+        for (a, &i) in active.iter().enumerate() {
+            let gi = &g[i];
+            let step = -dot(gi, &r) / dot(gi, gi);
+            let new = (lam[a] + step).max(0.0);
+            let d = new - lam[a];
+            if d != 0.0 {
+                for j in 0..n {
+                    r[j] += d * gi[j];
+                }
+                lam[a] = new;
+            }
+        }
+    }
+    let scale = 1.0 + grad.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let resid = r.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    assert!(resid <= 1e-6 * scale, "KKT stationarity residual {resid} (scale {scale})");
+
+    let (r, _) = run_args(&["rmpc", "qp", "--no-cache", "--mode", "9", "--json", path]);
+    assert!(r.unwrap_err().to_string().contains("--mode 9"));
+    let (r, _) = run_args(&["rmpc", "qp", "--no-cache", "--step", "99999", "--json", path]);
+    assert!(r.unwrap_err().to_string().contains("--step 99999"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,178 @@
+//! `rmpc qp`: export the condensed QP of one step and mode.
+//!
+//! The closed loop of Algorithm 1 is run up to step K; at that step the QP
+//! of candidate mode I (for the mode in force at K) is written as
+//! $\min_U \tfrac12 U^\top H U + f^\top U$ s.t. $G U \le h$ together with
+//! the dual active-set solution, so that any other QP solver can check it.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use clap::Args;
+use faer::{Col, MatRef};
+use serde::Serialize;
+
+use super::{CliError, ScenarioArgs, load_scenario, store};
+use crate::output::write_json;
+use crate::simulate::{SimOptions, mode_table, simulate};
+use anytime::{Controller, Options};
+use mpc::{DualActiveSet, DualSettings, QpSolver, QpStatus};
+
+/// `rmpc qp`.
+#[derive(Debug, Args)]
+pub struct QpArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The step k of the closed loop of Algorithm 1 (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub step: usize,
+    /// The candidate mode (1-based, as in the paper).
+    #[arg(long, default_value_t = 1)]
+    pub mode: usize,
+    /// Where to write the QP and its solution.
+    #[arg(long, value_name = "FILE")]
+    pub json: PathBuf,
+}
+
+#[derive(Serialize)]
+struct QpFile {
+    schema: u32,
+    scenario: String,
+    step: usize,
+    /// 1-based mode in force at the step (δ_k, ε_k).
+    current_mode: usize,
+    /// 1-based candidate mode (δ, ε).
+    mode: usize,
+    x_hat: Vec<f64>,
+    u_prev: Vec<f64>,
+    eps_k: f64,
+    problem: &'static str,
+    h_matrix: Vec<Vec<f64>>,
+    f: Vec<f64>,
+    g: Vec<Vec<f64>>,
+    h: Vec<f64>,
+    /// The constant x̂ᵀQx̂-type part of J* (J* = objective + constant).
+    constant: f64,
+    solution: QpSolutionFile,
+}
+
+#[derive(Serialize)]
+struct QpSolutionFile {
+    solver: &'static str,
+    status: String,
+    u: Vec<f64>,
+    objective: f64,
+    cost: f64,
+    max_violation: f64,
+}
+
+fn rows(m: MatRef<'_, f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+}
+
+/// Runs `rmpc qp`.
+pub(super) fn qp_cmd(a: QpArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let mut s = load_scenario(&a.scenario.scenario)?;
+    let nmodes = s.modes.len();
+    if a.mode == 0 || a.mode > nmodes {
+        return Err(CliError::BadArgument {
+            what: "--mode",
+            value: a.mode,
+            reason: "must be a mode number between 1 and the number of modes",
+        });
+    }
+    if a.step >= s.steps {
+        return Err(CliError::BadArgument {
+            what: "--step",
+            value: a.step,
+            reason: "must be below the scenario's number of steps",
+        });
+    }
+    s.steps = a.step + 1;
+    s.validate()?;
+    let st = Arc::new(store(&a.scenario));
+    let opts = SimOptions { baselines: false, store: Some(st.clone()), ..SimOptions::default() };
+    let trace = simulate(&s, &opts)?;
+    let run = &trace.runs[0];
+    let rec = &run.records[a.step];
+    let u_prev: Vec<f64> =
+        if a.step == 0 { s.u_prev.clone() } else { run.records[a.step - 1].u.clone() };
+    let cfg = s.rmpc_config()?;
+    let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
+    let copts = Options { store: Some(st), ..Options::default() };
+    let ctrl = Controller::new(
+        &cfg,
+        &mode_table(&s),
+        s.alpha,
+        s.initial_mode_index(),
+        u0.as_ref(),
+        &copts,
+    )
+    .map_err(crate::Error::from)?;
+    let target = a.mode - 1;
+    let Some(qp) = ctrl.qp(rec.mode, target) else {
+        return Err(CliError::BadArgument {
+            what: "--mode",
+            value: a.mode,
+            reason: "this mode is excluded (one of its sets is empty; see `rmpc sets`)",
+        });
+    };
+    let x_hat = Col::from_fn(rec.x_hat.len(), |i| rec.x_hat[i]);
+    let up = Col::from_fn(u_prev.len(), |i| u_prev[i]);
+    let eps_k = s.modes[rec.mode].eps;
+    let f = qp.linear_term(x_hat.as_ref(), up.as_ref());
+    let h = qp.rhs(x_hat.as_ref(), up.as_ref(), eps_k);
+    let mut solver = DualActiveSet::for_condensed(qp, DualSettings::default())
+        .map_err(|e| CliError::Solver { reason: e.to_string() })?;
+    let (margin, _) = qp.initial_margin(x_hat.as_ref(), up.as_ref(), eps_k);
+    let sol = solver.solve(f.as_ref(), h.as_ref());
+    let solved = sol.status == QpStatus::Solved && margin >= 0.0;
+    let cost = if solved { qp.cost(x_hat.as_ref(), up.as_ref(), sol.u.as_ref()) } else { f64::NAN };
+    let constant = if solved { cost - sol.objective } else { f64::NAN };
+    let status =
+        if margin < 0.0 { "InitialStateRejected".to_string() } else { format!("{:?}", sol.status) };
+    let file = QpFile {
+        schema: 1,
+        scenario: s.name.clone(),
+        step: a.step,
+        current_mode: rec.mode + 1,
+        mode: a.mode,
+        x_hat: rec.x_hat.clone(),
+        u_prev,
+        eps_k,
+        problem: "minimize 0.5 U'HU + f'U subject to G U <= h (rows of G have unit norm)",
+        h_matrix: rows(qp.hessian()),
+        f: f.iter().copied().collect(),
+        g: rows(qp.constraint_matrix()),
+        h: h.iter().copied().collect(),
+        constant,
+        solution: QpSolutionFile {
+            solver: "dual active set",
+            status,
+            u: if solved { sol.u.iter().copied().collect() } else { Vec::new() },
+            objective: if solved { sol.objective } else { f64::NAN },
+            cost,
+            max_violation: if solved {
+                qp.max_violation(sol.u.as_ref(), h.as_ref()).0
+            } else {
+                f64::NAN
+            },
+        },
+    };
+    write_json(&file, &a.json).map_err(crate::Error::from)?;
+    writeln!(
+        out,
+        "step {} (mode in force {}), candidate mode {}: {} variables, {} rows, {}{}; wrote {}",
+        a.step,
+        rec.mode + 1,
+        a.mode,
+        qp.nvars(),
+        qp.nrows(),
+        file.solution.status,
+        if solved { format!(", J* = {cost:.6}") } else { String::new() },
+        a.json.display()
+    )?;
+    Ok(())
+}
