@@ -15,7 +15,7 @@
 
 use crate::error::{Error, Result};
 use crate::mode::{ModeData, RmpcConfig};
-use crate::qp::{QpSolution, QpSolver, QpStatus};
+use crate::qp::{QpSolver, QpStatus};
 use faer::{Col, ColMut, ColRef, Mat, MatRef};
 use std::time::Duration;
 
@@ -443,6 +443,11 @@ impl CondensedQp {
         eps_k: f64,
     ) -> (f64, usize) {
         let z = self.z0_vec(x_hat, u_prev);
+        self.margin_at(ColRef::from_slice(&z), eps_k)
+    }
+
+    /// $\min_i (b_i - \varepsilon_k g_{0,i} - h_i^\top z)$ and its row.
+    fn margin_at(&self, z: ColRef<'_, f64>, eps_k: f64) -> (f64, usize) {
         let mut worst = (f64::INFINITY, 0);
         for i in 0..self.z_rows.nrows() {
             let hz: f64 = (0..self.nz).map(|j| self.z_rows[(i, j)] * z[j]).sum();
@@ -509,9 +514,12 @@ impl CondensedQp {
     /// First the initial check $\bar z_{k|k} \in \mathcal Z_0(\varepsilon_k,
     /// \varepsilon)$ ([`CondensedQp::initial_margin`]); a violation beyond the
     /// tolerance returns [`QpStatus::InitialStateRejected`] without a QP.
-    /// Then $f$ and $h$ are formed and passed to `solver`; a solution reported
-    /// solved but violating a row by more than [`FEAS_CHECK`] (relative) is
-    /// reported as [`QpStatus::NumericalFailure`].
+    /// Then the QP is solved by [`CondensedQp::solve_into`] (through the
+    /// backend's parametric path when it has one, else with $f$ and $h$
+    /// formed), $h$ is formed and a solution reported solved but violating a
+    /// row by more than [`FEAS_CHECK`] (relative) is reported as
+    /// [`QpStatus::NumericalFailure`]. This allocates the workspace and the
+    /// solution; the online loop uses `solve_into` directly.
     ///
     /// # Panics
     /// On wrong lengths, or if `solver` returns a vector of the wrong length.
@@ -523,30 +531,26 @@ impl CondensedQp {
         u_prev: ColRef<'_, f64>,
         eps_k: f64,
     ) -> MpcSolution {
-        let (margin, row) = self.initial_margin(x_hat, u_prev, eps_k);
-        if margin.is_nan() || margin < -self.tol.slack(self.z_b[row]) {
-            return self.failed(QpStatus::InitialStateRejected { row, margin }, Duration::ZERO);
+        let mut ws = QpWorkspace::new(self);
+        let o = self.solve_into(solver, x_hat, u_prev, eps_k, &mut ws);
+        if o.status != QpStatus::Solved {
+            return self.failed(o.status, o.elapsed);
         }
-        let f = self.linear_term(x_hat, u_prev);
+        // Independent check of the returned point against the formed data
+        // (backends with a parametric path never formed h).
         let h = self.rhs(x_hat, u_prev, eps_k);
-        let sol: QpSolution = solver.solve(f.as_ref(), h.as_ref());
-        if sol.status != QpStatus::Solved {
-            return self.failed(sol.status, sol.elapsed);
+        if self.max_violation(ws.u.as_ref(), h.as_ref()).0 > FEAS_CHECK {
+            return self.failed(QpStatus::NumericalFailure, o.elapsed);
         }
-        assert_eq!(sol.u.nrows(), self.nvars(), "QP solver returned a vector of the wrong length");
-        if !sol.u.is_all_finite() || self.max_violation(sol.u.as_ref(), h.as_ref()).0 > FEAS_CHECK {
-            return self.failed(QpStatus::NumericalFailure, sol.elapsed);
-        }
-        let inputs = Mat::from_fn(self.nu, self.horizon + 1, |i, j| sol.u[j * self.nu + i]);
-        let states = self.states(x_hat, u_prev, sol.u.as_ref());
-        let cost = self.cost(x_hat, u_prev, sol.u.as_ref());
+        let u = ws.u.as_ref();
+        let inputs = Mat::from_fn(self.nu, self.horizon + 1, |i, j| u[j * self.nu + i]);
         MpcSolution {
             status: QpStatus::Solved,
             first_input: inputs.col(0).to_owned(),
             inputs,
-            states,
-            cost,
-            elapsed: sol.elapsed,
+            states: self.states(x_hat, u_prev, u),
+            cost: o.cost,
+            elapsed: o.elapsed,
         }
     }
 

@@ -119,17 +119,7 @@ impl CondensedQp {
         let failed =
             |status, elapsed| QpOutcome { status, cost: f64::INFINITY, elapsed, iterations: 0 };
         // Initial-state check: z̄_0 ∈ Z_0(ε_k, ε).
-        let mut worst = (f64::INFINITY, 0usize);
-        for i in 0..self.z_rows.nrows() {
-            let mut hz = 0.0;
-            for j in 0..self.nz {
-                hz += self.z_rows[(i, j)] * ws.z0[j];
-            }
-            let m = self.z_b[i] - eps_k * self.z_g0[i] - hz;
-            if m < worst.0 || m.is_nan() {
-                worst = (m, i);
-            }
-        }
+        let worst = self.margin_at(ws.z0.as_ref(), eps_k);
         let (margin, row) = worst;
         if margin.is_nan() || margin < -self.tol.slack(self.z_b[row]) {
             return failed(QpStatus::InitialStateRejected { row, margin }, Duration::ZERO);
