@@ -92,7 +92,7 @@ pub use model::{
     ContinuousLti, DelayedLti, SampledDisturbance, discretize, discretize_disturbance,
 };
 pub use qp::clarabel::{ClarabelQp, QpForm};
-pub use qp::dual::{DualActiveSet, DualSettings, DualSetupError, DualStop};
+pub use qp::dual::{DualActiveSet, DualSettings, DualSetupError, DualStop, WarmStart};
 pub use qp::{ParametricSolve, QpSolution, QpSolver, QpStatus};
 pub use terminal::{
     FileStore, MemoryStore, TerminalChoice, TerminalKey, TerminalMethod, TerminalOptions,

@@ -16,7 +16,9 @@
 use anytime::{Backend, Controller, Options, Parallelism, Step};
 use criterion::Criterion;
 use faer::Col;
-use mpc::{ClarabelQp, CondensedQp, DualActiveSet, DualSettings, QpForm, QpSolver, QpWorkspace};
+use mpc::{
+    ClarabelQp, CondensedQp, DualActiveSet, DualSettings, QpForm, QpSolver, QpWorkspace, WarmStart,
+};
 use sim::Scenario;
 use sim::closed_loop::ControllerId;
 use sim::offline::SetStore;
@@ -102,22 +104,19 @@ fn main() {
     let params: Vec<_> = f.trace.iter().filter(|p| p.2 == last).cloned().collect();
     let mut report: Vec<(String, f64, f64)> = Vec::new();
 
-    for (name, make) in [
-        (
-            "dual",
-            Box::new(|| {
-                Box::new(DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap())
-                    as Box<dyn QpSolver>
-            }) as Box<dyn Fn() -> Box<dyn QpSolver>>,
-        ),
-        (
-            "clarabel",
-            Box::new(|| {
-                Box::new(ClarabelQp::new(&qp, QpForm::ExplicitState).unwrap()) as Box<dyn QpSolver>
-            }),
-        ),
-    ] {
-        let mut solver = make();
+    let make = |name: &str| -> Box<dyn QpSolver> {
+        let dual = |warm_start| {
+            let settings = DualSettings { warm_start, ..Default::default() };
+            Box::new(DualActiveSet::for_condensed(&qp, settings).unwrap())
+        };
+        match name {
+            "dual" => dual(WarmStart::Previous),
+            "dual-shifted" => dual(WarmStart::Shifted),
+            _ => Box::new(ClarabelQp::new(&qp, QpForm::ExplicitState).unwrap()),
+        }
+    };
+    for name in ["dual", "dual-shifted", "clarabel"] {
+        let mut solver = make(name);
         let mut ws = QpWorkspace::new(&qp);
         // Warm up (fills the dual solver's Gram-column cache).
         for p in &params {

@@ -314,3 +314,48 @@ fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
     assert_eq!(s.decision, Decision::NoneFeasible);
     assert!(!s.fallback);
 }
+
+/// Warm starts change the work, not the answer: the previous working set,
+/// its one-stage shift and a cold start give the same decisions and costs.
+#[test]
+fn warm_start_variants_agree() {
+    use mpc::{DualSettings, WarmStart};
+    let cfg = double_integrator();
+    let mk = |w| {
+        let backend = Backend::DualActiveSet(DualSettings { warm_start: w, ..Default::default() });
+        let o = Options { backend, ..Default::default() };
+        Controller::new(&cfg, &modes(), 1.0, 0, col![0.0].as_ref(), &o).unwrap()
+    };
+    let mut cs = [mk(WarmStart::Previous), mk(WarmStart::Shifted), mk(WarmStart::Cold)];
+    let mut x = col![2.5, 0.0];
+    let mut last = col![0.0];
+    for k in 0..30 {
+        let steps: Vec<_> = cs.iter_mut().map(|c| c.step(x.as_ref())).collect();
+        for s in &steps[1..] {
+            match (&s.decision, &steps[0].decision) {
+                (
+                    Decision::Apply { mode: m1, input: u1 },
+                    Decision::Apply { mode: m2, input: u2 },
+                ) => {
+                    assert_eq!(m1, m2, "step {k}");
+                    assert!((u1[0] - u2[0]).abs() <= 1e-9, "step {k}: {u1:?} vs {u2:?}");
+                }
+                (a, b) => assert_eq!(a, b, "step {k}"),
+            }
+            for (a, b) in s.modes.iter().zip(&steps[0].modes) {
+                assert_eq!(a.status, b.status, "step {k}");
+                if a.status == QpStatus::Solved {
+                    assert!((a.cost - b.cost).abs() <= 1e-9 * b.cost.abs().max(1.0), "step {k}");
+                }
+            }
+        }
+        let Decision::Apply { input, .. } = &steps[0].decision else { panic!("step {k}") };
+        // A nominal plant step (the estimate is exact here); every controller
+        // applied the same input.
+        let d = mpc::discretize(&cfg.plant, cfg.period, cs[0].modes()[steps[0].current_mode].delay)
+            .unwrap();
+        let u_prev = if k == 0 { col![0.0] } else { last.clone() };
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
+        last = input.clone();
+    }
+}

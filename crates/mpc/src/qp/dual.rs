@@ -60,8 +60,24 @@ pub struct DualSettings {
     pub max_iter: usize,
     /// Optional wall-time budget of one solve.
     pub time_budget: Option<Duration>,
-    /// Start each solve from the previous working set.
-    pub warm_start: bool,
+    /// Which working set a solve starts from.
+    pub warm_start: WarmStart,
+}
+
+/// The working set a solve of [`DualActiveSet`] starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WarmStart {
+    /// The empty set.
+    Cold,
+    /// The working set of the previous solve of this solver.
+    #[default]
+    Previous,
+    /// The previous working set shifted by one prediction stage (a row of
+    /// stage j becomes the same row of stage j − 1; rows of stage 1 are
+    /// dropped, terminal rows kept), which is where the constraints of the
+    /// previous plan sit one sampling period later. Available for solvers
+    /// built by [`DualActiveSet::for_condensed`]; others use `Previous`.
+    Shifted,
 }
 
 impl Default for DualSettings {
@@ -72,7 +88,7 @@ impl Default for DualSettings {
             dependence_tol: 1e-11,
             max_iter: 10_000,
             time_budget: None,
-            warm_start: true,
+            warm_start: WarmStart::Previous,
         }
     }
 }
@@ -127,6 +143,11 @@ pub struct DualActiveSet {
     settings: DualSettings,
     /// Affine maps of the parameter (z̄_0, ε_k), when built from a CondensedQp.
     param: Option<Parametric>,
+    /// Row of the previous stage for each row (`NO_SLOT`: none), when built
+    /// from a CondensedQp.
+    shift: Vec<u32>,
+    /// Scratch for the shifted working set.
+    shifted: Vec<usize>,
     // --- workspace ---
     d: Vec<f64>,
     v0: Vec<f64>,
@@ -239,6 +260,8 @@ impl DualActiveSet {
             zero_row,
             settings,
             param: None,
+            shift: Vec::new(),
+            shifted: Vec::with_capacity(n),
             d: vec![0.0; m],
             v0: vec![0.0; n],
             u: vec![0.0; n],
@@ -312,6 +335,18 @@ impl DualActiveSet {
             return Err(DualSetupError::NonFinite);
         }
         s.param = Some(Parametric { nz, vz, dz, d0, dg });
+        // Stage layout: rows of stage j = 1..N come in blocks of equal size,
+        // then the terminal rows (stage N + 1).
+        let stages = qp.row_stage();
+        let horizon = qp.horizon();
+        let block = qp.n_stage_rows().checked_div(horizon).unwrap_or(0);
+        s.shift = (0..m)
+            .map(|r| match stages[r] {
+                j if j >= 2 && j <= horizon && r >= block => (r - block) as u32,
+                j if j > horizon => r as u32,
+                _ => NO_SLOT,
+            })
+            .collect();
         Ok(s)
     }
 
@@ -354,6 +389,24 @@ impl DualActiveSet {
                 self.lam.push(0.0);
             }
         }
+    }
+
+    /// Replaces the working set by its one-stage shift (see [`WarmStart::Shifted`]),
+    /// without allocating.
+    fn shift_working_set(&mut self) {
+        if self.shift.is_empty() {
+            return;
+        }
+        self.shifted.clear();
+        for &r in &self.active {
+            let t = self.shift[r];
+            if t != NO_SLOT {
+                self.shifted.push(t as usize);
+            }
+        }
+        let rows = std::mem::take(&mut self.shifted);
+        self.set_working_set(&rows);
+        self.shifted = rows;
     }
 
     /// Appends row `j` to the factorization if it is independent of the
@@ -496,8 +549,10 @@ impl DualActiveSet {
                 return QpStatus::Infeasible;
             }
         }
-        if !self.settings.warm_start {
-            self.clear_working_set();
+        match self.settings.warm_start {
+            WarmStart::Cold => self.clear_working_set(),
+            WarmStart::Previous => {}
+            WarmStart::Shifted => self.shift_working_set(),
         }
         for l in self.lam.iter_mut() {
             *l = 0.0;

@@ -145,7 +145,7 @@ fn iteration_cap_is_reported() {
     let f = col![-3.0, 3.0, -3.0];
     let g = mat![[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
     let b = col![1.0, 1.0, 1.0];
-    let settings = DualSettings { max_iter: 1, warm_start: false, ..Default::default() };
+    let settings = DualSettings { max_iter: 1, warm_start: WarmStart::Cold, ..Default::default() };
     let mut s = DualActiveSet::new(h.as_ref(), g.as_ref(), settings).unwrap();
     let sol = s.solve(f.as_ref(), b.as_ref());
     assert_eq!(sol.status, QpStatus::NumericalFailure);
