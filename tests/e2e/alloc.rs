@@ -1,0 +1,86 @@
+//! The online step of Algorithm 1 on the case study allocates nothing after
+//! its first call: a counting global allocator (which needs a test binary of
+//! its own) watches every `Controller::step_into` of a 400-step closed loop
+//! of `paper-scaled-cost` (3 modes, N = 50, dual active-set backend,
+//! sequential mode solves).
+
+// A global allocator is unsafe by nature; nothing else in the workspace is.
+#![allow(unsafe_code)]
+
+use anytime::{Controller, Decision, Options, Step};
+use faer::Col;
+use sim::Scenario;
+use sim::estimator::Estimator;
+use sim::offline::SetStore;
+use sim::plant::Plant;
+use sim::simulate::mode_table;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+struct Counting;
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+static ON: AtomicBool = AtomicBool::new(false);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ON.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if ON.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn case_study_steps_do_not_allocate() {
+    let s = Scenario::builtin("paper-scaled-cost").unwrap();
+    let cfg = s.rmpc_config().unwrap();
+    let store = Arc::new(SetStore::standard(None));
+    let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
+    let opts = Options { store: Some(store), ..Options::default() };
+    let mut c =
+        Controller::new(&cfg, &mode_table(&s), s.alpha, s.initial_mode_index(), u0.as_ref(), &opts)
+            .unwrap();
+    let plant = Plant::from_scenario(&s).unwrap();
+    let mut est = Estimator::from_scenario(&s).unwrap();
+    // Every error is drawn before the loop so that only the controller runs
+    // while allocations are counted.
+    let eps: Vec<f64> = c.modes().iter().map(|m| m.eps).collect();
+    let normalized: Vec<Col<f64>> = (0..s.steps).map(|_| est.next_normalized()).collect();
+    let mut x = Col::from_fn(s.x0.len(), |i| s.x0[i]);
+    let mut x_hat = Col::<f64>::zeros(x.nrows());
+    let zero = Col::<f64>::zeros(x.nrows());
+    let mut u_prev = u0.clone();
+    let mut step = Step::empty();
+    let mut counted = 0;
+    for k in 0..s.steps {
+        let mode = c.current_mode();
+        for i in 0..x.nrows() {
+            x_hat[i] = x[i] + eps[mode] * normalized[k][i];
+        }
+        u_prev.copy_from(c.previous_input());
+        COUNT.store(0, Ordering::Relaxed);
+        ON.store(true, Ordering::Relaxed);
+        c.step_into(x_hat.as_ref(), &mut step);
+        ON.store(false, Ordering::Relaxed);
+        if k > 0 {
+            counted += COUNT.load(Ordering::Relaxed);
+        }
+        assert!(matches!(step.decision, Decision::Apply { .. }), "step {k} infeasible");
+        assert!(!step.fallback, "step {k} fell back");
+        x = plant.step(mode, x.as_ref(), u_prev.as_ref(), c.previous_input(), zero.as_ref());
+    }
+    assert_eq!(counted, 0, "the online step allocated {counted} times after the first step");
+}
