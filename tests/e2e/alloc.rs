@@ -65,10 +65,10 @@ fn case_study_steps_do_not_allocate() {
     let mut u_prev = u0.clone();
     let mut step = Step::empty();
     let mut counted = 0;
-    for k in 0..s.steps {
+    for (k, e) in normalized.iter().enumerate() {
         let mode = c.current_mode();
         for i in 0..x.nrows() {
-            x_hat[i] = x[i] + eps[mode] * normalized[k][i];
+            x_hat[i] = x[i] + eps[mode] * e[i];
         }
         u_prev.copy_from(c.previous_input());
         COUNT.store(0, Ordering::Relaxed);
