@@ -6,67 +6,24 @@
 //! [`MemoryStore`] across benchmark setups).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use faer::{Col, Mat, col};
+use faer::{Col, col};
 use mpc::*;
-use polytope::{Norm, Point, Polytope};
 use std::hint::black_box;
-use std::sync::Arc;
 
+// Shared with the tests: one definition of the case study.
+#[allow(dead_code)]
+#[path = "../tests/it/common.rs"]
+mod common;
+
+/// The case-study configuration of the public-API tests, without the
+/// verifier (not what is being measured).
 fn case_study() -> RmpcConfig {
-    let plant = ContinuousLti::new(
-        faer::mat![
-            [0.0, 0.0, 1.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-            [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 0.0]
-        ],
-        faer::mat![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
-    )
-    .unwrap();
-    let rows: Vec<([f64; 6], f64)> = vec![
-        ([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 20.0),
-        ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 45.0),
-        ([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], 20.0),
-        ([0.0, 1.0, 0.0, 0.0, 0.0, 0.0], 45.0),
-        ([1.0, -1.0, 0.0, 0.0, 0.0, 0.0], 30.0),
-        ([-1.0, 1.0, 0.0, 0.0, 0.0, 0.0], 30.0),
-        ([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], 100.0),
-        ([0.0, 0.0, -1.0, 0.0, 0.0, 0.0], 100.0),
-        ([0.0, 0.0, 0.0, 1.0, 0.0, 0.0], 100.0),
-        ([0.0, 0.0, 0.0, -1.0, 0.0, 0.0], 100.0),
-        ([0.0, 0.0, 0.0, 0.0, 1.0, 0.0], 100.0),
-        ([0.0, 0.0, 0.0, 0.0, -1.0, 0.0], 100.0),
-        ([0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 10.0),
-        ([0.0, 0.0, 0.0, 0.0, 0.0, -1.0], 10.0),
-    ];
-    let z = Polytope::new(
-        Mat::from_fn(rows.len(), 6, |i, j| rows[i].0[j]),
-        Col::from_fn(rows.len(), |i| rows[i].1),
-    )
-    .unwrap();
-    let mut qk = Mat::zeros(6, 6);
-    for i in 0..4 {
-        qk[(i, i)] = 1.0;
-    }
-    RmpcConfig {
-        plant,
-        period: 0.02,
-        constraints: z,
-        disturbance: Arc::new(Point::origin(4)),
-        error_norm: Norm::Inf,
-        q: Mat::identity(4, 4),
-        r: Mat::<f64>::identity(2, 2) * 0.1,
-        horizon: 50,
-        feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
-        terminal: TerminalOptions {
-            choice: TerminalChoice::MaxRpiLqr,
-            verify: false,
-            ..Default::default()
-        },
-    }
+    let mut cfg = common::case_study(50, TerminalChoice::MaxRpiLqr);
+    cfg.terminal.verify = false;
+    cfg
 }
 
-const MODES: [(f64, f64); 3] = [(0.010, 0.001), (0.005, 0.005), (0.0025, 0.01)];
+const MODES: [(f64, f64); 3] = common::PAPER_SCALED;
 
 fn benches(c: &mut Criterion) {
     let cfg = case_study();

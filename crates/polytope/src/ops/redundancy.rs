@@ -442,25 +442,10 @@ impl Facets {
             // Rows of F to rank for addition: most violated at `x`, or most
             // aligned with the ray `d`.
             let score: Vec<f64> = match simplex::maximize(&sub, ak, c, &[], stop) {
-                Outcome::Optimal { x, value, .. } => {
-                    if tol.le(value, bk) {
-                        return Some(Test::Implied);
-                    }
-                    let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    self.rows.mul(&x, &mut vals);
-                    let viol: Vec<f64> = (0..mf)
-                        .map(|i| {
-                            let b = self.rows.b[i];
-                            let v = vals[i] - b;
-                            if v > 1e-9 * (1.0 + b.abs() + xn) { v } else { f64::NEG_INFINITY }
-                        })
-                        .collect();
-                    if viol.iter().all(|v| *v == f64::NEG_INFINITY) {
-                        return Some(Test::Violated(x));
-                    }
-                    viol
+                Outcome::Optimal { value, .. } if tol.le(value, bk) => {
+                    return Some(Test::Implied);
                 }
-                Outcome::Reached { x, .. } => {
+                Outcome::Optimal { x, .. } | Outcome::Reached { x, .. } => {
                     let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     self.rows.mul(&x, &mut vals);
                     let viol: Vec<f64> = (0..mf)
