@@ -12,6 +12,9 @@
 //!   library and the command line.
 //! - `realtime`: the dual active-set backend agrees with clarabel on every
 //!   step of whole closed loops of the case study.
+//! - `reliability`: an infeasible start is an error unless asked for,
+//!   outputs are written whole or the run fails, estimator and solver
+//!   faults are detected, survived and counted.
 //! - `tidy`: no I/O or printing below `sim`; `rust-version` covers the
 //!   locked dependencies.
 
@@ -20,5 +23,6 @@ mod errors;
 mod fixtures;
 mod paper;
 mod realtime;
+mod reliability;
 mod theorem2;
 mod tidy;

@@ -9,7 +9,7 @@
 
 use crate::error::{Error, Exclusion, Result};
 use crate::mode::Mode;
-use crate::step::{Decision, ModeOutcome, Step};
+use crate::step::{Decision, EstimateFault, ModeOutcome, Step};
 use crate::tables::Tables;
 use faer::{Col, ColRef, Mat};
 use mpc::{
@@ -163,6 +163,11 @@ pub struct Controller {
     input_rows: Vec<(Col<f64>, f64)>,
     /// `tables.config().tol.abs`.
     tol_abs: f64,
+    /// The solver limits set by [`Controller::set_solver_limits`].
+    limits: (Option<usize>, Option<std::time::Duration>),
+    /// Whether the next step's solves are capped at zero iterations
+    /// ([`Controller::cap_next_step`]).
+    cap_next: bool,
 }
 
 /// Moves `u` onto the violated rows of $\mathcal U$ that it violates by at
@@ -312,6 +317,8 @@ impl Controller {
             shifted: None,
             input_rows: input_rows(cfg),
             tol_abs: cfg.tol.abs,
+            limits: (None, None),
+            cap_next: false,
             tables,
         })
     }
@@ -405,11 +412,25 @@ impl Controller {
         max_iter: Option<usize>,
         time_budget: Option<std::time::Duration>,
     ) {
+        self.limits = (max_iter, time_budget);
+        self.apply_limits(max_iter, time_budget);
+    }
+
+    fn apply_limits(&mut self, max_iter: Option<usize>, time_budget: Option<std::time::Duration>) {
         for row in &mut self.pairs {
             for p in row {
                 p.solver.set_limits(max_iter, time_budget);
             }
         }
+    }
+
+    /// Fault injection: the solves of the next step (only) stop at once with
+    /// [`QpStatus::MaxIterations`], as when a real-time budget is exhausted,
+    /// so that step applies the shifted plan of eq. (15) (see
+    /// [`Controller::step_into`]). The limits of
+    /// [`Controller::set_solver_limits`] are restored after it.
+    pub fn cap_next_step(&mut self) {
+        self.cap_next = true;
     }
 
     /// Sets how steps solve their per-mode problems.
@@ -436,6 +457,7 @@ impl Controller {
         self.u_prev = u_prev.to_owned();
         self.plan.valid = false;
         self.shifted = None;
+        self.cap_next = false;
         Ok(())
     }
 
@@ -474,8 +496,80 @@ impl Controller {
     ///
     /// # Panics
     /// If `x_hat` has the wrong length.
+    ///
+    /// An estimate with a NaN or infinite entry is detected
+    /// ([`EstimateFault::NonFinite`]) and handled as a missing one
+    /// ([`Controller::step_missing_into`]).
     #[track_caller]
     pub fn step_into(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
+        if !x_hat.is_all_finite() {
+            self.step_without_estimate(EstimateFault::NonFinite, out);
+            return;
+        }
+        if self.cap_next {
+            self.apply_limits(Some(0), self.limits.1);
+            self.solve_step(x_hat, out);
+            self.cap_next = false;
+            self.apply_limits(self.limits.0, self.limits.1);
+        } else {
+            self.solve_step(x_hat, out);
+        }
+    }
+
+    /// [`Controller::step_into`] for an estimate that arrived `latency`
+    /// seconds after the sampling instant. When the latency exceeds the
+    /// delay $\delta_k$ of the mode in force (the estimate is late: $u_k$
+    /// is due at $t_k + \delta_k$), the estimate is not used and the step
+    /// is handled as a missing one with [`EstimateFault::Late`]. A NaN
+    /// latency counts as late.
+    ///
+    /// # Panics
+    /// If `x_hat` has the wrong length.
+    #[track_caller]
+    pub fn step_timed_into(&mut self, x_hat: ColRef<'_, f64>, latency: f64, out: &mut Step) {
+        let delay = self.tables.modes()[self.current].delay;
+        if latency.is_nan() || latency > delay {
+            self.step_without_estimate(EstimateFault::Late, out);
+        } else {
+            self.step_into(x_hat, out);
+        }
+    }
+
+    /// A step without an estimate (the estimator returned nothing). The
+    /// controller applies the next input of its last plan through eq. (15)
+    /// with $\hat w_k = 0$, i.e. taking the plan's nominal prediction
+    /// $\bar z^\star_{k|k-1}$ for the estimate, stays in the plan's mode and
+    /// sets [`Step::fallback`] and [`Step::estimate_fault`]. No problem is
+    /// solved. Without a plan (at the first step, or after a step without
+    /// a feasible mode) the decision is [`Decision::NoneFeasible`].
+    ///
+    /// Guarantee: the input lies in $\mathcal U$ (it is a feasible input of
+    /// the shifted plan). Theorem 2's state guarantee assumes a corrected
+    /// plan at every step (the feedback $K\hat w_k$ of eq. 15 needs the
+    /// estimate), so the state constraint after a missing estimate is not
+    /// covered by the theorem; the closed-loop tests measure it.
+    pub fn step_missing_into(&mut self, out: &mut Step) {
+        self.step_without_estimate(EstimateFault::Missing, out);
+    }
+
+    fn step_without_estimate(&mut self, fault: EstimateFault, out: &mut Step) {
+        let start = Instant::now();
+        out.modes.clear();
+        out.current_mode = self.current;
+        out.estimate_fault = Some(fault);
+        out.fallback = false;
+        self.cap_next = false;
+        match self.shifted_plan_input(None) {
+            Some(mode) => {
+                out.fallback = true;
+                set_apply(&mut out.decision, mode, self.u_prev.as_ref());
+            }
+            None => out.decision = Decision::NoneFeasible,
+        }
+        out.elapsed = start.elapsed();
+    }
+
+    fn solve_step(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
         let start = Instant::now();
         let modes = self.tables.modes();
         let eps_k = modes[self.current].eps;
@@ -517,6 +611,7 @@ impl Controller {
         }
         out.current_mode = self.current;
         out.fallback = false;
+        out.estimate_fault = None;
         match best {
             Some((slot, _)) => {
                 let p = &row[slot];
@@ -536,7 +631,7 @@ impl Controller {
                 set_apply(&mut out.decision, mode, self.u_prev.as_ref());
             }
             None if undecided && (self.plan.valid || self.shifted.is_some()) => {
-                match self.shifted_plan_input(x_hat) {
+                match self.shifted_plan_input(Some(x_hat)) {
                     Some(mode) => {
                         out.fallback = true;
                         set_apply(&mut out.decision, mode, self.u_prev.as_ref());
@@ -550,10 +645,11 @@ impl Controller {
     }
 
     /// Follows the shifted previous plan (eq. 15) for one step: returns the
-    /// mode it belongs to, with `u_prev` set to the applied input.
-    fn shifted_plan_input(&mut self, x_hat: ColRef<'_, f64>) -> Option<usize> {
+    /// mode it belongs to, with `u_prev` set to the applied input. Without
+    /// an estimate, the plan's own prediction stands in for it ($\hat w_k = 0$).
+    fn shifted_plan_input(&mut self, x_hat: Option<ColRef<'_, f64>>) -> Option<usize> {
         let nu = self.u_prev.nrows();
-        let nx = x_hat.nrows();
+        let nx = self.tables.config().plant.nx();
         let (mode, sol) = match self.shifted.take() {
             Some(plan) => {
                 let data = self.tables.mode_data(plan.mode)?;
@@ -576,6 +672,10 @@ impl Controller {
         let data = self.tables.mode_data(mode)?;
         // F̂ŵ_k = ẑ_{k+1} − z̄*_{k+1|k}: the input part is zero (u_k is known
         // exactly), the state part is ŵ_k of eq. (6).
+        let x_hat = Col::from_fn(nx, |i| match x_hat {
+            Some(x) => x[i],
+            None => sol.states[(i, 1)],
+        });
         let w = Col::from_fn(nx, |i| x_hat[i] - sol.states[(i, 1)]);
         let zero = Col::<f64>::zeros(nx);
         let cand =

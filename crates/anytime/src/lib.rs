@@ -77,5 +77,5 @@ mod tables;
 pub use controller::{Backend, Controller, ControllerOptions, Parallelism};
 pub use error::{Error, Exclusion, Result};
 pub use mode::Mode;
-pub use step::{Decision, ModeOutcome, Step};
+pub use step::{Decision, EstimateFault, ModeOutcome, Step};
 pub use tables::{ProgressFn, Tables, TablesOptions};

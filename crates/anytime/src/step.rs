@@ -52,8 +52,41 @@ pub struct Step {
     pub elapsed: Duration,
     /// Whether the input is the shifted previous plan of eq. (15), applied
     /// because no mode's solve finished with a verdict (iteration cap, time
-    /// budget or numerical failure).
+    /// budget or numerical failure) or because the step had no usable
+    /// estimate ([`Step::estimate_fault`]).
     pub fallback: bool,
+    /// Why the step had no usable estimate, when it had none (no mode was
+    /// solved then: [`Step::modes`] is empty).
+    pub estimate_fault: Option<EstimateFault>,
+}
+
+/// Why the controller could not use the estimate of a step, as it detects
+/// it (see [`crate::Controller::step_missing_into`] and
+/// [`crate::Controller::step_timed_into`]).
+///
+/// An estimate that is finite and on time but wrong (an error beyond
+/// $\varepsilon$) cannot be detected by the controller: that violates the
+/// assumption of Theorem 2 and is only visible in the margins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum EstimateFault {
+    /// The estimator returned nothing.
+    Missing,
+    /// The estimate arrived after the delay $\delta_k$ of the mode in
+    /// force, too late to compute $u_k$ for its actuation instant.
+    Late,
+    /// The estimate has a NaN or infinite entry.
+    NonFinite,
+}
+
+impl std::fmt::Display for EstimateFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            EstimateFault::Missing => "missing",
+            EstimateFault::Late => "late",
+            EstimateFault::NonFinite => "non-finite",
+        })
+    }
 }
 
 impl Step {
@@ -65,6 +98,7 @@ impl Step {
             modes: Vec::new(),
             elapsed: Duration::ZERO,
             fallback: false,
+            estimate_fault: None,
         }
     }
 }

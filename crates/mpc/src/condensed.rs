@@ -19,7 +19,9 @@ use crate::qp::{QpSolver, QpStatus};
 use faer::{Col, ColMut, ColRef, Mat, MatRef};
 use std::time::Duration;
 
+mod infeasibility;
 mod online;
+pub use infeasibility::Infeasibility;
 pub use online::{AffineMaps, QpOutcome, QpWorkspace};
 
 /// Rows whose coefficients on $U$ have a norm below this are not normalized

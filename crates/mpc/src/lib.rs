@@ -82,7 +82,7 @@ pub mod terminal;
 pub mod tighten;
 
 pub use candidate::{Candidate, shifted_candidate};
-pub use condensed::{AffineMaps, CondensedQp, MpcSolution, QpOutcome, QpWorkspace};
+pub use condensed::{AffineMaps, CondensedQp, Infeasibility, MpcSolution, QpOutcome, QpWorkspace};
 pub use diagnostics::{Diagnostics, EmptyCause, EmptyStage, RowViolation, SetCheck};
 pub use error::{Error, Result};
 pub use expanded::ExpandedLti;

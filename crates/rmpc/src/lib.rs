@@ -140,6 +140,11 @@ pub struct SimulateArgs {
     /// after the other (the default, measured faster for three small QPs).
     #[arg(long)]
     pub parallel: bool,
+    /// Run even when the first step is infeasible (x0 outside every mode's
+    /// feasible region, so Theorem 2 gives no guarantee); the summary's
+    /// `status` and stderr say so. Without it such a run is an error.
+    #[arg(long)]
+    pub allow_infeasible_start: bool,
 }
 
 /// `rmpc sets`.
@@ -460,6 +465,7 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let opts = SimOptions::default()
         .with_parallelism(if a.parallel { Parallelism::Rayon } else { Parallelism::Sequential })
         .with_baselines(!a.no_baselines)
+        .with_allow_infeasible_start(a.allow_infeasible_start)
         .with_store(Arc::new(store(&a.scenario)))
         .with_progress(cb);
     let trace = simulate(&s, &opts);
@@ -477,16 +483,19 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     };
     let metrics = Metrics::from(&trace);
     print_table(&trace, &metrics, out)?;
+    if !trace.infeasible_start.is_empty() {
+        let who: Vec<String> = trace.infeasible_start.iter().map(ToString::to_string).collect();
+        eprintln!(
+            "warning: {} ran from an infeasible first step (--allow-infeasible-start): \
+             Theorem 2 does not apply; the summary's status is `infeasible-start`",
+            who.join(", ")
+        );
+    }
+    // summary.json is written last: a run that fails on the way leaves no
+    // summary of its own (every file is written to a temporary name and
+    // renamed, so none is half-written).
     let dir = &a.out;
-    let summary = Summary::new(&trace, &metrics, concat!("rmpc ", env!("CARGO_PKG_VERSION")));
-    write_json(&summary, dir.join("summary.json")).map_err(sim::Error::from)?;
     write_csv(&trace, dir.join("trace.csv")).map_err(sim::Error::from)?;
-    writeln!(
-        out,
-        "wrote {} and {}",
-        dir.join("summary.json").display(),
-        dir.join("trace.csv").display()
-    )?;
     if !a.no_plots {
         let poly = s.state_set().ok().and_then(|p| plot::safe_polygon(&p));
         let figs = plot::all(&trace, poly.as_deref(), dir).map_err(sim::Error::from)?;
@@ -499,6 +508,14 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
             if text { "" } else { " (without text: no usable system font)" }
         )?;
     }
+    let summary = Summary::new(&trace, &metrics, concat!("rmpc ", env!("CARGO_PKG_VERSION")));
+    write_json(&summary, dir.join("summary.json")).map_err(sim::Error::from)?;
+    writeln!(
+        out,
+        "wrote {} and {}",
+        dir.join("trace.csv").display(),
+        dir.join("summary.json").display()
+    )?;
     Ok(())
 }
 
@@ -535,9 +552,14 @@ pub fn print_table(trace: &Trace, m: &Metrics, out: &mut dyn Write) -> std::io::
         writeln!(out, "excluded offline: {}", describe_exclusion(s, x))?;
     }
     for k in &trace.skipped {
-        let why = match k.reason {
-            SkipReason::Excluded => "its offline sets are empty",
-            SkipReason::InfeasibleAtStart => "its problem is infeasible at step 0",
+        let why = match (k.reason, &k.detail) {
+            (SkipReason::Excluded, _) => "its offline sets are empty".to_owned(),
+            (SkipReason::InfeasibleAtStart, Some(d)) => {
+                format!("its problem is infeasible at step 0: {d}")
+            }
+            (SkipReason::InfeasibleAtStart, None) => {
+                "its problem is infeasible at step 0".to_owned()
+            }
         };
         writeln!(out, "not run: {} ({why})", k.controller)?;
     }
@@ -566,9 +588,34 @@ pub fn print_table(trace: &Trace, m: &Metrics, out: &mut dyn Write) -> std::io::
             tidy(c.min_state_margin),
             tidy(c.min_input_margin),
             c.infeasible_steps,
-            c.step_time_us_median.unwrap_or(f64::NAN),
+            c.step_time_us_p50.unwrap_or(f64::NAN),
             c.step_time_us_max.unwrap_or(f64::NAN)
         )?;
+    }
+    for c in &m.controllers {
+        let f = c.faults;
+        if f != sim::metrics::FaultCounts::default() || c.fallbacks > 0 {
+            writeln!(
+                out,
+                "{}: faults missing {} late {} nan {} beyond-eps {} solver-cap {}; \
+                 fallbacks (eq. 15) {}; held {}{}",
+                c.controller,
+                f.missing,
+                f.late,
+                f.nan,
+                f.beyond_eps,
+                f.solver_cap,
+                c.fallbacks,
+                c.held_steps,
+                match c.min_state_margin_after_violation {
+                    Some(v) => format!(
+                        "; {} assumption violations (error beyond ε), min S margin after: {:.4e}",
+                        c.assumption_violations, v
+                    ),
+                    None => String::new(),
+                }
+            )?;
+        }
     }
     Ok(())
 }

@@ -13,6 +13,12 @@
 //! infeasible and the loop holds the previous input and the current mode
 //! (a documented fallback; Theorem 2 says it never happens after a
 //! feasible first step).
+//!
+//! Faults of the scenario's `[faults]` table ([`crate::faults`]) are drawn
+//! per step and injected here: a missing, late or NaN estimate, an error
+//! beyond ε, a capped solver. Each record says which faults were injected,
+//! which one the controller detected and whether it applied the shifted plan
+//! of eq. (15).
 
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -21,7 +27,9 @@ use faer::{Col, ColRef, Mat};
 use polytope::Polytope;
 
 use crate::estimator::{Disturbance, Estimator};
+use crate::faults::{FaultDraws, StepFaults};
 use crate::plant::Plant;
+use anytime::EstimateFault;
 
 /// Which controller a run belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -59,6 +67,22 @@ pub struct PolicyStep {
     /// Per mode, the total cost $J^\star + \alpha\pi$ (`None`: infeasible or
     /// not solved).
     pub mode_costs: Vec<Option<f64>>,
+    /// Whether the input is the shifted previous plan of eq. (15).
+    pub fallback: bool,
+    /// The estimate fault the controller detected, if any.
+    pub estimate_fault: Option<EstimateFault>,
+}
+
+impl PolicyStep {
+    /// A step without a decision and without fault (no mode feasible).
+    pub fn none_feasible(modes: usize) -> Self {
+        PolicyStep {
+            choice: None,
+            mode_costs: vec![None; modes],
+            fallback: false,
+            estimate_fault: None,
+        }
+    }
 }
 
 /// A controller in the loop. It keeps its own record of the mode in force
@@ -66,6 +90,26 @@ pub struct PolicyStep {
 pub trait Policy {
     /// One step from the estimate $\hat x_k$.
     fn step(&mut self, x_hat: ColRef<'_, f64>) -> PolicyStep;
+    /// One step from an estimate that arrived `latency` seconds after the
+    /// sampling instant (the loop passes δ_k for an estimate on time). The
+    /// default ignores the latency.
+    fn step_timed(&mut self, x_hat: ColRef<'_, f64>, latency: f64) -> PolicyStep {
+        let _ = latency;
+        self.step(x_hat)
+    }
+    /// One step without an estimate. The default decides nothing (the loop
+    /// then holds $u_{k-1}$ and the mode).
+    fn step_missing(&mut self) -> PolicyStep {
+        PolicyStep {
+            choice: None,
+            mode_costs: Vec::new(),
+            fallback: false,
+            estimate_fault: Some(EstimateFault::Missing),
+        }
+    }
+    /// Caps every solve of the next step (fault injection). The default
+    /// does nothing.
+    fn cap_next_step(&mut self) {}
 }
 
 /// One step of one run.
@@ -78,7 +122,7 @@ pub struct StepRecord {
     pub mode: usize,
     /// True state $x_k$.
     pub x: Vec<f64>,
-    /// Estimate $\hat x_k$.
+    /// Estimate $\hat x_k$ as delivered (NaN when missing or NaN by a fault).
     pub x_hat: Vec<f64>,
     /// Applied input $u_k$.
     pub u: Vec<f64>,
@@ -86,8 +130,15 @@ pub struct StepRecord {
     pub stage_cost: f64,
     /// $\alpha\,\pi(\delta_k)$.
     pub estimation_cost: f64,
-    /// Whether the controller found a feasible mode.
+    /// Whether the controller returned an input (a solved mode, or the
+    /// shifted plan of eq. 15); `false` holds $u_{k-1}$.
     pub feasible: bool,
+    /// Whether the input is the shifted plan of eq. (15).
+    pub fallback: bool,
+    /// The faults injected at this step.
+    pub faults: StepFaults,
+    /// The estimate fault the controller detected (missing, late, non-finite).
+    pub estimate_fault: Option<EstimateFault>,
     /// $\min_i (b_i - a_i^\top x_k)$ over the rows of $\mathcal S$ (a signed
     /// distance, as rows are normalized; negative means outside).
     pub state_margin: f64,
@@ -139,6 +190,11 @@ pub struct LoopSetup {
     pub initial_mode: usize,
     /// Number of steps.
     pub steps: usize,
+    /// δ_i per mode (s): the latency of an estimate on time.
+    pub delays: Vec<f64>,
+    /// The faults to inject (cloned afresh by every run, so every controller
+    /// meets the same faults).
+    pub faults: FaultDraws,
 }
 
 /// Signed margin $\min_i (b_i - a_i^\top v)$ of `v` in `p`, reported
@@ -184,11 +240,34 @@ pub fn run_closed_loop(
     let mut u_prev = setup.u_prev.clone();
     let mut mode = setup.initial_mode;
     let mut records = Vec::with_capacity(setup.steps);
+    let mut faults = setup.faults.clone();
     for k in 0..setup.steps {
-        let e = estimator.next_error(setup.eps[mode]);
-        let x_hat = &x + &e;
+        let f = faults.next_step();
+        let mut e = estimator.next_error(setup.eps[mode]);
+        if f.beyond_eps {
+            let factor = faults.spec().beyond_eps.factor_or_default();
+            for i in 0..e.nrows() {
+                e[i] *= factor;
+            }
+        }
+        let mut x_hat = &x + &e;
+        if f.missing || f.nan {
+            for i in 0..x_hat.nrows() {
+                x_hat[i] = f64::NAN;
+            }
+        }
+        if f.solver_cap {
+            policy.cap_next_step();
+        }
+        let delay = setup.delays[mode];
         let t0 = Instant::now();
-        let st = policy.step(x_hat.as_ref());
+        let st = if f.missing {
+            policy.step_missing()
+        } else if f.late {
+            policy.step_timed(x_hat.as_ref(), faults.spec().late.factor_or_default() * delay)
+        } else {
+            policy.step_timed(x_hat.as_ref(), delay)
+        };
         let step_time = t0.elapsed();
         let (u, next, feasible) = match st.choice {
             Some(c) if c.input.iter().all(|v| v.is_finite()) => {
@@ -208,6 +287,9 @@ pub fn run_closed_loop(
             stage_cost: quad(&setup.q, &x) + quad(&setup.r, &u),
             estimation_cost: setup.alpha * setup.penalty[mode],
             feasible,
+            fallback: st.fallback,
+            faults: f,
+            estimate_fault: st.estimate_fault,
             state_margin: margin(&setup.state_set, x.as_ref()),
             input_margin: margin(&setup.input_set, u.as_ref()),
             step_time,

@@ -29,6 +29,21 @@ pub enum Error {
     /// Writing an output failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// No mode's problem is feasible at the first estimate, the premise of
+    /// Theorem 2 (set [`crate::SimOptions::allow_infeasible_start`] to run
+    /// anyway).
+    #[error(
+        "infeasible start: no mode's problem is feasible at x0 (the premise of Theorem 2); \
+         closest is mode {}: {detail}. Move x0 or u_prev inside the feasible region, \
+         or run anyway with `--allow-infeasible-start`",
+        .mode + 1
+    )]
+    InfeasibleStart {
+        /// The mode (0-based) whose problem is closest to feasible.
+        mode: usize,
+        /// Its constraint that cannot be met.
+        detail: mpc::Infeasibility,
+    },
     /// Drawing a figure failed.
     #[cfg(feature = "plots")]
     #[error(transparent)]

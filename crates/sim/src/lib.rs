@@ -50,6 +50,7 @@ pub mod closed_loop;
 mod config;
 pub mod error;
 pub mod estimator;
+pub mod faults;
 pub mod fixtures;
 pub mod metrics;
 pub mod offline;

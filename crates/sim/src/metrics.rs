@@ -5,8 +5,9 @@
 //! weighted as in Algorithm 1, line 7) measured on the *true* states, its two
 //! parts, the histogram of modes in force, the minimum constraint margins in
 //! $\mathcal S$ and $\mathcal U$ (signed distances; negative means a
-//! violation), the number of infeasible steps and the controller's step
-//! times.
+//! violation), the number of infeasible steps, the faults injected and the
+//! fallbacks of eq. (15) they caused, and the controller's step times
+//! (median, 99th percentile and maximum).
 
 use serde::{Deserialize, Serialize};
 
@@ -35,14 +36,51 @@ pub struct ControllerMetrics {
     pub min_state_margin: f64,
     /// Smallest margin of $u_k$ in $\mathcal U$.
     pub min_input_margin: f64,
-    /// Steps at which no mode was feasible.
+    /// Steps with an estimate at which no mode was feasible (the input was
+    /// held).
     pub infeasible_steps: usize,
+    /// Steps at which the controller applied the shifted plan of eq. (15)
+    /// (no usable estimate, or no solve reached a verdict).
+    pub fallbacks: usize,
+    /// Steps without a usable estimate and without a plan to follow (the
+    /// input was held).
+    pub held_steps: usize,
+    /// Faults injected by the scenario's `[faults]` table, per kind.
+    pub faults: FaultCounts,
+    /// Steps whose estimate was delivered with an error beyond ε (the
+    /// `beyond_eps` fault): violations of the assumption of Theorem 2,
+    /// which the controller cannot detect.
+    pub assumption_violations: usize,
+    /// The smallest margin in $\mathcal S$ of the states after the first
+    /// assumption violation (`None` without one): what the violation cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_state_margin_after_violation: Option<f64>,
     /// Median controller step time (µs); omitted in fixtures.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub step_time_us_median: Option<f64>,
+    pub step_time_us_p50: Option<f64>,
+    /// 99th percentile (nearest rank) of the controller step time (µs);
+    /// omitted in fixtures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_time_us_p99: Option<f64>,
     /// Largest controller step time (µs); omitted in fixtures.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_time_us_max: Option<f64>,
+}
+
+/// Faults injected into one run, per kind (see [`crate::faults`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultCounts {
+    /// Steps without an estimate.
+    pub missing: usize,
+    /// Steps with a late estimate.
+    pub late: usize,
+    /// Steps with a NaN estimate.
+    pub nan: usize,
+    /// Steps with an error beyond ε.
+    pub beyond_eps: usize,
+    /// Steps with capped solves.
+    pub solver_cap: usize,
 }
 
 /// Metrics of every controller of a trace.
@@ -66,6 +104,11 @@ impl ControllerMetrics {
         let mut min_s = run.final_state_margin;
         let mut min_u = f64::INFINITY;
         let mut infeasible = 0;
+        let mut held = 0;
+        let mut fallbacks = 0;
+        let mut faults = FaultCounts::default();
+        let mut violations = 0;
+        let mut after: Option<f64> = None;
         let mut switches = 0;
         for (i, r) in run.records.iter().enumerate() {
             if r.mode < modes {
@@ -76,7 +119,24 @@ impl ControllerMetrics {
             // NaN-propagating minimum: a non-finite margin must not vanish.
             min_s = nan_min(min_s, r.state_margin);
             min_u = nan_min(min_u, r.input_margin);
-            infeasible += usize::from(!r.feasible);
+            let no_estimate = r.estimate_fault.is_some();
+            infeasible += usize::from(!r.feasible && !no_estimate);
+            held += usize::from(!r.feasible && no_estimate);
+            fallbacks += usize::from(r.fallback);
+            let f = r.faults;
+            faults.missing += usize::from(f.missing);
+            faults.late += usize::from(f.late);
+            faults.nan += usize::from(f.nan);
+            faults.beyond_eps += usize::from(f.beyond_eps);
+            faults.solver_cap += usize::from(f.solver_cap);
+            // The state of step k is the consequence of earlier violations.
+            if let Some(a) = after {
+                after = Some(nan_min(a, r.state_margin));
+            }
+            if f.beyond_eps && !no_estimate {
+                violations += 1;
+                after.get_or_insert(f64::INFINITY);
+            }
             if i > 0 && run.records[i - 1].mode != r.mode {
                 switches += 1;
             }
@@ -91,6 +151,10 @@ impl ControllerMetrics {
         } else {
             Some(0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2]))
         };
+        // Nearest rank: the smallest time with at least 99 % of the steps at
+        // or below it.
+        let p99 = (!times.is_empty()).then(|| times[(times.len() * 99).div_ceil(100) - 1]);
+        let after = after.map(|a| nan_min(a, run.final_state_margin));
         ControllerMetrics {
             controller: run.controller.to_string(),
             total_cost: control + est,
@@ -102,7 +166,13 @@ impl ControllerMetrics {
             min_state_margin: min_s,
             min_input_margin: min_u,
             infeasible_steps: infeasible,
-            step_time_us_median: median,
+            fallbacks,
+            held_steps: held,
+            faults,
+            assumption_violations: violations,
+            min_state_margin_after_violation: after,
+            step_time_us_p50: median,
+            step_time_us_p99: p99,
             step_time_us_max: times.last().copied(),
         }
     }
@@ -113,7 +183,8 @@ impl Metrics {
     #[must_use]
     pub fn without_timings(mut self) -> Self {
         for c in &mut self.controllers {
-            c.step_time_us_median = None;
+            c.step_time_us_p50 = None;
+            c.step_time_us_p99 = None;
             c.step_time_us_max = None;
         }
         self

@@ -2,13 +2,22 @@
 //!
 //! This module owns the output formats. `trace.csv` has one row per step
 //! and controller:
-//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,J_1..J_K`
+//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,J_1..J_K`
 //! (numbers in Rust's shortest round-trip form; `mode` is the 1-based mode in force at step `k`, `cost` is
-//! $\ell(x_k, u_k)$ on the true state, `J_i` the total $J^\star + \alpha\pi$
+//! $\ell(x_k, u_k)$ on the true state, `fallback` whether the input is the
+//! shifted plan of eq. (15), `faults` the injected faults joined by `+`
+//! (empty for none), `estimate_fault` what the controller detected
+//! (`missing`, `late`, `non-finite` or empty), `step_time_us` the wall time of the
+//! controller's step, `J_i` the total $J^\star + \alpha\pi$
 //! the controller found for mode `i` at that step, empty when that problem
 //! was infeasible or not solved). `summary.json` is a [`Summary`]:
-//! a `{schema, generator, scenario}` header, the modes, and per controller
+//! a `{schema, generator, scenario, status}` header, the modes, and per controller
 //! the [`ControllerMetrics`].
+//!
+//! Every file is written to a temporary name in its folder and renamed over
+//! the target ([`write_atomic`]), so a reader never sees a half-written file;
+//! `rmpc simulate` writes `summary.json` last, so a run that failed leaves
+//! no summary of its own.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -21,8 +30,9 @@ use crate::metrics::{ControllerMetrics, Metrics};
 use crate::scenario::ModeSpec;
 use crate::simulate::{SkipReason, Trace};
 
-/// Version of the [`Summary`] layout.
-pub const SUMMARY_SCHEMA: u32 = 1;
+/// Version of the [`Summary`] layout (2: `status`, `infeasible_start`,
+/// fault and fallback counts, step-time percentiles).
+pub const SUMMARY_SCHEMA: u32 = 2;
 
 /// Failure to write an output file.
 #[derive(Debug, thiserror::Error)]
@@ -52,7 +62,8 @@ pub enum OutputError {
 pub struct SkippedEntry {
     /// `fixed-mode-<i>`.
     pub controller: String,
-    /// `excluded` (its offline sets are empty) or `infeasible-at-start`.
+    /// `excluded` (its offline sets are empty) or `infeasible-at-start:`
+    /// followed by the constraint that cannot be met.
     pub reason: String,
 }
 
@@ -78,6 +89,12 @@ pub struct Summary {
     pub controllers: Vec<ControllerMetrics>,
     /// Fixed-mode baselines that were not run.
     pub skipped: Vec<SkippedEntry>,
+    /// `complete` when every controller ran from a feasible first step;
+    /// `infeasible-start` when some ran from an infeasible one (on request;
+    /// see `infeasible_start`), so Theorem 2 does not cover them.
+    pub status: String,
+    /// Controllers that ran from an infeasible first step.
+    pub infeasible_start: Vec<String>,
 }
 
 impl Summary {
@@ -98,26 +115,48 @@ impl Summary {
                 .map(|s| SkippedEntry {
                     controller: s.controller.to_string(),
                     reason: match s.reason {
-                        SkipReason::Excluded => "excluded",
-                        SkipReason::InfeasibleAtStart => "infeasible-at-start",
-                    }
-                    .to_owned(),
+                        SkipReason::Excluded => "excluded".to_owned(),
+                        SkipReason::InfeasibleAtStart => match &s.detail {
+                            Some(d) => format!("infeasible-at-start: {d}"),
+                            None => "infeasible-at-start".to_owned(),
+                        },
+                    },
                 })
                 .collect(),
+            status: if trace.infeasible_start.is_empty() { "complete" } else { "infeasible-start" }
+                .to_owned(),
+            infeasible_start: trace.infeasible_start.iter().map(ToString::to_string).collect(),
         }
     }
 }
 
-fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>, OutputError> {
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir)
-            .map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })?;
+/// Writes `bytes` to `path` atomically: into a temporary file of the same
+/// folder (created if needed), flushed and synced, then renamed over
+/// `path`. On any error the temporary file is removed and `path` is left as
+/// it was.
+///
+/// # Errors
+/// [`OutputError::Io`] naming the path (or the folder that cannot be made).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io { path: path.to_path_buf(), source };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)
+        .map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
-    let f = std::fs::File::create(path)
-        .map_err(|source| OutputError::Io { path: path.to_path_buf(), source })?;
-    Ok(std::io::BufWriter::new(f))
+    result.map_err(io)
 }
 
 /// The CSV text of a trace (see the module docs for the columns).
@@ -133,7 +172,9 @@ pub fn csv_string(trace: &Trace) -> String {
     for i in 1..=m {
         let _ = write!(s, ",u_{i}");
     }
-    s.push_str(",cost,estimation_cost,feasible,state_margin,input_margin");
+    s.push_str(
+        ",cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us",
+    );
     let k_modes = trace.scenario.modes.len();
     for i in 1..=k_modes {
         let _ = write!(s, ",J_{i}");
@@ -150,6 +191,14 @@ pub fn csv_string(trace: &Trace) -> String {
                 s,
                 ",{:?},{:?},{},{:?},{:?}",
                 r.stage_cost, r.estimation_cost, r.feasible, r.state_margin, r.input_margin
+            );
+            let _ = write!(
+                s,
+                ",{},{},{},{:?}",
+                r.fallback,
+                r.faults.label(),
+                r.estimate_fault.map(|f| f.to_string()).unwrap_or_default(),
+                r.step_time.as_secs_f64() * 1e6
             );
             for i in 0..k_modes {
                 match r.mode_costs.get(i).copied().flatten() {
@@ -170,11 +219,7 @@ pub fn csv_string(trace: &Trace) -> String {
 /// # Errors
 /// [`OutputError::Io`] naming the path.
 pub fn write_csv(trace: &Trace, path: impl AsRef<Path>) -> Result<(), OutputError> {
-    let path = path.as_ref();
-    let mut w = create(path)?;
-    w.write_all(csv_string(trace).as_bytes())
-        .and_then(|()| w.flush())
-        .map_err(|source| OutputError::Io { path: path.to_path_buf(), source })
+    write_atomic(path.as_ref(), csv_string(trace).as_bytes())
 }
 
 /// Writes any serializable value as pretty JSON with a final newline.
@@ -189,10 +234,7 @@ pub fn write_json<T: Serialize + ?Sized>(
     let mut text = serde_json::to_string_pretty(value)
         .map_err(|source| OutputError::Json { path: path.to_path_buf(), source })?;
     text.push('\n');
-    let mut w = create(path)?;
-    w.write_all(text.as_bytes())
-        .and_then(|()| w.flush())
-        .map_err(|source| OutputError::Io { path: path.to_path_buf(), source })
+    write_atomic(path, text.as_bytes())
 }
 
 /// The 1-based display name of a mode index.

@@ -198,33 +198,49 @@ fn font_registered() -> bool {
     })
 }
 
+/// Draws `chart` into a temporary file of the target's folder and renames
+/// it over `path`, so that a figure is either written whole or reported as
+/// an error (a backend that fails silently leaves no temporary file, and
+/// the rename reports it).
 fn render(chart: &Chart, path: &Path) -> Result<Rendered, PlotError> {
     let text = font_registered();
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir)
-            .map_err(|source| PlotError::Io { path: dir.to_path_buf(), source })?;
-    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)
+        .map_err(|source| PlotError::Io { path: dir.to_path_buf(), source })?;
     let svg = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    // The backend picks the image format from the extension: keep it last.
+    let tmp = dir.join(format!(".tmp-{}-{name}", std::process::id()));
     let attempt = |text: bool| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         if svg {
-            let root = SVGBackend::new(path, chart.size).into_drawing_area();
+            let root = SVGBackend::new(&tmp, chart.size).into_drawing_area();
             draw(&root, chart, text)
                 .map_err(|e| Box::new(e) as Box<dyn std::error::Error + Send + Sync>)
         } else {
-            let root = BitMapBackend::new(path, chart.size).into_drawing_area();
+            let root = BitMapBackend::new(&tmp, chart.size).into_drawing_area();
             draw(&root, chart, text)
                 .map_err(|e| Box::new(e) as Box<dyn std::error::Error + Send + Sync>)
         }
     };
-    match attempt(text) {
-        Ok(()) => Ok(Rendered { path: path.to_path_buf(), text }),
+    let drawn = match attempt(text) {
+        Ok(()) => Ok(text),
         Err(_) => match attempt(false) {
-            Ok(()) => Ok(Rendered { path: path.to_path_buf(), text: false }),
+            Ok(()) => Ok(false),
             Err(source) => Err(PlotError::Draw { path: path.to_path_buf(), source }),
         },
+    };
+    let drawn = drawn.and_then(|text| {
+        std::fs::rename(&tmp, path)
+            .map_err(|source| PlotError::Io { path: path.to_path_buf(), source })
+            .map(|()| text)
+    });
+    if drawn.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
+    drawn.map(|text| Rendered { path: path.to_path_buf(), text })
 }
 
 fn anytime(trace: &Trace) -> Result<&Run, PlotError> {

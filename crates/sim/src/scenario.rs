@@ -27,6 +27,8 @@ use faer::{Col, Mat, Side};
 use polytope::{Norm, Polytope, Tol};
 use serde::{Deserialize, Serialize};
 
+use crate::faults::FaultsSpec;
+
 /// A complete closed-loop experiment.
 ///
 /// Every field is checked by [`Scenario::validate`]; [`Scenario::from_toml_str`]
@@ -75,6 +77,10 @@ pub struct Scenario {
     /// Terminal-set computation.
     #[serde(default)]
     pub terminal: TerminalSpec,
+    /// Estimator and solver faults injected into the closed loop (none by
+    /// default; see [`crate::faults`]).
+    #[serde(default, skip_serializing_if = "FaultsSpec::is_empty")]
+    pub faults: FaultsSpec,
 }
 
 /// The continuous-time plant and its sampling period.
@@ -465,6 +471,12 @@ pub enum Reason {
         /// [`MEMORY_LIMIT_BYTES`].
         limit: u64,
     },
+    /// A field that this table does not take.
+    #[error("not allowed here: {hint}")]
+    NotApplicable {
+        /// What is allowed instead.
+        hint: &'static str,
+    },
     /// A replay file with a row whose norm exceeds 1.
     #[error("row {row} has norm {norm} > 1")]
     NormAboveOne {
@@ -817,6 +829,43 @@ impl Scenario {
         }
         if self.terminal.growth_iter == 0 {
             return Err(invalid(FieldPath::key("terminal").then("growth_iter"), Reason::Zero));
+        }
+        self.validate_faults()
+    }
+
+    fn validate_faults(&self) -> R<()> {
+        let f = FieldPath::key("faults");
+        for (key, rate) in self.faults.kinds() {
+            let p = f.then(key);
+            check_range(&p.then("probability"), rate.probability, 0.0, 1.0)?;
+            for (i, &k) in rate.steps.iter().enumerate() {
+                if k >= self.steps {
+                    return Err(invalid(
+                        p.then("steps").at(i),
+                        Reason::IndexOutOfRange { value: k, lo: 0, hi: self.steps - 1 },
+                    ));
+                }
+            }
+            match (key, rate.factor) {
+                (_, None) => {}
+                ("late" | "beyond_eps", Some(v)) => {
+                    check_range(&p.then("factor"), v, 1.0, f64::INFINITY)?;
+                    if v == 1.0 {
+                        return Err(invalid(
+                            p.then("factor"),
+                            Reason::OutOfRange { value: v, lo: 1.0, hi: f64::INFINITY },
+                        ));
+                    }
+                }
+                (_, Some(_)) => {
+                    return Err(invalid(
+                        p.then("factor"),
+                        Reason::NotApplicable {
+                            hint: "only `late` and `beyond_eps` take a factor",
+                        },
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -12,8 +12,8 @@
 use std::sync::Arc;
 
 use anytime::{
-    Controller, ControllerOptions, Decision, Exclusion, Mode, Parallelism, ProgressFn, Tables,
-    TablesOptions,
+    Controller, ControllerOptions, Decision, Exclusion, Mode, Parallelism, ProgressFn, Step,
+    Tables, TablesOptions,
 };
 use faer::ColRef;
 use mpc::TerminalStore;
@@ -23,6 +23,7 @@ use crate::closed_loop::{
 };
 use crate::error::Error;
 use crate::estimator::{Disturbance, Estimator};
+use crate::faults::FaultDraws;
 use crate::plant::Plant;
 use crate::scenario::{Scenario, to_col, to_mat};
 
@@ -37,12 +38,15 @@ pub enum SkipReason {
 }
 
 /// A controller that was not run, and why.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Skipped {
     /// The controller.
     pub controller: ControllerId,
     /// Why.
     pub reason: SkipReason,
+    /// For [`SkipReason::InfeasibleAtStart`]: the constraint that cannot be
+    /// met at the first estimate (`None` if the diagnosis failed).
+    pub detail: Option<mpc::Infeasibility>,
 }
 
 /// The result of [`simulate`].
@@ -56,6 +60,10 @@ pub struct Trace {
     pub skipped: Vec<Skipped>,
     /// Modes removed offline because one of their sets is empty.
     pub exclusions: Vec<Exclusion>,
+    /// Controllers that ran although their first step was infeasible
+    /// ([`SimOptions::allow_infeasible_start`]); Theorem 2 does not apply
+    /// to them.
+    pub infeasible_start: Vec<ControllerId>,
 }
 
 impl Trace {
@@ -80,6 +88,11 @@ pub struct SimOptions {
     pub store: Option<Arc<dyn TerminalStore>>,
     /// Progress of the offline work (returning `Break` cancels it).
     pub on_progress: Option<Arc<ProgressFn>>,
+    /// Run a controller even when its first step is infeasible (default:
+    /// no; Algorithm 1 then gives [`Error::InfeasibleStart`] and a baseline
+    /// is listed in [`Trace::skipped`]). The controllers that ran so are
+    /// listed in [`Trace::infeasible_start`].
+    pub allow_infeasible_start: bool,
 }
 
 impl Default for SimOptions {
@@ -89,6 +102,7 @@ impl Default for SimOptions {
             baselines: true,
             store: None,
             on_progress: None,
+            allow_infeasible_start: false,
         }
     }
 }
@@ -112,6 +126,12 @@ impl SimOptions {
         self.on_progress = Some(f);
         self
     }
+    /// Whether to run controllers whose first step is infeasible.
+    #[must_use]
+    pub fn with_allow_infeasible_start(mut self, on: bool) -> Self {
+        self.allow_infeasible_start = on;
+        self
+    }
     /// With a parallelism of the per-mode solves.
     #[must_use]
     pub fn with_parallelism(mut self, p: Parallelism) -> Self {
@@ -126,24 +146,42 @@ impl std::fmt::Debug for SimOptions {
             .field("parallelism", &self.parallelism)
             .field("baselines", &self.baselines)
             .field("store", &self.store.is_some())
+            .field("allow_infeasible_start", &self.allow_infeasible_start)
             .finish_non_exhaustive()
     }
+}
+
+fn policy_step(st: Step, modes: usize) -> PolicyStep {
+    let mut mode_costs = vec![None; modes];
+    for o in &st.modes {
+        if o.total.is_finite() {
+            mode_costs[o.mode] = Some(o.total);
+        }
+    }
+    let choice = match st.decision {
+        Decision::Apply { mode, input } => Some(Choice { mode, input }),
+        Decision::NoneFeasible => None,
+    };
+    PolicyStep { choice, mode_costs, fallback: st.fallback, estimate_fault: st.estimate_fault }
 }
 
 impl Policy for Controller {
     fn step(&mut self, x_hat: ColRef<'_, f64>) -> PolicyStep {
         let st = Controller::step(self, x_hat);
-        let mut mode_costs = vec![None; self.modes().len()];
-        for o in &st.modes {
-            if o.total.is_finite() {
-                mode_costs[o.mode] = Some(o.total);
-            }
-        }
-        let choice = match st.decision {
-            Decision::Apply { mode, input } => Some(Choice { mode, input }),
-            Decision::NoneFeasible => None,
-        };
-        PolicyStep { choice, mode_costs }
+        policy_step(st, self.modes().len())
+    }
+    fn step_timed(&mut self, x_hat: ColRef<'_, f64>, latency: f64) -> PolicyStep {
+        let mut st = Step::empty();
+        self.step_timed_into(x_hat, latency, &mut st);
+        policy_step(st, self.modes().len())
+    }
+    fn step_missing(&mut self) -> PolicyStep {
+        let mut st = Step::empty();
+        self.step_missing_into(&mut st);
+        policy_step(st, self.modes().len())
+    }
+    fn cap_next_step(&mut self) {
+        Controller::cap_next_step(self);
     }
 }
 
@@ -170,6 +208,8 @@ pub fn loop_setup(s: &Scenario) -> Result<LoopSetup, Error> {
         u_prev: to_col(&s.u_prev),
         initial_mode: s.initial_mode_index(),
         steps: s.steps,
+        delays: s.modes.iter().map(|m| m.delay).collect(),
+        faults: FaultDraws::new(&s.faults, s.seed),
     })
 }
 
@@ -241,13 +281,32 @@ pub fn simulate_with(
         Ok((Estimator::from_scenario(s)?, Disturbance::new(&s.disturbance, n, s.seed)))
     };
     let (e, d) = fresh()?;
-    let mut runs = vec![run_closed_loop(&setup, ControllerId::Anytime, &mut ctrl, e, d)];
+    let first = run_closed_loop(&setup, ControllerId::Anytime, &mut ctrl, e, d);
+    let mut infeasible_start = Vec::new();
+    if infeasible_first_step(&first) {
+        if !opts.allow_infeasible_start {
+            let x_hat = to_col(&first.records[0].x_hat);
+            let (mode, detail) = closest_mode(tables, &setup, setup.initial_mode, &x_hat, None)?
+                .ok_or_else(|| {
+                    Error::Anytime(anytime::Error::AllModesExcluded {
+                        exclusions: exclusions.clone(),
+                    })
+                })?;
+            return Err(Error::InfeasibleStart { mode, detail });
+        }
+        infeasible_start.push(ControllerId::Anytime);
+    }
+    let mut runs = vec![first];
     let mut skipped = Vec::new();
     if opts.baselines {
         for i in 0..s.modes.len() {
             let id = ControllerId::FixedMode(i);
             if tables.exclusion(i).is_some() {
-                skipped.push(Skipped { controller: id, reason: SkipReason::Excluded });
+                skipped.push(Skipped {
+                    controller: id,
+                    reason: SkipReason::Excluded,
+                    detail: None,
+                });
                 continue;
             }
             let mut fixed = Controller::fixed_mode(tables.clone(), i, copts.clone())?;
@@ -255,12 +314,60 @@ pub fn simulate_with(
             fs.initial_mode = i;
             let (e, d) = fresh()?;
             let run = run_closed_loop(&fs, id, &mut fixed, e, d);
-            if run.records.first().is_some_and(|r| !r.feasible) {
-                skipped.push(Skipped { controller: id, reason: SkipReason::InfeasibleAtStart });
+            if infeasible_first_step(&run) {
+                if opts.allow_infeasible_start {
+                    infeasible_start.push(id);
+                    runs.push(run);
+                } else {
+                    let x_hat = to_col(&run.records[0].x_hat);
+                    let detail = closest_mode(tables, &fs, i, &x_hat, Some(i))
+                        .ok()
+                        .flatten()
+                        .map(|(_, d)| d);
+                    skipped.push(Skipped {
+                        controller: id,
+                        reason: SkipReason::InfeasibleAtStart,
+                        detail,
+                    });
+                }
             } else {
                 runs.push(run);
             }
         }
     }
-    Ok(Trace { scenario: s.clone(), runs, skipped, exclusions })
+    Ok(Trace { scenario: s.clone(), runs, skipped, exclusions, infeasible_start })
+}
+
+/// Whether the first step of `run` found no feasible mode although it had
+/// an estimate (a step without an estimate is a fault, not a start).
+fn infeasible_first_step(run: &Run) -> bool {
+    run.records.first().is_some_and(|r| !r.feasible && r.estimate_fault.is_none())
+}
+
+/// Among the candidate modes of current mode `current` (only `only` if
+/// given), the one whose problem at `x_hat` is closest to feasible, with
+/// its constraint that cannot be met (`None` if every problem is feasible
+/// or none exists).
+fn closest_mode(
+    tables: &Tables,
+    setup: &LoopSetup,
+    current: usize,
+    x_hat: &faer::Col<f64>,
+    only: Option<usize>,
+) -> Result<Option<(usize, mpc::Infeasibility)>, Error> {
+    let eps_k = setup.eps[current];
+    let mut best: Option<(usize, mpc::Infeasibility)> = None;
+    for mode in 0..tables.modes().len() {
+        if only.is_some_and(|m| m != mode) {
+            continue;
+        }
+        let Some(qp) = tables.qp(current, mode) else { continue };
+        let d = qp.infeasibility(x_hat.as_ref(), setup.u_prev.as_ref(), eps_k)?;
+        if let Some(d) = d
+            && best.is_none_or(|(_, b)| d.violation < b.violation)
+        {
+            best = Some((mode, d));
+        }
+    }
+    Ok(best)
 }

@@ -330,6 +330,64 @@ fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
     assert!(!s.fallback);
 }
 
+/// Estimate faults are detected and handled by eq. (15) with the plan's
+/// own prediction: a missing estimate, a NaN one, a late one (latency above
+/// δ_k) and a one-step solver cap; an on-time estimate is used as usual, and
+/// the input stays in U.
+#[test]
+fn estimate_faults_fall_back_to_the_shifted_plan() {
+    use anytime::{EstimateFault, Step};
+    let cfg = double_integrator();
+    let mut c = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    let mut out = Step::empty();
+    // Without a plan, a missing estimate leaves nothing to apply.
+    c.step_missing_into(&mut out);
+    assert_eq!(out.decision, Decision::NoneFeasible);
+    assert_eq!(out.estimate_fault, Some(EstimateFault::Missing));
+    let mut x = col![2.0, 0.0];
+    for k in 0..30 {
+        let mode = c.current_mode();
+        let delay = c.modes()[mode].delay;
+        let u_prev = c.previous_input().to_owned();
+        let x_hat = x.clone();
+        match k % 5 {
+            1 => c.step_missing_into(&mut out),
+            2 => c.step_into(col![f64::NAN, 0.0].as_ref(), &mut out),
+            3 => c.step_timed_into(x_hat.as_ref(), 2.0 * delay, &mut out),
+            4 => {
+                c.cap_next_step();
+                c.step_timed_into(x_hat.as_ref(), delay, &mut out);
+            }
+            _ => c.step_timed_into(x_hat.as_ref(), delay, &mut out),
+        }
+        let expect = match k % 5 {
+            1 => Some(EstimateFault::Missing),
+            2 => Some(EstimateFault::NonFinite),
+            3 => Some(EstimateFault::Late),
+            _ => None,
+        };
+        assert_eq!(out.estimate_fault, expect, "step {k}");
+        assert_eq!(out.fallback, k % 5 != 0, "step {k}");
+        if expect.is_some() {
+            assert!(out.modes.is_empty(), "step {k}: nothing is solved without an estimate");
+        }
+        if k % 5 == 4 {
+            assert!(out.modes.iter().all(|o| o.status == QpStatus::MaxIterations));
+        }
+        let Decision::Apply { mode: next, input } = &out.decision else { panic!("step {k}") };
+        if out.fallback {
+            assert_eq!(*next, mode, "step {k}: a fallback keeps the plan's mode");
+        }
+        assert!(input[0].abs() <= 1.0 + 1e-12, "step {k}: u = {}", input[0]);
+        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
+    }
+    // The cap was for one step only: the next step solves normally.
+    c.step(x.as_ref());
+    let s = c.step(x.as_ref());
+    assert!(!s.fallback && s.modes.iter().any(|o| o.status == QpStatus::Solved));
+}
+
 /// Warm starts change the work, not the answer: the previous working set,
 /// its one-stage shift and a cold start give the same decisions and costs.
 #[test]

@@ -18,11 +18,16 @@ impl Policy for Pd {
         let k = self.k;
         self.k += 1;
         if self.infeasible_at.contains(&k) {
-            return PolicyStep { choice: None, mode_costs: vec![None; 3] };
+            return PolicyStep::none_feasible(3);
         }
         let u = Col::from_fn(2, |i| (-x_hat[i] - 2.0 * x_hat[2 + i]).clamp(-10.0, 10.0));
         let mode = self.switch_every.map_or(0, |p| (k / p) % 3);
-        PolicyStep { choice: Some(Choice { mode, input: u }), mode_costs: vec![Some(1.0); 3] }
+        PolicyStep {
+            choice: Some(Choice { mode, input: u }),
+            mode_costs: vec![Some(1.0); 3],
+            fallback: false,
+            estimate_fault: None,
+        }
     }
 }
 
@@ -40,6 +45,8 @@ fn setup(s: &Scenario) -> LoopSetup {
         u_prev: to_col(&s.u_prev),
         initial_mode: 1,
         steps: 60,
+        delays: s.modes.iter().map(|m| m.delay).collect(),
+        faults: crate::faults::FaultDraws::new(&s.faults, s.seed),
     }
 }
 

@@ -13,6 +13,9 @@ fn rec(k: usize, mode: usize, cost: f64, feasible: bool, sm: f64, um: f64, us: u
         stage_cost: cost,
         estimation_cost: 0.5 * mode as f64,
         feasible,
+        fallback: false,
+        faults: Default::default(),
+        estimate_fault: None,
         state_margin: sm,
         input_margin: um,
         step_time: Duration::from_micros(us),
@@ -42,10 +45,10 @@ fn metrics_add_up() {
     assert_eq!((m.modes_used, m.mode_switches, m.infeasible_steps), (2, 2, 1));
     assert_eq!(m.min_state_margin, 0.25, "the final state counts");
     assert_eq!(m.min_input_margin, -0.5);
-    assert_eq!(m.step_time_us_median, Some(25.0));
+    assert_eq!(m.step_time_us_p50, Some(25.0));
     assert_eq!(m.step_time_us_max, Some(40.0));
     let j = serde_json::to_string(&m).unwrap();
-    assert!(j.contains("step_time_us_median"));
+    assert!(j.contains("step_time_us_p50"));
     let back: ControllerMetrics = serde_json::from_str(&j).unwrap();
     assert_eq!(back, m);
 }

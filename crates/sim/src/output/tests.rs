@@ -16,6 +16,9 @@ fn trace() -> Trace {
         stage_cost: 30.1125,
         estimation_cost: 0.0,
         feasible: k != 1,
+        fallback: false,
+        faults: Default::default(),
+        estimate_fault: None,
         state_margin: 1.0,
         input_margin: 9.0,
         step_time: Duration::from_micros(5),
@@ -33,8 +36,10 @@ fn trace() -> Trace {
         skipped: vec![Skipped {
             controller: ControllerId::FixedMode(0),
             reason: SkipReason::InfeasibleAtStart,
+            detail: None,
         }],
         exclusions: vec![],
+        infeasible_start: vec![],
     }
 }
 
@@ -45,12 +50,12 @@ fn csv_has_the_documented_columns() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "controller,k,mode,x_1,x_2,x_3,x_4,xhat_1,xhat_2,xhat_3,xhat_4,u_1,u_2,cost,estimation_cost,feasible,state_margin,input_margin,J_1,J_2,J_3"
+        "controller,k,mode,x_1,x_2,x_3,x_4,xhat_1,xhat_2,xhat_3,xhat_4,u_1,u_2,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,J_1,J_2,J_3"
     );
     assert_eq!(lines.len(), 1 + 4);
     assert_eq!(
         lines[2],
-        "anytime,1,3,1.0,2.0,3.0,4.0,1.5,2.0,3.0,4.0,0.25,-1.0,30.1125,0.0,false,1.0,9.0,,,"
+        "anytime,1,3,1.0,2.0,3.0,4.0,1.5,2.0,3.0,4.0,0.25,-1.0,30.1125,0.0,false,1.0,9.0,false,,,5.0,,,"
     );
     assert!(lines[3].starts_with("fixed-mode-2,0,1,"));
     let cols = lines[0].split(',').count();
@@ -63,6 +68,7 @@ fn summary_round_trips_through_json() {
     let m = Metrics::from(&t);
     let s = Summary::new(&t, &m, "test");
     assert_eq!(s.controllers.len(), 2);
+    assert_eq!((s.status.as_str(), s.infeasible_start.len()), ("complete", 0));
     assert_eq!(
         s.skipped,
         vec![SkippedEntry {
@@ -83,11 +89,44 @@ fn summary_round_trips_through_json() {
         "min_state_margin",
         "min_input_margin",
         "infeasible_steps",
-        "step_time_us_median",
+        "fallbacks",
+        "held_steps",
+        "faults",
+        "assumption_violations",
+        "step_time_us_p50",
+        "step_time_us_p99",
         "step_time_us_max",
     ] {
         assert!(v["controllers"][0].get(key).is_some(), "missing {key}");
     }
     write_csv(&t, dir.join("trace.csv")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A write that fails leaves the target as it was and no temporary file.
+#[test]
+fn atomic_writes_fail_cleanly() {
+    let dir = std::env::temp_dir().join(format!("sim-atomic-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The target is a folder: the rename fails, the folder stays.
+    let target = dir.join("summary.json");
+    std::fs::create_dir_all(target.join("inside")).unwrap();
+    let e = write_atomic(&target, b"{}").unwrap_err();
+    assert!(e.to_string().contains("summary.json"), "{e}");
+    assert!(target.join("inside").is_dir());
+    // A parent that is a file cannot be a folder.
+    let file = dir.join("plain");
+    std::fs::write(&file, b"old").unwrap();
+    let e = write_json(&1, file.join("x.json")).unwrap_err();
+    assert!(e.to_string().contains("plain"), "{e}");
+    // A successful write replaces the old content whole.
+    write_atomic(&file, b"new").unwrap();
+    assert_eq!(std::fs::read(&file).unwrap(), b"new");
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
     std::fs::remove_dir_all(&dir).ok();
 }

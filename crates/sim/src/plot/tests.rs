@@ -15,6 +15,8 @@ impl Policy for Pd {
         PolicyStep {
             choice: Some(Choice { mode: (self.0 / 20) % 3, input: u }),
             mode_costs: vec![],
+            fallback: false,
+            estimate_fault: None,
         }
     }
 }
@@ -34,6 +36,8 @@ pub(crate) fn small_trace() -> Trace {
         u_prev: to_col(&s.u_prev),
         initial_mode: 0,
         steps: 100,
+        delays: s.modes.iter().map(|m| m.delay).collect(),
+        faults: crate::faults::FaultDraws::new(&s.faults, s.seed),
     };
     let est = || Estimator::new(&EstimatorSpec::Uniform {}, Norm::Inf, 4, 1, 100).unwrap();
     let runs = vec![
@@ -52,7 +56,7 @@ pub(crate) fn small_trace() -> Trace {
             Disturbance::new(&s.disturbance, 4, 1),
         ),
     ];
-    Trace { scenario: s, runs, skipped: vec![], exclusions: vec![] }
+    Trace { scenario: s, runs, skipped: vec![], exclusions: vec![], infeasible_start: vec![] }
 }
 
 #[test]

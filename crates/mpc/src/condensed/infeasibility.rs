@@ -1,0 +1,133 @@
+//! Why a problem $\mathbb P_{\delta,\varepsilon}$ is infeasible at a given
+//! estimate: the constraint of eq. (9) that cannot be met, and by how much.
+//!
+//! This module owns [`CondensedQp::infeasibility`]. It first applies the
+//! initial-state check of eq. (9f) at $j = 0$; when that passes it solves the
+//! Chebyshev-type LP $\min_{U, t} t$ s.t. $s_r (G_r U - h_r) \le t$,
+//! $t \ge -1$, over the condensed rows ($s_r$ the factor row $r$ was divided
+//! by, so that $s_r (G_r U - h_r)$ is the distance by which the nominal state
+//! or input of its stage leaves its unit-normal row). $t^\star$ is the least
+//! achievable worst violation; the row that attains it at the optimum is
+//! reported with its stage (1..N) or the terminal set.
+
+use super::CondensedQp;
+use crate::diagnostics::EmptyStage;
+use crate::error::{Error, Result};
+use crate::qp::QpStatus;
+use faer::{Col, ColRef, Mat};
+use polytope::LpStatus;
+use polytope::lp::minimize;
+
+/// The constraint of an infeasible problem that cannot be met.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Infeasibility {
+    /// Which constraint: [`EmptyStage::Stage`]`(0)` for the initial state
+    /// $\bar z_{k|k} \in \mathcal Z_0(\varepsilon_k, \varepsilon)$ (eq. 9f at
+    /// $j = 0$), `Stage(j)` for stage $j = 1..N$ (eq. 9f), or
+    /// [`EmptyStage::Terminal`] for the terminal constraint (eq. 9g).
+    pub stage: EmptyStage,
+    /// The row in that set's H-representation ($\mathcal Z$'s rows for a
+    /// stage, the terminal set's rows for the terminal constraint).
+    pub row: usize,
+    /// The least achievable worst violation, a distance (rows have unit
+    /// norm): no input sequence violates every row by less.
+    pub violation: f64,
+}
+
+impl std::fmt::Display for Infeasibility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.stage {
+            EmptyStage::Stage(0) => write!(
+                f,
+                "the initial state (x̂_0, u_-1) violates row {} of Z_0 by {:.4e}",
+                self.row, self.violation
+            ),
+            EmptyStage::Stage(j) => write!(
+                f,
+                "stage {j}: row {} of the tightened Z = S × U (rows of S, then of U) cannot be met (violated by at least {:.4e})",
+                self.row, self.violation
+            ),
+            _ => write!(
+                f,
+                "terminal constraint: row {} of the terminal set cannot be met (violated by at least {:.4e})",
+                self.row, self.violation
+            ),
+        }
+    }
+}
+
+impl CondensedQp {
+    /// Why the problem at $(\hat x_k, u_{k-1}, \varepsilon_k)$ is infeasible:
+    /// `None` when it is feasible (the least worst violation is within the
+    /// tolerance `tol.abs` of the configuration), otherwise the constraint
+    /// that cannot be met.
+    ///
+    /// # Algorithm
+    /// The initial-state check of eq. (9f) at $j = 0$; when it passes, the
+    /// LP $\min_{U, t} t$ s.t. $s_r (G_r U - h_r) \le t$, $t \ge -1$ over
+    /// the condensed rows ($s_r$ the factor row $r$ was divided by, so that
+    /// $s_r (G_r U - h_r)$ is a distance), and the row attaining $t^\star$ at
+    /// the optimum, with its stage.
+    ///
+    /// # Errors
+    /// [`Error::Lp`] if the LP fails.
+    ///
+    /// # Panics
+    /// On wrong lengths.
+    #[track_caller]
+    pub fn infeasibility(
+        &self,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        eps_k: f64,
+    ) -> Result<Option<Infeasibility>> {
+        if let Err(QpStatus::InitialStateRejected { row, margin }) =
+            self.initial_state_check(x_hat, u_prev, eps_k)
+        {
+            return Ok(Some(Infeasibility {
+                stage: EmptyStage::Stage(0),
+                row,
+                violation: -margin,
+            }));
+        }
+        let h = self.rhs(x_hat, u_prev, eps_k);
+        let g = self.constraint_matrix();
+        let s = self.row_scale();
+        let (r, nv) = (g.nrows(), g.ncols());
+        // Rows: G_r U - t / s_r <= h_r, and -t <= 1.
+        let a = Mat::from_fn(r + 1, nv + 1, |i, j| match (i < r, j < nv) {
+            (true, true) => g[(i, j)],
+            (true, false) => -1.0 / s[i],
+            (false, true) => 0.0,
+            (false, false) => -1.0,
+        });
+        let b = Col::from_fn(r + 1, |i| if i < r { h[i] } else { 1.0 });
+        let c = Col::from_fn(nv + 1, |j| if j == nv { 1.0 } else { 0.0 });
+        let sol = minimize(c.as_ref(), a.as_ref(), b.as_ref());
+        if sol.status != LpStatus::Optimal {
+            return Err(Error::Lp { status: sol.status });
+        }
+        let t = sol.x[nv];
+        if t <= self.tol.abs {
+            return Ok(None);
+        }
+        let u = sol.x.subrows(0, nv);
+        let mut worst = (f64::NEG_INFINITY, 0);
+        for i in 0..r {
+            let gu: f64 = (0..nv).map(|j| g[(i, j)] * u[j]).sum();
+            let v = s[i] * (gu - h[i]);
+            if v > worst.0 {
+                worst = (v, i);
+            }
+        }
+        let (violation, i) = worst;
+        let stage = self.row_stage()[i];
+        let rz = if self.horizon() > 0 { self.n_stage_rows() / self.horizon() } else { 0 };
+        let (stage, row) = if stage > self.horizon() {
+            (EmptyStage::Terminal, i - self.n_stage_rows())
+        } else {
+            (EmptyStage::Stage(stage), i - (stage - 1) * rz)
+        };
+        Ok(Some(Infeasibility { stage, row, violation }))
+    }
+}

@@ -1,0 +1,259 @@
+//! Reliability: an infeasible start is an error unless asked for, outputs
+//! are written whole or the run fails, and estimator and solver faults are
+//! survived, detected where they can be and counted.
+
+use std::sync::Arc;
+
+use clap::Parser;
+use rmpc_cli::{Cli, run};
+use sim::Scenario;
+use sim::closed_loop::ControllerId;
+use sim::faults::{FaultRate, FaultsSpec};
+use sim::output::Summary;
+use sim::simulate::{build_tables, simulate_with};
+
+use crate::common::options;
+
+fn dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("e2e-reliability-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// x0 in S, but moving at 60 towards the wall y = 45 that |u_y| <= 10
+/// cannot stop in time: no mode's problem is feasible.
+fn infeasible_scenario(d: &std::path::Path) -> std::path::PathBuf {
+    let text = Scenario::builtin_toml("paper-scaled-cost")
+        .unwrap()
+        .replacen("x0 = [30.0, 30.0, 0.0, 0.0]", "x0 = [30.0, 44.0, 0.0, 60.0]", 1)
+        .replacen("steps = 400", "steps = 20", 1);
+    let p = d.join("infeasible.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn cli(args: &[&str]) -> Result<String, String> {
+    let cli = Cli::try_parse_from(args).unwrap();
+    let mut out = Vec::new();
+    match run(cli, &mut out) {
+        Ok(()) => Ok(String::from_utf8(out).unwrap()),
+        Err(e) => Err(format!("{:#}", anyhow_like(&e))),
+    }
+}
+
+/// The error chain as `rmpc` prints it.
+fn anyhow_like(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
+#[test]
+fn infeasible_start_is_an_error_unless_allowed() {
+    let d = dir("infeasible");
+    let sc = infeasible_scenario(&d);
+    let out = d.join("out");
+    let base = ["rmpc", "simulate", "-s", sc.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    let e = cli(&[&base[..], &["--no-plots"]].concat()).unwrap_err();
+    assert!(e.contains("infeasible start"), "{e}");
+    assert!(e.contains("closest is mode"), "{e}");
+    assert!(e.contains("row"), "{e}");
+    assert!(e.contains("--allow-infeasible-start"), "{e}");
+    assert!(!out.join("summary.json").exists(), "a failed run wrote a summary");
+    // Asked for: every controller runs, and the summary says so.
+    let text = cli(&[&base[..], &["--no-plots", "--allow-infeasible-start"]].concat()).unwrap();
+    assert!(text.contains("wrote"), "{text}");
+    let s: Summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s.status, "infeasible-start");
+    assert!(s.infeasible_start.contains(&"anytime".to_owned()), "{:?}", s.infeasible_start);
+    // Baselines are treated alike: each one infeasible at its first step is listed.
+    assert_eq!(s.infeasible_start.len() + s.skipped.len(), 4, "{s:?}");
+    let anytime = &s.controllers[0];
+    assert!(anytime.infeasible_steps > 0);
+}
+
+#[test]
+fn infeasible_start_diagnosis_names_the_constraint() {
+    let d = dir("diagnosis");
+    let mut s = Scenario::from_toml_file(infeasible_scenario(&d)).unwrap();
+    // No estimation error, so that the first estimate is x0 itself.
+    s.estimator = sim::scenario::EstimatorSpec::Zero {};
+    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let e = simulate_with(&s, &tables, &options()).unwrap_err();
+    let sim::Error::InfeasibleStart { mode, detail } = e else { panic!("{e}") };
+    assert!(mode < 3);
+    assert!(detail.violation > 0.0 && detail.violation.is_finite(), "{detail:?}");
+    // The same problem from the nominal start is feasible.
+    let ok = Scenario::builtin("paper-scaled-cost").unwrap();
+    let qp = tables.qp(0, mode).unwrap();
+    let x0 = faer::Col::from_fn(4, |i| ok.x0[i]);
+    let u = faer::Col::<f64>::zeros(2);
+    assert_eq!(qp.infeasibility(x0.as_ref(), u.as_ref(), ok.modes[0].eps).unwrap(), None);
+    let bad = faer::Col::from_fn(4, |i| s.x0[i]);
+    let d2 = qp.infeasibility(bad.as_ref(), u.as_ref(), s.modes[0].eps).unwrap().unwrap();
+    assert_eq!(d2, detail, "the error reports the diagnosis of the closest mode");
+}
+
+#[test]
+fn unwritable_outputs_fail_the_run_and_leave_no_summary() {
+    let d = dir("unwritable");
+    let out = d.join("out");
+    // A figure's path is taken by a folder: the figure cannot be written.
+    std::fs::create_dir_all(out.join("modes.svg").join("x")).unwrap();
+    let args = ["rmpc", "simulate", "-o", out.to_str().unwrap(), "--steps", "5", "--no-baselines"];
+    let e = cli(&args).unwrap_err();
+    assert!(e.contains("modes.svg"), "{e}");
+    assert!(!out.join("summary.json").exists(), "a failed run wrote a summary");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+    // The output folder is a file: nothing can be written.
+    let file = d.join("file");
+    std::fs::write(&file, "x").unwrap();
+    let e = cli(&["rmpc", "simulate", "-o", file.to_str().unwrap(), "--steps", "5", "--no-plots"])
+        .unwrap_err();
+    assert!(e.contains("file"), "{e}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+fn with_faults(steps: usize, faults: FaultsSpec) -> Scenario {
+    let mut s = Scenario::builtin("paper-scaled-cost").unwrap();
+    s.steps = steps;
+    s.faults = faults;
+    s.validate().unwrap();
+    s
+}
+
+/// 10 % missing and 1 % NaN estimates, worst-case (vertex) errors, 100
+/// seeds: every controller keeps S and U, every fault is counted, and every
+/// detected fault is handled by the shifted plan of eq. (15) (or held at a
+/// step without a plan).
+#[test]
+fn missing_and_nan_estimates_keep_the_constraints() {
+    let faults = FaultsSpec {
+        missing: FaultRate { probability: 0.1, ..Default::default() },
+        nan: FaultRate { probability: 0.01, ..Default::default() },
+        ..Default::default()
+    };
+    let mut s = with_faults(100, faults);
+    s.estimator = sim::scenario::EstimatorSpec::Vertex {};
+    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let (mut missing, mut nan, mut fallbacks) = (0, 0, 0);
+    for seed in 1..=100 {
+        s.seed = seed;
+        let t = simulate_with(&s, &tables, &options()).unwrap();
+        assert!(t.skipped.is_empty() && t.infeasible_start.is_empty());
+        let m = sim::Metrics::from(&t);
+        for (run, c) in t.runs.iter().zip(&m.controllers) {
+            assert!(
+                c.min_state_margin >= 0.0,
+                "seed {seed} {}: S margin {}",
+                c.controller,
+                c.min_state_margin
+            );
+            assert!(
+                c.min_input_margin >= 0.0,
+                "seed {seed} {}: U margin {}",
+                c.controller,
+                c.min_input_margin
+            );
+            assert_eq!(c.infeasible_steps, 0, "seed {seed} {}", c.controller);
+            let injected = run.records.iter().filter(|r| r.faults.missing || r.faults.nan).count();
+            let detected = run.records.iter().filter(|r| r.estimate_fault.is_some()).count();
+            assert_eq!(injected, detected, "seed {seed}: every missing/NaN estimate is detected");
+            assert_eq!(c.fallbacks + c.held_steps, detected, "seed {seed} {}", c.controller);
+            // Held only without a plan: at step 0 (or after a held step).
+            for (k, r) in run.records.iter().enumerate() {
+                if !r.feasible {
+                    assert!(
+                        run.records[..=k].iter().all(|q| q.estimate_fault.is_some()),
+                        "seed {seed} step {k}"
+                    );
+                }
+            }
+        }
+        let a = &m.controllers[0];
+        missing += a.faults.missing;
+        nan += a.faults.nan;
+        fallbacks += a.fallbacks;
+        // Every controller meets the same faults.
+        assert!(m.controllers.iter().all(|c| c.faults == a.faults));
+    }
+    // 10 000 steps: about 1000 missing and 100 NaN.
+    assert!((850..1150).contains(&missing), "{missing}");
+    assert!((50..160).contains(&nan), "{nan}");
+    assert!(fallbacks > 900, "{fallbacks}");
+}
+
+/// Late estimates and capped solvers are detected; an error beyond ε is not
+/// detectable and is reported as a violation of the assumption.
+#[test]
+fn late_capped_and_beyond_eps_faults() {
+    let faults = FaultsSpec {
+        late: FaultRate { steps: vec![3], ..Default::default() },
+        solver_cap: FaultRate { steps: vec![6], ..Default::default() },
+        beyond_eps: FaultRate { steps: vec![10, 11, 12], factor: Some(50.0), ..Default::default() },
+        ..Default::default()
+    };
+    let s = with_faults(30, faults);
+    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let t = simulate_with(&s, &tables, &options()).unwrap();
+    let m = sim::Metrics::from(&t);
+    for (run, c) in t.runs.iter().zip(&m.controllers) {
+        let r = &run.records;
+        assert_eq!(r[3].estimate_fault, Some(anytime::EstimateFault::Late), "{}", c.controller);
+        assert!(r[3].fallback && r[3].mode_costs.iter().all(Option::is_none));
+        assert_eq!(r[6].estimate_fault, None);
+        assert!(r[6].fallback, "{}: a capped step applies eq. (15)", c.controller);
+        assert!(!r[10].fallback && r[10].estimate_fault.is_none(), "beyond ε is not detectable");
+        assert_eq!(c.assumption_violations, 3);
+        assert_eq!((c.faults.late, c.faults.solver_cap, c.faults.beyond_eps), (1, 1, 3));
+        let after = c.min_state_margin_after_violation.unwrap();
+        let worst_after =
+            run.records[11..].iter().map(|r| r.state_margin).fold(run.final_state_margin, f64::min);
+        assert_eq!(after, worst_after);
+        assert!(c.fallbacks >= 2);
+    }
+    // The summary and the trace carry the counts.
+    let summary = Summary::new(&t, &m, "test");
+    let j = serde_json::to_value(&summary).unwrap();
+    assert_eq!(j["controllers"][0]["faults"]["late"], 1);
+    assert_eq!(j["controllers"][0]["assumption_violations"], 3);
+    let csv = sim::output::csv_string(&t);
+    let line = csv.lines().find(|l| l.starts_with("anytime,3,")).unwrap();
+    assert!(line.contains(",true,late,late,"), "{line}");
+    let line = csv.lines().find(|l| l.starts_with("anytime,6,")).unwrap();
+    assert!(line.contains(",true,solver_cap,,"), "{line}");
+    assert!(t.runs.iter().all(|r| r.controller == ControllerId::Anytime
+        || matches!(r.controller, ControllerId::FixedMode(_))));
+}
+
+/// A `[faults]` table with bad values names the field.
+#[test]
+fn bad_fault_tables_name_the_field() {
+    let base = Scenario::builtin_toml("paper-scaled").unwrap();
+    for (table, field) in [
+        ("missing = { probability = 1.5 }", "faults.missing.probability"),
+        ("nan = { steps = [0, 9999] }", "faults.nan.steps[1]"),
+        ("missing = { factor = 2.0 }", "faults.missing.factor"),
+        ("late = { factor = 0.5 }", "faults.late.factor"),
+        ("beyond_eps = { factor = 1.0 }", "faults.beyond_eps.factor"),
+        ("nan = { probability = nan }", "faults.nan.probability"),
+    ] {
+        let e = Scenario::from_toml_str(&format!("{base}\n[faults]\n{table}\n")).unwrap_err();
+        assert!(e.to_string().contains(field), "{table}: {e}");
+    }
+    let e = Scenario::from_toml_str(&format!("{base}\n[faults]\nmising = {{}}\n")).unwrap_err();
+    assert!(e.to_string().contains("mising"), "{e}");
+}
