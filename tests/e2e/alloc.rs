@@ -2,7 +2,9 @@
 //! its first call: a counting global allocator (which needs a test binary of
 //! its own) watches every `Controller::step_into` of a 400-step closed loop
 //! of `paper-scaled-cost` (3 modes, N = 50, dual active-set backend,
-//! sequential mode solves).
+//! sequential mode solves), and a soak of 10^5 steps in 250 episodes with
+//! resets allocates nothing after its first episode and does not grow the
+//! heap. The tests take a lock: the counters are process-wide.
 
 // A global allocator is unsafe by nature; nothing else in the workspace is.
 #![allow(unsafe_code)]
@@ -16,26 +18,33 @@ use sim::plant::Plant;
 use sim::simulate::{build_tables, controller_options};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicIsize, AtomicUsize, Ordering};
 
 struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
 static ON: AtomicBool = AtomicBool::new(false);
+/// Live heap bytes of the process.
+static LIVE: AtomicIsize = AtomicIsize::new(0);
+static LOCK: Mutex<()> = Mutex::new(());
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         if ON.load(Ordering::Relaxed) {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
+        LIVE.fetch_add(l.size() as isize, Ordering::Relaxed);
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        LIVE.fetch_sub(l.size() as isize, Ordering::Relaxed);
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
         if ON.load(Ordering::Relaxed) {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
+        LIVE.fetch_add(n as isize - l.size() as isize, Ordering::Relaxed);
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -45,6 +54,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn case_study_steps_do_not_allocate() {
+    let _one_at_a_time = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let s = Scenario::builtin("paper-scaled-cost").unwrap();
     let store = Arc::new(SetStore::standard(None));
     let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
@@ -80,4 +90,64 @@ fn case_study_steps_do_not_allocate() {
         x = plant.step(mode, x.as_ref(), u_prev.as_ref(), c.previous_input(), zero.as_ref());
     }
     assert_eq!(counted, 0, "the online step allocated {counted} times after the first step");
+}
+
+/// 10^5 controller steps: 250 episodes of 400 steps (each episode a reset
+/// to the initial mode and input, with its own error draws, seeds 1..=250).
+/// After the first episode no step and no reset allocates, and the heap is
+/// where it was after the first episode (no growth).
+#[test]
+fn soak_of_100k_steps_allocates_nothing_and_does_not_grow() {
+    let _one_at_a_time = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let mut s = Scenario::builtin("paper-scaled-cost").unwrap();
+    let store = Arc::new(SetStore::standard(None));
+    let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
+    let tables = Arc::new(build_tables(&s, Some(store), None).unwrap());
+    let mut c = Controller::new(tables, controller_options(&s, Parallelism::Sequential)).unwrap();
+    let plant = Plant::from_scenario(&s).unwrap();
+    let eps: Vec<f64> = c.modes().iter().map(|m| m.eps).collect();
+    let n = s.x0.len();
+    let zero = Col::<f64>::zeros(n);
+    let mut x_hat = Col::<f64>::zeros(n);
+    let mut u_prev = u0.clone();
+    let mut step = Step::empty();
+    let (episodes, steps) = (250usize, 400usize);
+    let mut counted = 0;
+    let mut total_steps = 0;
+    let mut live_after_first = 0;
+    for ep in 0..episodes {
+        s.seed = ep as u64 + 1;
+        let mut est = Estimator::from_scenario(&s).unwrap();
+        let normalized: Vec<Col<f64>> = (0..steps).map(|_| est.next_normalized()).collect();
+        let mut x = Col::from_fn(n, |i| s.x0[i]);
+        COUNT.store(0, Ordering::Relaxed);
+        ON.store(true, Ordering::Relaxed);
+        c.reset(s.initial_mode_index(), u0.as_ref()).unwrap();
+        ON.store(false, Ordering::Relaxed);
+        for (k, e) in normalized.iter().enumerate() {
+            let mode = c.current_mode();
+            for i in 0..n {
+                x_hat[i] = x[i] + eps[mode] * e[i];
+            }
+            u_prev.copy_from(c.previous_input());
+            ON.store(true, Ordering::Relaxed);
+            c.step_into(x_hat.as_ref(), &mut step);
+            ON.store(false, Ordering::Relaxed);
+            assert!(matches!(step.decision, Decision::Apply { .. }), "episode {ep} step {k}");
+            x = plant.step(mode, x.as_ref(), u_prev.as_ref(), c.previous_input(), zero.as_ref());
+            total_steps += 1;
+        }
+        if ep > 0 {
+            counted += COUNT.load(Ordering::Relaxed);
+        }
+        drop((normalized, x, est));
+        if ep == 0 {
+            live_after_first = LIVE.load(Ordering::Relaxed);
+        }
+    }
+    assert_eq!(total_steps, 100_000);
+    assert_eq!(counted, 0, "steps and resets allocated {counted} times after the first episode");
+    let growth = LIVE.load(Ordering::Relaxed) - live_after_first;
+    // Less than 0.1 byte per step: a leak of one allocation per episode shows.
+    assert!(growth < 10_000, "the heap grew by {growth} bytes over 99 600 steps");
 }

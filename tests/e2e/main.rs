@@ -7,6 +7,8 @@
 //!   (paper Theorems 1 and 2).
 //! - `fixtures`: the golden files of `tests/fixtures` and the shipped
 //!   terminal sets are current, and each shipped set verifies as invariant.
+//! - `fuzz`: a proptest harness drives the scenario parser and validator
+//!   and the replay reader with mutated and random inputs, never a panic.
 //! - `paper`: the `paper` scenario reports its empty sets instead of failing.
 //! - `errors`: bad scenario files give the documented errors, through the
 //!   library and the command line.
@@ -21,6 +23,7 @@
 mod common;
 mod errors;
 mod fixtures;
+mod fuzz;
 mod paper;
 mod realtime;
 mod reliability;

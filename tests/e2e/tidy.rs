@@ -83,7 +83,7 @@ fn lower_crates_do_no_io_and_print_nothing() {
 fn rust_version_covers_every_locked_dependency() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--locked", "--offline"])
+        .args(["metadata", "--format-version", "1", "--locked"])
         .current_dir(workspace())
         .output()
         .expect("run cargo metadata");

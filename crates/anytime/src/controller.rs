@@ -454,7 +454,8 @@ impl Controller {
             return Err(Error::BadInitialInput { expected: self.u_prev.nrows() });
         }
         self.current = mode;
-        self.u_prev = u_prev.to_owned();
+        // In place: a reset between episodes allocates nothing.
+        self.u_prev.copy_from(u_prev);
         self.plan.valid = false;
         self.shifted = None;
         self.cap_next = false;
