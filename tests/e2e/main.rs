@@ -5,6 +5,8 @@
 //!   $\mathcal S$ and $\mathcal U$ at every step with the true states and is
 //!   never infeasible, for several seeds and for worst-case vertex errors
 //!   (paper Theorems 1 and 2).
+//! - `export`: `rmpc sets --json` carries the models, gains and terminal
+//!   sets equal to the controller's tables.
 //! - `fixtures`: the golden files of `tests/fixtures` and the shipped
 //!   terminal sets are current, and each shipped set verifies as invariant.
 //! - `fuzz`: a proptest harness drives the scenario parser and validator
@@ -22,6 +24,7 @@
 
 mod common;
 mod errors;
+mod export;
 mod fixtures;
 mod fuzz;
 mod paper;

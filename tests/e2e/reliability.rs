@@ -257,3 +257,68 @@ fn bad_fault_tables_name_the_field() {
     let e = Scenario::from_toml_str(&format!("{base}\n[faults]\nmising = {{}}\n")).unwrap_err();
     assert!(e.to_string().contains("mising"), "{e}");
 }
+
+/// Recorded process noise replays exactly: with `[disturbance] kind =
+/// "replay"`, every true state of the trace is eq. (2) with the recorded
+/// w_k, bit for bit; a row outside W, a short file and a missing file are
+/// errors of `disturbance.path` naming the file, found by `scenario check`.
+#[test]
+fn recorded_process_noise_replays_exactly() {
+    let d = dir("w-replay");
+    let steps = 30;
+    let mut rows = String::from("w1,w2,w3,w4\n");
+    let w = |k: usize, i: usize| ((k * 7 + i * 3) % 11) as f64 * 1e-4 - 5e-4;
+    for k in 0..steps {
+        let r: Vec<String> = (0..4).map(|i| format!("{:?}", w(k, i))).collect();
+        rows.push_str(&r.join(","));
+        rows.push('\n');
+    }
+    std::fs::write(d.join("w.csv"), &rows).unwrap();
+    let base = Scenario::builtin_toml("paper-scaled-cost").unwrap().replacen(
+        "steps = 400",
+        "steps = 30",
+        1,
+    );
+    let with = |path: &str| {
+        base.replacen(
+            "[disturbance]\nkind = \"none\"",
+            &format!("[disturbance]\nkind = \"replay\"\npath = \"{path}\"\nlo = [-1e-3, -1e-3, -1e-3, -1e-3]\nhi = [1e-3, 1e-3, 1e-3, 1e-3]"),
+            1,
+        )
+    };
+    assert_ne!(with("w.csv"), base, "the template has a [disturbance] table");
+    let sc = d.join("s.toml");
+    std::fs::write(&sc, with("w.csv")).unwrap();
+    let s = Scenario::from_toml_file(&sc).unwrap();
+    let t = sim::simulate(&s, &options()).unwrap();
+    let plant = sim::plant::Plant::from_scenario(&s).unwrap();
+    for run in &t.runs {
+        let mut u_prev = faer::Col::from_fn(2, |i| s.u_prev[i]);
+        for (k, r) in run.records.iter().enumerate() {
+            let x = faer::Col::from_fn(4, |i| r.x[i]);
+            let u = faer::Col::from_fn(2, |i| r.u[i]);
+            let wk = faer::Col::from_fn(4, |i| w(k, i));
+            let next = plant.step(r.mode, x.as_ref(), u_prev.as_ref(), u.as_ref(), wk.as_ref());
+            let recorded = run.records.get(k + 1).map_or(run.x_final.clone(), |q| q.x.clone());
+            let next: Vec<f64> = next.iter().copied().collect();
+            assert_eq!(next, recorded, "{} step {k}", run.controller);
+            u_prev = u;
+        }
+    }
+    // Bad files are field errors of disturbance.path that name the file.
+    let outside = rows.replacen("\n", "\n0.5,0,0,0\n", 1);
+    std::fs::write(d.join("outside.csv"), outside).unwrap();
+    std::fs::write(d.join("short.csv"), "0,0,0,0\n").unwrap();
+    for (file, why) in [
+        ("outside.csv", "leaves W"),
+        ("short.csv", "the run needs 30"),
+        ("missing.csv", "cannot read"),
+    ] {
+        let p = d.join(format!("bad-{file}.toml"));
+        std::fs::write(&p, with(file)).unwrap();
+        let e = Scenario::from_toml_file(&p).unwrap_err().to_string();
+        assert!(e.contains(file) && e.contains(why), "{file}: {e}");
+        let e = cli(&["rmpc", "scenario", "check", p.to_str().unwrap()]).unwrap_err();
+        assert!(e.contains(file), "scenario check: {e}");
+    }
+}

@@ -153,7 +153,9 @@ pub struct SetsArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Also write the full report (all tightening vectors) as JSON.
+    /// Also write the full report as JSON: per mode the gain, all
+    /// tightening vectors, the discretization (A, B1, B2), the expanded model
+    /// (Â, B̂, F̂) and the terminal set as an H-representation.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
 }

@@ -26,7 +26,7 @@ impl Scenario {
         let n = self.n();
         Ok(match &self.disturbance {
             DisturbanceSpec::None {} => Arc::new(Point::origin(n)),
-            DisturbanceSpec::Box { lo, hi } => {
+            DisturbanceSpec::Box { lo, hi } | DisturbanceSpec::Replay { lo, hi, .. } => {
                 Arc::new(Hyperrectangle::from_bounds(to_col(lo).as_ref(), to_col(hi).as_ref())?)
             }
             DisturbanceSpec::Ball { norm, radius } => {

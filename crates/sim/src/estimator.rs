@@ -2,15 +2,16 @@
 //! and $e_k \in \mathcal E(\varepsilon_k)$.
 //!
 //! This module owns the estimator models of a scenario and the process-noise
-//! sampler for $w_k \in \mathcal W$ of paper eq. (2)–(3). Every model draws a
+//! sampler for $w_k \in \mathcal W$ of paper eq. (2)–(3), and the reader of
+//! replay files (recorded errors and recorded process noise alike). Every model draws a
 //! *normalized* error $\tilde e_k$ with $\|\tilde e_k\| \le 1$ and applies
 //! $e_k = \varepsilon_k \tilde e_k$, so that runs of different controllers
 //! with the same seed see the same random stream (common random numbers),
 //! whatever modes they choose.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use faer::Col;
+use faer::{Col, ColRef};
 use polytope::Norm;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -61,7 +62,15 @@ impl Estimator {
             EstimatorSpec::Vertex {} => Model::Vertex,
             EstimatorSpec::Zero {} => Model::Zero,
             EstimatorSpec::Replay { path } => {
-                Model::Replay { rows: read_replay(path, norm, n, steps)?, next: 0 }
+                let check = |r: usize, v: &[f64]| {
+                    let nv = norm.of(ColRef::from_slice(v));
+                    (nv > 1.0 + REPLAY_NORM_SLACK)
+                        .then_some(Reason::NormAboveOne { row: r, norm: nv })
+                };
+                Model::Replay {
+                    rows: read_replay(path, &replay_field(), n, steps, check)?,
+                    next: 0,
+                }
             }
         };
         Ok(Estimator { model, norm, n, rng: ChaCha8Rng::seed_from_u64(seed) })
@@ -162,21 +171,56 @@ fn gaussian(rng: &mut ChaCha8Rng, n: usize) -> Col<f64> {
     })
 }
 
-/// Draws $w_k$ uniformly from $\mathcal W$ ($0$ for `none`).
+/// Draws $w_k$ uniformly from $\mathcal W$ ($0$ for `none`), or replays
+/// recorded process noise.
 #[derive(Debug, Clone)]
 pub struct Disturbance {
     spec: DisturbanceSpec,
     n: usize,
     rng: ChaCha8Rng,
+    /// The rows of a replay and the next one.
+    rows: Vec<Vec<f64>>,
+    next: usize,
 }
 
 impl Disturbance {
     /// The sampler of `spec` in $\mathbb R^n$, on stream 1 of `seed` (the
-    /// estimator uses stream 0).
-    pub fn new(spec: &DisturbanceSpec, n: usize, seed: u64) -> Self {
+    /// estimator uses stream 0), for a run of `steps` steps. A replay file
+    /// is read and checked here: `n` finite values per row, each row in
+    /// $\mathcal W = [lo, hi]$, at least `steps` rows.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Io`] if the replay file cannot be read,
+    /// [`ScenarioError::Invalid`] on `disturbance.path` for bad content (the
+    /// error names the file).
+    pub fn new(
+        spec: &DisturbanceSpec,
+        n: usize,
+        seed: u64,
+        steps: usize,
+    ) -> Result<Self, ScenarioError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(1);
-        Disturbance { spec: spec.clone(), n, rng }
+        let rows = match spec {
+            DisturbanceSpec::Replay { path, lo, hi } => {
+                let check = |r: usize, v: &[f64]| {
+                    let bad = (0..v.len()).find(|&i| v[i] < lo[i] || v[i] > hi[i])?;
+                    Some(Reason::OutsideW { row: r, index: bad, value: v[bad] })
+                };
+                let field = FieldPath(vec![Segment::Key("disturbance"), Segment::Key("path")]);
+                read_replay(path, &field, n, steps, check)?
+            }
+            _ => Vec::new(),
+        };
+        Ok(Disturbance { spec: spec.clone(), n, rng, rows, next: 0 })
+    }
+
+    /// The sampler a scenario describes.
+    ///
+    /// # Errors
+    /// As [`Disturbance::new`].
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ScenarioError> {
+        Disturbance::new(&s.disturbance, s.n(), s.seed, s.steps)
     }
 
     /// The next $w_k$.
@@ -193,6 +237,13 @@ impl Disturbance {
                 }
                 w
             }
+            DisturbanceSpec::Replay { .. } => {
+                // `new` checked there are at least `steps` rows; past them
+                // the replay wraps around.
+                let r = &self.rows[self.next % self.rows.len()];
+                self.next += 1;
+                Col::from_fn(self.n, |i| r[i])
+            }
         }
     }
 }
@@ -201,24 +252,27 @@ fn replay_field() -> FieldPath {
     FieldPath(vec![Segment::Key("estimator"), Segment::Key("path")])
 }
 
-fn replay_err(file: &Path, reason: Reason) -> ScenarioError {
-    ScenarioError::Invalid { file: Some(file.to_path_buf()), field: replay_field(), reason }
+fn replay_err(file: &Path, field: &FieldPath, reason: Reason) -> ScenarioError {
+    ScenarioError::Invalid { file: Some(file.to_path_buf()), field: field.clone(), reason }
 }
 
-/// Reads normalized errors: one row per step, `n` comma-separated values;
-/// blank lines and lines starting with `#` are skipped. The first such line
-/// is a header, and skipped, only if **none** of its fields parses as a
-/// number (e.g. `e1,e2,e3,e4`); any other line that does not
-/// parse is an error naming it, so a data line with a typo can never be
-/// taken for a header and shift the sequence.
+/// Reads a replay file (recorded errors or process noise): one row per
+/// step, `n` comma-separated values; blank lines and lines starting with
+/// `#` are skipped. The first such line is a header, and skipped, only if
+/// **none** of its fields parses as a number (e.g. `e1,e2,e3,e4`); any other
+/// line that does not parse is an error naming it, so a data line with a
+/// typo can never be taken for a header and shift the sequence. Every row
+/// must be finite and pass `check` (row index, values).
 fn read_replay(
-    path: &PathBuf,
-    norm: Norm,
+    path: &Path,
+    field: &FieldPath,
     n: usize,
     steps: usize,
+    check: impl Fn(usize, &[f64]) -> Option<Reason>,
 ) -> Result<Vec<Vec<f64>>, ScenarioError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|source| ScenarioError::Io { file: path.clone(), source })?;
+        .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+    let err = |reason| replay_err(path, field, reason);
     let mut rows = Vec::new();
     let mut seen_content = false;
     for (i, line) in text.lines().enumerate() {
@@ -235,27 +289,23 @@ fn read_replay(
             if is_header {
                 continue;
             }
-            return Err(replay_err(path, Reason::Unparsable { line: i + 1 }));
+            return Err(err(Reason::Unparsable { line: i + 1 }));
         };
         seen_content = true;
         let r = rows.len();
         if vals.len() != n {
-            return Err(replay_err(
-                path,
-                Reason::RowLength { row: r, expected: n, found: vals.len() },
-            ));
+            return Err(err(Reason::RowLength { row: r, expected: n, found: vals.len() }));
         }
         if let Some((j, &value)) = vals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(replay_err(path, Reason::NonFinite { index: r * n + j, value }));
+            return Err(err(Reason::NonFinite { index: r * n + j, value }));
         }
-        let nv = norm.of(Col::from_fn(n, |j| vals[j]).as_ref());
-        if nv > 1.0 + REPLAY_NORM_SLACK {
-            return Err(replay_err(path, Reason::NormAboveOne { row: r, norm: nv }));
+        if let Some(reason) = check(r, &vals) {
+            return Err(err(reason));
         }
         rows.push(vals);
     }
     if rows.len() < steps {
-        return Err(replay_err(path, Reason::TooShort { found: rows.len(), needed: steps }));
+        return Err(err(Reason::TooShort { found: rows.len(), needed: steps }));
     }
     Ok(rows)
 }

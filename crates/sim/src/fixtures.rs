@@ -76,7 +76,7 @@ pub struct ClosedLoopFixture {
 }
 
 fn offline_fixture_of(s: &Scenario, report: OfflineReport) -> OfflineFixture {
-    let mut report = report.without_timings();
+    let mut report = report.without_timings().without_exports();
     for m in &mut report.modes {
         if let Some(d) = &mut m.data {
             let n = d.tightening.len().saturating_sub(1);

@@ -63,6 +63,35 @@ pub struct ReadyData {
     /// Wall time of the build (not in fixtures).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub build_seconds: Option<f64>,
+    /// The models and the terminal set, for other tools (`rmpc sets
+    /// --json`; not in fixtures).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<ModeExport>,
+}
+
+/// The matrices of a mode for other tools: the delayed discretization of
+/// eq. (2), the expanded model of eq. (8) and the terminal set
+/// $\mathcal C(\delta, \varepsilon)$ of eq. (13) as an H-representation
+/// (all row-major).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeExport {
+    /// $A$ of eq. (2) ($n \times n$).
+    pub a: Vec<Vec<f64>>,
+    /// $B_1(\delta)$, acting on $u_{k-1}$ ($n \times m$).
+    pub b1: Vec<Vec<f64>>,
+    /// $B_2(\delta)$, acting on $u_k$ ($n \times m$).
+    pub b2: Vec<Vec<f64>>,
+    /// $\hat A$ of eq. (8) ($(n+m) \times (n+m)$).
+    pub a_hat: Vec<Vec<f64>>,
+    /// $\hat B$ of eq. (8) ($(n+m) \times m$).
+    pub b_hat: Vec<Vec<f64>>,
+    /// $\hat F$ of eq. (8) ($(n+m) \times n$).
+    pub f_hat: Vec<Vec<f64>>,
+    /// The terminal set $\{z : H z \le h\}$ on $z = (x, u_{k-1})$: the rows
+    /// $H$ (unit norm).
+    pub terminal_h: Vec<Vec<f64>>,
+    /// Its right-hand side $h$.
+    pub terminal_b: Vec<f64>,
 }
 
 /// Tightening vectors of one stage: $\mathcal Z_j(\varepsilon_k, \varepsilon)$
@@ -148,6 +177,17 @@ impl OfflineReport {
             if let Some(d) = &mut m.data {
                 d.build_seconds = None;
                 d.terminal.seconds = None;
+            }
+        }
+        self
+    }
+
+    /// The same report without the exported matrices (for fixtures).
+    #[must_use]
+    pub fn without_exports(mut self) -> Self {
+        for m in &mut self.modes {
+            if let Some(d) = &mut m.data {
+                d.export = None;
             }
         }
         self
@@ -285,6 +325,16 @@ fn ready_data(data: &ModeData) -> ReadyData {
             seconds: Some(term.elapsed.as_secs_f64()),
         },
         build_seconds: Some(data.build_time().as_secs_f64()),
+        export: Some(ModeExport {
+            a: to_rows(&data.delayed().a),
+            b1: to_rows(&data.delayed().b1),
+            b2: to_rows(&data.delayed().b2),
+            a_hat: to_rows(&data.expanded().a_hat),
+            b_hat: to_rows(&data.expanded().b_hat),
+            f_hat: to_rows(&data.expanded().f_hat),
+            terminal_h: to_rows(&term.set.a().to_owned()),
+            terminal_b: term.set.b().iter().copied().collect(),
+        }),
     }
 }
 

@@ -156,6 +156,18 @@ pub enum DisturbanceSpec {
         /// Radius $r \ge 0$.
         radius: f64,
     },
+    /// Recorded process noise: $w_k$ from a CSV file (one row per step, `n`
+    /// values; the same rules as the error replay), bounded by the box
+    /// $\mathcal W = [lo, hi]$ that the tightening uses; every row must lie
+    /// in it.
+    Replay {
+        /// The CSV file, relative to the scenario file's folder.
+        path: PathBuf,
+        /// Lower corner of $\mathcal W$.
+        lo: Vec<f64>,
+        /// Upper corner of $\mathcal W$.
+        hi: Vec<f64>,
+    },
 }
 
 /// $\mathcal S$ (on $x$) and $\mathcal U$ (on $u$).
@@ -477,6 +489,16 @@ pub enum Reason {
         /// What is allowed instead.
         hint: &'static str,
     },
+    /// A disturbance replay row outside $\mathcal W$.
+    #[error("row {row} leaves W = [lo, hi] at entry {index} ({value})")]
+    OutsideW {
+        /// Row (0-based, without header).
+        row: usize,
+        /// Entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// A replay file with a row whose norm exceeds 1.
     #[error("row {row} has norm {norm} > 1")]
     NormAboveOne {
@@ -643,6 +665,12 @@ impl Scenario {
         {
             *p = dir.join(&*p);
         }
+        if let DisturbanceSpec::Replay { path: p, .. } = &mut s.disturbance
+            && p.is_relative()
+            && let Some(dir) = path.parent()
+        {
+            *p = dir.join(&*p);
+        }
         s.validate().map_err(|e| e.with_file(path))?;
         Ok(s)
     }
@@ -774,7 +802,7 @@ impl Scenario {
         let d = FieldPath::key("disturbance");
         match &self.disturbance {
             DisturbanceSpec::None {} => {}
-            DisturbanceSpec::Box { lo, hi } => {
+            DisturbanceSpec::Box { lo, hi } | DisturbanceSpec::Replay { lo, hi, .. } => {
                 check_vec(&d.then("lo"), lo, n)?;
                 check_vec(&d.then("hi"), hi, n)?;
                 for i in 0..n {
@@ -830,7 +858,12 @@ impl Scenario {
         if self.terminal.growth_iter == 0 {
             return Err(invalid(FieldPath::key("terminal").then("growth_iter"), Reason::Zero));
         }
-        self.validate_faults()
+        self.validate_faults()?;
+        // The replay files are read and checked here, so that `scenario
+        // check` rejects what `simulate` would.
+        crate::estimator::Estimator::from_scenario(self)?;
+        crate::estimator::Disturbance::from_scenario(self)?;
+        Ok(())
     }
 
     fn validate_faults(&self) -> R<()> {

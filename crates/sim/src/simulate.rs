@@ -276,9 +276,8 @@ pub fn simulate_with(
     let mut ctrl = Controller::new(tables.clone(), copts.clone())?;
     let exclusions = tables.excluded().to_vec();
     let setup = loop_setup(s)?;
-    let n = s.n();
     let fresh = || -> Result<(Estimator, Disturbance), Error> {
-        Ok((Estimator::from_scenario(s)?, Disturbance::new(&s.disturbance, n, s.seed)))
+        Ok((Estimator::from_scenario(s)?, Disturbance::from_scenario(s)?))
     };
     let (e, d) = fresh()?;
     let first = run_closed_loop(&setup, ControllerId::Anytime, &mut ctrl, e, d);

@@ -65,7 +65,7 @@ fn records_follow_equation_two_with_the_mode_in_force() {
         ControllerId::Anytime,
         &mut pol,
         est,
-        Disturbance::new(&s.disturbance, 4, 3),
+        Disturbance::new(&s.disturbance, 4, 3, 1000).unwrap(),
     );
     assert_eq!(run.records.len(), su.steps);
     // Replay the loop by hand from the records: x_{k+1} by eq. (2) with δ_k.
@@ -121,7 +121,7 @@ fn infeasible_steps_hold_input_and_mode() {
         ControllerId::FixedMode(2),
         &mut pol,
         est,
-        Disturbance::new(&s.disturbance, 4, 3),
+        Disturbance::new(&s.disturbance, 4, 3, 1000).unwrap(),
     );
     assert!(!run.records[5].feasible && !run.records[6].feasible && run.records[7].feasible);
     assert_eq!(run.records[5].u, run.records[4].u);
@@ -143,14 +143,14 @@ fn same_seed_same_errors_across_controllers() {
         ControllerId::Anytime,
         &mut pd(None, vec![]),
         mk(),
-        Disturbance::new(&s.disturbance, 4, 9),
+        Disturbance::new(&s.disturbance, 4, 9, 1000).unwrap(),
     );
     let b = run_closed_loop(
         &su,
         ControllerId::Anytime,
         &mut pd(None, vec![]),
         mk(),
-        Disturbance::new(&s.disturbance, 4, 9),
+        Disturbance::new(&s.disturbance, 4, 9, 1000).unwrap(),
     );
     assert_eq!(
         a.records.iter().map(|r| r.x_hat.clone()).collect::<Vec<_>>(),

@@ -88,7 +88,7 @@ fn errors_scale_with_eps_and_are_reproducible() {
 #[test]
 fn disturbance_samples_lie_in_w() {
     let bx = DisturbanceSpec::Box { lo: vec![-0.1, 0.0], hi: vec![0.2, 0.0] };
-    let mut d = Disturbance::new(&bx, 2, 5);
+    let mut d = Disturbance::new(&bx, 2, 5, 1000).unwrap();
     let mut seen_neg = false;
     for _ in 0..500 {
         let w = d.sample();
@@ -97,11 +97,11 @@ fn disturbance_samples_lie_in_w() {
     }
     assert!(seen_neg);
     let ball = DisturbanceSpec::Ball { norm: crate::scenario::ErrorNorm::Two, radius: 0.5 };
-    let mut d = Disturbance::new(&ball, 3, 5);
+    let mut d = Disturbance::new(&ball, 3, 5, 1000).unwrap();
     for _ in 0..500 {
         assert!(d.sample().norm_l2() <= 0.5 + 1e-12);
     }
-    let mut none = Disturbance::new(&DisturbanceSpec::None {}, 3, 5);
+    let mut none = Disturbance::new(&DisturbanceSpec::None {}, 3, 5, 1000).unwrap();
     assert_eq!(none.sample().norm_l2(), 0.0);
 }
 

@@ -46,14 +46,14 @@ pub(crate) fn small_trace() -> Trace {
             ControllerId::Anytime,
             &mut Pd(0),
             est(),
-            Disturbance::new(&s.disturbance, 4, 1),
+            Disturbance::new(&s.disturbance, 4, 1, 1000).unwrap(),
         ),
         run_closed_loop(
             &setup,
             ControllerId::FixedMode(0),
             &mut Pd(0),
             est(),
-            Disturbance::new(&s.disturbance, 4, 1),
+            Disturbance::new(&s.disturbance, 4, 1, 1000).unwrap(),
         ),
     ];
     Trace { scenario: s, runs, skipped: vec![], exclusions: vec![], infeasible_start: vec![] }
