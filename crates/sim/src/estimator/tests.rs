@@ -1,4 +1,5 @@
 use super::*;
+use std::path::PathBuf;
 
 fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
