@@ -424,6 +424,36 @@ impl Controller {
         }
     }
 
+    /// Prepares the solvers for a run that starts near `x_hat`: solves every
+    /// (current, candidate) problem once at $(\hat x, u_{k-1})$, so that the
+    /// first online step of each pair is warm-started from the working set
+    /// of a nearby problem instead of a cold one. The controller's state
+    /// (mode, $u_{k-1}$, plan) is unchanged, and so are the decisions up to
+    /// the round-off of the QP solutions. Call it before the loop, as part
+    /// of the offline preparation: on the case study it takes the first
+    /// step from about 50 active-set iterations per problem to one or two.
+    ///
+    /// # Panics
+    /// If `x_hat` has the wrong length.
+    #[track_caller]
+    pub fn prime(&mut self, x_hat: ColRef<'_, f64>) {
+        let Controller { tables, pairs, slots, u_prev, .. } = self;
+        let modes = tables.modes();
+        for (c, row) in pairs.iter_mut().enumerate() {
+            let problems = tables.pairs(c);
+            for (i, p) in row.iter_mut().enumerate() {
+                let qp = &problems[slots[c][i]].qp;
+                p.outcome = qp.solve_into(
+                    p.solver.as_mut(),
+                    x_hat,
+                    u_prev.as_ref(),
+                    modes[c].eps,
+                    &mut p.ws,
+                );
+            }
+        }
+    }
+
     /// Fault injection: the solves of the next step (only) stop at once with
     /// [`QpStatus::MaxIterations`], as when a real-time budget is exhausted,
     /// so that step applies the shifted plan of eq. (15) (see

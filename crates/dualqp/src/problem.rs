@@ -195,10 +195,14 @@ impl Problem {
             p.gram = vec![0.0; m * m];
             for i in 0..m {
                 let mi = &p.rows[i * n..(i + 1) * n];
-                let col = &mut p.gram[i * m..(i + 1) * m];
-                // The same products, in the same order, as a lazily filled column.
-                for r in 0..m {
-                    col[r] = dot(&p.rows[r * n..(r + 1) * n], mi);
+                // The same products, in the same order, as a lazily filled
+                // column; entry (r, i) equals (i, r) bit for bit (the
+                // products commute and are summed in the same order), so
+                // the lower half is computed and mirrored.
+                for r in i..m {
+                    let v = dot(&p.rows[r * n..(r + 1) * n], mi);
+                    p.gram[i * m + r] = v;
+                    p.gram[r * m + i] = v;
                 }
             }
         }

@@ -8,12 +8,14 @@
 //! - `online/step/{dual,clarabel}/{sequential,rayon}`: one Algorithm 1 step
 //!   (3 QPs), replaying the recorded estimates of a closed loop;
 //! - `online/closed_loop/dual/400`: a whole 400-step closed loop;
-//! - `online/fresh_loop/{lazy,precomputed}/400`: a whole 400-step closed loop
-//!   from a freshly built controller, so step 0 and the first activation of
-//!   every constraint row are included, with the Gram matrix of the dual
-//!   solver filled lazily online or precomputed offline (the tables' policy);
-//!   the separate pass prints p50, p99 and the maximum step time over 20
-//!   fresh loops.
+//! - `online/fresh_loop/{lazy,precomputed,precomputed-primed}/400`: a whole
+//!   400-step closed loop from a freshly built controller, so step 0 and the
+//!   first activation of every constraint row are included, with the Gram
+//!   matrix of the dual solver filled lazily online or precomputed offline
+//!   (the tables' policy; `sim` uses precomputed), and with the solvers
+//!   primed at x0 before the loop (`Controller::prime`, as `sim` does); the
+//!   separate pass prints p50, p99 and the maximum step time over 20 fresh
+//!   loops, and the median of step 0.
 //!
 //! After criterion's groups, the p50/p99 of the per-solve and per-step wall
 //! times are printed from a separate timing pass (criterion reports means
@@ -214,19 +216,29 @@ fn main() {
         })
     });
     // Fresh controllers: the first step of a run is included.
-    let lazy = f.tables.clone();
     let cfg = f.scenario.rmpc_config().expect("config");
-    let topts = anytime::TablesOptions::default()
-        .with_store(Arc::new(SetStore::standard(None)))
-        .with_gram(mpc::GramPolicy::Precomputed);
-    let t0 = Instant::now();
-    let pre = Arc::new(Tables::build(&cfg, &f.modes, &topts).expect("tables"));
-    let build_pre = t0.elapsed();
-    let mut maxima: Vec<(String, f64, f64, f64)> = Vec::new();
-    for (gname, tables) in [("lazy", lazy), ("precomputed", pre)] {
+    let build = |gram| {
+        let topts = anytime::TablesOptions::default()
+            .with_store(Arc::new(SetStore::standard(None)))
+            .with_gram(gram);
+        let t0 = Instant::now();
+        let t = Arc::new(Tables::build(&cfg, &f.modes, &topts).expect("tables"));
+        (t, t0.elapsed())
+    };
+    let (lazy, build_lazy) = build(mpc::GramPolicy::Lazy);
+    let (pre, build_pre) = build(mpc::GramPolicy::Precomputed);
+    let x0 = Col::from_fn(f.scenario.x0.len(), |i| f.scenario.x0[i]);
+    let mut maxima: Vec<(String, f64, f64, f64, f64)> = Vec::new();
+    for (gname, tables, primed) in
+        [("lazy", &lazy, false), ("precomputed", &pre, false), ("precomputed-primed", &pre, true)]
+    {
         let fresh = || {
             let opts = controller_options(&f.scenario, Parallelism::Sequential);
-            Controller::new(tables.clone(), opts).expect("controller")
+            let mut c = Controller::new(tables.clone(), opts).expect("controller");
+            if primed {
+                c.prime(x0.as_ref());
+            }
+            c
         };
         let mut step = Step::empty();
         c.bench_function(&format!("online/fresh_loop/{gname}/400"), |b| {
@@ -238,26 +250,36 @@ fn main() {
             })
         });
         let mut samples = Vec::new();
+        let mut first = Vec::new();
         for _ in 0..20 {
             let mut ctrl = fresh();
-            for (x_hat, _, _) in &f.trace {
+            for (k, (x_hat, _, _)) in f.trace.iter().enumerate() {
                 let t = Instant::now();
                 ctrl.step_into(x_hat.as_ref(), &mut step);
-                samples.push(t.elapsed());
+                let e = t.elapsed();
+                if k == 0 {
+                    first.push(e);
+                }
+                samples.push(e);
             }
         }
         let max = samples.iter().max().copied().unwrap_or_default().as_secs_f64() * 1e6;
+        let (first50, _) = percentiles(first);
         let (p50, p99) = percentiles(samples);
-        maxima.push((format!("fresh_loop/{gname}/step"), p50, p99, max));
+        maxima.push((format!("fresh_loop/{gname}/step"), p50, p99, max, first50));
     }
     c.final_summary();
     println!("\nsteps of fresh 400-step closed loops (20 loops, separate pass):");
-    println!("{:<36} {:>10} {:>10} {:>10}", "what", "p50 µs", "p99 µs", "max µs");
-    for (w, p50, p99, max) in maxima {
-        println!("{w:<36} {p50:>10.1} {p99:>10.1} {max:>10.1}");
+    println!(
+        "{:<36} {:>10} {:>10} {:>10} {:>12}",
+        "what", "p50 µs", "p99 µs", "max µs", "step 0 p50"
+    );
+    for (w, p50, p99, max, first) in maxima {
+        println!("{w:<36} {p50:>10.1} {p99:>10.1} {max:>10.1} {first:>12.1}");
     }
     println!(
-        "tables build with the precomputed Gram policy: {:.1} ms",
+        "tables build: lazy Gram {:.1} ms, precomputed Gram {:.1} ms",
+        build_lazy.as_secs_f64() * 1e3,
         build_pre.as_secs_f64() * 1e3
     );
     println!("\nper-call wall time (separate pass):");

@@ -579,11 +579,15 @@ impl ScenarioError {
             _ => None,
         }
     }
+    /// Names `f` as the file of the error, unless it names one already
+    /// (a replay file's error names the replay file).
     fn with_file(self, f: &Path) -> Self {
         match self {
-            ScenarioError::Invalid { field, reason, .. } => {
-                ScenarioError::Invalid { file: Some(f.to_path_buf()), field, reason }
-            }
+            ScenarioError::Invalid { field, reason, file } => ScenarioError::Invalid {
+                file: Some(file.unwrap_or_else(|| f.to_path_buf())),
+                field,
+                reason,
+            },
             ScenarioError::Parse { error, .. } => {
                 ScenarioError::Parse { file: Some(f.to_path_buf()), error }
             }
@@ -702,7 +706,8 @@ impl Scenario {
     /// (current, candidate) pair of modes the condensed Hessian
     /// ($n_v^2$ with $n_v = m(N+1)$), the constraint matrix and the scaled
     /// rows of the dual set-up (twice $r\,n_v$ with $r = (N+2)$ times the
-    /// rows of $\mathcal Z$, terminal rows not counted), 8 bytes each.
+    /// rows of $\mathcal Z$, terminal rows not counted) and the precomputed
+    /// Gram matrix of the dual solver ($r^2$), 8 bytes each.
     pub fn tables_bytes_estimate(&self) -> u64 {
         let m = self.m() as u128;
         let z_rows = 2 * (self.n() + self.m()) as u128
@@ -712,7 +717,7 @@ impl Scenario {
         let nv = m * (h + 1);
         let r = (h + 2) * z_rows;
         let pairs = (self.modes.len() as u128).pow(2);
-        let bytes = pairs * 8 * (nv * nv + 2 * r * nv);
+        let bytes = pairs * 8 * (nv * nv + 2 * r * nv + r * r);
         u64::try_from(bytes).unwrap_or(u64::MAX)
     }
 

@@ -213,7 +213,9 @@ pub fn loop_setup(s: &Scenario) -> Result<LoopSetup, Error> {
     })
 }
 
-/// Builds the offline tables of `s` (the one build path of the offline data).
+/// Builds the offline tables of `s` (the one build path of the offline
+/// data), with the Gram matrices of the dual solver precomputed
+/// ([`mpc::GramPolicy::Precomputed`]) so that no online step computes one.
 ///
 /// # Errors
 /// [`Error::Anytime`] with [`anytime::Error::AllModesExcluded`] when no
@@ -229,6 +231,9 @@ pub fn build_tables(
     let mut topts = TablesOptions::default();
     topts.store = store;
     topts.on_progress = on_progress;
+    // The full Gram matrices are computed offline, so that no step fills
+    // one online (a bounded step from the first one; see `online` bench).
+    topts.gram = mpc::GramPolicy::Precomputed;
     Ok(Tables::build(&cfg, &mode_table(s), &topts)?)
 }
 
@@ -280,6 +285,9 @@ pub fn simulate_with(
         Ok((Estimator::from_scenario(s)?, Disturbance::from_scenario(s)?))
     };
     let (e, d) = fresh()?;
+    // Offline preparation: warm-start every problem near x0, so that step 0
+    // is not a cold solve.
+    ctrl.prime(setup.x0.as_ref());
     let first = run_closed_loop(&setup, ControllerId::Anytime, &mut ctrl, e, d);
     let mut infeasible_start = Vec::new();
     if infeasible_first_step(&first) {
@@ -309,6 +317,7 @@ pub fn simulate_with(
                 continue;
             }
             let mut fixed = Controller::fixed_mode(tables.clone(), i, copts.clone())?;
+            fixed.prime(setup.x0.as_ref());
             let mut fs = setup.clone();
             fs.initial_mode = i;
             let (e, d) = fresh()?;
