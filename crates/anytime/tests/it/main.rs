@@ -388,6 +388,46 @@ fn estimate_faults_fall_back_to_the_shifted_plan() {
     assert!(!s.fallback && s.modes.iter().any(|o| o.status == QpStatus::Solved));
 }
 
+/// Priming at x0 changes the work of the first steps, not the answer: the
+/// same modes and, up to round-off, the same inputs over a closed loop, and
+/// step 0 of the primed controller takes no more active-set iterations than
+/// the cold one (far fewer on this problem).
+#[test]
+fn priming_changes_the_work_not_the_decisions() {
+    let x0 = col![2.0, 0.0];
+    let run = |prime: bool| {
+        let mut c = ctrl(&modes(), 1.0, Parallelism::Sequential);
+        if prime {
+            c.prime(x0.as_ref());
+        }
+        assert_eq!(c.current_mode(), 0, "priming keeps the mode");
+        let mut x = x0.clone();
+        let mut out = Vec::new();
+        let mut first_iters = 0;
+        for k in 0..30 {
+            let mode = c.current_mode();
+            let u_prev = c.previous_input().to_owned();
+            let s = c.step(x.as_ref());
+            if k == 0 {
+                first_iters = s.modes.iter().map(|o| o.iterations).sum::<u32>();
+            }
+            let Decision::Apply { mode: next, input } = s.decision else { panic!("step {k}") };
+            out.push((next, input[0]));
+            let cfg = double_integrator();
+            let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+            x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
+        }
+        (out, first_iters)
+    };
+    let (cold, cold_iters) = run(false);
+    let (primed, primed_iters) = run(true);
+    assert!(primed_iters <= cold_iters, "primed {primed_iters} > cold {cold_iters}");
+    for (k, (a, b)) in cold.iter().zip(&primed).enumerate() {
+        assert_eq!(a.0, b.0, "step {k}: mode");
+        assert!((a.1 - b.1).abs() <= 1e-9, "step {k}: {} vs {}", a.1, b.1);
+    }
+}
+
 /// Warm starts change the work, not the answer: the previous working set,
 /// its one-stage shift and a cold start give the same decisions and costs.
 #[test]
