@@ -125,9 +125,23 @@ fn huge_sizes_are_rejected_before_allocation() {
         let msg = run(cli, &mut Vec::new()).unwrap_err().to_string();
         assert!(msg.starts_with("--steps") && msg.contains(words), "--steps {steps}: {msg}");
     }
+    // A horizon near usize::MAX is rejected, not an overflow (found by the
+    // fuzz harness).
+    let p = write(
+        "max-horizon.toml",
+        &base().replacen("horizon = 50", "horizon = 18446744073709551615", 1),
+    );
+    let e = Scenario::from_toml_file(&p).unwrap_err();
+    assert!(matches!(e.reason(), Some(Reason::TooLarge { .. })), "{e}");
     // A large but reasonable run length is accepted by the check.
     let mut s = Scenario::builtin("paper-scaled-cost").unwrap();
     s.steps = 1_000_000;
+    s.validate().unwrap();
+    // The Gram matrices are precomputed when they fit, else filled lazily,
+    // and a horizon of 1000 still fits the memory limit.
+    assert_eq!(s.gram_policy(), mpc::GramPolicy::Precomputed);
+    s.horizon = 1000;
+    assert_eq!(s.gram_policy(), mpc::GramPolicy::Lazy);
     s.validate().unwrap();
 }
 

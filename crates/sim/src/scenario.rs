@@ -600,6 +600,11 @@ fn invalid(field: FieldPath, reason: Reason) -> ScenarioError {
     ScenarioError::Invalid { file: None, field, reason }
 }
 
+/// The memory the precomputed Gram matrices of a scenario's tables may
+/// take (1 GiB); above it they are filled lazily online
+/// ([`Scenario::gram_policy`]).
+pub const GRAM_PRECOMPUTE_LIMIT_BYTES: u64 = 1 << 30;
+
 /// The memory a scenario may ask for, for its offline tables and for its
 /// trace alike, checked before anything is allocated (8 GiB, a third of the
 /// 24 GiB machines this is developed on).
@@ -706,19 +711,54 @@ impl Scenario {
     /// (current, candidate) pair of modes the condensed Hessian
     /// ($n_v^2$ with $n_v = m(N+1)$), the constraint matrix and the scaled
     /// rows of the dual set-up (twice $r\,n_v$ with $r = (N+2)$ times the
-    /// rows of $\mathcal Z$, terminal rows not counted) and the precomputed
-    /// Gram matrix of the dual solver ($r^2$), 8 bytes each.
+    /// rows of $\mathcal Z$, terminal rows not counted) and the Gram
+    /// matrix of the dual solver ($r^2$ when precomputed, see
+    /// [`Scenario::gram_policy`]; a lazy cache, which grows with the rows
+    /// that become active, is not counted), 8 bytes each.
     pub fn tables_bytes_estimate(&self) -> u64 {
+        let (nv, r, pairs) = self.qp_sizes();
+        // A lazy cache grows only with the rows that become active: not
+        // counted in this lower estimate.
+        let gram = if self.gram_policy() == mpc::GramPolicy::Precomputed {
+            r.saturating_mul(r)
+        } else {
+            0
+        };
+        let per_pair = nv
+            .saturating_mul(nv)
+            .saturating_add(r.saturating_mul(nv).saturating_mul(2))
+            .saturating_add(gram);
+        let bytes = pairs.saturating_mul(8).saturating_mul(per_pair);
+        u64::try_from(bytes).unwrap_or(u64::MAX)
+    }
+
+    /// $(n_v, r, \text{pairs})$ of the condensed QPs, saturating (a horizon
+    /// near `usize::MAX` squares past `u128`, found by the `fuzz` harness;
+    /// any saturated value is far above the limit).
+    fn qp_sizes(&self) -> (u128, u128, u128) {
         let m = self.m() as u128;
         let z_rows = 2 * (self.n() + self.m()) as u128
             + self.constraints.state.a.as_ref().map_or(0, |a| a.len()) as u128
             + self.constraints.input.a.as_ref().map_or(0, |a| a.len()) as u128;
         let h = self.horizon as u128;
-        let nv = m * (h + 1);
-        let r = (h + 2) * z_rows;
-        let pairs = (self.modes.len() as u128).pow(2);
-        let bytes = pairs * 8 * (nv * nv + 2 * r * nv + r * r);
-        u64::try_from(bytes).unwrap_or(u64::MAX)
+        let nv = m.saturating_mul(h + 1);
+        let r = (h + 2).saturating_mul(z_rows);
+        let pairs = (self.modes.len() as u128).saturating_pow(2);
+        (nv, r, pairs)
+    }
+
+    /// How the dual solver's Gram matrices are held:
+    /// [`mpc::GramPolicy::Precomputed`] (no Gram work online, so the first
+    /// step is as fast as later ones) when all of them together take at
+    /// most [`GRAM_PRECOMPUTE_LIMIT_BYTES`], else [`mpc::GramPolicy::Lazy`].
+    pub fn gram_policy(&self) -> mpc::GramPolicy {
+        let (_, r, pairs) = self.qp_sizes();
+        let bytes = pairs.saturating_mul(8).saturating_mul(r.saturating_mul(r));
+        if bytes <= GRAM_PRECOMPUTE_LIMIT_BYTES as u128 {
+            mpc::GramPolicy::Precomputed
+        } else {
+            mpc::GramPolicy::Lazy
+        }
     }
 
     /// An estimate of the memory of the closed-loop trace, in bytes: one
@@ -727,7 +767,8 @@ impl Scenario {
     pub fn trace_bytes_estimate(&self) -> u64 {
         let per_record = 8 * (2 * self.n() + self.m() + 2 * self.modes.len()) as u128 + 160;
         let controllers = 1 + self.modes.len() as u128;
-        u64::try_from(self.steps as u128 * controllers * per_record).unwrap_or(u64::MAX)
+        let bytes = (self.steps as u128).saturating_mul(controllers).saturating_mul(per_record);
+        u64::try_from(bytes).unwrap_or(u64::MAX)
     }
 
     /// [`Reason::TooLarge`] for `horizon` or `steps` whose memory estimate

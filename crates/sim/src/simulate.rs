@@ -215,7 +215,9 @@ pub fn loop_setup(s: &Scenario) -> Result<LoopSetup, Error> {
 
 /// Builds the offline tables of `s` (the one build path of the offline
 /// data), with the Gram matrices of the dual solver precomputed
-/// ([`mpc::GramPolicy::Precomputed`]) so that no online step computes one.
+/// ([`mpc::GramPolicy::Precomputed`]) so that no online step computes one,
+/// when they fit in [`crate::scenario::GRAM_PRECOMPUTE_LIMIT_BYTES`]
+/// ([`Scenario::gram_policy`]).
 ///
 /// # Errors
 /// [`Error::Anytime`] with [`anytime::Error::AllModesExcluded`] when no
@@ -231,9 +233,10 @@ pub fn build_tables(
     let mut topts = TablesOptions::default();
     topts.store = store;
     topts.on_progress = on_progress;
-    // The full Gram matrices are computed offline, so that no step fills
-    // one online (a bounded step from the first one; see `online` bench).
-    topts.gram = mpc::GramPolicy::Precomputed;
+    // The full Gram matrices are computed offline when they fit, so that no
+    // step fills one online (a bounded step from the first one; see the
+    // `online` bench).
+    topts.gram = s.gram_policy();
     Ok(Tables::build(&cfg, &mode_table(s), &topts)?)
 }
 
