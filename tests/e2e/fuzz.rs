@@ -10,8 +10,22 @@
 //! ±inf, a huge integer, a negative count), a line deleted or duplicated, the
 //! text cut at a byte, or random bytes inserted. Replay files are random
 //! lines of numbers, words, separators and blanks.
+//!
+//! The random seed is fixed (so CI is repeatable); explore others with
+//! `FUZZ_SEED=<u64> cargo test --profile ci-test -p e2e --test e2e fuzz`, and
+//! more cases with `PROPTEST_CASES`.
 
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// The seed of the harness: `FUZZ_SEED` or a fixed default.
+fn seed() -> RngSeed {
+    RngSeed::Fixed(std::env::var("FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(20261216))
+}
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
 use sim::Scenario;
 use sim::scenario::{EstimatorSpec, ScenarioError};
 
@@ -144,8 +158,9 @@ fn explains(e: &ScenarioError) -> bool {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: CASES_SCENARIO,
+        cases: cases(CASES_SCENARIO),
         failure_persistence: None,
+        rng_seed: seed(),
         ..ProptestConfig::default()
     })]
 
@@ -207,8 +222,9 @@ fn render(lines: &[Vec<Token>], sep: &str) -> String {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: CASES_REPLAY,
+        cases: cases(CASES_REPLAY),
         failure_persistence: None,
+        rng_seed: seed(),
         ..ProptestConfig::default()
     })]
 
