@@ -115,6 +115,9 @@ fn apply(text: &str, m: &Mutation) -> String {
             let (s, e) = nums[nth % nums.len()];
             format!("{}{}{}", &text[..s], ODD[*odd], &text[e..])
         }
+        Mutation::DeleteLine(_) | Mutation::DuplicateLine(_) if text.lines().next().is_none() => {
+            text.to_owned()
+        }
         Mutation::DeleteLine(i) => {
             let lines: Vec<&str> = text.lines().collect();
             let k = i % lines.len();
