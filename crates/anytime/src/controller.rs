@@ -9,6 +9,7 @@
 
 use crate::error::{Error, Exclusion, Result};
 use crate::mode::Mode;
+use crate::selection::{Scorer, SelectionRule};
 use crate::step::{Decision, EstimateFault, ModeOutcome, Step};
 use crate::tables::Tables;
 use faer::{Col, ColRef, Mat};
@@ -71,6 +72,9 @@ pub struct ControllerOptions {
     pub backend: Backend,
     /// How a step solves its per-mode problems.
     pub parallelism: Parallelism,
+    /// How the solved modes are ranked (default: the paper's
+    /// $J^\star + \alpha\pi(\delta)$; see [`SelectionRule`]).
+    pub selection: SelectionRule,
 }
 
 impl Default for ControllerOptions {
@@ -81,6 +85,7 @@ impl Default for ControllerOptions {
             u_prev: None,
             backend: Backend::default(),
             parallelism: Parallelism::Sequential,
+            selection: SelectionRule::Paper,
         }
     }
 }
@@ -114,6 +119,12 @@ impl ControllerOptions {
     #[must_use]
     pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
         self.parallelism = parallelism;
+        self
+    }
+    /// With a mode-selection rule.
+    #[must_use]
+    pub fn with_selection(mut self, selection: SelectionRule) -> Self {
+        self.selection = selection;
         self
     }
 }
@@ -168,6 +179,8 @@ pub struct Controller {
     /// Whether the next step's solves are capped at zero iterations
     /// ([`Controller::cap_next_step`]).
     cap_next: bool,
+    /// The mode-selection rule and its state.
+    scorer: Scorer,
 }
 
 /// Moves `u` onto the violated rows of $\mathcal U$ that it violates by at
@@ -260,6 +273,7 @@ impl Controller {
         if u_prev.nrows() != nu || !u_prev.is_all_finite() {
             return Err(Error::BadInitialInput { expected: nu });
         }
+        o.selection.validate().map_err(|reason| Error::BadSelection { reason })?;
         let backend = o.backend;
         let mut pairs: Vec<Vec<Pair>> = Vec::with_capacity(n_modes);
         let mut slots: Vec<Vec<usize>> = Vec::with_capacity(n_modes);
@@ -319,6 +333,7 @@ impl Controller {
             tol_abs: cfg.tol.abs,
             limits: (None, None),
             cap_next: false,
+            scorer: Scorer::new(o.selection, cfg, tables.modes()),
             tables,
         })
     }
@@ -617,15 +632,30 @@ impl Controller {
             Parallelism::Rayon => row.par_iter_mut().enumerate().for_each(solve),
         }
         let mut best: Option<(usize, f64)> = None;
+        let mut in_force: Option<f64> = None;
         let mut undecided = false;
         out.modes.clear();
         for (slot, p) in row.iter().enumerate() {
             let o = &p.outcome;
             let solved = o.status == QpStatus::Solved;
-            let total =
-                if solved { o.cost + self.alpha * modes[p.mode].penalty } else { f64::INFINITY };
+            let total = if solved {
+                let est = self.alpha * modes[p.mode].penalty;
+                self.scorer.score(
+                    self.current,
+                    p.mode,
+                    o.cost,
+                    est,
+                    p.ws.z0.as_ref(),
+                    p.ws.u.as_ref(),
+                )
+            } else {
+                f64::INFINITY
+            };
             if solved && best.is_none_or(|(_, b)| total < b) {
                 best = Some((slot, total));
+            }
+            if solved && p.mode == self.current {
+                in_force = Some(total);
             }
             undecided |= matches!(
                 o.status,
@@ -643,6 +673,12 @@ impl Controller {
         out.current_mode = self.current;
         out.fallback = false;
         out.estimate_fault = None;
+        // A rule with hysteresis keeps the mode in force (solved at this step).
+        if let (Some((_, b)), Some(c)) = (best, in_force)
+            && !self.scorer.switches(b, Some(c))
+        {
+            best = row.iter().position(|p| p.mode == self.current).map(|slot| (slot, c));
+        }
         match best {
             Some((slot, _)) => {
                 let p = &row[slot];

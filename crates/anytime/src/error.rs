@@ -65,6 +65,12 @@ pub enum Error {
     /// The progress callback asked to stop.
     #[error("cancelled")]
     Cancelled,
+    /// A selection rule has a parameter out of range.
+    #[error("selection rule: {reason}")]
+    BadSelection {
+        /// Why.
+        reason: String,
+    },
     /// A fixed-mode controller was asked for a mode excluded offline.
     #[error("mode {} was excluded offline (one of its sets is empty)", .mode + 1)]
     ModeExcluded {

@@ -71,11 +71,13 @@
 mod controller;
 mod error;
 mod mode;
+pub mod selection;
 mod step;
 mod tables;
 
 pub use controller::{Backend, Controller, ControllerOptions, Parallelism};
 pub use error::{Error, Exclusion, Result};
 pub use mode::Mode;
+pub use selection::SelectionRule;
 pub use step::{Decision, EstimateFault, ModeOutcome, Step};
 pub use tables::{ProgressFn, Tables, TablesOptions};

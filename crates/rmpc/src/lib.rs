@@ -6,6 +6,7 @@
 //! and progress to the terminal's stderr. `main.rs` only maps the outcome to
 //! an exit code: 0 on success, 1 on a runtime error, 2 on a usage error.
 
+pub mod campaign;
 pub mod qp;
 
 use std::io::Write;
@@ -56,6 +57,9 @@ pub enum Command {
     /// loop (H, f, G, h and the dual active-set solution) as JSON, to check
     /// it with any other QP solver.
     Qp(qp::QpArgs),
+    /// Run a campaign: Algorithm 1 with each selection rule and every fixed
+    /// mode over a grid of parameters and seeds (or merge its shards).
+    Campaign(campaign::CampaignArgs),
     /// Built-in scenarios.
     Scenario {
         /// What to do.
@@ -194,6 +198,9 @@ pub enum CliError {
         /// Why.
         reason: String,
     },
+    /// A campaign failed.
+    #[error(transparent)]
+    Campaign(#[from] ::campaign::CampaignError),
     /// The QP solver could not be set up.
     #[error("QP solver: {reason}")]
     Solver {
@@ -428,6 +435,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         }
         Command::Simulate(a) => simulate_cmd(a, out),
         Command::Qp(a) => qp::qp_cmd(a, out),
+        Command::Campaign(a) => campaign::campaign_cmd(a, out),
     }
 }
 

@@ -198,6 +198,12 @@ fn font_registered() -> bool {
     })
 }
 
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif` family (once
+/// per process), for other crates' figures; whether text can be drawn.
+pub fn register_font() -> bool {
+    font_registered()
+}
+
 /// Draws `chart` into a temporary file of the target's folder and renames
 /// it over `path`, so that a figure is either written whole or reported as
 /// an error (a backend that fails silently leaves no temporary file, and

@@ -1,0 +1,741 @@
+//! Running a campaign: offline tables once per (ε, δ, N), closed loops in
+//! parallel, resume, shards and merge.
+//!
+//! This module owns [`run`] and [`merge`] and the layout of an output folder:
+//!
+//! - `campaign.json`: the campaign (spec and resolved base scenario), its
+//!   fingerprint and the shard, so that a resume or a merge only ever
+//!   combines runs of the same campaign;
+//! - `runs.csv`: the tidy table, appended run by run while the campaign
+//!   runs (a run's rows are written together, so an interrupted campaign
+//!   loses at most the runs in flight), rewritten in campaign order at the
+//!   end; `runs.parquet`: the same table;
+//! - `cells.csv`: per grid cell and rule, the paired statistics of
+//!   [`crate::stats`]; figures with the `plots` feature.
+//!
+//! A run is one seed of one grid cell with every controller of the
+//! campaign, all on the same random stream (common random numbers, as in
+//! `sim::simulate`). Run `i` (campaign order: cell-major, then seed) belongs
+//! to shard `K/N` when `i mod N = K − 1`, so the assignment depends only on
+//! the campaign file.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anytime::{Controller, Parallelism, Step, Tables};
+use faer::ColRef;
+use mpc::TerminalStore;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sim::closed_loop::{Choice, ControllerId, Policy, PolicyStep, run_closed_loop};
+use sim::estimator::{Disturbance, Estimator};
+use sim::metrics::ControllerMetrics;
+use sim::scenario::Scenario;
+use sim::simulate::{build_tables, controller_options, loop_setup};
+
+use crate::spec::{Campaign, CampaignError, CampaignSpec, Cell, join};
+use crate::stats::Paired;
+use crate::table::{self, Row};
+
+/// What a progress report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Phase {
+    /// Building the offline tables (`done` of `total` table sets).
+    Tables,
+    /// Closed loops (`done` of `total` runs of this invocation).
+    Runs,
+}
+
+/// A progress report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// The phase.
+    pub phase: Phase,
+    /// Done so far.
+    pub done: usize,
+    /// Total of the phase.
+    pub total: usize,
+}
+
+/// The progress callback (called from worker threads).
+pub type ProgressFn = dyn Fn(Progress) + Send + Sync;
+
+/// Options of [`run`] and [`merge`].
+#[derive(Clone, Default)]
+#[non_exhaustive]
+pub struct RunOptions {
+    /// `(K, N)`: run only shard K of N (1-based K).
+    pub shard: Option<(usize, usize)>,
+    /// Worker threads (`None`: rayon's default, one per core).
+    pub jobs: Option<usize>,
+    /// Terminal-set store used to build the tables.
+    pub store: Option<Arc<dyn TerminalStore>>,
+    /// Progress callback.
+    pub on_progress: Option<Arc<ProgressFn>>,
+    /// Draw the figures (with the `plots` feature).
+    pub figures: bool,
+}
+
+impl std::fmt::Debug for RunOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunOptions")
+            .field("shard", &self.shard)
+            .field("jobs", &self.jobs)
+            .field("store", &self.store.is_some())
+            .field("figures", &self.figures)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RunOptions {
+    /// With a shard `(K, N)`.
+    #[must_use]
+    pub fn with_shard(mut self, k: usize, n: usize) -> Self {
+        self.shard = Some((k, n));
+        self
+    }
+    /// With a number of worker threads.
+    #[must_use]
+    pub fn with_jobs(mut self, jobs: usize) -> Self {
+        self.jobs = Some(jobs);
+        self
+    }
+    /// With a terminal-set store.
+    #[must_use]
+    pub fn with_store(mut self, store: Arc<dyn TerminalStore>) -> Self {
+        self.store = Some(store);
+        self
+    }
+    /// With a progress callback.
+    #[must_use]
+    pub fn with_progress(mut self, f: Arc<ProgressFn>) -> Self {
+        self.on_progress = Some(f);
+        self
+    }
+    /// With or without figures.
+    #[must_use]
+    pub fn with_figures(mut self, on: bool) -> Self {
+        self.figures = on;
+        self
+    }
+}
+
+/// What [`run`] or [`merge`] did.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// Runs of this shard (or of the campaign).
+    pub runs: usize,
+    /// Runs found complete in the output folder and skipped.
+    pub skipped: usize,
+    /// Runs done by this invocation.
+    pub done: usize,
+    /// Closed loops done by this invocation (runs × controllers).
+    pub loops: usize,
+    /// Wall time of the offline tables.
+    pub tables_time: Duration,
+    /// Wall time of the closed loops.
+    pub runs_time: Duration,
+    /// Every row of the output, in campaign order.
+    pub rows: Vec<Row>,
+    /// Per cell and rule.
+    pub cells: Vec<CellSummary>,
+    /// Figures written.
+    pub figures: Vec<PathBuf>,
+}
+
+/// The file `campaign.json` of an output folder.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// FNV-1a hash of the JSON of `spec` and `base`.
+    pub fingerprint: String,
+    /// The shard of this folder, `K/N` (`None`: the whole campaign or a merge).
+    pub shard: Option<String>,
+    /// The campaign as written.
+    pub spec: CampaignSpec,
+    /// The base scenario, resolved.
+    pub base: Scenario,
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+impl Manifest {
+    fn of(c: &Campaign, shard: Option<(usize, usize)>) -> Manifest {
+        let text = serde_json::to_string(&(&c.spec, &c.base)).unwrap_or_default();
+        Manifest {
+            fingerprint: format!("{:016x}", fnv1a(text.as_bytes())),
+            shard: shard.map(|(k, n)| format!("{k}/{n}")),
+            spec: c.spec.clone(),
+            base: c.base.clone(),
+        }
+    }
+
+    fn read(dir: &Path) -> Result<Option<Manifest>, CampaignError> {
+        let p = dir.join("campaign.json");
+        if !p.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&p).map_err(|e| out_err(&p, e))?;
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| out_err(&p, format!("not a campaign manifest: {e}")))
+    }
+
+    fn write(&self, dir: &Path) -> Result<(), CampaignError> {
+        let p = dir.join("campaign.json");
+        let text = serde_json::to_string_pretty(self).map_err(|e| out_err(&p, e))?;
+        std::fs::write(&p, text + "\n").map_err(|e| out_err(&p, e))
+    }
+}
+
+fn out_err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
+    CampaignError::Output { path: path.to_path_buf(), what: e.to_string() }
+}
+
+/// The controller labels of a campaign, in table order.
+pub fn controller_labels(c: &Campaign) -> Vec<String> {
+    c.rules
+        .iter()
+        .map(|r| format!("anytime:{r}"))
+        .chain(c.fixed.iter().map(|&i| ControllerId::FixedMode(i).to_string()))
+        .collect()
+}
+
+/// Algorithm 1 (or a fixed mode) in the loop, counting the steps that
+/// followed the shifted plan of eq. (15).
+struct Counting {
+    ctrl: Controller,
+    step: Step,
+    fallbacks: u64,
+}
+
+impl Policy for Counting {
+    fn step(&mut self, x_hat: ColRef<'_, f64>) -> PolicyStep {
+        self.ctrl.step_into(x_hat, &mut self.step);
+        self.fallbacks += u64::from(self.step.fallback);
+        let mut mode_costs = vec![None; self.ctrl.modes().len()];
+        for o in &self.step.modes {
+            if o.total.is_finite() {
+                mode_costs[o.mode] = Some(o.total);
+            }
+        }
+        let choice = match &self.step.decision {
+            anytime::Decision::Apply { mode, input } => {
+                Some(Choice { mode: *mode, input: input.clone() })
+            }
+            anytime::Decision::NoneFeasible => None,
+        };
+        PolicyStep { choice, mode_costs }
+    }
+}
+
+/// The rows of one run: every controller of the campaign on one seed of one cell.
+///
+/// # Errors
+/// [`sim::Error`] if a controller or the estimator cannot be set up.
+pub fn run_one(
+    c: &Campaign,
+    cell: &Cell,
+    seed: u64,
+    run: u64,
+    tables: &Arc<Tables>,
+) -> Result<Vec<Row>, sim::Error> {
+    let s = c.scenario(cell, Some(seed));
+    let setup = loop_setup(&s)?;
+    let copts = controller_options(&s, Parallelism::Sequential);
+    let modes = s.modes.len();
+    let base_row = |controller: String| Row {
+        run,
+        cell: cell.index as u64,
+        alpha: cell.alpha,
+        eps_scale: cell.eps_scale,
+        eps: join(&cell.eps),
+        delay: join(&cell.delay),
+        horizon: cell.horizon as u64,
+        estimator: cell.estimator.clone(),
+        seed,
+        x0: join(&s.x0),
+        controller,
+        status: "ok".into(),
+        steps: s.steps as u64,
+        total_cost: f64::NAN,
+        control_cost: f64::NAN,
+        estimation_cost: f64::NAN,
+        min_state_margin: f64::NAN,
+        min_input_margin: f64::NAN,
+        infeasible_steps: 0,
+        fallbacks: 0,
+        switches: 0,
+        mode_steps: String::new(),
+        time_s: 0.0,
+    };
+    let mut rows = Vec::with_capacity(c.rules.len() + c.fixed.len());
+    let go = |ctrl: Controller, id: ControllerId, label: String| -> Result<Row, sim::Error> {
+        let mut fs = setup.clone();
+        fs.initial_mode = ctrl.initial_mode();
+        let e = Estimator::from_scenario(&s)?;
+        let d = Disturbance::new(&s.disturbance, s.n(), s.seed);
+        let mut p = Counting { ctrl, step: Step::empty(), fallbacks: 0 };
+        let t0 = Instant::now();
+        let r = run_closed_loop(&fs, id, &mut p, e, d);
+        let time_s = t0.elapsed().as_secs_f64();
+        let m = ControllerMetrics::of_run(&r, modes);
+        let mut row = base_row(label);
+        if r.records.first().is_some_and(|r| !r.feasible) {
+            row.status = "infeasible-at-start".into();
+        }
+        row.total_cost = m.total_cost;
+        row.control_cost = m.control_cost;
+        row.estimation_cost = m.estimation_cost;
+        row.min_state_margin = m.min_state_margin;
+        row.min_input_margin = m.min_input_margin;
+        row.infeasible_steps = m.infeasible_steps as u64;
+        row.fallbacks = p.fallbacks;
+        row.switches = m.mode_switches as u64;
+        row.mode_steps =
+            m.mode_histogram.iter().map(ToString::to_string).collect::<Vec<_>>().join("/");
+        row.time_s = time_s;
+        Ok(row)
+    };
+    for &rule in &c.rules {
+        let ctrl = Controller::new(tables.clone(), copts.clone().with_selection(rule))?;
+        rows.push(go(ctrl, ControllerId::Anytime, format!("anytime:{rule}"))?);
+    }
+    for &i in &c.fixed {
+        let id = ControllerId::FixedMode(i);
+        if tables.exclusion(i).is_some() {
+            let mut row = base_row(id.to_string());
+            row.status = "excluded".into();
+            rows.push(row);
+            continue;
+        }
+        let ctrl = Controller::fixed_mode(tables.clone(), i, copts.clone())?;
+        rows.push(go(ctrl, id, id.to_string())?);
+    }
+    Ok(rows)
+}
+
+fn in_pool<T: Send>(jobs: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, CampaignError> {
+    match jobs {
+        None => Ok(f()),
+        Some(j) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(j.max(1))
+                .build()
+                .map_err(|e| CampaignError::Mismatch(format!("cannot start {j} threads: {e}")))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+/// Runs a campaign (or one shard of it) into `out`, skipping the runs
+/// already complete there, then writes the tables, the summary and the
+/// figures of everything in `out`.
+///
+/// # Errors
+/// [`CampaignError::Mismatch`] if `out` holds another campaign or shard;
+/// [`CampaignError::Sim`] if the tables of a cell cannot be built or a run
+/// cannot be set up; [`CampaignError::Output`] for files.
+pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, CampaignError> {
+    if let Some((k, n)) = opts.shard
+        && !(n >= 1 && (1..=n).contains(&k))
+    {
+        return Err(CampaignError::Mismatch(format!("shard {k}/{n}: need 1 ≤ K ≤ N")));
+    }
+    std::fs::create_dir_all(out).map_err(|e| out_err(out, e))?;
+    let manifest = Manifest::of(c, opts.shard);
+    match Manifest::read(out)? {
+        Some(m) if m.fingerprint != manifest.fingerprint => {
+            return Err(CampaignError::Mismatch(format!(
+                "{} holds another campaign (`{}`, fingerprint {}); use another --out",
+                out.display(),
+                m.spec.name,
+                m.fingerprint
+            )));
+        }
+        Some(m) if m.shard != manifest.shard => {
+            return Err(CampaignError::Mismatch(format!(
+                "{} holds shard {} of this campaign, not {}",
+                out.display(),
+                m.shard.as_deref().unwrap_or("(all)"),
+                manifest.shard.as_deref().unwrap_or("(all)")
+            )));
+        }
+        _ => manifest.write(out)?,
+    }
+    let cells = c.cells()?;
+    let seeds = c.seeds();
+    let ns = seeds.len();
+    let labels = controller_labels(c);
+    let csv = out.join("runs.csv");
+    let existing = if csv.exists() { table::read_csv(&csv)? } else { Vec::new() };
+    let mut per_run: BTreeMap<u64, Vec<Row>> = BTreeMap::new();
+    for r in existing {
+        per_run.entry(r.run).or_default().push(r);
+    }
+    let complete = |rows: &Vec<Row>| {
+        let have: BTreeSet<&str> = rows.iter().map(|r| r.controller.as_str()).collect();
+        labels.iter().all(|l| have.contains(l.as_str())) && rows.len() == labels.len()
+    };
+    per_run.retain(|_, v| complete(v));
+    let mine: Vec<(u64, &Cell, u64)> = cells
+        .iter()
+        .flat_map(|cell| {
+            seeds
+                .iter()
+                .enumerate()
+                .map(move |(j, &seed)| ((cell.index * ns + j) as u64, cell, seed))
+        })
+        .filter(|(i, _, _)| opts.shard.is_none_or(|(k, n)| *i as usize % n == k - 1))
+        .collect();
+    let total = mine.len();
+    per_run.retain(|i, _| mine.iter().any(|(j, _, _)| j == i));
+    let pending: Vec<&(u64, &Cell, u64)> =
+        mine.iter().filter(|(i, _, _)| !per_run.contains_key(i)).collect();
+    let skipped = total - pending.len();
+    // Rewrite the table with the complete runs only, then append.
+    let kept: Vec<Row> = per_run.values().flatten().cloned().collect();
+    table::write_csv(&csv, &kept)?;
+
+    let needed: BTreeSet<usize> = pending.iter().map(|(_, cell, _)| cell.tables).collect();
+    let first_cell: BTreeMap<usize, &Cell> =
+        cells.iter().rev().map(|cell| (cell.tables, cell)).collect();
+    let report = |phase, done, total| {
+        if let Some(f) = &opts.on_progress {
+            f(Progress { phase, done, total });
+        }
+    };
+    let t_tables = Instant::now();
+    let built = AtomicUsize::new(0);
+    let n_tables = needed.len();
+    report(Phase::Tables, 0, n_tables);
+    let tables: Vec<(usize, Result<Arc<Tables>, CampaignError>)> = in_pool(opts.jobs, || {
+        needed
+            .par_iter()
+            .map(|&t| {
+                let cell = first_cell[&t];
+                let s = c.scenario(cell, None);
+                let res = build_tables(&s, opts.store.clone(), None)
+                    .map(Arc::new)
+                    .map_err(|source| CampaignError::Sim { cell: cell.index, source });
+                report(Phase::Tables, built.fetch_add(1, Ordering::Relaxed) + 1, n_tables);
+                (t, res)
+            })
+            .collect()
+    })?;
+    let mut by_index = BTreeMap::new();
+    for (t, res) in tables {
+        by_index.insert(t, res?);
+    }
+    let tables_time = t_tables.elapsed();
+
+    let t_runs = Instant::now();
+    let file = OpenOptions::new().append(true).open(&csv).map_err(|e| out_err(&csv, e))?;
+    let writer = Mutex::new(std::io::BufWriter::new(file));
+    let done = AtomicUsize::new(0);
+    report(Phase::Runs, 0, pending.len());
+    let results: Vec<Result<(), CampaignError>> = in_pool(opts.jobs, || {
+        pending
+            .par_iter()
+            .map(|&&(i, cell, seed)| {
+                let rows = run_one(c, cell, seed, i, &by_index[&cell.tables])
+                    .map_err(|source| CampaignError::Sim { cell: cell.index, source })?;
+                let text: String = rows.iter().map(|r| r.to_csv() + "\n").collect();
+                {
+                    let mut w = writer.lock().map_err(|_| out_err(&csv, "writer poisoned"))?;
+                    w.write_all(text.as_bytes())
+                        .and_then(|()| w.flush())
+                        .map_err(|e| out_err(&csv, e))?;
+                }
+                report(Phase::Runs, done.fetch_add(1, Ordering::Relaxed) + 1, pending.len());
+                Ok(())
+            })
+            .collect()
+    })?;
+    drop(writer);
+    results.into_iter().collect::<Result<Vec<()>, _>>()?;
+    let runs_time = t_runs.elapsed();
+    let rows = table::read_csv(&csv)?;
+    let mut o = finalize(c, out, rows, opts)?;
+    o.runs = total;
+    o.skipped = skipped;
+    o.done = pending.len();
+    o.loops = pending.len() * labels.len();
+    o.tables_time = tables_time;
+    o.runs_time = runs_time;
+    Ok(o)
+}
+
+/// Merges the output folders of shards (or of any runs of one campaign) into
+/// `out`: the union of their rows, then the tables, summary and figures as
+/// [`run`] writes them. With every shard `1/N … N/N`, the result equals the
+/// unsharded campaign's output (up to the wall-time column).
+///
+/// # Errors
+/// [`CampaignError::Mismatch`] for folders of different campaigns, or two
+/// folders with different results for the same run and controller.
+pub fn merge(dirs: &[PathBuf], out: &Path, opts: &RunOptions) -> Result<Outcome, CampaignError> {
+    let mut manifest: Option<Manifest> = None;
+    let mut rows: BTreeMap<(u64, String), Row> = BTreeMap::new();
+    if dirs.is_empty() {
+        return Err(CampaignError::Mismatch("nothing to merge: give at least one folder".into()));
+    }
+    for d in dirs {
+        let m = Manifest::read(d)?.ok_or_else(|| {
+            CampaignError::Mismatch(format!(
+                "{}: no campaign.json (not a campaign output)",
+                d.display()
+            ))
+        })?;
+        if let Some(first) = &manifest
+            && first.fingerprint != m.fingerprint
+        {
+            return Err(CampaignError::Mismatch(format!(
+                "{} is campaign `{}` ({}), the first folder is `{}` ({})",
+                d.display(),
+                m.spec.name,
+                m.fingerprint,
+                first.spec.name,
+                first.fingerprint
+            )));
+        }
+        for r in table::read_csv(&d.join("runs.csv"))? {
+            let key = (r.run, r.controller.clone());
+            match rows.get(&key) {
+                Some(old)
+                    if old.clone().without_time().to_csv() != r.clone().without_time().to_csv() =>
+                {
+                    return Err(CampaignError::Mismatch(format!(
+                        "run {} of {} differs between folders ({})",
+                        r.run,
+                        r.controller,
+                        d.display()
+                    )));
+                }
+                Some(_) => {}
+                None => {
+                    rows.insert(key, r);
+                }
+            }
+        }
+        manifest.get_or_insert(m);
+    }
+    let m = manifest.ok_or_else(|| CampaignError::Mismatch("nothing to merge".into()))?;
+    let c = Campaign::with_base(m.spec.clone(), m.base.clone())?;
+    std::fs::create_dir_all(out).map_err(|e| out_err(out, e))?;
+    Manifest::of(&c, None).write(out)?;
+    let rows: Vec<Row> = rows.into_values().collect();
+    let mut o = finalize(&c, out, rows, opts)?;
+    o.runs = c.cells()?.len() * c.seeds().len();
+    Ok(o)
+}
+
+/// Sorts the rows into campaign order and writes `runs.csv`, `runs.parquet`,
+/// `cells.csv` and the figures.
+fn finalize(
+    c: &Campaign,
+    out: &Path,
+    mut rows: Vec<Row>,
+    opts: &RunOptions,
+) -> Result<Outcome, CampaignError> {
+    let labels = controller_labels(c);
+    let order = |r: &Row| labels.iter().position(|l| *l == r.controller).unwrap_or(usize::MAX);
+    rows.sort_by(|a, b| (a.run, order(a)).cmp(&(b.run, order(b))));
+    table::write_csv(&out.join("runs.csv"), &rows)?;
+    table::write_parquet(&out.join("runs.parquet"), &rows)?;
+    let cells = summarize(c, &rows)?;
+    write_cells(&out.join("cells.csv"), &cells)?;
+    #[allow(unused_mut)]
+    let mut figures = Vec::new();
+    #[cfg(feature = "plots")]
+    if opts.figures {
+        figures = crate::plot::all(c, &cells, out)?;
+    }
+    let _ = opts;
+    Ok(Outcome {
+        runs: 0,
+        skipped: 0,
+        done: 0,
+        loops: 0,
+        tables_time: Duration::ZERO,
+        runs_time: Duration::ZERO,
+        rows,
+        cells,
+        figures,
+    })
+}
+
+/// Per grid cell and rule: the paired comparison with the best fixed mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellSummary {
+    /// The cell.
+    pub cell: Cell,
+    /// The rule, `anytime:<rule>`.
+    pub rule: String,
+    /// Runs of the cell in the table.
+    pub runs: usize,
+    /// The best fixed mode (`fixed-mode-<i>`), the one of lowest mean true
+    /// cost over the paired runs (`None`: no fixed mode ran).
+    pub best_fixed: Option<String>,
+    /// Its mean total cost.
+    pub best_mean: f64,
+    /// The rule's mean total cost over the same runs.
+    pub rule_mean: f64,
+    /// Paired differences rule − best fixed (absolute).
+    pub diff: Paired,
+    /// The same relative to the best fixed mode's mean: `diff / best_mean`.
+    pub rel: Paired,
+    /// Mean fraction of steps in each mode under the rule.
+    pub mode_usage: Vec<f64>,
+    /// Mean number of mode switches of the rule.
+    pub switches: f64,
+    /// Rows of the cell (every controller) with a negative margin.
+    pub violations: usize,
+    /// Infeasible steps over the cell (every controller).
+    pub infeasible_steps: u64,
+    /// Fallback steps over the cell (every controller).
+    pub fallbacks: u64,
+}
+
+fn summarize(c: &Campaign, rows: &[Row]) -> Result<Vec<CellSummary>, CampaignError> {
+    let cells = c.cells()?;
+    let mut by_cell: BTreeMap<u64, Vec<&Row>> = BTreeMap::new();
+    for r in rows {
+        by_cell.entry(r.cell).or_default().push(r);
+    }
+    let fixed: Vec<String> =
+        c.fixed.iter().map(|&i| ControllerId::FixedMode(i).to_string()).collect();
+    let mut out = Vec::new();
+    for cell in &cells {
+        let Some(rs) = by_cell.get(&(cell.index as u64)) else { continue };
+        let mut runs: BTreeMap<u64, BTreeMap<&str, &Row>> = BTreeMap::new();
+        for r in rs {
+            runs.entry(r.run).or_default().insert(r.controller.as_str(), r);
+        }
+        let violations =
+            rs.iter().filter(|r| r.min_state_margin < 0.0 || r.min_input_margin < 0.0).count();
+        let infeasible_steps = rs.iter().map(|r| r.infeasible_steps).sum();
+        let fallbacks = rs.iter().map(|r| r.fallbacks).sum();
+        let ok = |m: &BTreeMap<&str, &Row>, l: &str| m.get(l).is_some_and(|r| r.status == "ok");
+        // Contenders: fixed modes that ran in some run of the cell.
+        let contenders: Vec<&String> =
+            fixed.iter().filter(|f| runs.values().any(|m| ok(m, f))).collect();
+        for rule in &c.rules {
+            let label = format!("anytime:{rule}");
+            let paired: Vec<&BTreeMap<&str, &Row>> = runs
+                .values()
+                .filter(|m| ok(m, &label) && contenders.iter().all(|f| ok(m, f)))
+                .collect();
+            let mean_of = |l: &str| {
+                paired.iter().map(|m| m[l].total_cost).sum::<f64>() / paired.len().max(1) as f64
+            };
+            let best = contenders
+                .iter()
+                .map(|f| (f.as_str(), mean_of(f)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let (diff, rel, best_mean) = match best {
+                Some((b, bm)) if !paired.is_empty() => {
+                    let d: Vec<f64> = paired
+                        .iter()
+                        .map(|m| m[label.as_str()].total_cost - m[b].total_cost)
+                        .collect();
+                    let dp = Paired::of(&d);
+                    let s = 1.0 / bm;
+                    let rel = Paired {
+                        n: dp.n,
+                        mean: dp.mean * s,
+                        std: dp.std * s,
+                        lo: dp.lo * s,
+                        hi: dp.hi * s,
+                    };
+                    (dp, rel, bm)
+                }
+                _ => (Paired::of(&[]), Paired::of(&[]), f64::NAN),
+            };
+            let mine: Vec<&Row> =
+                runs.values().filter_map(|m| m.get(label.as_str()).copied()).collect();
+            let nm = c.base.modes.len();
+            let mut usage = vec![0.0; nm];
+            for r in &mine {
+                let h = r.mode_histogram();
+                let tot: u64 = h.iter().sum();
+                for (i, v) in h.iter().enumerate().take(nm) {
+                    usage[i] += *v as f64 / tot.max(1) as f64 / mine.len() as f64;
+                }
+            }
+            out.push(CellSummary {
+                cell: cell.clone(),
+                rule: label.clone(),
+                runs: runs.len(),
+                best_fixed: best.map(|(b, _)| b.to_owned()),
+                best_mean,
+                rule_mean: if paired.is_empty() { f64::NAN } else { mean_of(&label) },
+                diff,
+                rel,
+                mode_usage: usage,
+                switches: mine.iter().map(|r| r.switches as f64).sum::<f64>()
+                    / mine.len().max(1) as f64,
+                violations,
+                infeasible_steps,
+                fallbacks,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The header of `cells.csv`.
+pub const CELLS_HEADER: &str = "cell,alpha,eps_scale,eps,delay,horizon,estimator,x0,rule,runs,pairs,best_fixed,best_fixed_mean,rule_mean,diff_mean,diff_std,diff_lo,diff_hi,rel_mean,rel_lo,rel_hi,verdict,mode_usage,switches_mean,violations,infeasible_steps,fallbacks";
+
+fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> {
+    use crate::spec::Axis;
+    let mut text = String::from(CELLS_HEADER);
+    text.push('\n');
+    for s in cells {
+        let usage: Vec<String> = s.mode_usage.iter().map(|u| format!("{u:.4}")).collect();
+        text += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            s.cell.index,
+            s.cell.alpha,
+            s.cell.eps_scale,
+            join(&s.cell.eps),
+            join(&s.cell.delay),
+            s.cell.horizon,
+            s.cell.estimator,
+            s.cell.label(Axis::X0),
+            s.rule,
+            s.runs,
+            s.diff.n,
+            s.best_fixed.as_deref().unwrap_or("none"),
+            s.best_mean,
+            s.rule_mean,
+            s.diff.mean,
+            s.diff.std,
+            s.diff.lo,
+            s.diff.hi,
+            s.rel.mean,
+            s.rel.lo,
+            s.rel.hi,
+            s.diff.verdict(),
+            usage.join("/"),
+            s.switches,
+            s.violations,
+            s.infeasible_steps,
+            s.fallbacks
+        );
+    }
+    std::fs::write(path, text).map_err(|e| out_err(path, e))
+}
