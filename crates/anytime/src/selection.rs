@@ -24,6 +24,17 @@
 //!   in the current mode $\delta_k$, the others in the candidate's δ, as in
 //!   eq. (9c). The integral is the quadratic form $\xi^\top M(\delta)\xi$ of
 //!   $\xi = (x_j, u_{j-1}, u_j)$, computed once per mode (Van Loan).
+//! - [`SelectionRule::Value`]: the first step of each plan on the model,
+//!   then the unconstrained infinite-horizon cost-to-go of the candidate's
+//!   delay, $\ell(\hat x_k, u_{k|k}) + z_{k+1}^\top P(\delta) z_{k+1} +
+//!   \alpha\pi(\delta)$, with $z_{k+1} = \hat A(\delta_k) z_k + \hat
+//!   B(\delta_k) u_{k|k}$ and $P(\delta)$ the LQR value of $(\hat A(\delta),
+//!   \hat B(\delta))$ for the stage cost $x^\top Q x + u^\top R u$. It keeps
+//!   the delay's effect on the future and leaves out the tightening, which
+//!   makes the plans of inaccurate modes look dear although the applied input
+//!   $u_{k|k}$ is only constrained by $\mathcal U$ (and the state by
+//!   $\mathcal Z_0$); the problem $\mathbb P_{\delta,\varepsilon}$ is still
+//!   solved, for feasibility and for $u_{k|k}$.
 //! - [`SelectionRule::Hysteresis`]: the paper's score, but the mode in force
 //!   is kept unless another mode is cheaper by more than a relative margin
 //!   (against chattering between modes whose scores differ by noise).
@@ -50,7 +61,7 @@ use crate::mode::Mode;
 ///
 /// `#[non_exhaustive]`: rules may be added. Written as text (for scenario
 /// and campaign files, [`FromStr`] and [`fmt::Display`]): `paper`,
-/// `interval`, `hysteresis:<margin>` (e.g. `hysteresis:0.01`).
+/// `interval`, `value`, `hysteresis:<margin>` (e.g. `hysteresis:0.01`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]
 pub enum SelectionRule {
@@ -60,6 +71,9 @@ pub enum SelectionRule {
     /// The plan's stage cost integrated over each sampling interval (per
     /// unit time $T$) $+ \alpha\pi(\delta)$. Ties: lowest index.
     Interval,
+    /// $\ell(\hat x_k, u_{k|k}) + z_{k+1}^\top P(\delta) z_{k+1} + \alpha\pi(\delta)$
+    /// (see the module docs). Ties: lowest index.
+    Value,
     /// The paper's score; the mode in force is kept unless another solved
     /// mode's score is below $(1 - \text{margin})$ times the current one's
     /// (the scores are non-negative). `margin = 0` is the paper's rule
@@ -90,6 +104,7 @@ impl fmt::Display for SelectionRule {
         match self {
             SelectionRule::Paper => write!(f, "paper"),
             SelectionRule::Interval => write!(f, "interval"),
+            SelectionRule::Value => write!(f, "value"),
             SelectionRule::Hysteresis { margin } => write!(f, "hysteresis:{margin}"),
         }
     }
@@ -101,6 +116,7 @@ impl FromStr for SelectionRule {
         let rule = match s {
             "paper" => SelectionRule::Paper,
             "interval" => SelectionRule::Interval,
+            "value" => SelectionRule::Value,
             _ => match s.strip_prefix("hysteresis:") {
                 Some(m) => {
                     let margin: f64 =
@@ -109,7 +125,7 @@ impl FromStr for SelectionRule {
                 }
                 None => {
                     return Err(format!(
-                        "unknown selection rule `{s}` (known: paper, interval, hysteresis:<margin>)"
+                        "unknown selection rule `{s}` (known: paper, interval, value, hysteresis:<margin>)"
                     ));
                 }
             },
@@ -124,8 +140,12 @@ impl FromStr for SelectionRule {
 /// buffers so that scoring does not allocate.
 pub(crate) struct Scorer {
     rule: SelectionRule,
-    /// Per mode: $M(\delta_i) / T$ on $\xi = (x, u_{-}, u)$ and $(\hat A, \hat B)$.
+    /// Per mode: $M(\delta_i) / T$ on $\xi = (x, u_{-}, u)$ (interval rule)
+    /// or $P(\delta_i)$ on $z$ (value rule), and $(\hat A, \hat B)$.
     interval: Vec<(Mat<f64>, ExpandedLti)>,
+    /// $Q$ and $R$ of the stage cost (value rule).
+    q: Mat<f64>,
+    r: Mat<f64>,
     z: Col<f64>,
     z_next: Col<f64>,
     xi: Col<f64>,
@@ -137,6 +157,34 @@ impl Scorer {
     pub(crate) fn new(rule: SelectionRule, cfg: &RmpcConfig, modes: &[Mode]) -> Self {
         let (n, m) = (cfg.plant.nx(), cfg.plant.nu());
         let mut interval = Vec::new();
+        if rule == SelectionRule::Value {
+            for md in modes {
+                let Ok(d) = discretize(&cfg.plant, cfg.period, md.delay) else {
+                    interval.clear();
+                    break;
+                };
+                let ex = ExpandedLti::new(&d);
+                let qe =
+                    Mat::from_fn(
+                        n + m,
+                        n + m,
+                        |i, j| if i < n && j < n { cfg.q[(i, j)] } else { 0.0 },
+                    );
+                match mpc::dlqr(
+                    ex.a_hat.as_ref(),
+                    ex.b_hat.as_ref(),
+                    qe.as_ref(),
+                    cfg.r.as_ref(),
+                    &mpc::DareOptions::default(),
+                ) {
+                    Ok(l) => interval.push((l.p, ex)),
+                    Err(_) => {
+                        interval.clear();
+                        break;
+                    }
+                }
+            }
+        }
         if rule == SelectionRule::Interval {
             for md in modes {
                 // `Tables::build` validated every delay against the period.
@@ -159,6 +207,8 @@ impl Scorer {
         Scorer {
             rule,
             interval,
+            q: cfg.q.clone(),
+            r: cfg.r.clone(),
             z: Col::zeros(n + m),
             z_next: Col::zeros(n + m),
             xi: Col::zeros(n + 2 * m),
@@ -181,6 +231,9 @@ impl Scorer {
             SelectionRule::Interval if !self.interval.is_empty() => {
                 self.interval_cost(current, target, z0, u) + estimation
             }
+            SelectionRule::Value if !self.interval.is_empty() => {
+                self.value_cost(current, target, z0, u) + estimation
+            }
             _ => cost + estimation,
         }
     }
@@ -192,6 +245,40 @@ impl Scorer {
             (SelectionRule::Hysteresis { margin }, Some(c)) => best < (1.0 - margin) * c,
             _ => true,
         }
+    }
+
+    fn value_cost(
+        &mut self,
+        current: usize,
+        target: usize,
+        z0: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+    ) -> f64 {
+        let nz = self.z.nrows();
+        let (n, nu) = (self.q.nrows(), self.r.nrows());
+        let mut stage = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                stage += z0[i] * self.q[(i, j)] * z0[j];
+            }
+        }
+        for i in 0..nu {
+            for j in 0..nu {
+                stage += u[i] * self.r[(i, j)] * u[j];
+            }
+        }
+        let ex = &self.interval[current].1;
+        for r in 0..nz {
+            let mut v = 0.0;
+            for c in 0..nz {
+                v += ex.a_hat[(r, c)] * z0[c];
+            }
+            for c in 0..nu {
+                v += ex.b_hat[(r, c)] * u[c];
+            }
+            self.z[r] = v;
+        }
+        stage + quad(self.interval[target].0.as_ref(), self.z.as_ref())
     }
 
     fn interval_cost(
@@ -351,6 +438,7 @@ mod tests {
         for r in [
             SelectionRule::Paper,
             SelectionRule::Interval,
+            SelectionRule::Value,
             SelectionRule::Hysteresis { margin: 0.05 },
         ] {
             assert_eq!(r.to_string().parse::<SelectionRule>().unwrap(), r);
@@ -408,6 +496,8 @@ mod tests {
         let s = Scorer {
             rule: SelectionRule::Hysteresis { margin: 0.1 },
             interval: Vec::new(),
+            q: Mat::zeros(1, 1),
+            r: Mat::zeros(1, 1),
             z: Col::zeros(1),
             z_next: Col::zeros(1),
             xi: Col::zeros(1),

@@ -63,7 +63,7 @@ fn drawn<'a>(
     cells
         .iter()
         .filter(|s| s.rule == rule)
-        .filter(|s| (0..6).all(|i| keep.contains(&i) || s.cell.at[i] == 0))
+        .filter(|s| (0..Axis::ALL.len()).all(|i| keep.contains(&i) || s.cell.at[i] == 0))
         .collect()
 }
 

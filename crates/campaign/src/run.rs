@@ -268,6 +268,7 @@ pub fn run_one(
         estimator: cell.estimator.clone(),
         seed,
         x0: join(&s.x0),
+        initial_mode: s.initial_mode as u64,
         controller,
         status: "ok".into(),
         steps: s.steps as u64,
@@ -698,7 +699,7 @@ fn summarize(c: &Campaign, rows: &[Row]) -> Result<Vec<CellSummary>, CampaignErr
 }
 
 /// The header of `cells.csv`.
-pub const CELLS_HEADER: &str = "cell,alpha,eps_scale,eps,delay,horizon,estimator,x0,rule,runs,pairs,best_fixed,best_fixed_mean,rule_mean,diff_mean,diff_std,diff_lo,diff_hi,rel_mean,rel_lo,rel_hi,verdict,mode_usage,switches_mean,violations,infeasible_steps,fallbacks";
+pub const CELLS_HEADER: &str = "cell,alpha,eps_scale,eps,delay,horizon,estimator,x0,initial_mode,rule,runs,pairs,best_fixed,best_fixed_mean,rule_mean,diff_mean,diff_std,diff_lo,diff_hi,rel_mean,rel_lo,rel_hi,verdict,mode_usage,switches_mean,violations,infeasible_steps,fallbacks";
 
 fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> {
     use crate::spec::Axis;
@@ -707,7 +708,7 @@ fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> 
     for s in cells {
         let usage: Vec<String> = s.mode_usage.iter().map(|u| format!("{u:.4}")).collect();
         text += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             s.cell.index,
             s.cell.alpha,
             s.cell.eps_scale,
@@ -716,6 +717,7 @@ fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> 
             s.cell.horizon,
             s.cell.estimator,
             s.cell.label(Axis::X0),
+            s.cell.initial_mode,
             s.rule,
             s.runs,
             s.diff.n,

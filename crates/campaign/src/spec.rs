@@ -19,6 +19,7 @@
 //! estimator = ["uniform", "vertex"]  # "uniform", "vertex", "zero"
 //! seeds = 50                       # seeds seed_start, …, seed_start + 49
 //! seed_start = 1
+//! # initial_mode = [1, 3]          # Algorithm 1's initial mode (1-based)
 //! # x0 = [[30.0, 30.0, 0.0, 0.0]]  # a list of initial states ...
 //! # [grid.x0_box]                  # ... or one x0 per seed, uniform in a box
 //! # lo = [25.0, 25.0, 0.0, 0.0]
@@ -98,6 +99,10 @@ pub struct GridSpec {
     /// First seed (default: the scenario's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed_start: Option<u64>,
+    /// Initial modes of Algorithm 1 (1-based; default: the scenario's).
+    /// A fixed-mode baseline always starts in its own mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_mode: Option<Vec<usize>>,
     /// Initial states (exclusive with `x0_box`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x0: Option<Vec<Vec<f64>>>,
@@ -251,12 +256,21 @@ pub enum Axis {
     Estimator,
     /// The x0 list.
     X0,
+    /// The initial mode of Algorithm 1.
+    InitialMode,
 }
 
 impl Axis {
     /// All axes in grid order.
-    pub const ALL: [Axis; 6] =
-        [Axis::Alpha, Axis::Eps, Axis::Delay, Axis::Horizon, Axis::Estimator, Axis::X0];
+    pub const ALL: [Axis; 7] = [
+        Axis::Alpha,
+        Axis::Eps,
+        Axis::Delay,
+        Axis::Horizon,
+        Axis::Estimator,
+        Axis::X0,
+        Axis::InitialMode,
+    ];
 
     /// The column name in the tables.
     pub fn name(self) -> &'static str {
@@ -267,6 +281,7 @@ impl Axis {
             Axis::Horizon => "horizon",
             Axis::Estimator => "estimator",
             Axis::X0 => "x0",
+            Axis::InitialMode => "initial_mode",
         }
     }
 
@@ -278,6 +293,7 @@ impl Axis {
             "horizon" => Some(Axis::Horizon),
             "estimator" => Some(Axis::Estimator),
             "x0" => Some(Axis::X0),
+            "initial_mode" => Some(Axis::InitialMode),
             _ => None,
         }
     }
@@ -288,8 +304,8 @@ impl Axis {
 pub struct Cell {
     /// Index in grid order.
     pub index: usize,
-    /// Index of each axis' value: alpha, eps, delay, horizon, estimator, x0.
-    pub at: [usize; 6],
+    /// Index of each axis' value, in the order of [`Axis::ALL`].
+    pub at: [usize; 7],
     /// α.
     pub alpha: f64,
     /// The factor on ε (1 when `eps` lists are given).
@@ -304,6 +320,8 @@ pub struct Cell {
     pub estimator: String,
     /// x0 of the list (`None` with `x0_box`).
     pub x0: Option<Vec<f64>>,
+    /// The initial mode of Algorithm 1 (1-based).
+    pub initial_mode: usize,
     /// Index of the offline tables this cell uses (cells that differ only in
     /// α, estimator or x0 share them).
     pub tables: usize,
@@ -319,6 +337,7 @@ impl Cell {
             Axis::Horizon => self.horizon.to_string(),
             Axis::Estimator => self.estimator.clone(),
             Axis::X0 => self.x0.as_deref().map_or_else(|| "box".into(), join),
+            Axis::InitialMode => self.initial_mode.to_string(),
         }
     }
 }
@@ -408,6 +427,7 @@ impl Campaign {
         nonempty("horizon", g.horizon.as_ref().map(Vec::len))?;
         nonempty("estimator", g.estimator.as_ref().map(Vec::len))?;
         nonempty("x0", g.x0.as_ref().map(Vec::len))?;
+        nonempty("initial_mode", g.initial_mode.as_ref().map(Vec::len))?;
         for (i, a) in g.alpha.iter().flatten().enumerate() {
             if !(a.is_finite() && *a >= 0.0) {
                 return Err(invalid(
@@ -522,7 +542,7 @@ impl Campaign {
                     invalid(
                         format!("figures.{field}"),
                         format!(
-                            "unknown axis `{s}` (known: alpha, eps_scale, delay, horizon, estimator, x0)"
+                            "unknown axis `{s}` (known: alpha, eps_scale, delay, horizon, estimator, x0, initial_mode)"
                         ),
                     )
                 }),
@@ -550,6 +570,7 @@ impl Campaign {
             Axis::Horizon => g.horizon.as_ref().map_or(1, Vec::len),
             Axis::Estimator => g.estimator.as_ref().map_or(1, Vec::len),
             Axis::X0 => g.x0.as_ref().map_or(1, Vec::len),
+            Axis::InitialMode => g.initial_mode.as_ref().map_or(1, Vec::len),
         }
     }
 
@@ -587,6 +608,7 @@ impl Campaign {
             (None, Some(_)) => vec![None],
             (None, None) => vec![Some(base.x0.clone())],
         };
+        let inits = g.initial_mode.clone().unwrap_or_else(|| vec![base.initial_mode]);
         let mut tables: BTreeMap<(usize, usize, usize), usize> = BTreeMap::new();
         let mut cells = Vec::new();
         for (ia, &alpha) in alphas.iter().enumerate() {
@@ -595,22 +617,25 @@ impl Campaign {
                     for (ih, &h) in horizons.iter().enumerate() {
                         for (is, est) in ests.iter().enumerate() {
                             for (ix, x0) in x0s.iter().enumerate() {
-                                let next = tables.len();
-                                let t = *tables.entry((ie, id, ih)).or_insert(next);
-                                let cell = Cell {
-                                    index: cells.len(),
-                                    at: [ia, ie, id, ih, is, ix],
-                                    alpha,
-                                    eps_scale: *scale,
-                                    eps: e.clone(),
-                                    delay: d.clone(),
-                                    horizon: h,
-                                    estimator: est.clone(),
-                                    x0: x0.clone(),
-                                    tables: t,
-                                };
-                                self.check_cell(&cell, eps_field)?;
-                                cells.push(cell);
+                                for (im, &init) in inits.iter().enumerate() {
+                                    let next = tables.len();
+                                    let t = *tables.entry((ie, id, ih)).or_insert(next);
+                                    let cell = Cell {
+                                        index: cells.len(),
+                                        at: [ia, ie, id, ih, is, ix, im],
+                                        alpha,
+                                        eps_scale: *scale,
+                                        eps: e.clone(),
+                                        delay: d.clone(),
+                                        horizon: h,
+                                        estimator: est.clone(),
+                                        x0: x0.clone(),
+                                        initial_mode: init,
+                                        tables: t,
+                                    };
+                                    self.check_cell(&cell, eps_field)?;
+                                    cells.push(cell);
+                                }
                             }
                         }
                     }
@@ -624,7 +649,7 @@ impl Campaign {
     /// the box as x0: S is convex, so the box lies in S when its corners do),
     /// naming the grid field whose value makes it invalid.
     fn check_cell(&self, cell: &Cell, eps_field: &str) -> R<()> {
-        let [ia, ie, id, ih, _, ix] = cell.at;
+        let [ia, ie, id, ih, _, ix, im] = cell.at;
         let mut trials = vec![self.scenario(cell, None)];
         if let (None, Some(b)) = (&cell.x0, &self.spec.grid.x0_box) {
             let n = b.lo.len().min(16);
@@ -648,6 +673,7 @@ impl Campaign {
                     Some(f) if f == "x0" && cell.x0.is_none() => "grid.x0_box".into(),
                     Some(f) if f == "x0" => format!("grid.x0[{ix}]"),
                     Some(f) if f == "steps" => "steps".into(),
+                    Some(f) if f == "initial_mode" => format!("grid.initial_mode[{im}]"),
                     _ => "grid".into(),
                 };
                 let reason = err.reason().map_or_else(|| err.to_string(), |r| r.to_string());
@@ -672,6 +698,7 @@ impl Campaign {
             m.delay = cell.delay[i];
         }
         s.horizon = cell.horizon;
+        s.initial_mode = cell.initial_mode;
         if let Some(k) = self.spec.steps {
             s.steps = k;
         }

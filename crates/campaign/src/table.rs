@@ -42,6 +42,8 @@ pub struct Row {
     pub seed: u64,
     /// x0, `a;b;c;d`.
     pub x0: String,
+    /// The initial mode of Algorithm 1 (1-based; a fixed mode starts in its own).
+    pub initial_mode: u64,
     /// `anytime:<rule>` or `fixed-mode-<i>` (1-based).
     pub controller: String,
     /// `ok`, `excluded` (a fixed mode whose offline sets are empty) or
@@ -74,13 +76,13 @@ pub struct Row {
 }
 
 /// The CSV header of [`Row`].
-pub const HEADER: &str = "run,cell,alpha,eps_scale,eps,delay,horizon,estimator,seed,x0,controller,status,steps,total_cost,control_cost,estimation_cost,min_state_margin,min_input_margin,infeasible_steps,fallbacks,switches,mode_steps,time_s";
+pub const HEADER: &str = "run,cell,alpha,eps_scale,eps,delay,horizon,estimator,seed,x0,initial_mode,controller,status,steps,total_cost,control_cost,estimation_cost,min_state_margin,min_input_margin,infeasible_steps,fallbacks,switches,mode_steps,time_s";
 
 impl Row {
     /// The row as one CSV line (without newline).
     pub fn to_csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.run,
             self.cell,
             self.alpha,
@@ -91,6 +93,7 @@ impl Row {
             self.estimator,
             self.seed,
             self.x0,
+            self.initial_mode,
             self.controller,
             self.status,
             self.steps,
@@ -110,7 +113,7 @@ impl Row {
     /// Parses one CSV line; `None` if it is not a complete row.
     pub fn from_csv(line: &str) -> Option<Row> {
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 23 {
+        if f.len() != 24 {
             return None;
         }
         let u = |i: usize| f[i].parse::<u64>().ok();
@@ -126,19 +129,20 @@ impl Row {
             estimator: f[7].into(),
             seed: u(8)?,
             x0: f[9].into(),
-            controller: f[10].into(),
-            status: f[11].into(),
-            steps: u(12)?,
-            total_cost: x(13)?,
-            control_cost: x(14)?,
-            estimation_cost: x(15)?,
-            min_state_margin: x(16)?,
-            min_input_margin: x(17)?,
-            infeasible_steps: u(18)?,
-            fallbacks: u(19)?,
-            switches: u(20)?,
-            mode_steps: f[21].into(),
-            time_s: x(22)?,
+            initial_mode: u(10)?,
+            controller: f[11].into(),
+            status: f[12].into(),
+            steps: u(13)?,
+            total_cost: x(14)?,
+            control_cost: x(15)?,
+            estimation_cost: x(16)?,
+            min_state_margin: x(17)?,
+            min_input_margin: x(18)?,
+            infeasible_steps: u(19)?,
+            fallbacks: u(20)?,
+            switches: u(21)?,
+            mode_steps: f[22].into(),
+            time_s: x(23)?,
         })
     }
 
@@ -212,6 +216,7 @@ fn columns<'a>() -> Vec<Col<'a>> {
         S("estimator", Box::new(|r| &r.estimator)),
         I("seed", Box::new(move |r| i(r.seed))),
         S("x0", Box::new(|r| &r.x0)),
+        I("initial_mode", Box::new(move |r| i(r.initial_mode))),
         S("controller", Box::new(|r| &r.controller)),
         S("status", Box::new(|r| &r.status)),
         I("steps", Box::new(move |r| i(r.steps))),
@@ -294,6 +299,7 @@ mod tests {
             estimator: "vertex".into(),
             seed: 7 + run,
             x0: "30;30;0;0".into(),
+            initial_mode: 1,
             controller: controller.into(),
             status: "ok".into(),
             steps: 400,
@@ -348,7 +354,7 @@ mod tests {
         let reader = SerializedFileReader::new(File::open(&p).unwrap()).unwrap();
         let meta = reader.metadata();
         assert_eq!(meta.file_metadata().num_rows(), 5);
-        assert_eq!(meta.file_metadata().schema_descr().num_columns(), 23);
+        assert_eq!(meta.file_metadata().schema_descr().num_columns(), 24);
         let mut n = 0;
         for (i, row) in reader.get_row_iter(None).unwrap().enumerate() {
             let row = row.unwrap();
