@@ -152,22 +152,23 @@ steps = 60
 [grid]
 alpha = [0.0, 100.0]
 estimator = ["uniform", "vertex"]
-seeds = 3
+initial_mode = [1, 3]
+seeds = 2
 seed_start = 11
 [controllers]
-rules = ["paper", "interval", "hysteresis:0.05"]
+rules = ["paper", "interval", "value", "hysteresis:0.05"]
 "#;
     let c = Campaign::from_toml_str(text, None).unwrap();
     let d = dir("theorem2");
     let o = campaign::run(&c, &d, &opts()).unwrap();
-    assert_eq!(o.rows.len(), 12 * 6);
+    assert_eq!(o.rows.len(), 16 * 7);
     for r in &o.rows {
         assert_eq!(r.status, "ok", "{}", r.to_csv());
         assert_eq!(r.infeasible_steps, 0, "{}", r.to_csv());
         assert!(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0, "{}", r.to_csv());
     }
-    // The rules do choose differently: with α = 100 the interval rule does
-    // not follow the paper's mode sequence on every run.
+    // The rules do choose differently: with α = 100 the interval and value
+    // rules do not follow the paper's mode sequence on every run.
     let modes = |rule: &str| -> Vec<String> {
         o.rows
             .iter()
@@ -176,6 +177,7 @@ rules = ["paper", "interval", "hysteresis:0.05"]
             .collect()
     };
     assert_ne!(modes("anytime:paper"), modes("anytime:interval"));
+    assert_ne!(modes("anytime:paper"), modes("anytime:value"));
     std::fs::remove_dir_all(&d).unwrap();
 }
 

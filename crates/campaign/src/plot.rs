@@ -8,11 +8,12 @@
 //!   cheaper, red: dearer, white: equal; the colour saturates at the
 //!   largest |difference| of the figure), the mean in % written in the
 //!   square, and a black frame where the 95 % interval excludes zero;
+//!   `(n)` after the mean: a cell with fewer paired runs than seeds;
 //! - `modes-<rule>`: the mean fraction of steps in each mode, one stacked
 //!   bar per cell.
 //!
-//! Cells that differ in another axis than the two figure axes are drawn for
-//! the first value of those axes only (the tables have every cell).
+//! With several values of another axis than the two figure axes, each value
+//! gets its own pair of figures, named after it.
 
 use std::path::{Path, PathBuf};
 
@@ -51,20 +52,22 @@ fn diverging(v: f64) -> RGBColor {
     }
 }
 
-/// The cells of one rule drawn in the figures: those at the first value of
-/// every axis other than the figure axes.
+/// The cells of one rule drawn in one figure: those whose other axes (not
+/// the figure axes) are at the values `other`.
 fn drawn<'a>(
     cells: &'a [CellSummary],
     rule: &str,
     fx: Option<Axis>,
     fy: Option<Axis>,
+    other: &[usize],
 ) -> Vec<&'a CellSummary> {
+    cells.iter().filter(|s| s.rule == rule && others(s, fx, fy) == other).collect()
+}
+
+/// The value indices of the axes other than the figure axes.
+fn others(s: &CellSummary, fx: Option<Axis>, fy: Option<Axis>) -> Vec<usize> {
     let keep: Vec<usize> = [fx, fy].iter().flatten().map(|&a| axis_index(a)).collect();
-    cells
-        .iter()
-        .filter(|s| s.rule == rule)
-        .filter(|s| (0..Axis::ALL.len()).all(|i| keep.contains(&i) || s.cell.at[i] == 0))
-        .collect()
+    (0..Axis::ALL.len()).map(|i| if keep.contains(&i) { 0 } else { s.cell.at[i] }).collect()
 }
 
 /// Writes both figures of every rule in PNG and SVG into `out`.
@@ -75,20 +78,33 @@ pub fn all(c: &Campaign, cells: &[CellSummary], out: &Path) -> Result<Vec<PathBu
     let text = sim::plot::register_font();
     let mut files = Vec::new();
     let (fx, fy) = c.figure_axes;
+    let mut combos: Vec<Vec<usize>> = cells.iter().map(|s| others(s, fx, fy)).collect();
+    combos.sort();
+    combos.dedup();
     for rule in &c.rules {
         let label = format!("anytime:{rule}");
-        let name = rule.to_string().replace(':', "-");
-        let sel = drawn(cells, &label, fx, fy);
-        if sel.is_empty() {
-            continue;
-        }
-        for ext in ["png", "svg"] {
-            let p = out.join(format!("phase-{name}.{ext}"));
-            phase(c, &sel, &label, &p, text)?;
-            files.push(p);
-            let p = out.join(format!("modes-{name}.{ext}"));
-            modes(c, &sel, &label, &p, text)?;
-            files.push(p);
+        for other in &combos {
+            let sel = drawn(cells, &label, fx, fy, other);
+            let Some(first) = sel.first() else { continue };
+            // With several values of another axis, one figure per value,
+            // named after it (e.g. `phase-paper-initial_mode-3`).
+            let mut name = rule.to_string().replace(':', "-");
+            let mut sub = String::new();
+            for &a in &Axis::ALL {
+                if Some(a) != fx && Some(a) != fy && c.axis_len(a) > 1 {
+                    name += &format!("-{}-{}", a.name(), first.cell.label(a).replace(';', "_"));
+                    sub += &format!(", {} = {}", a.name(), first.cell.label(a));
+                }
+            }
+            let title = format!("{label}{sub}");
+            for ext in ["png", "svg"] {
+                let p = out.join(format!("phase-{name}.{ext}"));
+                phase(c, &sel, &title, &p, text)?;
+                files.push(p);
+                let p = out.join(format!("modes-{name}.{ext}"));
+                modes(c, &sel, &title, &p, text)?;
+                files.push(p);
+            }
         }
     }
     Ok(files)
@@ -122,10 +138,8 @@ fn phase(
                 .map_or(String::new(), |s| fy.map_or(String::new(), |a| s.cell.label(a)))
         })
         .collect();
-    let title = format!(
-        "{label}: (Alg. 1 − best fixed) / best fixed; frame: 95% CI excludes 0; colour ±{:.3}%",
-        100.0 * scale
-    );
+    let title =
+        format!("{label}: (Alg. 1 − best fixed) / best fixed (colour ±{:.3}%)", 100.0 * scale);
     macro_rules! body {
         ($root:expr) => {{
             (|| -> Result<(), String> {
@@ -202,7 +216,7 @@ fn phase(
         }};
     }
     let size = (160 + 110 * nx as u32, 120 + 70 * ny as u32);
-    let size = (size.0.max(520), size.1.max(300));
+    let size = (size.0.max(720), size.1.max(300));
     let svg = path.extension().is_some_and(|e| e == "svg");
     let r = if svg {
         body!(SVGBackend::new(path, size).into_drawing_area())
@@ -221,13 +235,13 @@ fn modes(
 ) -> Result<(), CampaignError> {
     let (fx, fy) = c.figure_axes;
     let name = |s: &CellSummary| {
-        [fx, fy].iter().flatten().map(|&a| s.cell.label(a)).collect::<Vec<_>>().join(", ")
+        [fx, fy].iter().flatten().map(|&a| s.cell.label(a)).collect::<Vec<_>>().join("/")
     };
     let n = sel.len();
     let nm = c.base.modes.len();
     let title = format!(
         "{label}: mean fraction of steps per mode (cells: {})",
-        [fx, fy].iter().flatten().map(|a| a.name()).collect::<Vec<_>>().join(", ")
+        [fx, fy].iter().flatten().map(|a| a.name()).collect::<Vec<_>>().join("/")
     );
     let names: Vec<String> = sel.iter().map(|s| name(s)).collect();
     macro_rules! body {
@@ -257,9 +271,7 @@ fn modes(
                                 String::new()
                             }
                         })
-                        .x_label_style(
-                            ("sans-serif", 10).into_font().transform(FontTransform::Rotate90),
-                        )
+                        .x_label_style(("sans-serif", 10).into_font())
                         .y_desc("fraction of steps")
                         .draw()
                         .map_err(|e| e.to_string())?;
@@ -294,7 +306,7 @@ fn modes(
             })()
         }};
     }
-    let size = ((200 + 28 * n as u32).max(520), 420);
+    let size = ((200 + 56 * n as u32).max(720), 420);
     let svg = path.extension().is_some_and(|e| e == "svg");
     let r = if svg {
         body!(SVGBackend::new(path, size).into_drawing_area())

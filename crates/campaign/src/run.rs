@@ -554,7 +554,7 @@ fn finalize(
 ) -> Result<Outcome, CampaignError> {
     let labels = controller_labels(c);
     let order = |r: &Row| labels.iter().position(|l| *l == r.controller).unwrap_or(usize::MAX);
-    rows.sort_by(|a, b| (a.run, order(a)).cmp(&(b.run, order(b))));
+    rows.sort_by_key(|r| (r.run, order(r)));
     table::write_csv(&out.join("runs.csv"), &rows)?;
     table::write_parquet(&out.join("runs.parquet"), &rows)?;
     let cells = summarize(c, &rows)?;
@@ -603,11 +603,12 @@ pub struct CellSummary {
     pub mode_usage: Vec<f64>,
     /// Mean number of mode switches of the rule.
     pub switches: f64,
-    /// Rows of the cell (every controller) with a negative margin.
+    /// Closed loops of the cell (every controller) with a feasible first
+    /// step (status `ok`) and a negative (or NaN) margin somewhere.
     pub violations: usize,
-    /// Infeasible steps over the cell (every controller).
+    /// Infeasible steps over those closed loops.
     pub infeasible_steps: u64,
-    /// Fallback steps over the cell (every controller).
+    /// Fallback steps over those closed loops.
     pub fallbacks: u64,
 }
 
@@ -626,10 +627,15 @@ fn summarize(c: &Campaign, rows: &[Row]) -> Result<Vec<CellSummary>, CampaignErr
         for r in rs {
             runs.entry(r.run).or_default().insert(r.controller.as_str(), r);
         }
-        let violations =
-            rs.iter().filter(|r| r.min_state_margin < 0.0 || r.min_input_margin < 0.0).count();
-        let infeasible_steps = rs.iter().map(|r| r.infeasible_steps).sum();
-        let fallbacks = rs.iter().map(|r| r.fallbacks).sum();
+        // Under the theorems' assumption (a feasible first step): the rows
+        // with status `ok`.
+        let run_ok: Vec<&&Row> = rs.iter().filter(|r| r.status == "ok").collect();
+        let violations = run_ok
+            .iter()
+            .filter(|r| !(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0))
+            .count();
+        let infeasible_steps = run_ok.iter().map(|r| r.infeasible_steps).sum();
+        let fallbacks = run_ok.iter().map(|r| r.fallbacks).sum();
         let ok = |m: &BTreeMap<&str, &Row>, l: &str| m.get(l).is_some_and(|r| r.status == "ok");
         // Contenders: fixed modes that ran in some run of the cell.
         let contenders: Vec<&String> =

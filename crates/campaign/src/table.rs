@@ -261,11 +261,11 @@ pub fn write_parquet(path: &Path, rows: &[Row]) -> Result<(), CampaignError> {
             let Some(mut cw) = rg.next_column()? else { break };
             match c {
                 Col::I(_, f) => {
-                    let v: Vec<i64> = rows.iter().map(|r| f(r)).collect();
+                    let v: Vec<i64> = rows.iter().map(f).collect();
                     cw.typed::<Int64Type>().write_batch(&v, None, None)?;
                 }
                 Col::F(_, f) => {
-                    let v: Vec<f64> = rows.iter().map(|r| f(r)).collect();
+                    let v: Vec<f64> = rows.iter().map(f).collect();
                     cw.typed::<DoubleType>().write_batch(&v, None, None)?;
                 }
                 Col::S(_, f) => {

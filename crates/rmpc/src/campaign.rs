@@ -178,16 +178,19 @@ fn report(
     dir: &std::path::Path,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let violations: usize =
-        o.cells.iter().filter(|s| s.rule == o.cells[0].rule).map(|s| s.violations).sum();
-    let infeasible: u64 = o.rows.iter().map(|r| r.infeasible_steps).sum();
-    let not_ok = o.rows.iter().filter(|r| r.status != "ok").count();
+    let ok: Vec<&campaign::Row> = o.rows.iter().filter(|r| r.status == "ok").collect();
+    let violations =
+        ok.iter().filter(|r| !(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0)).count();
+    let infeasible: u64 = ok.iter().map(|r| r.infeasible_steps).sum();
+    let fallbacks: u64 = ok.iter().map(|r| r.fallbacks).sum();
+    let not_ok = o.rows.len() - ok.len();
     writeln!(
         out,
-        "{} rows: {} closed loops with a violated constraint, {} infeasible steps, {} controllers not run (excluded or infeasible at step 0)",
-        o.rows.len(),
+        "{} closed loops with a feasible first step: {} with a violated constraint, {} infeasible steps, {} fallback steps; {} controllers not run or infeasible at step 0 (excluded offline, or outside the theorems' assumption)",
+        ok.len(),
         violations,
         infeasible,
+        fallbacks,
         not_ok
     )?;
     let axes: Vec<Axis> = Axis::ALL.iter().copied().filter(|&a| c.axis_len(a) > 1).collect();
