@@ -27,12 +27,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anytime::{Controller, Parallelism, Step, Tables};
-use faer::ColRef;
+use anytime::{Controller, Parallelism, Tables};
 use mpc::TerminalStore;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sim::closed_loop::{Choice, ControllerId, Policy, PolicyStep, run_closed_loop};
+use sim::closed_loop::{ControllerId, run_closed_loop};
 use sim::estimator::{Disturbance, Estimator};
 use sim::metrics::ControllerMetrics;
 use sim::scenario::Scenario;
@@ -214,34 +213,6 @@ pub fn controller_labels(c: &Campaign) -> Vec<String> {
         .collect()
 }
 
-/// Algorithm 1 (or a fixed mode) in the loop, counting the steps that
-/// followed the shifted plan of eq. (15).
-struct Counting {
-    ctrl: Controller,
-    step: Step,
-    fallbacks: u64,
-}
-
-impl Policy for Counting {
-    fn step(&mut self, x_hat: ColRef<'_, f64>) -> PolicyStep {
-        self.ctrl.step_into(x_hat, &mut self.step);
-        self.fallbacks += u64::from(self.step.fallback);
-        let mut mode_costs = vec![None; self.ctrl.modes().len()];
-        for o in &self.step.modes {
-            if o.total.is_finite() {
-                mode_costs[o.mode] = Some(o.total);
-            }
-        }
-        let choice = match &self.step.decision {
-            anytime::Decision::Apply { mode, input } => {
-                Some(Choice { mode: *mode, input: input.clone() })
-            }
-            anytime::Decision::NoneFeasible => None,
-        };
-        PolicyStep { choice, mode_costs }
-    }
-}
-
 /// The rows of one run: every controller of the campaign on one seed of one cell.
 ///
 /// # Errors
@@ -285,13 +256,15 @@ pub fn run_one(
     };
     let mut rows = Vec::with_capacity(c.rules.len() + c.fixed.len());
     let go = |ctrl: Controller, id: ControllerId, label: String| -> Result<Row, sim::Error> {
+        let mut ctrl = ctrl;
         let mut fs = setup.clone();
         fs.initial_mode = ctrl.initial_mode();
         let e = Estimator::from_scenario(&s)?;
-        let d = Disturbance::new(&s.disturbance, s.n(), s.seed);
-        let mut p = Counting { ctrl, step: Step::empty(), fallbacks: 0 };
+        let d = Disturbance::from_scenario(&s)?;
         let t0 = Instant::now();
-        let r = run_closed_loop(&fs, id, &mut p, e, d);
+        // As `rmpc simulate`: warm-start every problem near x0 first.
+        ctrl.prime(setup.x0.as_ref());
+        let r = run_closed_loop(&fs, id, &mut ctrl, e, d);
         let time_s = t0.elapsed().as_secs_f64();
         let m = ControllerMetrics::of_run(&r, modes);
         let mut row = base_row(label);
@@ -304,7 +277,7 @@ pub fn run_one(
         row.min_state_margin = m.min_state_margin;
         row.min_input_margin = m.min_input_margin;
         row.infeasible_steps = m.infeasible_steps as u64;
-        row.fallbacks = p.fallbacks;
+        row.fallbacks = r.records.iter().filter(|r| r.fallback).count() as u64;
         row.switches = m.mode_switches as u64;
         row.mode_steps =
             m.mode_histogram.iter().map(ToString::to_string).collect::<Vec<_>>().join("/");
