@@ -4,13 +4,13 @@
 //! A campaign file ([`spec`]) names a base scenario, a grid (α; each mode's ε
 //! or one ε scale; δ; x0 from a list or drawn in a box; the horizon N; the
 //! estimator model; seeds) and the controllers to compare: Algorithm 1 with
-//! each [`anytime::SelectionRule`] and every fixed mode. [`run`] runs it in
+//! each [`anytime::SelectionRule`] and every fixed mode. [`run()`](run::run) runs it in
 //! parallel on rayon's pool: the offline [`anytime::Tables`] (paper eqs.
 //! 10–13) are built once per distinct (ε, δ, N) and shared by
 //! [`Arc`](std::sync::Arc) by every cell and seed that uses them, through a
 //! terminal-set store so that unchanged sets are not recomputed; runs
 //! already in the output folder are skipped (resume), and `--shard K/N`
-//! runs a deterministic part of the runs, merged by [`run::merge`].
+//! runs a deterministic part of the runs, merged by [`merge()`](run::merge).
 //! [`table`] writes the tidy table, one row per (run, controller), as CSV
 //! and Parquet; [`stats`] gives, per grid cell and rule, the paired (by
 //! seed) difference Algorithm 1 − best fixed mode with a Student-t 95 %
