@@ -1,0 +1,419 @@
+//! `simulate`, `Trace`, and the parts of the closed loop for a loop driven
+//! from Python: `Estimator`, `Disturbance`, `Plant`.
+//!
+//! This module owns the binding of [`sim::simulate::simulate_with`] (the
+//! run of `rmpc simulate`: Algorithm 1 and every fixed-mode baseline on one
+//! build of the tables and one random stream) and of its [`Trace`]: the
+//! columns of `trace.csv` are parsed from [`sim::output::csv_string`], so
+//! they are the CLI's by construction; the summary is
+//! [`sim::output::Summary`]. The estimator (error stream ẽ_k scaled by
+//! ε_k, paper Section VII), the disturbance sampler and the plant of eq. (2)
+//! are the very objects `run_closed_loop` uses, so a loop written in Python
+//! reproduces `simulate` bit for bit.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sim::closed_loop::{ControllerId, Run};
+use sim::estimator::{Disturbance, Estimator};
+use sim::plant::Plant;
+use sim::simulate::{SimOptions, SkipReason, Trace};
+use sim::{Metrics, Scenario};
+
+use crate::convert;
+use crate::errors::{scenario_error, sim_error};
+use crate::progress::run_detached;
+use crate::scenario::{PyScenario, scenario_arg};
+use crate::tables::{PyTables, store};
+
+/// The simulated anytime estimator of a scenario: draws e_k = ε_k ẽ_k.
+#[pyclass(name = "Estimator", module = "anytime_rmpc", frozen)]
+pub struct PyEstimator {
+    inner: Mutex<Estimator>,
+}
+
+#[pymethods]
+impl PyEstimator {
+    /// The estimator of `scenario` (its model, error norm and seed; `seed`
+    /// overrides the seed), at the start of its stream.
+    #[new]
+    #[pyo3(signature = (scenario, *, seed = None))]
+    fn new(scenario: &Bound<'_, PyAny>, seed: Option<u64>) -> PyResult<Self> {
+        let mut s = scenario_arg(scenario)?;
+        if let Some(v) = seed {
+            s.seed = v;
+        }
+        let e = Estimator::from_scenario(&s).map_err(|e| scenario_error(scenario.py(), &e))?;
+        Ok(PyEstimator { inner: Mutex::new(e) })
+    }
+    /// The next error e_k = eps * ẽ_k (eps: ε of the mode in force).
+    fn next_error<'py>(&self, py: Python<'py>, eps: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if !(eps.is_finite() && eps >= 0.0) {
+            return Err(PyValueError::new_err(format!("eps must be finite and >= 0, found {eps}")));
+        }
+        let e = self.inner.lock().map_err(|_| poisoned())?.next_error(eps);
+        Ok(convert::col(py, e.as_ref()))
+    }
+    /// The next normalized error ẽ_k (‖ẽ_k‖ ≤ 1).
+    fn next_normalized<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let e = self.inner.lock().map_err(|_| poisoned())?.next_normalized();
+        Ok(convert::col(py, e.as_ref()))
+    }
+}
+
+fn poisoned() -> PyErr {
+    PyValueError::new_err("a previous call panicked; create a new object")
+}
+
+/// The process-noise sampler of a scenario: w_k uniform in W.
+#[pyclass(name = "Disturbance", module = "anytime_rmpc", frozen)]
+pub struct PyDisturbance {
+    inner: Mutex<Disturbance>,
+}
+
+#[pymethods]
+impl PyDisturbance {
+    /// The sampler of `scenario` (stream 1 of its seed; `seed` overrides it).
+    #[new]
+    #[pyo3(signature = (scenario, *, seed = None))]
+    fn new(scenario: &Bound<'_, PyAny>, seed: Option<u64>) -> PyResult<Self> {
+        let s = scenario_arg(scenario)?;
+        let d = Disturbance::new(&s.disturbance, s.n(), seed.unwrap_or(s.seed));
+        Ok(PyDisturbance { inner: Mutex::new(d) })
+    }
+    /// The next w_k.
+    fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let w = self.inner.lock().map_err(|_| poisoned())?.sample();
+        Ok(convert::col(py, w.as_ref()))
+    }
+}
+
+/// The true plant of a scenario, eq. (2), discretized for every mode's delay.
+#[pyclass(name = "Plant", module = "anytime_rmpc", frozen)]
+pub struct PyPlant {
+    inner: Plant,
+    n: usize,
+    m: usize,
+}
+
+impl PyPlant {
+    fn index(&self, mode: usize) -> PyResult<usize> {
+        let k = self.inner.modes();
+        if mode < 1 || mode > k {
+            return Err(PyValueError::new_err(format!("mode {mode} is outside 1..={k}")));
+        }
+        Ok(mode - 1)
+    }
+}
+
+#[pymethods]
+impl PyPlant {
+    /// The plant of `scenario`.
+    #[new]
+    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let s = scenario_arg(scenario)?;
+        let p =
+            Plant::from_scenario(&s).map_err(|e| sim_error(scenario.py(), &sim::Error::Mpc(e)))?;
+        Ok(PyPlant { inner: p, n: s.n(), m: s.m() })
+    }
+    /// x_{k+1} = A x + B1(δ) u_prev + B2(δ) u + w, with δ the delay of
+    /// `mode` (1-based), the mode in force at step k.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        mode: usize,
+        x: &Bound<'py, PyAny>,
+        u_prev: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        w: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let i = self.index(mode)?;
+        let x = convert::vector_arg(x, "x", self.n)?;
+        let up = convert::vector_arg(u_prev, "u_prev", self.m)?;
+        let u = convert::vector_arg(u, "u", self.m)?;
+        let w = convert::vector_arg(w, "w", self.n)?;
+        let next = self.inner.step(i, x.as_ref(), up.as_ref(), u.as_ref(), w.as_ref());
+        Ok(convert::col(py, next.as_ref()))
+    }
+    /// A = e^{A_c T}.
+    #[getter]
+    fn a<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::mat(py, self.inner.a().as_ref())
+    }
+    /// B1(δ) of `mode` (1-based).
+    fn b1<'py>(&self, py: Python<'py>, mode: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(convert::mat(py, self.inner.b1(self.index(mode)?).as_ref()))
+    }
+    /// B2(δ) of `mode` (1-based).
+    fn b2<'py>(&self, py: Python<'py>, mode: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(convert::mat(py, self.inner.b2(self.index(mode)?).as_ref()))
+    }
+}
+
+/// The offline fields of `a` and `b` agree: tables built for one serve the
+/// other (what `simulate_with` requires).
+fn same_offline(a: &Scenario, b: &Scenario) -> bool {
+    let mut x = a.clone();
+    x.name.clone_from(&b.name);
+    x.description.clone_from(&b.description);
+    x.seed = b.seed;
+    x.steps = b.steps;
+    x.estimator = b.estimator.clone();
+    x.x0.clone_from(&b.x0);
+    x.u_prev.clone_from(&b.u_prev);
+    x.initial_mode = b.initial_mode;
+    x.alpha = b.alpha;
+    x == *b
+}
+
+/// Runs Algorithm 1 and (with `baselines`) every fixed-mode baseline in
+/// closed loop, as `rmpc simulate` does, and returns the `Trace`.
+/// `tables` reuses tables built by `build_tables` (from a scenario that may
+/// differ in seed, steps, estimator, x0, u_prev, initial_mode, alpha);
+/// otherwise they are built here (`progress`, `cache_dir`, `shipped` as in
+/// `build_tables`). The interpreter is released meanwhile.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, tables = None, baselines = true, parallel = false, progress = None, cache_dir = None, shipped = true))]
+pub fn simulate(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    tables: Option<Bound<'_, PyTables>>,
+    baselines: bool,
+    parallel: bool,
+    progress: Option<Py<PyAny>>,
+    cache_dir: Option<PathBuf>,
+    shipped: bool,
+) -> PyResult<PyTrace> {
+    let s = scenario_arg(scenario)?;
+    let par = if parallel { anytime::Parallelism::Rayon } else { anytime::Parallelism::Sequential };
+    let opts = SimOptions::default().with_baselines(baselines).with_parallelism(par);
+    let built: Option<Arc<anytime::Tables>> = match &tables {
+        Some(t) => {
+            if !same_offline(&t.get().scenario, &s) {
+                return Err(PyValueError::new_err(format!(
+                    "the tables were built from scenario `{}`, whose offline data \
+                     (plant, modes, sets, costs, horizon, feedback, terminal) differ from `{}`",
+                    t.get().scenario.name,
+                    s.name
+                )));
+            }
+            Some(t.get().tables.clone())
+        }
+        None => None,
+    };
+    let st = store(cache_dir, shipped);
+    let r = run_detached(py, progress, s.modes.len(), |hook| {
+        let tables = match built {
+            Some(t) => t,
+            None => Arc::new(sim::simulate::build_tables(&s, Some(st), Some(hook))?),
+        };
+        sim::simulate::simulate_with(&s, &tables, &opts)
+    })?;
+    r.map(|trace| PyTrace { trace }).map_err(|e| sim_error(py, &e))
+}
+
+/// The result of `simulate`: one closed-loop run per controller.
+#[pyclass(name = "Trace", module = "anytime_rmpc", frozen)]
+pub struct PyTrace {
+    trace: Trace,
+}
+
+fn controller_id(name: &str, runs: &[Run]) -> PyResult<ControllerId> {
+    runs.iter().map(|r| r.controller).find(|c| c.to_string() == name).ok_or_else(|| {
+        let known: Vec<String> = runs.iter().map(|r| r.controller.to_string()).collect();
+        PyValueError::new_err(format!("no run of controller `{name}` (runs: {})", known.join(", ")))
+    })
+}
+
+/// A column of `trace.csv`: its values, typed by what they all are.
+fn column<'py>(py: Python<'py>, cells: &[&str]) -> PyResult<Bound<'py, PyAny>> {
+    let is_bool = cells.iter().all(|c| *c == "true" || *c == "false");
+    if is_bool && !cells.is_empty() {
+        let v: Vec<bool> = cells.iter().map(|c| *c == "true").collect();
+        return Ok(PyArray1::from_vec(py, v).into_any());
+    }
+    let is_int = cells.iter().all(|c| {
+        let d = c.strip_prefix('-').unwrap_or(c);
+        !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
+    });
+    if is_int && !cells.is_empty() {
+        if let Ok(v) = cells.iter().map(|c| c.parse::<i64>()).collect::<Result<Vec<_>, _>>() {
+            return Ok(PyArray1::from_vec(py, v).into_any());
+        }
+    }
+    // Empty cells are "no value" (an infeasible or unsolved mode): NaN, as
+    // pandas reads them.
+    let floats: Result<Vec<f64>, _> =
+        cells.iter().map(|c| if c.is_empty() { Ok(f64::NAN) } else { c.parse::<f64>() }).collect();
+    match floats {
+        Ok(v) => Ok(PyArray1::from_vec(py, v).into_any()),
+        Err(_) => {
+            let np = py.import("numpy")?;
+            let l = PyList::new(py, cells)?;
+            np.call_method1("array", (l, "object"))
+        }
+    }
+}
+
+#[pymethods]
+impl PyTrace {
+    /// The scenario that was run.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario { inner: self.trace.scenario.clone() }
+    }
+
+    /// The controllers that were run, Algorithm 1 (`anytime`) first, then
+    /// `fixed-mode-<i>`.
+    #[getter]
+    fn controllers(&self) -> Vec<String> {
+        self.trace.runs.iter().map(|r| r.controller.to_string()).collect()
+    }
+
+    /// Baselines not run: dicts with `controller` and `reason`
+    /// (`excluded` or `infeasible-at-start`).
+    #[getter]
+    fn skipped<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for k in &self.trace.skipped {
+            let d = PyDict::new(py);
+            d.set_item("controller", k.controller.to_string())?;
+            d.set_item(
+                "reason",
+                match k.reason {
+                    SkipReason::Excluded => "excluded",
+                    SkipReason::InfeasibleAtStart => "infeasible-at-start",
+                },
+            )?;
+            l.append(d)?;
+        }
+        Ok(l)
+    }
+
+    /// The text of `trace.csv`, as `rmpc simulate` writes it.
+    fn csv(&self) -> String {
+        sim::output::csv_string(&self.trace)
+    }
+
+    /// The columns of `trace.csv` as numpy arrays, in file order: a dict
+    /// from the header's names (`controller`, `k`, `mode`, `x_1`…, `xhat_1`…,
+    /// `u_1`…, `cost`, …, `J_1`…) to arrays (str as object, int64, bool,
+    /// float64; an empty cell, i.e. no value, is NaN).
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let text = sim::output::csv_string(&self.trace);
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        let d = PyDict::new(py);
+        for (j, name) in header.iter().enumerate() {
+            let cells: Vec<&str> = rows.iter().map(|r| r.get(j).copied().unwrap_or("")).collect();
+            let col = if *name == "controller" {
+                let np = py.import("numpy")?;
+                np.call_method1("array", (PyList::new(py, &cells)?, "object"))?
+            } else {
+                column(py, &cells)?
+            };
+            d.set_item(*name, col)?;
+        }
+        Ok(d)
+    }
+
+    /// The columns of `trace.csv` as a pandas DataFrame (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = py.import("pandas")?;
+        pd.call_method1("DataFrame", (self.columns(py)?,))
+    }
+
+    /// One controller's run as arrays: `k`, `mode` (1-based, in force at
+    /// step k), `x` and `x_hat` (K × n), `u` (K × m), `cost`,
+    /// `estimation_cost`, `feasible`, `state_margin`, `input_margin`,
+    /// `mode_costs` (K × modes, NaN: no value), `step_time_us`, `x_final`,
+    /// `final_state_margin`.
+    #[pyo3(signature = (controller = "anytime"))]
+    fn run<'py>(&self, py: Python<'py>, controller: &str) -> PyResult<Bound<'py, PyDict>> {
+        let id = controller_id(controller, &self.trace.runs)?;
+        let run = self.trace.run(id).ok_or_else(|| PyValueError::new_err("no such run"))?;
+        let rec = &run.records;
+        let (n, m, k) =
+            (self.trace.scenario.n(), self.trace.scenario.m(), self.trace.scenario.modes.len());
+        let d = PyDict::new(py);
+        let f64s = |f: &dyn Fn(usize) -> f64| PyArray1::from_iter(py, (0..rec.len()).map(f));
+        let mat = |w: usize, f: &dyn Fn(usize, usize) -> f64| {
+            PyArray2::from_owned_array(py, Array2::from_shape_fn((rec.len(), w), |(i, j)| f(i, j)))
+        };
+        d.set_item("k", PyArray1::from_iter(py, rec.iter().map(|r| r.k as i64)))?;
+        d.set_item("mode", PyArray1::from_iter(py, rec.iter().map(|r| r.mode as i64 + 1)))?;
+        d.set_item("x", mat(n, &|i, j| rec[i].x[j]))?;
+        d.set_item("x_hat", mat(n, &|i, j| rec[i].x_hat[j]))?;
+        d.set_item("u", mat(m, &|i, j| rec[i].u[j]))?;
+        d.set_item("cost", f64s(&|i| rec[i].stage_cost))?;
+        d.set_item("estimation_cost", f64s(&|i| rec[i].estimation_cost))?;
+        d.set_item("feasible", PyArray1::from_iter(py, rec.iter().map(|r| r.feasible)))?;
+        d.set_item("state_margin", f64s(&|i| rec[i].state_margin))?;
+        d.set_item("input_margin", f64s(&|i| rec[i].input_margin))?;
+        d.set_item(
+            "mode_costs",
+            mat(k, &|i, j| rec[i].mode_costs.get(j).copied().flatten().unwrap_or(f64::NAN)),
+        )?;
+        d.set_item("step_time_us", f64s(&|i| rec[i].step_time.as_secs_f64() * 1e6))?;
+        d.set_item("x_final", convert::vec1(py, &run.x_final))?;
+        d.set_item("final_state_margin", run.final_state_margin)?;
+        Ok(d)
+    }
+
+    /// The metrics per controller (`Metrics` of the crate, with timings).
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let m = Metrics::from(&self.trace);
+        let text = serde_json::to_string(&m)
+            .map_err(|e| PyValueError::new_err(format!("metrics to JSON: {e}")))?;
+        convert::from_json(py, &text)
+    }
+
+    /// The content of `summary.json`, as `rmpc simulate` writes it
+    /// (`generator` names this package); `timings=False` drops the step
+    /// times (deterministic).
+    #[pyo3(signature = (*, timings = true))]
+    fn summary<'py>(&self, py: Python<'py>, timings: bool) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.summary_value(timings))
+            .map_err(|e| PyValueError::new_err(format!("summary to JSON: {e}")))?;
+        convert::from_json(py, &text)
+    }
+
+    /// Writes `summary.json` and `trace.csv` into `out_dir` (created), as
+    /// `rmpc simulate --no-plots` does; returns their paths.
+    fn write(&self, py: Python<'_>, out_dir: PathBuf) -> PyResult<(PathBuf, PathBuf)> {
+        let (sj, tc) = (out_dir.join("summary.json"), out_dir.join("trace.csv"));
+        sim::output::write_json(&self.summary_value(true), &sj)
+            .and_then(|()| sim::output::write_csv(&self.trace, &tc))
+            .map_err(|e| sim_error(py, &sim::Error::Output(e)))?;
+        Ok((sj, tc))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Trace(scenario={:?}, steps={}, controllers={:?})",
+            self.trace.scenario.name,
+            self.trace.scenario.steps,
+            self.controllers()
+        )
+    }
+}
+
+impl PyTrace {
+    fn summary_value(&self, timings: bool) -> sim::output::Summary {
+        let mut m = Metrics::from(&self.trace);
+        if !timings {
+            m = m.without_timings();
+        }
+        sim::output::Summary::new(
+            &self.trace,
+            &m,
+            concat!("anytime_rmpc ", env!("CARGO_PKG_VERSION")),
+        )
+    }
+}
