@@ -1,0 +1,123 @@
+"""A closed loop driven from Python equals `simulate` bit for bit, and the
+trace and summary equal the CLI's files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import anytime_rmpc as ar
+
+
+def python_loop(s: ar.Scenario, tables: ar.Tables, fixed: int | None = None) -> dict:
+    """The closed loop of `sim::closed_loop::run_closed_loop`, written in
+    Python with the crate's estimator, disturbance and plant."""
+    est, dist, plant = ar.Estimator(s), ar.Disturbance(s), ar.Plant(s)
+    eps = [m["eps"] for m in s.modes]
+    pen = [m["penalty"] for m in s.modes]
+    ctrl = ar.Controller(tables, fixed_mode=fixed)
+    x, u_prev = s.x0, s.u_prev
+    mode = fixed if fixed is not None else s.initial_mode
+    out = {key: [] for key in ("mode", "x", "x_hat", "u", "cost", "estimation_cost", "feasible")}
+    q, r = s.q, s.r
+    for _ in range(s.steps):
+        x_hat = x + est.next_error(eps[mode - 1])
+        u, nxt, info = ctrl.step(x_hat)
+        feasible = u is not None
+        if not feasible:
+            u, nxt = u_prev, mode  # hold the input and the mode
+        w = dist.sample()
+        out["mode"].append(mode)
+        out["x"].append(x)
+        out["x_hat"].append(x_hat)
+        out["u"].append(u)
+        out["cost"].append(x @ q @ x + u @ r @ u)
+        out["estimation_cost"].append(s.alpha * pen[mode - 1])
+        out["feasible"].append(feasible)
+        x = plant.step(mode, x, u_prev, u, w)
+        u_prev, mode = u, nxt
+    res = {k: np.array(v) for k, v in out.items()}
+    res["x_final"] = x
+    return res
+
+
+@pytest.mark.parametrize("controller", ["anytime", "fixed-mode-1", "fixed-mode-2", "fixed-mode-3"])
+def test_python_loop_equals_simulate_bit_for_bit(scenario, tables, trace, cli_summary, controller):
+    fixed = None if controller == "anytime" else int(controller.rsplit("-", 1)[1])
+    py = python_loop(scenario, tables, fixed)
+    rust = trace.run(controller)
+    for key in ("mode", "x", "x_hat", "u", "feasible", "x_final"):
+        assert np.array_equal(py[key], rust[key]), key
+    assert np.array_equal(py["estimation_cost"], rust["estimation_cost"])
+    np.testing.assert_allclose(py["cost"], rust["cost"], rtol=1e-13, atol=0)
+    # The totals of the loop driven from Python, against the CLI's summary.
+    cli = next(c for c in cli_summary["controllers"] if c["controller"] == controller)
+    for key, mine in (("control_cost", py["cost"].sum()),
+                      ("estimation_cost", py["estimation_cost"].sum()),
+                      ("total_cost", py["cost"].sum() + py["estimation_cost"].sum())):
+        assert abs(mine - cli[key]) <= 1e-12 * abs(cli[key]), (key, mine, cli[key])
+    assert np.bincount(py["mode"], minlength=4)[1:].tolist() == cli["mode_histogram"]
+    assert int((~py["feasible"]).sum()) == cli["infeasible_steps"] == 0
+
+
+def test_summary_equals_the_cli_summary(trace, cli_summary):
+    mine = trace.summary(timings=False)
+    assert mine["generator"].startswith("anytime_rmpc ")
+    for key in ("schema", "scenario", "steps", "seed", "alpha", "modes", "skipped"):
+        assert mine[key] == cli_summary[key], key
+    assert [c["controller"] for c in mine["controllers"]] == trace.controllers == \
+        [c["controller"] for c in cli_summary["controllers"]]
+    for a, b in zip(mine["controllers"], cli_summary["controllers"]):
+        assert set(b) - set(a) == {"step_time_us_median", "step_time_us_max"}
+        for key, va in a.items():
+            vb = b[key]
+            if isinstance(va, float):
+                assert abs(va - vb) <= 1e-12 * max(1.0, abs(vb)), (a["controller"], key, va, vb)
+            else:
+                assert va == vb, (a["controller"], key)
+    timed = trace.summary()["controllers"][0]
+    assert timed["step_time_us_median"] > 0
+
+
+def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
+    text = (cli_out / "trace.csv").read_text()
+    assert trace.csv() == text
+    header = text.splitlines()[0].split(",")
+    cols = trace.columns()
+    assert list(cols) == header
+    df = trace.to_pandas()
+    ref = pd.read_csv(cli_out / "trace.csv")
+    pd.testing.assert_frame_equal(df, ref, check_exact=True)
+    assert df["mode"].dtype == np.int64 and df["feasible"].dtype == bool
+    run = trace.run("anytime")
+    sel = cols["controller"] == "anytime"
+    assert np.array_equal(cols["x_1"][sel], run["x"][:, 0])
+    assert np.array_equal(cols["mode"][sel], run["mode"])
+    sj, tc = trace.write(tmp_path / "out")
+    assert tc.read_text() == text
+    assert json.loads(sj.read_text())["controllers"][0]["total_cost"] == \
+        trace.summary()["controllers"][0]["total_cost"]
+
+
+def test_estimator_and_disturbance_streams(scenario):
+    a, b = ar.Estimator(scenario), ar.Estimator(scenario)
+    e1, e2 = a.next_error(0.5), b.next_normalized()
+    assert np.array_equal(e1, 0.5 * e2)
+    assert np.max(np.abs(e2)) <= 1.0  # the ∞-norm ball of the scenario
+    assert not np.array_equal(ar.Estimator(scenario, seed=2).next_normalized(), e2)
+    w = ar.Disturbance(scenario).sample()
+    assert w.shape == (scenario.n,)
+    with pytest.raises(ValueError, match="eps must be finite"):
+        a.next_error(float("nan"))
+
+
+def test_simulate_rejects_tables_of_another_scenario(tables, scenario):
+    other = scenario.replace(horizon=20)
+    with pytest.raises(ValueError, match="offline data"):
+        ar.simulate(other, tables=tables)
+    # Closed-loop settings may differ.
+    t = ar.simulate(scenario.replace(seed=3, steps=20), tables=tables, baselines=False)
+    assert t.controllers == ["anytime"] and len(t.run()["k"]) == 20

@@ -1,0 +1,112 @@
+"""Offline tables: progress, cancellation, the GIL, and the arrays against
+the offline report of `rmpc sets --json`."""
+
+from __future__ import annotations
+
+import io
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import anytime_rmpc as ar
+
+
+def test_progress_reaches_done_for_every_mode(scenario):
+    events = []
+    t = ar.build_tables(scenario, progress=events.append)
+    assert t.n_modes == 3 and t.excluded == []
+    assert sorted(e.mode for e in events if e.phase == "done") == [1, 2, 3]
+    assert all(e.modes == 3 for e in events)
+    assert {e.phase for e in events} <= {"setup", "terminal-cached", "terminal", "verifying", "done"}
+
+
+def test_tqdm_bar_counts_the_modes(scenario):
+    import tqdm
+
+    sink = io.StringIO()
+    bar = tqdm.tqdm(file=sink, mininterval=0)
+    ar.build_tables(scenario, progress=bar)
+    assert (bar.n, bar.total) == (3, 3)
+    bar.close()
+    assert "3/3" in sink.getvalue()
+
+
+def test_an_exception_in_the_callback_cancels_and_propagates(scenario):
+    class Stop(Exception):
+        pass
+
+    def cb(e):
+        raise Stop(e.mode)
+
+    with pytest.raises(Stop):
+        ar.build_tables(scenario, progress=cb)
+    with pytest.raises(TypeError, match="progress must be"):
+        ar.build_tables(scenario, progress=42)
+
+
+def test_the_interpreter_runs_other_threads_during_the_build(scenario):
+    # A build computing the terminal sets without the shipped ones takes long
+    # enough to see a second Python thread make progress.
+    ticks = []
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            sum(range(2000))  # pure Python work, needs the interpreter
+
+    s = scenario.replace(horizon=20)
+    th = threading.Thread(target=spin)
+    th.start()
+    t0 = time.perf_counter()
+    ar.build_tables(s, shipped=False)
+    t1 = time.perf_counter()
+    stop.set()
+    th.join()
+    during = [t for t in ticks if t0 < t < t1]
+    assert t1 - t0 > 0.05
+    assert len(during) > 10, (len(during), t1 - t0)
+
+
+def test_arrays_equal_the_offline_report(tables, scenario):
+    rep = tables.report()
+    assert [m["status"] for m in rep["modes"]] == ["ready"] * 3
+    n, m, N = scenario.n, scenario.m, scenario.horizon
+    for mode in (1, 2, 3):
+        data = rep["modes"][mode - 1]["data"]
+        k = tables.gain(mode)
+        assert k.shape == (m, n + m)
+        assert np.array_equal(k, np.array(data["gain"]))
+        ks = tables.gains(mode)
+        assert ks.shape == (N, m, n + m) and all(np.array_equal(g, k) for g in ks)  # LQR: one gain
+        t = tables.tightening(mode)
+        rows = t["Z_A"].shape[0]
+        for key in "cdg":
+            assert t[key].shape == (N + 1, rows)
+            assert np.array_equal(t[key], np.array([st[key] for st in data["tightening"]]))
+        c = tables.terminal_set(mode)
+        assert c["facets"] == c["A"].shape[0] == data["terminal"]["facets"]
+        assert c["A"].shape[1] == n + m
+        assert np.allclose(np.linalg.norm(c["A"], axis=1), 1.0)
+        assert np.all(c["b"] >= 0)  # contains the origin
+        assert np.array_equal(t["terminal"]["A"], c["A"])
+        mdl = tables.model(mode)
+        plant = ar.Plant(scenario)
+        assert np.array_equal(mdl["A"], plant.a)
+        assert np.array_equal(mdl["B1"], plant.b1(mode)) and np.array_equal(mdl["B2"], plant.b2(mode))
+        assert mdl["A_hat"].shape == (n + m, n + m)
+    with pytest.raises(ValueError, match="mode 4 is outside 1..=3"):
+        tables.gain(4)
+
+
+def test_every_mode_excluded_is_an_offline_error_with_the_exclusions(scenario):
+    d = scenario.to_dict()
+    for md in d["modes"]:
+        md["eps"] = 40.0  # no room left in S
+    with pytest.raises(ar.OfflineError, match="every mode is excluded") as info:
+        ar.build_tables(d)
+    assert [x["mode"] for x in info.value.exclusions] == [1, 2, 3]
+    assert all("is empty" in x["message"] for x in info.value.exclusions)
+    assert isinstance(info.value, ar.RmpcError) and not isinstance(info.value, ValueError)
