@@ -23,6 +23,9 @@ use crate::convert;
 use crate::errors::anytime_error;
 use crate::tables::PyTables;
 
+/// What `Controller.step` returns: `(u or None, next mode, info)`.
+type StepResult<'py> = (Option<Bound<'py, PyArray1<f64>>>, usize, PyStepInfo);
+
 struct State {
     ctrl: Controller,
     fallback: bool,
@@ -133,11 +136,7 @@ impl PyController {
     /// current mode). Returns `(u, next_mode, info)`: the input to apply
     /// (None when no mode is feasible: hold the previous input), the mode
     /// (1-based) for the next estimate, and a `StepInfo`.
-    fn step<'py>(
-        &self,
-        py: Python<'py>,
-        x_hat: &Bound<'py, PyAny>,
-    ) -> PyResult<(Option<Bound<'py, PyArray1<f64>>>, usize, PyStepInfo)> {
+    fn step<'py>(&self, py: Python<'py>, x_hat: &Bound<'py, PyAny>) -> PyResult<StepResult<'py>> {
         let x = convert::vector_arg(x_hat, "x_hat", self.n)?;
         let (st, next) = py.detach(|| {
             let mut g = lock(&self.state);

@@ -5,8 +5,8 @@
 //! [`anytime::Controller`], [`sim::simulate::simulate_with`], the estimator,
 //! disturbance and plant of the closed loop, [`sim::output`]); this crate
 //! only converts between Python values (numpy arrays, dicts) and Rust
-//! values, maps the typed errors to Python exceptions ([`errors`]) and runs
-//! long offline work with the interpreter detached ([`progress`]).
+//! values, maps the typed errors to Python exceptions (module `errors`) and runs
+//! long offline work with the interpreter detached (module `progress`).
 //!
 //! Mode *numbers* are 1-based everywhere in the Python API, as in the
 //! scenario files, `trace.csv` and the paper.

@@ -17,6 +17,9 @@ use sim::Scenario;
 use crate::convert;
 use crate::errors::scenario_error;
 
+/// A polytope `{v : A v <= b}` as `(A, b)`.
+type HRep<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// A complete closed-loop experiment, validated (see the `rmpc` scenario
 /// format). Immutable: `replace(**fields)` returns a modified copy.
 #[pyclass(name = "Scenario", module = "anytime_rmpc", frozen, eq)]
@@ -198,18 +201,12 @@ impl PyScenario {
         convert::rows(py, &self.inner.cost.r, self.inner.m())
     }
     /// The safe set S as `(A, b)` with unit-norm rows: {x : A x <= b}.
-    fn state_set<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn state_set<'py>(&self, py: Python<'py>) -> PyResult<HRep<'py>> {
         let p = self.inner.state_set().map_err(|e| scenario_error(py, &e))?;
         Ok((convert::mat(py, p.a().as_ref()), convert::col(py, p.b())))
     }
     /// The input set U as `(A, b)`: {u : A u <= b}.
-    fn input_set<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn input_set<'py>(&self, py: Python<'py>) -> PyResult<HRep<'py>> {
         let p = self.inner.input_set().map_err(|e| scenario_error(py, &e))?;
         Ok((convert::mat(py, p.a().as_ref()), convert::col(py, p.b())))
     }

@@ -241,10 +241,11 @@ fn column<'py>(py: Python<'py>, cells: &[&str]) -> PyResult<Bound<'py, PyAny>> {
         let d = c.strip_prefix('-').unwrap_or(c);
         !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
     });
-    if is_int && !cells.is_empty() {
-        if let Ok(v) = cells.iter().map(|c| c.parse::<i64>()).collect::<Result<Vec<_>, _>>() {
-            return Ok(PyArray1::from_vec(py, v).into_any());
-        }
+    if is_int
+        && !cells.is_empty()
+        && let Ok(v) = cells.iter().map(|c| c.parse::<i64>()).collect::<Result<Vec<_>, _>>()
+    {
+        return Ok(PyArray1::from_vec(py, v).into_any());
     }
     // Empty cells are "no value" (an infeasible or unsolved mode): NaN, as
     // pandas reads them.

@@ -6,6 +6,10 @@
 //!   `src/` (tests and benches may).
 //! - The workspace's `rust-version` is at least the highest `rust-version`
 //!   any locked dependency declares (from `cargo metadata`).
+//! - No crate of the workspace links a native library; the Python extension
+//!   (`python/`, its own workspace, where pyo3 links to Python) is outside
+//!   it, and its lock pins the very versions of the root lock for every
+//!   package the two share.
 
 use std::path::{Path, PathBuf};
 
@@ -114,6 +118,57 @@ fn rust_version_covers_every_locked_dependency() {
         highest.0,
         highest.1
     );
+}
+
+/// `(name, version)` of every package of a `Cargo.lock`.
+fn locked_packages(path: &Path) -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut out = Vec::new();
+    let mut name: Option<String> = None;
+    for line in text.lines() {
+        let value = |l: &str| l.split('"').nth(1).unwrap_or("").to_owned();
+        if line == "[[package]]" {
+            name = None;
+        } else if line.starts_with("name = ") {
+            name = Some(value(line));
+        } else if line.starts_with("version = ")
+            && let Some(n) = name.take()
+        {
+            out.push((n, value(line)));
+        }
+    }
+    out
+}
+
+/// The Python extension's own lock (`python/Cargo.lock`) uses, for every
+/// package the root lock also has, a version the root lock pins: the
+/// binding runs the same code as the CLI and reuses its compiled
+/// dependencies. Only pyo3's crates and the few they add are its own.
+#[test]
+fn python_lock_agrees_with_the_root_lock() {
+    let root = locked_packages(&workspace().join("Cargo.lock"));
+    let py = locked_packages(&workspace().join("python").join("Cargo.lock"));
+    assert!(root.len() > 50 && py.len() > 50, "{} and {} packages", root.len(), py.len());
+    let mut differ = Vec::new();
+    let mut shared = 0;
+    for (name, version) in &py {
+        let root_versions: Vec<&str> =
+            root.iter().filter(|(n, _)| n == name).map(|(_, v)| v.as_str()).collect();
+        if root_versions.is_empty() {
+            continue;
+        }
+        shared += 1;
+        if !root_versions.contains(&version.as_str()) {
+            differ.push(format!("{name} {version} (root: {})", root_versions.join(", ")));
+        }
+    }
+    assert!(shared > 40, "only {shared} shared packages");
+    assert!(differ.is_empty(), "python/Cargo.lock differs from Cargo.lock: {differ:?}");
+    for own in ["anytime-rmpc-sim", "anytime-rmpc-controller", "faer"] {
+        assert!(py.iter().any(|(n, _)| n == own), "{own} missing from python/Cargo.lock");
+    }
+    assert!(py.iter().any(|(n, _)| n == "pyo3"));
+    assert!(!root.iter().any(|(n, _)| n.starts_with("pyo3")), "pyo3 in the root lock");
 }
 
 /// No crate built for this platform links a native library: the only
