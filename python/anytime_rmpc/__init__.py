@@ -35,13 +35,14 @@ from ._core import (
     build_tables,
     simulate,
 )
-from ._errors import OfflineError, RmpcError, ScenarioError
+from ._errors import InfeasibleStartError, OfflineError, RmpcError, ScenarioError
 
 __all__ = [
     "BUILTIN_SCENARIOS",
     "Controller",
     "Disturbance",
     "Estimator",
+    "InfeasibleStartError",
     "OfflineError",
     "Plant",
     "Progress",

@@ -14,7 +14,7 @@ from ._core import (
     build_tables as build_tables,
     simulate as simulate,
 )
-from ._errors import OfflineError as OfflineError, RmpcError as RmpcError, ScenarioError as ScenarioError
+from ._errors import InfeasibleStartError as InfeasibleStartError, OfflineError as OfflineError, RmpcError as RmpcError, ScenarioError as ScenarioError
 
 __all__: list[str]
 

@@ -161,6 +161,8 @@ class StepInfo:
     def fallback(self) -> bool:
         """The input is the shifted previous plan of eq. (15)."""
     @property
+    def estimate_fault(self) -> Literal["missing", "late", "non-finite"] | None: ...
+    @property
     def elapsed_us(self) -> float:
         """Wall time of the Rust step (µs)."""
     @property
@@ -188,10 +190,13 @@ class Controller:
         max_iter: int | None = None,
         time_budget: float | None = None,
     ) -> None: ...
-    def step(self, x_hat: ArrayLike) -> tuple[FloatArray | None, int, StepInfo]:
-        """``(u, next_mode, info)``; ``u`` is None when no mode is feasible
-        (hold the previous input). Raises ValueError for a wrong length or a
-        non-finite entry."""
+    def step(self, x_hat: ArrayLike | None, *, latency: float | None = None) -> tuple[FloatArray | None, int, StepInfo]:
+        """``(u, next_mode, info)``; ``u`` is None when there is no input
+        (hold the previous one). ``x_hat=None`` (missing), a non-finite entry
+        or ``latency`` above the current mode's delay is an estimate fault:
+        the shifted plan of eq. (15) is applied. ValueError for a wrong length."""
+    def cap_next_step(self) -> None:
+        """Caps every solve of the next step to no iteration (fault injection)."""
     def reset(self, mode: int | None = None, u_prev: ArrayLike | None = None) -> None: ...
     @property
     def current_mode(self) -> int: ...
@@ -247,6 +252,8 @@ class Trace:
         """``anytime`` then ``fixed-mode-<i>``."""
     @property
     def skipped(self) -> list[dict[str, str]]: ...
+    @property
+    def infeasible_start(self) -> list[str]: ...
     def csv(self) -> str:
         """The text of ``trace.csv``."""
     def columns(self) -> dict[str, npt.NDArray[Any]]:
@@ -270,6 +277,7 @@ def simulate(
     tables: Tables | None = None,
     baselines: bool = True,
     parallel: bool = False,
+    allow_infeasible_start: bool = False,
     progress: ProgressArg = None,
     cache_dir: str | os.PathLike[str] | None = None,
     shipped: bool = True,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["RmpcError", "ScenarioError", "OfflineError"]
+__all__ = ["RmpcError", "ScenarioError", "OfflineError", "InfeasibleStartError"]
 
 
 class RmpcError(Exception):
@@ -51,5 +51,19 @@ class OfflineError(RmpcError):
         self.exclusions = list(exclusions or [])
 
 
-for _cls in (RmpcError, ScenarioError, OfflineError):
+class InfeasibleStartError(RmpcError):
+    """The first problem of Algorithm 1 is infeasible, so Theorem 2 gives no
+    guarantee (``simulate(..., allow_infeasible_start=True)`` runs anyway).
+
+    Attributes:
+        mode: the mode (1-based) whose problem is closest to feasible; the
+            message names its constraint that cannot be met.
+    """
+
+    def __init__(self, message: str, mode: int | None = None) -> None:
+        super().__init__(message)
+        self.mode = mode
+
+
+for _cls in (RmpcError, ScenarioError, OfflineError, InfeasibleStartError):
     _cls.__module__ = "anytime_rmpc"

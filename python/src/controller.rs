@@ -134,13 +134,34 @@ impl PyController {
 
     /// One step of Algorithm 1 from the estimate `x_hat` (produced in the
     /// current mode). Returns `(u, next_mode, info)`: the input to apply
-    /// (None when no mode is feasible: hold the previous input), the mode
+    /// (None when there is none: hold the previous input), the mode
     /// (1-based) for the next estimate, and a `StepInfo`.
-    fn step<'py>(&self, py: Python<'py>, x_hat: &Bound<'py, PyAny>) -> PyResult<StepResult<'py>> {
-        let x = convert::vector_arg(x_hat, "x_hat", self.n)?;
+    ///
+    /// Estimate faults are handled as the Rust controller does (the
+    /// shifted plan of eq. 15, `info.fallback` and `info.estimate_fault`
+    /// set): `x_hat=None` is a missing estimate, a NaN or infinite entry a
+    /// non-finite one, and `latency` (seconds after the sampling instant;
+    /// default: on time) above the delay of the current mode a late one.
+    /// A wrong length raises `ValueError`.
+    #[pyo3(signature = (x_hat, *, latency = None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        x_hat: Option<&Bound<'py, PyAny>>,
+        latency: Option<f64>,
+    ) -> PyResult<StepResult<'py>> {
+        let x = match x_hat {
+            Some(v) if !v.is_none() => Some(convert::vector_arg_nonfinite(v, "x_hat", self.n)?),
+            _ => None,
+        };
         let (st, next) = py.detach(|| {
             let mut g = lock(&self.state);
-            let st = g.ctrl.step(x.as_ref());
+            let mut st = Step::empty();
+            match (&x, latency) {
+                (None, _) => g.ctrl.step_missing_into(&mut st),
+                (Some(x), Some(l)) => g.ctrl.step_timed_into(x.as_ref(), l, &mut st),
+                (Some(x), None) => g.ctrl.step_into(x.as_ref(), &mut st),
+            }
             g.fallback = st.fallback;
             (st, g.ctrl.current_mode())
         });
@@ -149,6 +170,13 @@ impl PyController {
             Decision::NoneFeasible => None,
         };
         Ok((u, next + 1, PyStepInfo { step: st, n_modes: self.n_modes }))
+    }
+
+    /// Caps every solve of the next step to no iteration (fault
+    /// injection, as `[faults] solver_cap` does): the step falls back to
+    /// the shifted plan of eq. (15).
+    fn cap_next_step(&self) {
+        lock(&self.state).ctrl.cap_next_step();
     }
 
     /// Restarts in `mode` (1-based; default: the initial mode) with previous
@@ -279,6 +307,12 @@ impl PyStepInfo {
     fn fallback(&self) -> bool {
         self.step.fallback
     }
+    /// Why the step had no usable estimate: `missing`, `late`,
+    /// `non-finite`, or None.
+    #[getter]
+    fn estimate_fault(&self) -> Option<String> {
+        self.step.estimate_fault.map(|f| f.to_string())
+    }
     /// Wall time of the Rust step (µs), forming and solving every problem.
     #[getter]
     fn elapsed_us(&self) -> f64 {
@@ -321,10 +355,11 @@ impl PyStepInfo {
             .collect();
         let b = |v: bool| if v { "True" } else { "False" };
         format!(
-            "StepInfo(current_mode={}, feasible={}, fallback={}, elapsed_us={:.1}, mode_costs=[{}])",
+            "StepInfo(current_mode={}, feasible={}, fallback={}, estimate_fault={}, elapsed_us={:.1}, mode_costs=[{}])",
             self.current_mode(),
             b(self.feasible()),
             b(self.fallback()),
+            self.estimate_fault().map_or_else(|| "None".to_owned(), |f| format!("{f:?}")),
             self.elapsed_us(),
             costs.join(", ")
         )

@@ -43,9 +43,21 @@ pub fn vector_arg(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Col<
     Ok(out)
 }
 
+/// [`vector_arg`] that lets NaN and infinite entries through (the
+/// controller treats them as an estimate fault).
+pub fn vector_arg_nonfinite(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Col<f64>> {
+    let mut out = Col::zeros(n);
+    fill(obj, what, &mut out, false)?;
+    Ok(out)
+}
+
 /// [`vector_arg`] into an existing column of length `n` (no allocation for
 /// a contiguous `float64` array).
 pub fn fill_vector(obj: &Bound<'_, PyAny>, what: &str, out: &mut Col<f64>) -> PyResult<()> {
+    fill(obj, what, out, true)
+}
+
+fn fill(obj: &Bound<'_, PyAny>, what: &str, out: &mut Col<f64>, finite: bool) -> PyResult<()> {
     let n = out.nrows();
     let mut copy = |s: &[f64]| -> PyResult<()> {
         if s.len() != n {
@@ -55,7 +67,7 @@ pub fn fill_vector(obj: &Bound<'_, PyAny>, what: &str, out: &mut Col<f64>) -> Py
             )));
         }
         for (i, &v) in s.iter().enumerate() {
-            if !v.is_finite() {
+            if finite && !v.is_finite() {
                 return Err(PyValueError::new_err(format!("{what}[{i}] is not finite ({v})")));
             }
             out[i] = v;

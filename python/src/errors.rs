@@ -133,6 +133,9 @@ pub fn sim_error(py: Python<'_>, e: &sim::Error) -> PyErr {
     match e {
         sim::Error::Scenario(s) => scenario_error(py, s),
         sim::Error::Anytime(a) => anytime_error(py, a),
+        sim::Error::InfeasibleStart { mode, .. } => {
+            package_error(py, "InfeasibleStartError", (chain(e), mode + 1))
+        }
         sim::Error::Output(sim::output::OutputError::Io { path, source }) => {
             io_error(path, "cannot write", source)
         }

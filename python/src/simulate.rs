@@ -172,26 +172,33 @@ fn same_offline(a: &Scenario, b: &Scenario) -> bool {
 }
 
 /// Runs Algorithm 1 and (with `baselines`) every fixed-mode baseline in
-/// closed loop, as `rmpc simulate` does, and returns the `Trace`.
+/// closed loop, as `rmpc simulate` does, and returns the `Trace`. An
+/// infeasible first problem of Algorithm 1 raises `InfeasibleStartError`
+/// (a baseline's is listed in `Trace.skipped`) unless
+/// `allow_infeasible_start` (`--allow-infeasible-start`).
 /// `tables` reuses tables built by `build_tables` (from a scenario that may
 /// differ in seed, steps, estimator, x0, u_prev, initial_mode, alpha);
 /// otherwise they are built here (`progress`, `cache_dir`, `shipped` as in
 /// `build_tables`). The interpreter is released meanwhile.
 #[pyfunction]
-#[pyo3(signature = (scenario, *, tables = None, baselines = true, parallel = false, progress = None, cache_dir = None, shipped = true))]
+#[pyo3(signature = (scenario, *, tables = None, baselines = true, parallel = false, allow_infeasible_start = false, progress = None, cache_dir = None, shipped = true))]
 pub fn simulate(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     tables: Option<Bound<'_, PyTables>>,
     baselines: bool,
     parallel: bool,
+    allow_infeasible_start: bool,
     progress: Option<Py<PyAny>>,
     cache_dir: Option<PathBuf>,
     shipped: bool,
 ) -> PyResult<PyTrace> {
     let s = scenario_arg(scenario)?;
     let par = if parallel { anytime::Parallelism::Rayon } else { anytime::Parallelism::Sequential };
-    let opts = SimOptions::default().with_baselines(baselines).with_parallelism(par);
+    let opts = SimOptions::default()
+        .with_baselines(baselines)
+        .with_parallelism(par)
+        .with_allow_infeasible_start(allow_infeasible_start);
     let built: Option<Arc<anytime::Tables>> = match &tables {
         Some(t) => {
             if !same_offline(&t.get().scenario, &s) {
@@ -294,6 +301,13 @@ impl PyTrace {
             l.append(d)?;
         }
         Ok(l)
+    }
+
+    /// The controllers run although their first problem was infeasible
+    /// (with `allow_infeasible_start`; Theorem 2 does not apply to them).
+    #[getter]
+    fn infeasible_start(&self) -> Vec<String> {
+        self.trace.infeasible_start.iter().map(ToString::to_string).collect()
     }
 
     /// The text of `trace.csv`, as `rmpc simulate` writes it.

@@ -23,9 +23,10 @@ def python_loop(s: ar.Scenario, tables: ar.Tables, fixed: int | None = None) -> 
     mode = fixed if fixed is not None else s.initial_mode
     out = {key: [] for key in ("mode", "x", "x_hat", "u", "cost", "estimation_cost", "feasible")}
     q, r = s.q, s.r
+    delays = [m["delay"] for m in s.modes]
     for _ in range(s.steps):
         x_hat = x + est.next_error(eps[mode - 1])
-        u, nxt, info = ctrl.step(x_hat)
+        u, nxt, info = ctrl.step(x_hat, latency=delays[mode - 1])  # on time
         feasible = u is not None
         if not feasible:
             u, nxt = u_prev, mode  # hold the input and the mode
@@ -66,12 +67,15 @@ def test_python_loop_equals_simulate_bit_for_bit(scenario, tables, trace, cli_su
 def test_summary_equals_the_cli_summary(trace, cli_summary):
     mine = trace.summary(timings=False)
     assert mine["generator"].startswith("anytime_rmpc ")
-    for key in ("schema", "scenario", "steps", "seed", "alpha", "modes", "skipped"):
-        assert mine[key] == cli_summary[key], key
+    assert set(mine) == set(cli_summary)
+    for key in mine:
+        if key not in ("generator", "controllers"):
+            assert mine[key] == cli_summary[key], key
     assert [c["controller"] for c in mine["controllers"]] == trace.controllers == \
         [c["controller"] for c in cli_summary["controllers"]]
     for a, b in zip(mine["controllers"], cli_summary["controllers"]):
-        assert set(b) - set(a) == {"step_time_us_median", "step_time_us_max"}
+        timing = {k for k in b if k.startswith("step_time_us")}
+        assert timing and set(b) - set(a) == timing
         for key, va in a.items():
             vb = b[key]
             if isinstance(va, float):
@@ -79,25 +83,36 @@ def test_summary_equals_the_cli_summary(trace, cli_summary):
             else:
                 assert va == vb, (a["controller"], key)
     timed = trace.summary()["controllers"][0]
-    assert timed["step_time_us_median"] > 0
+    assert set(timed) == set(cli_summary["controllers"][0])
+    assert all(timed[k] > 0 for k in timing)
+
+
+TIMED = "step_time_us"  # the only column that differs between two runs
+
+
+def without_timing(text: str) -> list[list[str]]:
+    rows = [line.split(",") for line in text.splitlines()]
+    j = rows[0].index(TIMED)
+    return [r[:j] + r[j + 1:] for r in rows]
 
 
 def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
     text = (cli_out / "trace.csv").read_text()
-    assert trace.csv() == text
+    assert without_timing(trace.csv()) == without_timing(text)
     header = text.splitlines()[0].split(",")
     cols = trace.columns()
     assert list(cols) == header
     df = trace.to_pandas()
     ref = pd.read_csv(cli_out / "trace.csv")
-    pd.testing.assert_frame_equal(df, ref, check_exact=True)
+    assert (df[TIMED] > 0).all()
+    pd.testing.assert_frame_equal(df.drop(columns=TIMED), ref.drop(columns=TIMED), check_exact=True)
     assert df["mode"].dtype == np.int64 and df["feasible"].dtype == bool
     run = trace.run("anytime")
     sel = cols["controller"] == "anytime"
     assert np.array_equal(cols["x_1"][sel], run["x"][:, 0])
     assert np.array_equal(cols["mode"][sel], run["mode"])
     sj, tc = trace.write(tmp_path / "out")
-    assert tc.read_text() == text
+    assert without_timing(tc.read_text()) == without_timing(text)
     assert json.loads(sj.read_text())["controllers"][0]["total_cost"] == \
         trace.summary()["controllers"][0]["total_cost"]
 
@@ -121,3 +136,15 @@ def test_simulate_rejects_tables_of_another_scenario(tables, scenario):
     # Closed-loop settings may differ.
     t = ar.simulate(scenario.replace(seed=3, steps=20), tables=tables, baselines=False)
     assert t.controllers == ["anytime"] and len(t.run()["k"]) == 20
+
+
+def test_an_infeasible_start_is_an_error_unless_allowed(tables, scenario):
+    # x0 in S, but moving at 60 towards the wall y = 45 that |u_y| <= 10
+    # cannot stop it from (as the CLI's reliability test).
+    s = scenario.replace(x0=[30.0, 44.0, 0.0, 60.0], steps=5, estimator={"kind": "zero"})
+    with pytest.raises(ar.InfeasibleStartError, match="infeasible") as info:
+        ar.simulate(s, tables=tables, baselines=False)
+    assert info.value.mode in (1, 2, 3) and isinstance(info.value, ar.RmpcError)
+    t = ar.simulate(s, tables=tables, baselines=False, allow_infeasible_start=True)
+    assert t.infeasible_start == ["anytime"]
+    assert t.summary()["status"] == "infeasible-start"

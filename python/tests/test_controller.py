@@ -63,12 +63,30 @@ def test_capped_solves_fall_back_to_the_shifted_plan(tables, trace):
     assert not c.fallback
 
 
+def test_estimate_faults_fall_back_to_the_shifted_plan(tables, trace, scenario):
+    run = trace.run("anytime")
+    delay = scenario.modes[0]["delay"]
+    c = ar.Controller(tables)
+    u0, _, info = c.step(run["x_hat"][0], latency=delay)  # on time
+    assert np.array_equal(u0, run["u"][0]) and info.estimate_fault is None
+    for k, (x_hat, latency, fault) in enumerate([
+        (None, None, "missing"),
+        ([0.0, np.nan, 0.0, 0.0], None, "non-finite"),
+        (run["x_hat"][1], 2 * delay + 1e-3, "late"),
+    ]):
+        u, nxt, info = c.step(x_hat, latency=latency)
+        assert info.estimate_fault == fault and info.fallback and c.fallback, (k, info)
+        assert info.modes == [] and u is not None and np.all(np.isfinite(u))
+    c.cap_next_step()
+    _, _, info = c.step(run["x_hat"][2])
+    assert info.fallback and info.estimate_fault is None
+    assert {m["status"] for m in info.modes} == {"max-iterations"}
+
+
 def test_bad_arguments_raise_value_errors(tables):
     c = ar.Controller(tables)
     with pytest.raises(ValueError, match="x_hat must have 4 entries, found 3"):
         c.step(np.zeros(3))
-    with pytest.raises(ValueError, match=r"x_hat\[1\] is not finite \(NaN\)"):
-        c.step([0.0, np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match="mode 4 is outside 1..=3"):
         ar.Controller(tables, initial_mode=4)
     with pytest.raises(ValueError, match="alpha = -1 must be finite and non-negative"):

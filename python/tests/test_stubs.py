@@ -50,4 +50,4 @@ def test_stubs_match_the_extension():
         if inspect.isclass(obj):
             declared = stubs[name] - {"__init__"}
             assert runtime_members(obj) == declared, name
-    assert set(ar.__all__) == (public | {"RmpcError", "ScenarioError", "OfflineError", "load_scenario"})
+    assert set(ar.__all__) == (public | {"RmpcError", "ScenarioError", "OfflineError", "InfeasibleStartError", "load_scenario"})
