@@ -112,9 +112,6 @@ pub fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     if let Ok(m) = obj.cast::<PyMapping>() {
         return table(m, path).map(toml::Value::Table);
     }
-    if obj.is_instance_of::<PyDict>() {
-        return table(obj.cast::<PyMapping>()?, path).map(toml::Value::Table);
-    }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, item) in obj.try_iter()?.enumerate() {

@@ -4,6 +4,7 @@ the offline report of `rmpc sets --json`."""
 from __future__ import annotations
 
 import io
+import signal
 import threading
 import time
 
@@ -47,8 +48,9 @@ def test_an_exception_in_the_callback_cancels_and_propagates(scenario):
 
 
 def test_the_interpreter_runs_other_threads_during_the_build(scenario):
-    # A build computing the terminal sets without the shipped ones takes long
-    # enough to see a second Python thread make progress.
+    # Computing the terminal sets without the shipped ones takes seconds: a
+    # second Python thread must make progress meanwhile; once it has, the
+    # progress callback stops the build.
     ticks = []
     stop = threading.Event()
 
@@ -57,17 +59,37 @@ def test_the_interpreter_runs_other_threads_during_the_build(scenario):
             ticks.append(time.perf_counter())
             sum(range(2000))  # pure Python work, needs the interpreter
 
-    s = scenario.replace(horizon=20)
+    class Enough(Exception):
+        pass
+
+    t0 = time.perf_counter()
+
+    def cb(e):
+        if sum(t > t0 for t in ticks) > 20:
+            raise Enough
+        assert time.perf_counter() - t0 < 60, "the other thread never ran"
+
     th = threading.Thread(target=spin)
     th.start()
-    t0 = time.perf_counter()
-    ar.build_tables(s, shipped=False)
-    t1 = time.perf_counter()
-    stop.set()
-    th.join()
-    during = [t for t in ticks if t0 < t < t1]
-    assert t1 - t0 > 0.05
-    assert len(during) > 10, (len(during), t1 - t0)
+    try:
+        with pytest.raises(Enough):
+            ar.build_tables(scenario.replace(horizon=20), shipped=False, progress=cb)
+    finally:
+        stop.set()
+        th.join()
+
+
+def test_ctrl_c_cancels_the_build(scenario):
+    events = []
+
+    def cb(e):
+        events.append(e)
+        if len(events) == 1:
+            signal.raise_signal(signal.SIGINT)  # handled by the main thread
+
+    with pytest.raises(KeyboardInterrupt):
+        ar.build_tables(scenario.replace(horizon=20), shipped=False, progress=cb)
+    assert sum(e.phase == "done" for e in events) < 3
 
 
 def test_arrays_equal_the_offline_report(tables, scenario):
