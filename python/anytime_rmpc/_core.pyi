@@ -117,6 +117,9 @@ class Tables:
     @property
     def n_modes(self) -> int: ...
     @property
+    def modes(self) -> FloatArray:
+        """K × 3: delay δ, error bound ε, estimation cost π per mode (row i: mode i+1)."""
+    @property
     def excluded(self) -> list[dict[str, Any]]:
         """``{"mode", "stage", "cause", "message"}`` per mode removed offline."""
     def is_excluded(self, mode: int) -> bool: ...

@@ -107,6 +107,19 @@ impl PyTables {
         self.tables.modes().len()
     }
 
+    /// The mode table as a `K × 3` array: columns δ (delay, s), ε (error
+    /// bound), π (estimation cost); row i is mode i + 1.
+    #[getter]
+    fn modes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let m = self.tables.modes();
+        let a = numpy::ndarray::Array2::from_shape_fn((m.len(), 3), |(i, j)| match j {
+            0 => m[i].delay,
+            1 => m[i].eps,
+            _ => m[i].penalty,
+        });
+        PyArray2::from_owned_array(py, a)
+    }
+
     /// Modes removed offline: dicts with `mode` (1-based), `stage`, `cause`, `message`.
     #[getter]
     fn excluded<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {

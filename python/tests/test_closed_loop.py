@@ -129,6 +129,16 @@ def test_estimator_and_disturbance_streams(scenario):
         a.next_error(float("nan"))
 
 
+def test_parallel_solves_give_the_same_runs(tables, scenario):
+    s = scenario.replace(steps=40)
+    seq = ar.simulate(s, tables=tables)
+    par = ar.simulate(s, tables=tables, parallel=True)
+    assert seq.controllers == par.controllers
+    for c in seq.controllers:
+        for key in ("x", "u", "mode", "mode_costs"):
+            assert np.array_equal(seq.run(c)[key], par.run(c)[key], equal_nan=True), (c, key)
+
+
 def test_simulate_rejects_tables_of_another_scenario(tables, scenario):
     other = scenario.replace(horizon=20)
     with pytest.raises(ValueError, match="offline data"):

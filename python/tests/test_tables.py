@@ -95,6 +95,8 @@ def test_ctrl_c_cancels_the_build(scenario):
 def test_arrays_equal_the_offline_report(tables, scenario):
     rep = tables.report()
     assert [m["status"] for m in rep["modes"]] == ["ready"] * 3
+    assert np.array_equal(tables.modes, [[m["delay"], m["eps"], m["penalty"]] for m in scenario.modes])
+    assert np.array_equal(tables.modes[:, :2], [[m["delay"], m["eps"]] for m in rep["modes"]])
     n, m, N = scenario.n, scenario.m, scenario.horizon
     for mode in (1, 2, 3):
         data = rep["modes"][mode - 1]["data"]
