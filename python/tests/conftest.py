@@ -23,7 +23,7 @@ def _rmpc_bin() -> pathlib.Path:
     if env:
         return pathlib.Path(env)
     subprocess.run(
-        ["cargo", "build", "-p", "anytime-rmpc", "--profile", "ci-test", "--locked"],
+        ["cargo", "test", "--workspace", "--profile", "ci-test", "--locked", "--no-run"],
         cwd=REPO, check=True,
     )
     target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
