@@ -198,6 +198,8 @@ class Controller:
         (hold the previous one). ``x_hat=None`` (missing), a non-finite entry
         or ``latency`` above the current mode's delay is an estimate fault:
         the shifted plan of eq. (15) is applied. ValueError for a wrong length."""
+    def prime(self, x_hat: ArrayLike) -> None:
+        """Warm-starts every solver near ``x_hat`` (``simulate`` primes at x0)."""
     def cap_next_step(self) -> None:
         """Caps every solve of the next step to no iteration (fault injection)."""
     def reset(self, mode: int | None = None, u_prev: ArrayLike | None = None) -> None: ...

@@ -172,6 +172,16 @@ impl PyController {
         Ok((u, next + 1, PyStepInfo { step: st, n_modes: self.n_modes }))
     }
 
+    /// Prepares the solvers for a run that starts near `x_hat` (solves every
+    /// problem once there, so the first step is warm-started); the state
+    /// (mode, u_prev, plan) is unchanged. `simulate` primes every
+    /// controller at x0 before its loop.
+    fn prime(&self, py: Python<'_>, x_hat: &Bound<'_, PyAny>) -> PyResult<()> {
+        let x = convert::vector_arg(x_hat, "x_hat", self.n)?;
+        py.detach(|| lock(&self.state).ctrl.prime(x.as_ref()));
+        Ok(())
+    }
+
     /// Caps every solve of the next step to no iteration (fault
     /// injection, as `[faults] solver_cap` does): the step falls back to
     /// the shifted plan of eq. (15).

@@ -70,7 +70,7 @@ fn poisoned() -> PyErr {
     PyValueError::new_err("a previous call panicked; create a new object")
 }
 
-/// The process-noise sampler of a scenario: w_k uniform in W.
+/// The process-noise sampler of a scenario: w_k uniform in W (or replayed).
 #[pyclass(name = "Disturbance", module = "anytime_rmpc", frozen)]
 pub struct PyDisturbance {
     inner: Mutex<Disturbance>,
@@ -82,8 +82,11 @@ impl PyDisturbance {
     #[new]
     #[pyo3(signature = (scenario, *, seed = None))]
     fn new(scenario: &Bound<'_, PyAny>, seed: Option<u64>) -> PyResult<Self> {
-        let s = scenario_arg(scenario)?;
-        let d = Disturbance::new(&s.disturbance, s.n(), seed.unwrap_or(s.seed));
+        let mut s = scenario_arg(scenario)?;
+        if let Some(v) = seed {
+            s.seed = v;
+        }
+        let d = Disturbance::from_scenario(&s).map_err(|e| scenario_error(scenario.py(), &e))?;
         Ok(PyDisturbance { inner: Mutex::new(d) })
     }
     /// The next w_k.

@@ -19,6 +19,7 @@ def python_loop(s: ar.Scenario, tables: ar.Tables, fixed: int | None = None) -> 
     eps = [m["eps"] for m in s.modes]
     pen = [m["penalty"] for m in s.modes]
     ctrl = ar.Controller(tables, fixed_mode=fixed)
+    ctrl.prime(s.x0)  # as `simulate` does, before the loop
     x, u_prev = s.x0, s.u_prev
     mode = fixed if fixed is not None else s.initial_mode
     out = {key: [] for key in ("mode", "x", "x_hat", "u", "cost", "estimation_cost", "feasible")}

@@ -21,15 +21,18 @@ def test_step_returns_numpy_input_next_mode_and_info(tables, scenario, trace):
     assert all(abs(m["total"] - m["cost"] - 100.0 * p["penalty"]) < 1e-9 * abs(m["total"])
                for m, p in zip(info.modes, scenario.modes))
     assert np.array_equal(c.previous_input, u)
-    # The run's first step, from its estimate: the same input bit for bit.
+    # The run's first step, from its estimate, primed at x0 as `simulate`
+    # primes: the same input bit for bit; a list works too.
     run = trace.run("anytime")
+    for x_hat in (run["x_hat"][0], list(run["x_hat"][0])):
+        c1 = ar.Controller(tables)
+        c1.prime(scenario.x0)
+        assert c1.current_mode == 1
+        u1, _, _ = c1.step(x_hat)
+        assert np.array_equal(u1, run["u"][0])
     c.reset()
-    u0, _, _ = c.step(run["x_hat"][0])
-    assert np.array_equal(u0, run["u"][0])
-    # A list works too, and reset() replays exactly.
-    c.reset()
-    u1, _, _ = c.step(list(run["x_hat"][0]))
-    assert np.array_equal(u1, u0)
+    assert c.current_mode == 1 and np.array_equal(c.previous_input, scenario.u_prev)
+    c = c1
     sol = c.last_solution()
     assert sol["inputs"].shape == (2, scenario.horizon + 1)
     # The applied input is the plan's first, moved onto U within the tolerance.
@@ -39,6 +42,7 @@ def test_step_returns_numpy_input_next_mode_and_info(tables, scenario, trace):
 def test_fixed_mode_stays_in_its_mode(tables, trace):
     run = trace.run("fixed-mode-3")
     c = ar.Controller(tables, fixed_mode=3)
+    c.prime(tables.scenario.x0)
     assert c.fixed_mode == 3 and c.current_mode == 3
     for k in range(5):
         u, nxt, info = c.step(run["x_hat"][k])
@@ -67,6 +71,7 @@ def test_estimate_faults_fall_back_to_the_shifted_plan(tables, trace, scenario):
     run = trace.run("anytime")
     delay = scenario.modes[0]["delay"]
     c = ar.Controller(tables)
+    c.prime(scenario.x0)
     u0, _, info = c.step(run["x_hat"][0], latency=delay)  # on time
     assert np.array_equal(u0, run["u"][0]) and info.estimate_fault is None
     for k, (x_hat, latency, fault) in enumerate([
