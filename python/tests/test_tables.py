@@ -86,6 +86,7 @@ def test_ctrl_c_cancels_the_build(scenario):
         events.append(e)
         if len(events) == 1:
             signal.raise_signal(signal.SIGINT)  # handled by the main thread
+            time.sleep(0.3)  # the build is still running when the main thread wakes (every 50 ms)
 
     with pytest.raises(KeyboardInterrupt):
         ar.build_tables(scenario.replace(horizon=20), shipped=False, progress=cb)
