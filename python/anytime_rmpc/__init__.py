@@ -35,6 +35,7 @@ from ._core import (
     build_tables,
     simulate,
 )
+from ._campaign import campaign
 from ._errors import InfeasibleStartError, OfflineError, RmpcError, ScenarioError
 
 __all__ = [
@@ -54,6 +55,7 @@ __all__ = [
     "Trace",
     "__version__",
     "build_tables",
+    "campaign",
     "load_scenario",
     "simulate",
 ]

@@ -1,3 +1,6 @@
+import os
+from typing import Any
+
 from ._core import (
     BUILTIN_SCENARIOS as BUILTIN_SCENARIOS,
     Controller as Controller,
@@ -19,3 +22,16 @@ from ._errors import InfeasibleStartError as InfeasibleStartError, OfflineError 
 __all__: list[str]
 
 def load_scenario(source: ScenarioLike) -> Scenario: ...
+def campaign(
+    file: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    shard: tuple[int, int] | None = None,
+    jobs: int | None = None,
+    figures: bool = True,
+    cache_dir: str | os.PathLike[str] | None = None,
+    client: Any = None,
+    shards: int | None = None,
+) -> str:
+    """Runs a campaign locally, or as shards on a Dask cluster merged into
+    the single-machine table; returns the path of ``runs.csv``."""

@@ -289,3 +289,23 @@ def simulate(
 ) -> Trace:
     """What ``rmpc simulate`` runs: Algorithm 1 and every fixed-mode
     baseline on one build of the tables and one random stream."""
+
+def campaign_run(
+    file: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    shard: tuple[int, int] | None = None,
+    jobs: int | None = None,
+    figures: bool = True,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> int:
+    """Runs a campaign file (or shard K of N) into ``out``; returns the
+    number of runs done by this call."""
+
+def campaign_merge(
+    dirs: list[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    *,
+    figures: bool = True,
+) -> int:
+    """Merges shard folders of one campaign into ``out``; returns its runs."""

@@ -2,7 +2,7 @@
 //!
 //! A thin front over the Rust crates: every computation is the crates' own
 //! ([`sim::Scenario`] and its validation, [`sim::simulate::build_tables`],
-//! [`anytime::Controller`], [`sim::simulate::simulate_with`], the estimator,
+//! [`anytime::Controller`], [`sim::simulate::simulate_with`], `campaign::run`, the estimator,
 //! disturbance and plant of the closed loop, [`sim::output`]); this crate
 //! only converts between Python values (numpy arrays, dicts) and Rust
 //! values, maps the typed errors to Python exceptions (module `errors`) and runs
@@ -15,6 +15,7 @@
 
 use pyo3::prelude::*;
 
+mod campaign;
 mod controller;
 mod convert;
 mod errors;
@@ -39,5 +40,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulate::PyTrace>()?;
     m.add_function(wrap_pyfunction!(tables::build_tables, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::campaign_run, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::campaign_merge, m)?)?;
     Ok(())
 }

@@ -50,4 +50,6 @@ def test_stubs_match_the_extension():
         if inspect.isclass(obj):
             declared = stubs[name] - {"__init__"}
             assert runtime_members(obj) == declared, name
-    assert set(ar.__all__) == (public | {"RmpcError", "ScenarioError", "OfflineError", "InfeasibleStartError", "load_scenario"})
+    # The two campaign primitives are used through `anytime_rmpc.campaign`.
+    primitives = {"campaign_run", "campaign_merge"}
+    assert set(ar.__all__) == ((public - primitives) | {"RmpcError", "ScenarioError", "OfflineError", "InfeasibleStartError", "load_scenario", "campaign"})
