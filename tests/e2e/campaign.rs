@@ -366,3 +366,57 @@ fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
     assert_eq!(par, cold, "--parallel");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `rmpc build` then `rmpc simulate --tables`: every controller of the
+/// 400-step default loop decides bit for bit as on tables built in the
+/// process (trace.csv equal on every column but the step time), with the
+/// Gram matrices in the file and without; a file of another scenario's
+/// problem and a truncated file are errors that name the file.
+#[test]
+fn simulate_on_a_tables_file_equals_simulate_on_built_tables() {
+    let d = dir("tables-file");
+    let trace = |name: &str, extra: &[&str]| -> String {
+        let out = d.join(name);
+        let mut args = vec!["rmpc", "simulate", "-o", out.to_str().unwrap(), "--no-plots"];
+        args.extend_from_slice(extra);
+        cli(&args).unwrap();
+        let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+        let j = rows[0].iter().position(|c| *c == "step_time_us").unwrap();
+        rows.iter()
+            .map(|r| [&r[..j], &r[j + 1..]].concat().join(","))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let full = d.join("full.rmpc");
+    let lean = d.join("lean.rmpc");
+    let said = cli(&["rmpc", "build", "-o", full.to_str().unwrap()]).unwrap();
+    assert!(said.contains("gram        included") && said.contains("wrote"), "{said}");
+    cli(&["rmpc", "build", "--no-gram", "-o", lean.to_str().unwrap()]).unwrap();
+    assert!(std::fs::metadata(&lean).unwrap().len() < std::fs::metadata(&full).unwrap().len());
+    let built = trace("built", &[]);
+    assert_eq!(built.lines().count(), 1 + 4 * 400, "Algorithm 1 and 3 fixed modes, 400 steps");
+    assert_eq!(trace("full", &["--tables", full.to_str().unwrap()]), built, "with Gram");
+    assert_eq!(trace("lean", &["--tables", lean.to_str().unwrap()]), built, "without Gram");
+    let out = d.join("x");
+    let e = cli(&[
+        "rmpc",
+        "simulate",
+        "-s",
+        "paper",
+        "--tables",
+        full.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ])
+    .unwrap_err();
+    assert!(e.contains("full.rmpc") && e.contains("another problem"), "{e}");
+    let mut bytes = std::fs::read(&lean).unwrap();
+    bytes.truncate(bytes.len() / 2);
+    std::fs::write(&lean, &bytes).unwrap();
+    let e =
+        cli(&["rmpc", "simulate", "--tables", lean.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .unwrap_err();
+    assert!(e.contains("lean.rmpc") && e.contains("truncated"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

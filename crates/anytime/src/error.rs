@@ -4,7 +4,7 @@ use mpc::{Diagnostics, EmptyCause, EmptyStage};
 
 /// A mode removed offline because one of its sets is empty, so that no
 /// problem $\mathbb P_{\delta,\varepsilon}$ of that mode can be feasible.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub struct Exclusion {
     /// Index of the mode in the table (0-based).

@@ -99,6 +99,7 @@
 
 #![deny(missing_docs)]
 
+pub mod artifact;
 mod controller;
 mod error;
 mod mode;
@@ -106,6 +107,7 @@ pub mod selection;
 mod step;
 mod tables;
 
+pub use artifact::{ArtifactError, problem_fingerprint};
 pub use controller::{Backend, Controller, ControllerOptions, Parallelism};
 pub use error::{Error, Exclusion, Result};
 pub use mode::Mode;

@@ -1,7 +1,7 @@
 //! The mode table Δ = {(δ_i, ε_i, π_i)}.
 
 /// One estimator mode: delay δ, error bound ε and estimation cost π(δ).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mode {
     /// Worst-case delay δ from sampling to actuation, in seconds (0 ≤ δ ≤ T).
     pub delay: f64,

@@ -120,14 +120,14 @@ pub(crate) struct PairTable {
 /// ```
 #[derive(Debug)]
 pub struct Tables {
-    cfg: RmpcConfig,
-    modes: Vec<Mode>,
-    data: Vec<Option<ModeData>>,
-    excluded: Vec<Exclusion>,
+    pub(crate) cfg: RmpcConfig,
+    pub(crate) modes: Vec<Mode>,
+    pub(crate) data: Vec<Option<ModeData>>,
+    pub(crate) excluded: Vec<Exclusion>,
     /// `pairs[c]`: the problems of every surviving mode when the current
     /// mode is `c` (every mode can be current: an excluded one only at the
     /// first step).
-    pairs: Vec<Vec<PairTable>>,
+    pub(crate) pairs: Vec<Vec<PairTable>>,
 }
 
 const _: () = {

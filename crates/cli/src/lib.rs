@@ -60,6 +60,10 @@ pub enum Command {
     /// Run a campaign: Algorithm 1 with each selection rule and every fixed
     /// mode over a grid of parameters and seeds (or merge its shards).
     Campaign(campaign::CampaignArgs),
+    /// Build the offline tables of a scenario and write them as one tables
+    /// file (versioned, checksummed, with the problem's fingerprint), for
+    /// `rmpc simulate --tables` and the C ABI (`anytime-rmpc-ffi`).
+    Build(BuildArgs),
     /// Built-in scenarios.
     Scenario {
         /// What to do.
@@ -149,6 +153,27 @@ pub struct SimulateArgs {
     /// `status` and stderr say so. Without it such a run is an error.
     #[arg(long)]
     pub allow_infeasible_start: bool,
+    /// Run on the tables of this file (written by `rmpc build` for the same
+    /// scenario) instead of building them; the file's fingerprint must be
+    /// the scenario's.
+    #[arg(long, value_name = "FILE")]
+    pub tables: Option<PathBuf>,
+}
+
+/// `rmpc build`.
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The tables file to write.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub out: PathBuf,
+    /// Leave the Gram matrices of the dual solver out of the file (smaller;
+    /// each controller then fills the Gram columns it needs during its
+    /// first steps). By default they are included when they fit.
+    #[arg(long)]
+    pub no_gram: bool,
 }
 
 /// `rmpc sets`.
@@ -453,6 +478,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
             Ok(())
         }
         Command::Simulate(a) => simulate_cmd(a, out),
+        Command::Build(a) => build_cmd(a, out),
         Command::Qp(a) => qp::qp_cmd(a, out),
         Command::Campaign(a) => campaign::campaign_cmd(a, out),
     }
@@ -499,9 +525,11 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         .with_parallelism(if a.parallel { Parallelism::Rayon } else { Parallelism::Sequential })
         .with_baselines(!a.no_baselines)
         .with_allow_infeasible_start(a.allow_infeasible_start);
-    let trace = exp
-        .build_tables(Some(Arc::new(store(&a.scenario))), Some(cb))
-        .and_then(|t| simulate_experiment(&exp, &Arc::new(t), &opts));
+    let tables = match &a.tables {
+        Some(path) => exp.load_tables(path),
+        None => exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb)),
+    };
+    let trace = tables.and_then(|t| simulate_experiment(&exp, &Arc::new(t), &opts));
     pb.finish_and_clear();
     let trace = match trace {
         Ok(t) => t,
@@ -549,6 +577,51 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         dir.join("trace.csv").display(),
         dir.join("summary.json").display()
     )?;
+    Ok(())
+}
+
+fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let s = load_scenario(&a.scenario.scenario)?;
+    let mut exp = prepare(&a.scenario.scenario, &s)?;
+    if a.no_gram {
+        exp = exp.with_gram(mpc::GramPolicy::Lazy);
+    }
+    let (pb, cb) = offline_progress(a.scenario.log_progress);
+    let start = std::time::Instant::now();
+    let tables = exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb));
+    pb.finish_and_clear();
+    let tables = match tables {
+        Ok(t) => t,
+        Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
+            writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
+            for x in &exclusions {
+                writeln!(out, "  {}", describe_exclusion(&s, x))?;
+            }
+            return Err(CliError::NoModeLeft { scenario: s.name.clone() });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let built = start.elapsed();
+    sim::TablesFile::save(&tables, &a.out).map_err(sim::Error::from)?;
+    let bytes = std::fs::metadata(&a.out).map(|m| m.len()).map_err(CliError::Stdout)?;
+    let excluded: Vec<String> =
+        tables.excluded().iter().map(|x| (x.mode + 1).to_string()).collect();
+    writeln!(out, "scenario    {}", s.name)?;
+    writeln!(
+        out,
+        "modes       {} ({})",
+        tables.modes().len(),
+        if excluded.is_empty() {
+            "none excluded".to_string()
+        } else {
+            format!("excluded: {} (see `rmpc sets`)", excluded.join(", "))
+        }
+    )?;
+    let gram = exp.gram() == mpc::GramPolicy::Precomputed;
+    writeln!(out, "gram        {}", if gram { "included" } else { "not included" })?;
+    writeln!(out, "fingerprint {}", tables.fingerprint().map_err(sim::Error::from)?)?;
+    writeln!(out, "built in    {:.3} s", built.as_secs_f64())?;
+    writeln!(out, "wrote {} ({bytes} bytes)", a.out.display())?;
     Ok(())
 }
 

@@ -20,7 +20,9 @@ static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 /// The slacks $d - Mu$ of all $r$ rows are computed from Gram columns in
 /// $O(r\,|\mathcal A|)$ instead of $O(r\,n)$ per iteration, once every row
 /// of the working set has its column.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 #[non_exhaustive]
 pub enum GramPolicy {
     /// Each [`crate::Workspace`] computes the Gram column of a row the first
@@ -372,5 +374,136 @@ impl Problem {
             + self.zero_rows.len() * std::mem::size_of::<usize>()
             + self.shift.len() * 4
             + param
+    }
+}
+
+/// The serialized form of a [`Problem`]: every array as computed, so that a
+/// deserialized set-up solves bit for bit as the original (the identity that
+/// workspaces use to recognize their set-up is not stored: a deserialized
+/// problem gets a fresh one).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ProblemData {
+    n: u64,
+    m: u64,
+    chol: Vec<f64>,
+    rows: Vec<f64>,
+    inv_norm: Vec<f64>,
+    zero_row: Vec<bool>,
+    policy: GramPolicy,
+    gram: Vec<f64>,
+    param: Option<ParametricData>,
+    shift: Vec<u32>,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ParametricData {
+    p: u64,
+    w0: Vec<f64>,
+    v: Vec<f64>,
+    d0: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl serde::Serialize for Problem {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        ProblemData {
+            n: self.n as u64,
+            m: self.m as u64,
+            chol: self.chol.clone(),
+            rows: self.rows.clone(),
+            inv_norm: self.inv_norm.clone(),
+            zero_row: self.zero_row.clone(),
+            policy: self.policy,
+            gram: self.gram.clone(),
+            param: self.param.as_ref().map(|p| ParametricData {
+                p: p.p as u64,
+                w0: p.w0.clone(),
+                v: p.v.clone(),
+                d0: p.d0.clone(),
+                d: p.d.clone(),
+            }),
+            shift: self.shift.clone(),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Problem {
+    /// Checks every length against `n`, `m` and `p`, the finiteness of every
+    /// entry, a positive Cholesky diagonal and the stage-shift range, so
+    /// that a deserialized problem cannot make a solve index out of bounds.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let data = ProblemData::deserialize(d)?;
+        Problem::from_data(data).map_err(D::Error::custom)
+    }
+}
+
+impl Problem {
+    fn from_data(d: ProblemData) -> Result<Problem, String> {
+        let n = usize::try_from(d.n).map_err(|_| "n does not fit in usize".to_string())?;
+        let m = usize::try_from(d.m).map_err(|_| "m does not fit in usize".to_string())?;
+        let len = |what: &str, found: usize, expected: Option<usize>| match expected {
+            Some(e) if e == found => Ok(()),
+            _ => {
+                Err(format!("{what} has {found} entries, expected {expected:?} (n = {n}, m = {m})"))
+            }
+        };
+        len("chol", d.chol.len(), n.checked_mul(n))?;
+        len("rows", d.rows.len(), m.checked_mul(n))?;
+        len("inv_norm", d.inv_norm.len(), Some(m))?;
+        len("zero_row", d.zero_row.len(), Some(m))?;
+        let gram_len = match d.policy {
+            GramPolicy::Precomputed => m.checked_mul(m),
+            GramPolicy::Lazy => Some(0),
+        };
+        len("gram", d.gram.len(), gram_len)?;
+        if !(d.shift.is_empty() || d.shift.len() == m) {
+            return Err(format!("shift has {} entries, expected 0 or m = {m}", d.shift.len()));
+        }
+        if let Some(s) = d.shift.iter().find(|&&s| s != NO_ROW && s as usize >= m) {
+            return Err(format!("shift names row {s}, out of range (m = {m})"));
+        }
+        let finite = |what: &str, v: &[f64]| match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(format!("{what}[{i}] is not finite")),
+            None => Ok(()),
+        };
+        finite("chol", &d.chol)?;
+        finite("rows", &d.rows)?;
+        finite("inv_norm", &d.inv_norm)?;
+        finite("gram", &d.gram)?;
+        if let Some(i) = (0..n).find(|&i| d.chol[i * n + i] <= 0.0) {
+            return Err(format!("the Cholesky factor has a non-positive pivot at {i}"));
+        }
+        let param = match d.param {
+            None => None,
+            Some(p) => {
+                let pp = usize::try_from(p.p).map_err(|_| "p does not fit in usize".to_string())?;
+                len("param.w0", p.w0.len(), Some(n))?;
+                len("param.v", p.v.len(), n.checked_mul(pp))?;
+                len("param.d0", p.d0.len(), Some(m))?;
+                len("param.d", p.d.len(), m.checked_mul(pp))?;
+                finite("param.w0", &p.w0)?;
+                finite("param.v", &p.v)?;
+                finite("param.d0", &p.d0)?;
+                finite("param.d", &p.d)?;
+                Some(Parametric { p: pp, w0: p.w0, v: p.v, d0: p.d0, d: p.d })
+            }
+        };
+        let zero_rows = (0..m).filter(|&i| d.zero_row[i]).collect();
+        Ok(Problem {
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            n,
+            m,
+            chol: d.chol,
+            rows: d.rows,
+            inv_norm: d.inv_norm,
+            zero_row: d.zero_row,
+            zero_rows,
+            policy: d.policy,
+            gram: d.gram,
+            param,
+            shift: d.shift,
+        })
     }
 }

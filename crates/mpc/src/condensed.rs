@@ -29,7 +29,7 @@ pub use online::{AffineMaps, QpOutcome, QpWorkspace};
 const ZERO_ROW: f64 = 1e-13;
 
 /// Problem (9) for one pair $(\delta_k, \delta)$ in condensed form.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CondensedQp {
     nx: usize,
     nu: usize,
@@ -37,27 +37,47 @@ pub struct CondensedQp {
     horizon: usize,
     eps: f64,
     eps_k: f64,
+    #[serde(with = "polytope::serde_faer::mat")]
     hessian: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     f_z: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     c_z: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     g: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     g_z: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     h0: Col<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     hg: Col<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     row_scale: Col<f64>,
     row_stage: Vec<usize>,
+    #[serde(with = "polytope::serde_faer::mat")]
     row_normal: Mat<f64>,
     n_stage_rows: usize,
+    #[serde(with = "polytope::serde_faer::mat")]
     phi: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     gamma: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     z_rows: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     z_b: Col<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     z_g0: Col<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     a_first: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     b_first: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     a_mode: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     b_mode: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     q_tilde: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     r: Mat<f64>,
     tol: polytope::Tol,
 }
@@ -269,6 +289,83 @@ impl CondensedQp {
             r: cfg.r.clone(),
             tol: mode.tol(),
         })
+    }
+
+    /// Checks that every matrix and vector of deserialized data has the
+    /// shape the online step indexes it with, so that a problem read from
+    /// a file cannot make a step index out of bounds.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming the first inconsistent part.
+    pub fn check_shapes(&self) -> Result<()> {
+        let (nx, nu, nz, n_h) = (self.nx, self.nu, self.nz, self.horizon);
+        let nv = nu.saturating_mul(n_h.saturating_add(1));
+        let m = self.g.nrows();
+        let rz = self.z_rows.nrows();
+        let stacked = nz.saturating_mul(n_h.saturating_add(2));
+        let checks: [(&'static str, usize, usize); 32] = [
+            ("n + m", nz, nx.saturating_add(nu)),
+            ("Hessian rows", self.hessian.nrows(), nv),
+            ("Hessian columns", self.hessian.ncols(), nv),
+            ("F_z rows", self.f_z.nrows(), nv),
+            ("F_z columns", self.f_z.ncols(), nz),
+            ("C_z rows", self.c_z.nrows(), nz),
+            ("C_z columns", self.c_z.ncols(), nz),
+            ("G columns", self.g.ncols(), nv),
+            ("G_z rows", self.g_z.nrows(), m),
+            ("G_z columns", self.g_z.ncols(), nz),
+            ("h0 rows", self.h0.nrows(), m),
+            ("hg rows", self.hg.nrows(), m),
+            ("row scale rows", self.row_scale.nrows(), m),
+            ("row stages", self.row_stage.len(), m),
+            ("row normals rows", self.row_normal.nrows(), m),
+            ("row normals columns", self.row_normal.ncols(), nz),
+            ("stage rows", self.n_stage_rows.min(m), self.n_stage_rows),
+            ("Φ rows", self.phi.nrows(), stacked),
+            ("Φ columns", self.phi.ncols(), nz),
+            ("Γ rows", self.gamma.nrows(), stacked),
+            ("Γ columns", self.gamma.ncols(), nv),
+            ("Z columns", self.z_rows.ncols(), nz),
+            ("Z b rows", self.z_b.nrows(), rz),
+            ("Z g0 rows", self.z_g0.nrows(), rz),
+            (
+                "first Â rows",
+                self.a_first.nrows().saturating_mul(self.a_first.ncols()),
+                nz.saturating_mul(nz),
+            ),
+            (
+                "first B̂ rows",
+                self.b_first.nrows().saturating_mul(self.b_first.ncols()),
+                nz.saturating_mul(nu),
+            ),
+            (
+                "Â rows",
+                self.a_mode.nrows().saturating_mul(self.a_mode.ncols()),
+                nz.saturating_mul(nz),
+            ),
+            (
+                "B̂ rows",
+                self.b_mode.nrows().saturating_mul(self.b_mode.ncols()),
+                nz.saturating_mul(nu),
+            ),
+            ("Q̃ rows", self.q_tilde.nrows(), nz),
+            ("Q̃ columns", self.q_tilde.ncols(), nz),
+            ("R rows", self.r.nrows().saturating_mul(self.r.ncols()), nu.saturating_mul(nu)),
+            ("first B̂ columns", self.b_first.ncols().min(nu), self.b_first.ncols()),
+        ];
+        for (what, found, expected) in checks {
+            if found != expected {
+                return Err(Error::Shape { what, expected, found });
+            }
+        }
+        if let Some(&s) = self.row_stage.iter().find(|&&s| s == 0 || s > n_h.saturating_add(1)) {
+            return Err(Error::Shape {
+                what: "row stage (1..=N+1)",
+                expected: n_h.saturating_add(1),
+                found: s,
+            });
+        }
+        Ok(())
     }
 
     /// $H$ ($m(N+1)$ square, positive definite).

@@ -23,7 +23,7 @@ use polytope::lp::{Certificate, LpSolver};
 use polytope::{LpStatus, Polytope, Tol};
 
 /// Which set of a mode a check refers to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum EmptyStage {
     /// $\mathcal Z_j(\varepsilon, \varepsilon)$ for stage $j$.
     Stage(usize),
@@ -44,7 +44,7 @@ impl std::fmt::Display for EmptyStage {
 }
 
 /// A constraint row and its violation at the LP optimum.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RowViolation {
     /// Row index (in the set's H-representation).
     pub row: usize,
@@ -53,7 +53,7 @@ pub struct RowViolation {
 }
 
 /// A row of an infeasible subset, with its Farkas multiplier.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConflictRow {
     /// Row index (in the set's H-representation).
     pub row: usize,
@@ -66,7 +66,7 @@ pub struct ConflictRow {
 
 /// Rows that have no common point, from the Farkas certificate of the
 /// emptiness LP (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Conflict {
     /// The rows, largest multiplier first.
     pub rows: Vec<ConflictRow>,
@@ -80,7 +80,7 @@ pub struct Conflict {
 }
 
 /// What showed a set empty.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub enum EmptyCause {
     /// The set's H-representation has no point: these rows (an infeasible
@@ -124,7 +124,7 @@ impl std::fmt::Display for EmptyCause {
 }
 
 /// The emptiness check of one set.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SetCheck {
     /// Which set.
     pub stage: EmptyStage,
@@ -145,7 +145,7 @@ pub const MAX_ROWS: usize = 5;
 
 /// Emptiness checks of every set of a mode, in the order stages `0..=N`,
 /// then the invariant set and the terminal set when they were computed.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Diagnostics {
     /// One check per set.
     pub checks: Vec<SetCheck>,

@@ -10,13 +10,16 @@ use faer::Mat;
 /// $\hat A(\delta) = \begin{bmatrix}A & B_1\\0 & 0\end{bmatrix}$,
 /// $\hat B(\delta) = \begin{bmatrix}B_2\\ I\end{bmatrix}$,
 /// $\hat F = \begin{bmatrix}I\\0\end{bmatrix}$ (paper eq. 8).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExpandedLti {
     /// $\hat A(\delta)$, $(n+m) \times (n+m)$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub a_hat: Mat<f64>,
     /// $\hat B(\delta)$, $(n+m) \times m$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub b_hat: Mat<f64>,
     /// $\hat F$, $(n+m) \times n$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub f_hat: Mat<f64>,
 }
 

@@ -111,15 +111,88 @@ impl Fingerprint {
 pub trait DisturbanceSet: Support + Send + Sync {
     /// Appends the set's defining data.
     fn fingerprint(&self, out: &mut Fingerprint);
+
+    /// The set as serializable data, for artifacts that store a
+    /// configuration (`None`, the default, for a set of your own: saving
+    /// such a configuration is then an error that says so).
+    fn to_data(&self) -> Option<DisturbanceData> {
+        None
+    }
+}
+
+/// A disturbance set as serialized data: the sets of `polytope` and
+/// [`SampledDisturbance`](crate::SampledDisturbance), each rebuilt on load
+/// through its checked constructor.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub enum DisturbanceData {
+    /// A [`Point`] (e.g. $\{0\}$).
+    Point(Point),
+    /// A [`Ball`].
+    Ball(Ball),
+    /// A [`Hyperrectangle`].
+    Box(Hyperrectangle),
+    /// A [`VPolytope`].
+    VPolytope(VPolytope),
+    /// A [`Polytope`].
+    Polytope(Polytope),
+    /// A [`SampledDisturbance`](crate::SampledDisturbance).
+    Sampled(Box<crate::SampledDisturbance>),
+}
+
+impl DisturbanceData {
+    /// The set, as the disturbance type of [`RmpcConfig`](crate::RmpcConfig).
+    pub fn into_set(self) -> crate::Disturbance {
+        match self {
+            DisturbanceData::Point(p) => std::sync::Arc::new(p),
+            DisturbanceData::Ball(b) => std::sync::Arc::new(b),
+            DisturbanceData::Box(b) => std::sync::Arc::new(b),
+            DisturbanceData::VPolytope(v) => std::sync::Arc::new(v),
+            DisturbanceData::Polytope(p) => std::sync::Arc::new(p),
+            DisturbanceData::Sampled(s) => std::sync::Arc::new(*s),
+        }
+    }
+}
+
+/// `#[serde(with)]` for a [`Disturbance`](crate::Disturbance) field: the set
+/// as its [`DisturbanceData`].
+pub(crate) mod disturbance_serde {
+    use serde::{Deserialize, Serialize};
+
+    pub(crate) fn serialize<S: serde::Serializer>(
+        w: &crate::Disturbance,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        use serde::ser::Error as _;
+        match w.to_data() {
+            Some(d) => d.serialize(s),
+            None => Err(S::Error::custom(
+                "the disturbance set is of a type of its own, which has no serializable form \
+                 (DisturbanceSet::to_data returns None)",
+            )),
+        }
+    }
+
+    pub(crate) fn deserialize<'de, D: serde::Deserializer<'de>>(
+        d: D,
+    ) -> Result<crate::Disturbance, D::Error> {
+        Ok(super::DisturbanceData::deserialize(d)?.into_set())
+    }
 }
 
 impl DisturbanceSet for Point {
+    fn to_data(&self) -> Option<DisturbanceData> {
+        Some(DisturbanceData::Point(self.clone()))
+    }
     fn fingerprint(&self, out: &mut Fingerprint) {
         out.col("Point", self.coords());
     }
 }
 
 impl DisturbanceSet for Ball {
+    fn to_data(&self) -> Option<DisturbanceData> {
+        Some(DisturbanceData::Ball(self.clone()))
+    }
     fn fingerprint(&self, out: &mut Fingerprint) {
         out.norm("Ball.norm", self.norm());
         out.col("Ball.center", self.center());
@@ -128,6 +201,9 @@ impl DisturbanceSet for Ball {
 }
 
 impl DisturbanceSet for Hyperrectangle {
+    fn to_data(&self) -> Option<DisturbanceData> {
+        Some(DisturbanceData::Box(self.clone()))
+    }
     fn fingerprint(&self, out: &mut Fingerprint) {
         out.col("Box.center", self.center());
         out.col("Box.radius", self.radius());
@@ -135,12 +211,18 @@ impl DisturbanceSet for Hyperrectangle {
 }
 
 impl DisturbanceSet for VPolytope {
+    fn to_data(&self) -> Option<DisturbanceData> {
+        Some(DisturbanceData::VPolytope(self.clone()))
+    }
     fn fingerprint(&self, out: &mut Fingerprint) {
         out.mat("VPolytope", self.vertices());
     }
 }
 
 impl DisturbanceSet for Polytope {
+    fn to_data(&self) -> Option<DisturbanceData> {
+        Some(DisturbanceData::Polytope(self.clone()))
+    }
     fn fingerprint(&self, out: &mut Fingerprint) {
         out.polytope("Polytope", self);
     }

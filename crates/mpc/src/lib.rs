@@ -88,7 +88,7 @@ pub use diagnostics::{
 };
 pub use error::{Error, Result};
 pub use expanded::ExpandedLti;
-pub use fingerprint::{DisturbanceSet, Fingerprint};
+pub use fingerprint::{DisturbanceData, DisturbanceSet, Fingerprint};
 /// How independent work is spread over threads (one enum for the whole
 /// workspace; each options struct documents its own default).
 pub use invariant::Parallelism;

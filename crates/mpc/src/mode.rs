@@ -22,24 +22,26 @@ use std::ops::ControlFlow;
 use std::time::Duration;
 
 /// How the candidate feedback gains $K_j(\delta)$ ($j = 0..N-1$) are chosen.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Feedback {
     /// The discrete LQR gain of $(\hat A(\delta), \hat B(\delta))$ with these
     /// weights on $z$ and $u$, for every $j$ (the case study's choice).
     Lqr {
         /// State weight ($n+m$ square, $\succeq 0$).
+        #[serde(with = "polytope::serde_faer::mat")]
         q: Mat<f64>,
         /// Input weight ($m$ square, $\succ 0$).
+        #[serde(with = "polytope::serde_faer::mat")]
         r: Mat<f64>,
     },
     /// One gain ($m \times (n+m)$) for every $j$, the same for every δ.
-    Gain(Mat<f64>),
+    Gain(#[serde(with = "polytope::serde_faer::mat")] Mat<f64>),
     /// $K_0, …, K_{N-1}$ (exactly N gains), the same for every δ.
-    Sequence(Vec<Mat<f64>>),
+    Sequence(#[serde(with = "polytope::serde_faer::mats")] Vec<Mat<f64>>),
 }
 
 /// The robust MPC problem apart from the estimator modes.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct RmpcConfig {
     /// The continuous-time plant.
     pub plant: ContinuousLti,
@@ -48,12 +50,15 @@ pub struct RmpcConfig {
     /// $\mathcal Z = \mathcal S \times \mathcal U$ on $z = (x, u_{k-1})$ ($n+m$ dimensions).
     pub constraints: Polytope,
     /// $\mathcal W$ bounding $w_k$ ($n$ dimensions); `Point::origin(n)` for $\{0\}$.
+    #[serde(with = "crate::fingerprint::disturbance_serde")]
     pub disturbance: Disturbance,
     /// The norm of $\mathcal E(\varepsilon) = \{e : \|e\| \le \varepsilon\}$.
     pub error_norm: Norm,
     /// Stage cost $x^\top Q x$ ($n$ square, $\succeq 0$).
+    #[serde(with = "polytope::serde_faer::mat")]
     pub q: Mat<f64>,
     /// Stage cost $u^\top R u$ ($m$ square, $\succ 0$).
+    #[serde(with = "polytope::serde_faer::mat")]
     pub r: Mat<f64>,
     /// Horizon N ≥ 1.
     pub horizon: usize,
@@ -180,14 +185,17 @@ pub enum Phase {
 }
 
 /// The offline data of one mode (δ, ε).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ModeData {
     delay: f64,
     eps: f64,
     delayed: DelayedLti,
     expanded: ExpandedLti,
+    #[serde(with = "polytope::serde_faer::mats")]
     gains: Vec<Mat<f64>>,
+    #[serde(with = "polytope::serde_faer::mat")]
     terminal_gain: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mats")]
     ls: Vec<Mat<f64>>,
     tightening: Tightening,
     terminal: TerminalSet,
@@ -388,6 +396,51 @@ impl ModeData {
             tol,
             build_time: start.elapsed(),
         })
+    }
+
+    /// Checks that every matrix and vector of deserialized data has the
+    /// shape the online step indexes it with (models, gains, $L_j$,
+    /// tightening vectors, terminal set), so that a mode read from a file
+    /// cannot make a step index out of bounds.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming the first inconsistent part.
+    pub fn check_shapes(&self) -> Result<()> {
+        let (nx, nu) = (self.delayed.a.nrows(), self.delayed.b1.ncols());
+        let nz = nx.saturating_add(nu);
+        let n_h = self.ls.len().saturating_sub(1);
+        let mut checks: Vec<(&'static str, usize, usize)> = vec![
+            ("A columns", self.delayed.a.ncols(), nx),
+            ("B1 rows", self.delayed.b1.nrows(), nx),
+            ("B2 rows", self.delayed.b2.nrows(), nx),
+            ("B2 columns", self.delayed.b2.ncols(), nu),
+            ("Â rows", self.expanded.a_hat.nrows(), nz),
+            ("Â columns", self.expanded.a_hat.ncols(), nz),
+            ("B̂ rows", self.expanded.b_hat.nrows(), nz),
+            ("B̂ columns", self.expanded.b_hat.ncols(), nu),
+            ("F̂ rows", self.expanded.f_hat.nrows(), nz),
+            ("F̂ columns", self.expanded.f_hat.ncols(), nx),
+            ("L_j count (N + 1 ≥ 2)", self.ls.len().max(1), n_h.max(1).saturating_add(1)),
+            ("gain count", self.gains.len(), n_h),
+            ("terminal gain rows", self.terminal_gain.nrows(), nu),
+            ("terminal gain columns", self.terminal_gain.ncols(), nz),
+            ("tightening horizon", self.tightening.horizon_len(), n_h.saturating_add(1)),
+            ("terminal set dimension", self.terminal.set.dim(), nz),
+        ];
+        for k in &self.gains {
+            checks.push(("gain rows", k.nrows(), nu));
+            checks.push(("gain columns", k.ncols(), nz));
+        }
+        for l in &self.ls {
+            checks.push(("L_j rows", l.nrows(), nz));
+            checks.push(("L_j columns", l.ncols(), nz));
+        }
+        for (what, found, expected) in checks {
+            if found != expected {
+                return Err(Error::Shape { what, expected, found });
+            }
+        }
+        self.tightening.check_shapes(nz)
     }
 
     /// δ.

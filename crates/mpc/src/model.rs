@@ -11,9 +11,11 @@ use faer::{Mat, MatRef};
 
 /// A continuous-time LTI plant $\dot x = A_c x + B_c u$ (paper eq. 1, without
 /// the noise term, which enters through the discrete set $\mathcal W$).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContinuousLti {
+    #[serde(with = "polytope::serde_faer::mat")]
     a: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     b: Mat<f64>,
 }
 
@@ -67,13 +69,16 @@ impl ContinuousLti {
 
 /// The sampled plant $x_{k+1} = A x_k + B_1(\delta) u_{k-1} + B_2(\delta) u_k + w_k$
 /// (paper eq. 2).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DelayedLti {
     /// $A = e^{A_c T}$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub a: Mat<f64>,
     /// $B_1(\delta)$, the weight of the previous input, applied during $[0, \delta)$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub b1: Mat<f64>,
     /// $B_2(\delta)$, the weight of the new input, applied during $[\delta, T)$.
+    #[serde(with = "polytope::serde_faer::mat")]
     pub b2: Mat<f64>,
 }
 
@@ -162,11 +167,13 @@ pub fn discretize(sys: &ContinuousLti, period: f64, delay: f64) -> Result<Delaye
 /// $\kappa = e^{\|A_c\|_2 \Delta / 2} - 1$, so $\sum_i \Delta\,(h_{\mathcal
 /// W_c}(v_i) + R\kappa\|v_i\|_2)$ is an upper bound of $h_{\mathcal W}$
 /// that converges to it as `K` grows (exact when $A_c = 0$).
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct SampledDisturbance {
+    #[serde(with = "polytope::serde_faer::mats")]
     nodes: Vec<Mat<f64>>,
     delta: f64,
     slack: f64,
+    #[serde(with = "crate::fingerprint::disturbance_serde")]
     wc: std::sync::Arc<dyn crate::DisturbanceSet>,
 }
 
@@ -181,6 +188,11 @@ impl std::fmt::Debug for SampledDisturbance {
 }
 
 impl crate::DisturbanceSet for SampledDisturbance {
+    fn to_data(&self) -> Option<crate::DisturbanceData> {
+        // A sampled set whose continuous set cannot be serialized cannot be either.
+        self.wc.to_data()?;
+        Some(crate::DisturbanceData::Sampled(Box::new(self.clone())))
+    }
     fn fingerprint(&self, out: &mut crate::Fingerprint) {
         out.u64("Sampled.intervals", self.nodes.len() as u64);
         for m in &self.nodes {

@@ -22,7 +22,7 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 /// Which terminal set to compute.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub enum TerminalChoice {
     /// The maximal RCI set by the outside-in recursion $\Omega \leftarrow
@@ -53,7 +53,7 @@ impl Default for TerminalChoice {
 }
 
 /// Options of the terminal-set computation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TerminalOptions {
     /// The method.
     pub choice: TerminalChoice,
@@ -87,7 +87,7 @@ impl Default for TerminalOptions {
 }
 
 /// How a terminal set was obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub enum TerminalMethod {
     /// Converged outside-in maximal RCI set.
@@ -105,7 +105,7 @@ pub enum TerminalMethod {
 }
 
 /// A terminal invariant set and the record of its computation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TerminalSet {
     /// $\mathcal C(\delta, \varepsilon)$ (redundant rows removed).
     pub set: Polytope,
@@ -131,7 +131,9 @@ pub struct TerminalSet {
 /// the major version of the key layout. No computed value enters it (see
 /// the encoding in [`crate::fingerprint`]), so it is stable across
 /// machines, builds and LP solvers, and only equal data share a key.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct TerminalKey(pub String);
 
 impl std::fmt::Display for TerminalKey {

@@ -44,15 +44,18 @@ use std::sync::Arc;
 pub type Disturbance = Arc<dyn crate::DisturbanceSet>;
 
 /// The tightening coefficients of one set of rows.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Coeffs {
+    #[serde(with = "polytope::serde_faer::col")]
     c: Col<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     d: Col<f64>,
+    #[serde(with = "polytope::serde_faer::col")]
     g: Col<f64>,
 }
 
 /// Terminal-set coefficients (eq. 12) on the rows of $\mathcal C(\delta, \varepsilon)$.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TerminalTightening {
     set: Polytope,
     coeffs: Coeffs,
@@ -79,13 +82,16 @@ impl TerminalTightening {
 
 /// Per-mode tightening vectors $c_j, d_j, g_j$ ($j = 0..N$) and, once a
 /// terminal set is attached, $c_f, d_f, g_f$.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct Tightening {
     z: Polytope,
     stages: Vec<Coeffs>,
     terminal: Option<TerminalTightening>,
+    #[serde(with = "polytope::serde_faer::mat")]
     a: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
     lf_n: Mat<f64>,
+    #[serde(with = "crate::fingerprint::disturbance_serde")]
     w: Disturbance,
     norm: Norm,
 }
@@ -205,6 +211,44 @@ impl Tightening {
         )?;
         self.terminal = Some(TerminalTightening { set: c.clone(), coeffs });
         Ok(self)
+    }
+
+    /// The number of stages $N + 1$ (0 for malformed data).
+    pub(crate) fn horizon_len(&self) -> usize {
+        self.stages.len()
+    }
+
+    /// Checks the shapes of deserialized data against $n + m$ = `nz`.
+    pub(crate) fn check_shapes(&self, nz: usize) -> crate::Result<()> {
+        let r = self.z.nrows();
+        let mut checks: Vec<(&'static str, usize, usize)> = vec![
+            ("constraint dimension", self.z.dim(), nz),
+            ("A rows", self.a.nrows(), self.a.ncols()),
+        ];
+        for s in &self.stages {
+            checks.extend([
+                ("c_j rows", s.c.nrows(), r),
+                ("d_j rows", s.d.nrows(), r),
+                ("g_j rows", s.g.nrows(), r),
+            ]);
+        }
+        if let Some(t) = &self.terminal {
+            let rc = t.set.nrows();
+            checks.extend([
+                ("invariant set dimension", t.set.dim(), nz),
+                ("c_f rows", t.coeffs.c.nrows(), rc),
+                ("d_f rows", t.coeffs.d.nrows(), rc),
+                ("g_f rows", t.coeffs.g.nrows(), rc),
+            ]);
+        } else {
+            checks.push(("terminal tightening", 0, 1));
+        }
+        for (what, found, expected) in checks {
+            if found != expected {
+                return Err(crate::Error::Shape { what, expected, found });
+            }
+        }
+        Ok(())
     }
 
     /// The horizon $N$ (the last stage index).

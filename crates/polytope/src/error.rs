@@ -64,6 +64,14 @@ pub enum Error {
         /// The Euclidean norm of its normal (may itself be subnormal).
         norm: f64,
     },
+    /// A stored row (of a deserialized polytope) that is not of unit norm.
+    #[error("row {row} of a stored polytope has norm {norm}, not 1")]
+    NotNormalized {
+        /// Index of the row.
+        row: usize,
+        /// Its Euclidean norm.
+        norm: f64,
+    },
     /// An H-representation without any row, or a set of dimension zero.
     #[error("a polytope needs at least one row and one column")]
     NoRows,

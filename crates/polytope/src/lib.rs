@@ -42,6 +42,7 @@ pub mod lazy;
 pub mod lp;
 pub mod ops;
 mod polytope;
+pub mod serde_faer;
 pub mod support;
 pub mod tol;
 

@@ -88,6 +88,32 @@ pub struct ChebyshevBall {
 }
 
 impl Polytope {
+    /// A polytope from rows already normalized by [`Polytope::new`] (as a
+    /// serialized polytope stores them): checks shapes, finiteness (first, so
+    /// that the norms are finite) and unit
+    /// row norms (within 1e-9), and keeps every bit.
+    pub(crate) fn from_stored_rows(a: Mat<f64>, b: Col<f64>) -> Result<Self> {
+        if a.nrows() == 0 || a.ncols() == 0 {
+            return Err(Error::NoRows);
+        }
+        if b.nrows() != a.nrows() {
+            return Err(Error::Shape {
+                what: "length of b",
+                expected: a.nrows(),
+                found: b.nrows(),
+            });
+        }
+        check_finite_mat("A", a.as_ref())?;
+        check_finite_col("b", b.as_ref())?;
+        for i in 0..a.nrows() {
+            let norm = row_norm(a.row(i));
+            if (norm - 1.0).abs() > 1e-9 {
+                return Err(Error::NotNormalized { row: i, norm });
+            }
+        }
+        Ok(Polytope { a, b })
+    }
+
     /// $\{x : A x \le b\}$, with every row scaled to unit norm.
     ///
     /// # Errors

@@ -23,6 +23,9 @@ pub enum Error {
     /// excluded", which carries the exclusions).
     #[error("controller")]
     Anytime(#[from] anytime::Error),
+    /// Writing or reading a tables file failed.
+    #[error("tables file")]
+    Artifact(#[from] anytime::ArtifactError),
     /// A set operation failed.
     #[error("set operation")]
     Polytope(#[from] polytope::Error),

@@ -46,6 +46,7 @@
 
 #![deny(missing_docs)]
 
+pub mod artifact;
 pub mod closed_loop;
 pub mod error;
 pub mod estimator;
@@ -62,6 +63,7 @@ pub mod scenario;
 pub mod simulate;
 pub mod store;
 
+pub use artifact::TablesFile;
 pub use error::Error;
 pub use experiment::{ControllerSpec, Experiment};
 pub use metrics::Metrics;

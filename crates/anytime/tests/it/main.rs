@@ -59,6 +59,8 @@ fn ctrl(modes: &[Mode], alpha: f64, par: Parallelism) -> Controller {
 
 use testkit::Lcg;
 
+mod artifact;
+
 /// Closed loop of Algorithm 1 on the true plant of eq. (2), with errors
 /// drawn in E(ε_k) (uniform, or at vertices when `vertices`). Returns the
 /// worst margin of the true states and inputs over the constraint set Z.

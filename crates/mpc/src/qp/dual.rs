@@ -29,7 +29,7 @@ pub use dualqp::{GramPolicy, Settings as DualSettings, SetupError as DualSetupEr
 /// scaled rows, parametric maps of $(\varepsilon_k, \bar z_0)$, stage shift,
 /// optionally the full Gram matrix). `Send + Sync`: build it once offline
 /// and share it by `Arc` among the [`DualActiveSet`]s of many controllers.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct DualSetup {
     problem: Problem,
     nz: usize,

@@ -128,7 +128,11 @@ impl Polytope {
             }
         } else if dims.len() > 2 {
             match self.project_by_shadow(dims, tol) {
-                Ok(Some(p)) => return Ok(p),
+                // The shadow's facet test can keep a row that only touches
+                // the projection (weakly redundant, by a margin below the
+                // tolerance); the same redundancy pass as the other paths
+                // removes it.
+                Ok(Some(p)) => return p.remove_redundant(tol),
                 Ok(None) | Err(Error::Lp { .. }) => {}
                 Err(e) => return Err(e),
             }
@@ -137,8 +141,8 @@ impl Polytope {
     }
 
     /// [`Polytope::project`] by Fourier–Motzkin only (the reference path for
-    /// tests and benchmarks; `project` uses it for every output dimension
-    /// except two).
+    /// tests and benchmarks, and `project`'s fallback when the LP-based
+    /// paths cannot answer).
     ///
     /// # Errors
     /// As [`Polytope::project`].

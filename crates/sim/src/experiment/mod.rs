@@ -279,6 +279,43 @@ impl Experiment {
         Ok(Tables::build(&self.config, &self.modes, &topts)?)
     }
 
+    /// The same experiment with another Gram policy of the dual solver's
+    /// set-ups (the default precomputes them when they fit in
+    /// [`crate::scenario::GRAM_PRECOMPUTE_LIMIT_BYTES`]).
+    #[must_use]
+    pub fn with_gram(mut self, gram: mpc::GramPolicy) -> Self {
+        self.gram = gram;
+        self
+    }
+
+    /// The Gram policy of [`Experiment::build_tables`].
+    pub fn gram(&self) -> mpc::GramPolicy {
+        self.gram
+    }
+
+    /// The fingerprint of this experiment's offline problem (configuration
+    /// and mode table, [`anytime::problem_fingerprint`]): the one a tables
+    /// file must carry to be used for it. Closed-loop settings (seed, x0,
+    /// steps, α, the estimator) do not enter it.
+    ///
+    /// # Errors
+    /// [`Error::Artifact`] if the configuration cannot be serialized.
+    pub fn fingerprint(&self) -> Result<String, Error> {
+        Ok(anytime::problem_fingerprint(&self.config, &self.modes)?)
+    }
+
+    /// Reads the tables file `path` (written by `rmpc build` or
+    /// [`crate::TablesFile::save`]) and checks that it holds this
+    /// experiment's problem.
+    ///
+    /// # Errors
+    /// [`Error::Artifact`] naming the file and what is wrong with it
+    /// (truncated, corrupted, another version, another problem).
+    pub fn load_tables(&self, path: impl AsRef<std::path::Path>) -> Result<Tables, Error> {
+        use crate::TablesFile;
+        Ok(Tables::load(path, Some(&self.fingerprint()?))?)
+    }
+
     /// The options of the controllers: α, the initial mode and $u_{-1}$ of
     /// the scenario.
     pub fn controller_options(&self, parallelism: Parallelism) -> ControllerOptions {
