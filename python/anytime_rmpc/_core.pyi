@@ -112,6 +112,19 @@ class Progress:
 class Tables:
     """The offline tables of a scenario (immutable; shared by controllers)."""
 
+    @staticmethod
+    def load(path: str | os.PathLike[str], scenario: ScenarioLike) -> Tables:
+        """Reads a tables file (``rmpc build``, :meth:`save`) for ``scenario``;
+        its fingerprint must be that of the scenario's offline problem.
+        Raises :class:`OfflineError` naming the file and the damage
+        (truncated, corrupted, another version, another problem), or
+        ``OSError``."""
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the tables file atomically (versioned, checksummed)."""
+    @property
+    def fingerprint(self) -> str:
+        """SHA-256 (hex) of the offline problem, as ``rmpc build`` prints it."""
+
     @property
     def scenario(self) -> Scenario: ...
     @property

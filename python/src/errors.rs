@@ -139,6 +139,9 @@ pub fn sim_error(py: Python<'_>, e: &sim::Error) -> PyErr {
         sim::Error::Output(sim::output::OutputError::Io { path, source }) => {
             io_error(path, "cannot write", source)
         }
+        sim::Error::Artifact(anytime::ArtifactError::Io { path, source }) => {
+            io_error(path, "cannot read or write the tables file", source)
+        }
         _ => package_error(py, "OfflineError", (chain(e),)),
     }
 }

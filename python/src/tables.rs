@@ -99,6 +99,43 @@ impl PyTables {
 
 #[pymethods]
 impl PyTables {
+    /// Reads a tables file (written by `rmpc build` or `Tables.save`) for
+    /// `scenario`: the file's fingerprint must be that of the scenario's
+    /// offline problem (its configuration and mode table; closed-loop
+    /// settings such as the seed, x0 or α do not enter it). `OfflineError`
+    /// names the file and what is wrong with it (truncated, corrupted,
+    /// another format version, another problem); `FileNotFoundError` or
+    /// `OSError` when it cannot be read.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf, scenario: &Bound<'_, PyAny>) -> PyResult<PyTables> {
+        let s = scenario_arg(scenario)?;
+        let exp = s.exp.clone();
+        let r = py.detach(|| exp.load_tables(&path));
+        match r {
+            Ok(t) => {
+                Ok(PyTables { tables: Arc::new(t), scenario: s.inner.clone(), exp: s.exp.clone() })
+            }
+            Err(e) => Err(sim_error(py, &e)),
+        }
+    }
+
+    /// Writes the tables as one tables file (versioned, checksummed, with
+    /// the problem's fingerprint), atomically; `OSError` naming the file if
+    /// it cannot be written.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        use sim::TablesFile;
+        let tables = self.tables.clone();
+        py.detach(|| tables.save(&path))
+            .map_err(|e| sim_error(py, &sim::Error::Artifact(e)))
+    }
+
+    /// The fingerprint (SHA-256, hex) of the offline problem the tables
+    /// were built for, as `rmpc build` prints it.
+    #[getter]
+    fn fingerprint(&self, py: Python<'_>) -> PyResult<String> {
+        self.tables.fingerprint().map_err(|e| sim_error(py, &sim::Error::Artifact(e)))
+    }
+
     /// The scenario the tables were built from.
     #[getter]
     fn scenario(&self) -> PyScenario {

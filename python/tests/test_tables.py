@@ -150,3 +150,44 @@ def test_every_mode_excluded_is_an_offline_error_with_the_exclusions(scenario):
     assert [x["mode"] for x in info.value.exclusions] == [1, 2, 3]
     assert all("is empty" in x["message"] for x in info.value.exclusions)
     assert isinstance(info.value, ar.RmpcError) and not isinstance(info.value, ValueError)
+
+
+def _without_times(trace: ar.Trace) -> list[str]:
+    lines = trace.csv().splitlines()
+    j = lines[0].split(",").index("step_time_us")
+    return [",".join(c for i, c in enumerate(line.split(",")) if i != j) for line in lines]
+
+
+def test_a_saved_and_loaded_tables_file_decides_bit_for_bit(tables, trace, scenario, tmp_path):
+    path = tmp_path / "tables.rmpc"
+    tables.save(path)
+    loaded = ar.Tables.load(path, scenario)
+    assert loaded.fingerprint == tables.fingerprint
+    assert _without_times(ar.simulate(scenario, tables=loaded)) == _without_times(trace)
+
+
+def test_a_file_of_rmpc_build_loads_in_python(rmpc, scenario, tables, trace, tmp_path):
+    path = tmp_path / "built.rmpc"
+    p = run_cli(rmpc, "build", "--no-gram", "-o", str(path))
+    assert p.returncode == 0, p.stderr
+    assert tables.fingerprint in p.stdout
+    loaded = ar.Tables.load(str(path), scenario)
+    assert _without_times(ar.simulate(scenario, tables=loaded)) == _without_times(trace)
+
+
+def test_a_damaged_or_foreign_tables_file_is_a_clear_error(tables, scenario, tmp_path):
+    path = tmp_path / "robot.rmpc"
+    tables.save(path)
+    with pytest.raises(ar.OfflineError, match=r"robot\.rmpc.*another problem"):
+        ar.Tables.load(path, ar.Scenario.builtin("paper"))
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 3])
+    with pytest.raises(ar.OfflineError, match=r"robot\.rmpc.*truncated"):
+        ar.Tables.load(path, scenario)
+    flipped = bytearray(data)
+    flipped[len(data) // 2] ^= 0x10
+    path.write_bytes(bytes(flipped))
+    with pytest.raises(ar.OfflineError, match=r"robot\.rmpc.*checksum mismatch"):
+        ar.Tables.load(path, scenario)
+    with pytest.raises(FileNotFoundError, match=r"missing\.rmpc"):
+        ar.Tables.load(tmp_path / "missing.rmpc", scenario)

@@ -17,11 +17,16 @@
 //! |---|---|
 //! | 0..8 | magic `RMPCTBL\0` |
 //! | 8..12 | format version (`u32`, [`FORMAT_VERSION`]) |
-//! | 12..16 | reserved, zero |
+//! | 12..16 | CRC-32 (IEEE) of the payload |
 //! | 16..24 | payload length in bytes (`u64`) |
-//! | 24..56 | SHA-256 of the payload |
-//! | 56..88 | fingerprint of the offline problem (SHA-256, [`problem_fingerprint`]) |
-//! | 88.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x |
+//! | 24..56 | fingerprint of the offline problem (SHA-256, [`problem_fingerprint`]) |
+//! | 56.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x |
+//!
+//! The checksum detects damage (every burst of up to 32 flipped bits, all
+//! but 2⁻³² of the others) at memory speed (crc32fast); the identity of
+//! the problem is the SHA-256 fingerprint. Matrices travel as byte strings
+//! of little-endian `f64` (`polytope::serde_faer`), the Gram matrices as
+//! their lower triangles.
 //!
 //! Why postcard: a serde format with a documented, frozen wire
 //! specification (1.0), maintained, small, no C code, compact (varint
@@ -58,7 +63,7 @@ pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
 /// The length of the header, in bytes.
-pub const HEADER_LEN: usize = 88;
+pub const HEADER_LEN: usize = 56;
 
 /// Why a tables artifact could not be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -116,15 +121,15 @@ pub enum ArtifactError {
         /// The bytes after the header.
         found: u64,
     },
-    /// The payload's SHA-256 is not the header's.
+    /// The payload's CRC-32 is not the header's.
     #[error(
-        "checksum mismatch: the payload's SHA-256 is {found}, the header says {expected} (the file is corrupted)"
+        "checksum mismatch: the payload's CRC-32 is {found:08x}, the header says {expected:08x} (the file is corrupted)"
     )]
     Checksum {
-        /// The header's checksum (hex).
-        expected: String,
-        /// The payload's (hex).
-        found: String,
+        /// The header's checksum.
+        expected: u32,
+        /// The payload's.
+        found: u32,
     },
     /// The payload does not decode as tables of this format.
     #[error("the payload does not decode as tables: {0}")]
@@ -243,9 +248,8 @@ impl Tables {
         let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
         out.extend_from_slice(&MAGIC);
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&0u32.to_le_bytes());
+        out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
         out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&Sha256::digest(&payload));
         out.extend_from_slice(&fp);
         out.extend_from_slice(&payload);
         Ok(out)
@@ -315,14 +319,11 @@ impl Tables {
         if expected != payload.len() as u64 {
             return Err(ArtifactError::Length { expected, found: payload.len() as u64 });
         }
-        let sum = Sha256::digest(payload);
-        if sum.as_slice() != &header[24..56] {
-            return Err(ArtifactError::Checksum {
-                expected: hex(&header[24..56]),
-                found: hex(&sum),
-            });
+        let (stored, sum) = (word(12..16) as u32, crc32fast::hash(payload));
+        if sum != stored {
+            return Err(ArtifactError::Checksum { expected: stored, found: sum });
         }
-        let stored_fp = hex(&header[56..88]);
+        let stored_fp = hex(&header[24..56]);
         if let Some(e) = expect
             && !e.eq_ignore_ascii_case(&stored_fp)
         {

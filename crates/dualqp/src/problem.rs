@@ -380,17 +380,23 @@ impl Problem {
 /// The serialized form of a [`Problem`]: every array as computed, so that a
 /// deserialized set-up solves bit for bit as the original (the identity that
 /// workspaces use to recognize their set-up is not stored: a deserialized
-/// problem gets a fresh one).
+/// problem gets a fresh one). The Gram matrix is stored as its lower
+/// triangle, column by column (it is symmetric bit for bit, see
+/// [`Problem::new`]), and every array as one byte string ([`f64s`]).
 #[derive(serde::Serialize, serde::Deserialize)]
 struct ProblemData {
     n: u64,
     m: u64,
+    #[serde(with = "f64s")]
     chol: Vec<f64>,
+    #[serde(with = "f64s")]
     rows: Vec<f64>,
+    #[serde(with = "f64s")]
     inv_norm: Vec<f64>,
     zero_row: Vec<bool>,
     policy: GramPolicy,
-    gram: Vec<f64>,
+    #[serde(with = "f64s")]
+    gram_lower: Vec<f64>,
     param: Option<ParametricData>,
     shift: Vec<u32>,
 }
@@ -398,10 +404,60 @@ struct ProblemData {
 #[derive(serde::Serialize, serde::Deserialize)]
 struct ParametricData {
     p: u64,
+    #[serde(with = "f64s")]
     w0: Vec<f64>,
+    #[serde(with = "f64s")]
     v: Vec<f64>,
+    #[serde(with = "f64s")]
     d0: Vec<f64>,
+    #[serde(with = "f64s")]
     d: Vec<f64>,
+}
+
+/// A `Vec<f64>` as the byte string of its little-endian IEEE-754 bytes,
+/// which a binary format writes and reads in one block (the same wire form
+/// as `polytope::serde_faer::f64s`; this crate depends on no other crate of
+/// the workspace, so it keeps its own copy of these few lines).
+mod f64s {
+    use serde::de::{SeqAccess, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    pub(super) fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        s.serialize_bytes(&bytes)
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        d.deserialize_bytes(F64s)
+    }
+
+    struct F64s;
+
+    fn decode<E: serde::de::Error>(b: &[u8]) -> Result<Vec<f64>, E> {
+        if b.len() % 8 != 0 {
+            return Err(E::custom(format!("{} bytes are not a whole number of f64", b.len())));
+        }
+        Ok(b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect())
+    }
+
+    impl<'de> Visitor<'de> for F64s {
+        type Value = Vec<f64>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("the little-endian bytes of f64 values")
+        }
+        fn visit_bytes<E: serde::de::Error>(self, b: &[u8]) -> Result<Vec<f64>, E> {
+            decode(b)
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
+            let mut b = Vec::new();
+            while let Some(x) = seq.next_element::<u8>()? {
+                b.push(x);
+            }
+            decode::<A::Error>(&b)
+        }
+    }
 }
 
 impl serde::Serialize for Problem {
@@ -414,7 +470,11 @@ impl serde::Serialize for Problem {
             inv_norm: self.inv_norm.clone(),
             zero_row: self.zero_row.clone(),
             policy: self.policy,
-            gram: self.gram.clone(),
+            // Empty unless the Gram matrix is precomputed (m² entries).
+            gram_lower: (0..self.m)
+                .filter(|_| self.gram.len() == self.m * self.m)
+                .flat_map(|i| self.gram[i * self.m + i..(i + 1) * self.m].iter().copied())
+                .collect(),
             param: self.param.as_ref().map(|p| ParametricData {
                 p: p.p as u64,
                 w0: p.w0.clone(),
@@ -454,10 +514,10 @@ impl Problem {
         len("inv_norm", d.inv_norm.len(), Some(m))?;
         len("zero_row", d.zero_row.len(), Some(m))?;
         let gram_len = match d.policy {
-            GramPolicy::Precomputed => m.checked_mul(m),
+            GramPolicy::Precomputed => m.checked_mul(m + 1).map(|x| x / 2),
             GramPolicy::Lazy => Some(0),
         };
-        len("gram", d.gram.len(), gram_len)?;
+        len("gram (lower triangle)", d.gram_lower.len(), gram_len)?;
         if !(d.shift.is_empty() || d.shift.len() == m) {
             return Err(format!("shift has {} entries, expected 0 or m = {m}", d.shift.len()));
         }
@@ -471,7 +531,7 @@ impl Problem {
         finite("chol", &d.chol)?;
         finite("rows", &d.rows)?;
         finite("inv_norm", &d.inv_norm)?;
-        finite("gram", &d.gram)?;
+        finite("gram", &d.gram_lower)?;
         if let Some(i) = (0..n).find(|&i| d.chol[i * n + i] <= 0.0) {
             return Err(format!("the Cholesky factor has a non-positive pivot at {i}"));
         }
@@ -491,6 +551,20 @@ impl Problem {
             }
         };
         let zero_rows = (0..m).filter(|&i| d.zero_row[i]).collect();
+        // Column i of the lower triangle holds rows i..m of column i.
+        let mut gram = Vec::new();
+        if d.policy == GramPolicy::Precomputed {
+            gram = vec![0.0; m * m];
+            let mut at = 0;
+            for i in 0..m {
+                for r in i..m {
+                    let v = d.gram_lower[at];
+                    gram[i * m + r] = v;
+                    gram[r * m + i] = v;
+                    at += 1;
+                }
+            }
+        }
         Ok(Problem {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             n,
@@ -501,7 +575,7 @@ impl Problem {
             zero_row: d.zero_row,
             zero_rows,
             policy: d.policy,
-            gram: d.gram,
+            gram,
             param,
             shift: d.shift,
         })

@@ -4,9 +4,10 @@
 //! This module owns [`MatData`], the serialized form of a dense `f64`
 //! matrix (row count, column count, entries in column-major order), and the
 //! `#[serde(with = "…")]` adaptors [`mat`], [`col`] and [`mats`] for faer's
-//! owned types. faer 0.24 has no serde support of its own. Entries travel as
-//! IEEE-754 values, so a binary format that writes `f64` as its 8 bytes
-//! (postcard, bincode) restores every bit, NaN payloads included.
+//! owned types, and [`f64s`] for `Vec<f64>`. faer 0.24 has no serde support
+//! of its own. Entries travel as the byte string of their little-endian
+//! IEEE-754 bytes, so every bit is restored (NaN payloads included) and a
+//! binary format copies them in one block.
 //!
 //! [`Polytope`] serializes as its rows *as stored* (already normalized: no
 //! second normalization on load), and the support-function sets ([`Ball`],
@@ -31,7 +32,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use crate::{Ball, Hyperrectangle, Norm, Point, Polytope, Tol, VPolytope};
 
 /// A dense `f64` matrix as serialized: its shape and its entries in
-/// column-major order.
+/// column-major order (as one byte string, [`f64s`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MatData {
     /// Number of rows.
@@ -39,7 +40,60 @@ pub struct MatData {
     /// Number of columns.
     pub ncols: u64,
     /// `nrows · ncols` entries, column by column.
+    #[serde(with = "f64s")]
     pub entries: Vec<f64>,
+}
+
+/// `#[serde(with = "polytope::serde_faer::f64s")]` for a `Vec<f64>`: the
+/// entries as one byte string of their little-endian IEEE-754 bytes, which
+/// a binary format (postcard) writes and reads in one block instead of one
+/// element at a time (a tables file holds millions of entries). Reads a
+/// sequence of bytes too (self-describing formats such as JSON).
+pub mod f64s {
+    use serde::de::{SeqAccess, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    /// Serializes `v` as the byte string of its little-endian bytes.
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let mut bytes = Vec::with_capacity(v.len() * 8);
+        for x in v {
+            bytes.extend_from_slice(&x.to_le_bytes());
+        }
+        s.serialize_bytes(&bytes)
+    }
+
+    /// Deserializes a byte string whose length is a multiple of 8.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        d.deserialize_bytes(F64s)
+    }
+
+    struct F64s;
+
+    fn decode<E: serde::de::Error>(b: &[u8]) -> Result<Vec<f64>, E> {
+        if b.len() % 8 != 0 {
+            return Err(E::custom(format!("{} bytes are not a whole number of f64", b.len())));
+        }
+        Ok(b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect())
+    }
+
+    impl<'de> Visitor<'de> for F64s {
+        type Value = Vec<f64>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("the little-endian bytes of f64 values")
+        }
+        fn visit_bytes<E: serde::de::Error>(self, b: &[u8]) -> Result<Vec<f64>, E> {
+            decode(b)
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
+            let mut b = Vec::new();
+            while let Some(x) = seq.next_element::<u8>()? {
+                b.push(x);
+            }
+            decode::<A::Error>(&b)
+        }
+    }
 }
 
 impl From<MatRef<'_, f64>> for MatData {
@@ -108,13 +162,16 @@ pub mod mat {
 /// (its entries as a sequence).
 pub mod col {
     use super::*;
-    /// Serializes the entries of `v`.
+    /// Serializes the entries of `v` ([`f64s`]).
     pub fn serialize<S: Serializer>(v: &Col<f64>, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(v.iter())
+        f64s::serialize(&v.iter().copied().collect::<Vec<f64>>(), s)
     }
-    /// Deserializes a sequence of entries.
+    /// Deserializes the entries ([`f64s`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Col<f64>, D::Error> {
-        let v = Vec::<f64>::deserialize(d)?;
+        let v = f64s::deserialize(d)?;
+        if v.len() >= 1 << 31 {
+            return Err(D::Error::custom("a vector of 2^31 entries or more"));
+        }
         Ok(Col::from_fn(v.len(), |i| v[i]))
     }
 }
@@ -138,6 +195,7 @@ pub mod mats {
 #[derive(Serialize, Deserialize)]
 struct PolytopeData {
     a: MatData,
+    #[serde(with = "f64s")]
     b: Vec<f64>,
 }
 
@@ -207,6 +265,7 @@ impl<'de> Deserialize<'de> for Tol {
 #[derive(Serialize, Deserialize)]
 struct BallData {
     norm: Norm,
+    #[serde(with = "f64s")]
     center: Vec<f64>,
     radius: f64,
 }
@@ -228,7 +287,9 @@ impl<'de> Deserialize<'de> for Ball {
 
 #[derive(Serialize, Deserialize)]
 struct BoxData {
+    #[serde(with = "f64s")]
     center: Vec<f64>,
+    #[serde(with = "f64s")]
     radius: Vec<f64>,
 }
 
@@ -251,13 +312,13 @@ impl<'de> Deserialize<'de> for Hyperrectangle {
 
 impl Serialize for Point {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(self.coords().iter())
+        f64s::serialize(&self.coords().iter().copied().collect::<Vec<f64>>(), s)
     }
 }
 
 impl<'de> Deserialize<'de> for Point {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let p = Vec::<f64>::deserialize(d)?;
+        let p = f64s::deserialize(d)?;
         Point::new(Col::from_fn(p.len(), |i| p[i])).map_err(D::Error::custom)
     }
 }
@@ -301,12 +362,27 @@ mod tests {
 
     #[test]
     fn bad_data_is_an_error() {
-        let bad_shape = r#"{"a":{"nrows":2,"ncols":2,"entries":[1.0,0.0,0.0]},"b":[1.0,1.0]}"#;
-        assert!(serde_json::from_str::<Polytope>(bad_shape).is_err());
-        let bad_b = r#"{"a":{"nrows":1,"ncols":1,"entries":[1.0]},"b":[1.0,1.0]}"#;
-        assert!(serde_json::from_str::<Polytope>(bad_b).is_err());
-        let zero_row = r#"{"a":{"nrows":1,"ncols":1,"entries":[0.0]},"b":[1.0]}"#;
-        assert!(serde_json::from_str::<Polytope>(zero_row).is_err());
+        // JSON writes each f64 as its 8 bytes (little-endian).
+        let bytes = |v: &[f64]| -> String {
+            let b: Vec<String> =
+                v.iter().flat_map(|x| x.to_le_bytes()).map(|b| b.to_string()).collect();
+            format!("[{}]", b.join(","))
+        };
+        let poly = |n: u64, a: &[f64], b: &[f64]| {
+            format!(r#"{{"a":{{"nrows":{n},"ncols":1,"entries":{}}},"b":{}}}"#, bytes(a), bytes(b))
+        };
+        assert!(serde_json::from_str::<Polytope>(&poly(1, &[1.0], &[1.0])).is_ok());
+        assert!(serde_json::from_str::<Polytope>(&poly(2, &[1.0], &[1.0, 1.0])).is_err());
+        assert!(serde_json::from_str::<Polytope>(&poly(1, &[1.0], &[1.0, 1.0])).is_err());
+        assert!(serde_json::from_str::<Polytope>(&poly(1, &[0.0], &[1.0])).is_err());
+        assert!(
+            serde_json::from_str::<Polytope>(&poly(1, &[0.5], &[1.0])).is_err(),
+            "not normalized"
+        );
+        assert!(serde_json::from_str::<Polytope>(&poly(1, &[f64::NAN], &[1.0])).is_err());
+        let seven =
+            r#"{"a":{"nrows":1,"ncols":1,"entries":[0,0,0,0,0,0,240]},"b":[0,0,0,0,0,0,240,63]}"#;
+        assert!(serde_json::from_str::<Polytope>(seven).is_err(), "7 bytes are no f64");
         let huge = MatData { nrows: u64::MAX, ncols: 2, entries: vec![] };
         assert!(Mat::<f64>::try_from(huge).is_err());
         assert!(

@@ -103,9 +103,8 @@ fn kind(e: &ArtifactError) -> &'static str {
 }
 
 fn with_checksum(mut bytes: Vec<u8>) -> Vec<u8> {
-    use sha2::Digest;
-    let sum = sha2::Sha256::digest(&bytes[HEADER_LEN..]);
-    bytes[24..56].copy_from_slice(&sum);
+    let sum = crc32fast::hash(&bytes[HEADER_LEN..]);
+    bytes[12..16].copy_from_slice(&sum.to_le_bytes());
     bytes
 }
 
@@ -146,7 +145,7 @@ fn every_kind_of_damage_is_its_own_clear_error() {
     assert_eq!(kind(&e), "fingerprint");
     // A header fingerprint that is not the payload's problem.
     let mut b = good.clone();
-    b[60] ^= 1;
+    b[30] ^= 1;
     assert_eq!(kind(&err(&b)), "invalid");
     // Flipped bits anywhere in the payload: the checksum catches every one.
     let mut rng = Lcg(2026);
