@@ -125,8 +125,7 @@ impl PyTables {
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         use sim::TablesFile;
         let tables = self.tables.clone();
-        py.detach(|| tables.save(&path))
-            .map_err(|e| sim_error(py, &sim::Error::Artifact(e)))
+        py.detach(|| tables.save(&path)).map_err(|e| sim_error(py, &sim::Error::Artifact(e)))
     }
 
     /// The fingerprint (SHA-256, hex) of the offline problem the tables

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import anytime_rmpc as ar
+from conftest import run_cli
 
 
 def test_progress_reaches_done_for_every_mode(scenario):

@@ -39,6 +39,14 @@ fn opts() -> RunOptions {
     RunOptions::default().with_store(Arc::new(SetStore::standard(None)))
 }
 
+/// The trace.csv of `out`, without its step-time column.
+fn trace_without_time(out: &Path) -> String {
+    let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let j = rows[0].iter().position(|c| *c == "step_time_us").unwrap();
+    rows.iter().map(|r| [&r[..j], &r[j + 1..]].concat().join(",")).collect::<Vec<_>>().join("\n")
+}
+
 fn deterministic(rows: &[Row]) -> Vec<String> {
     rows.iter().map(|r| r.clone().without_time().to_csv()).collect()
 }
@@ -347,13 +355,7 @@ fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
         ];
         args.extend_from_slice(extra);
         cli(&args).unwrap();
-        let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-        let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
-        let j = rows[0].iter().position(|c| *c == "step_time_us").unwrap();
-        rows.iter()
-            .map(|r| [&r[..j], &r[j + 1..]].concat().join(","))
-            .collect::<Vec<_>>()
-            .join("\n")
+        trace_without_time(&out)
     };
     let c = cache.to_str().unwrap();
     let cold = run("cold", &["--cache", c]);
@@ -380,13 +382,7 @@ fn simulate_on_a_tables_file_equals_simulate_on_built_tables() {
         let mut args = vec!["rmpc", "simulate", "-o", out.to_str().unwrap(), "--no-plots"];
         args.extend_from_slice(extra);
         cli(&args).unwrap();
-        let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-        let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
-        let j = rows[0].iter().position(|c| *c == "step_time_us").unwrap();
-        rows.iter()
-            .map(|r| [&r[..j], &r[j + 1..]].concat().join(","))
-            .collect::<Vec<_>>()
-            .join("\n")
+        trace_without_time(&out)
     };
     let full = d.join("full.rmpc");
     let lean = d.join("lean.rmpc");

@@ -531,17 +531,7 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     };
     let trace = tables.and_then(|t| simulate_experiment(&exp, &Arc::new(t), &opts));
     pb.finish_and_clear();
-    let trace = match trace {
-        Ok(t) => t,
-        Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
-            writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
-            for x in &exclusions {
-                writeln!(out, "  {}", describe_exclusion(&s, x))?;
-            }
-            return Err(CliError::NoModeLeft { scenario: s.name.clone() });
-        }
-        Err(e) => return Err(e.into()),
-    };
+    let trace = no_mode_left(&s, trace, out)?;
     let metrics = Metrics::from(&trace);
     print_table(&trace, &metrics, out)?;
     if !trace.infeasible_start.is_empty() {
@@ -580,6 +570,27 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The value of an offline build or a run, or its error; when every mode
+/// is excluded, each exclusion is printed first and the error is
+/// [`CliError::NoModeLeft`].
+fn no_mode_left<T>(
+    s: &Scenario,
+    r: Result<T, sim::Error>,
+    out: &mut dyn Write,
+) -> Result<T, CliError> {
+    match r {
+        Ok(t) => Ok(t),
+        Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
+            writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
+            for x in &exclusions {
+                writeln!(out, "  {}", describe_exclusion(s, x))?;
+            }
+            Err(CliError::NoModeLeft { scenario: s.name.clone() })
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
 fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let s = load_scenario(&a.scenario.scenario)?;
     let mut exp = prepare(&a.scenario.scenario, &s)?;
@@ -590,17 +601,7 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
     let tables = exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb));
     pb.finish_and_clear();
-    let tables = match tables {
-        Ok(t) => t,
-        Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
-            writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
-            for x in &exclusions {
-                writeln!(out, "  {}", describe_exclusion(&s, x))?;
-            }
-            return Err(CliError::NoModeLeft { scenario: s.name.clone() });
-        }
-        Err(e) => return Err(e.into()),
-    };
+    let tables = no_mode_left(&s, tables, out)?;
     let built = start.elapsed();
     sim::TablesFile::save(&tables, &a.out).map_err(sim::Error::from)?;
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).map_err(CliError::Stdout)?;

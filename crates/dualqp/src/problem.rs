@@ -434,7 +434,7 @@ mod f64s {
     struct F64s;
 
     fn decode<E: serde::de::Error>(b: &[u8]) -> Result<Vec<f64>, E> {
-        if b.len() % 8 != 0 {
+        if !b.len().is_multiple_of(8) {
             return Err(E::custom(format!("{} bytes are not a whole number of f64", b.len())));
         }
         Ok(b.chunks_exact(8)

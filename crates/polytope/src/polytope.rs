@@ -87,24 +87,25 @@ pub struct ChebyshevBall {
     pub radius: f64,
 }
 
+/// The shape and finiteness checks of every constructor from rows.
+fn check_rows(a: &Mat<f64>, b: &Col<f64>) -> Result<()> {
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return Err(Error::NoRows);
+    }
+    if b.nrows() != a.nrows() {
+        return Err(Error::Shape { what: "length of b", expected: a.nrows(), found: b.nrows() });
+    }
+    check_finite_mat("A", a.as_ref())?;
+    check_finite_col("b", b.as_ref())
+}
+
 impl Polytope {
     /// A polytope from rows already normalized by [`Polytope::new`] (as a
     /// serialized polytope stores them): checks shapes, finiteness (first, so
-    /// that the norms are finite) and unit
-    /// row norms (within 1e-9), and keeps every bit.
+    /// that the norms are finite) and unit row norms (within 1e-9), and
+    /// keeps every bit.
     pub(crate) fn from_stored_rows(a: Mat<f64>, b: Col<f64>) -> Result<Self> {
-        if a.nrows() == 0 || a.ncols() == 0 {
-            return Err(Error::NoRows);
-        }
-        if b.nrows() != a.nrows() {
-            return Err(Error::Shape {
-                what: "length of b",
-                expected: a.nrows(),
-                found: b.nrows(),
-            });
-        }
-        check_finite_mat("A", a.as_ref())?;
-        check_finite_col("b", b.as_ref())?;
+        check_rows(&a, &b)?;
         for i in 0..a.nrows() {
             let norm = row_norm(a.row(i));
             if (norm - 1.0).abs() > 1e-9 {
@@ -130,18 +131,7 @@ impl Polytope {
     /// `1e200·x ≤ 1e200` nor `1e-200·x ≤ 1e-200` overflows or underflows:
     /// both become `x ≤ 1`.
     pub fn new(a: Mat<f64>, b: Col<f64>) -> Result<Self> {
-        if a.nrows() == 0 || a.ncols() == 0 {
-            return Err(Error::NoRows);
-        }
-        if b.nrows() != a.nrows() {
-            return Err(Error::Shape {
-                what: "length of b",
-                expected: a.nrows(),
-                found: b.nrows(),
-            });
-        }
-        check_finite_mat("A", a.as_ref())?;
-        check_finite_col("b", b.as_ref())?;
+        check_rows(&a, &b)?;
         for i in 0..a.nrows() {
             if a.row(i).iter().all(|&v| v == 0.0) {
                 return Err(Error::ZeroRow { row: i });
