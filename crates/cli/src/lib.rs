@@ -451,13 +451,16 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
             ScenarioCommand::Check { scenario } => {
                 let s = load_scenario(&scenario)?;
                 prepare(&scenario, &s)?;
+                let count = |k: usize, one: &str, many: &str| {
+                    format!("{k} {}", if k == 1 { one } else { many })
+                };
                 writeln!(
                     out,
-                    "{scenario}: valid scenario `{}` ({} states, {} inputs, {} modes)",
+                    "{scenario}: valid scenario `{}` ({}, {}, {})",
                     s.name,
-                    s.n(),
-                    s.m(),
-                    s.modes.len()
+                    count(s.n(), "state", "states"),
+                    count(s.m(), "input", "inputs"),
+                    count(s.modes.len(), "mode", "modes")
                 )?;
                 Ok(())
             }
