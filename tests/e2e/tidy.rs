@@ -12,7 +12,9 @@
 //!   package the two share.
 //! - One crate, one name stem: every member's folder, package name (without
 //!   the `anytime-rmpc-` prefix of the published crates) and library name
-//!   agree; the design card's library names stay.
+//!   agree, with one exception, the C library of `anytime-rmpc-ffi`
+//!   (`anytime_rmpc`: `libffi` is the system's foreign-function library);
+//!   the design card's library names stay.
 
 use std::path::{Path, PathBuf};
 
@@ -215,10 +217,22 @@ fn no_crate_links_a_c_library() {
     assert!(linking.is_empty(), "crates that link native libraries: {linking:?}");
 }
 
+/// The one library not named by its crate's stem: the C ABI's package
+/// `anytime-rmpc-ffi` (folder `crates/ffi`) builds `libanytime_rmpc.a` and
+/// `libanytime_rmpc.so`, since the stem would make `libffi`, the name of
+/// the system's foreign-function library, which C programs also link.
+const LIBRARY_NAME_EXCEPTION: (&str, &str) = ("anytime-rmpc-ffi", "anytime_rmpc");
+
+/// The target kinds of a library (`cargo metadata` lists a library with
+/// `crate-type = ["cdylib", "staticlib", "rlib"]` by those kinds, not `lib`).
+const LIBRARY_KINDS: [&str; 6] = ["lib", "rlib", "dylib", "cdylib", "staticlib", "proc-macro"];
+
 /// Every workspace member has one name stem: its folder, its package name
 /// (published crates carry the `anytime-rmpc-` prefix, internal ones none)
-/// and its library name (if it has one) agree. The Python extension is not
-/// a member (its library must be `_core`, the module maturin builds).
+/// and its library name (if it has one) agree, except the library of
+/// [`LIBRARY_NAME_EXCEPTION`], which must be named as it says (and exist).
+/// The Python extension is not a member (its library must be `_core`, the
+/// module maturin builds).
 #[test]
 fn every_crate_has_one_name_stem() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -231,6 +245,7 @@ fn every_crate_has_one_name_stem() {
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let mut bad = Vec::new();
     let mut stems = Vec::new();
+    let mut exception_found = false;
     for p in meta["packages"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
         let manifest = Path::new(p["manifest_path"].as_str().unwrap());
@@ -248,15 +263,29 @@ fn every_crate_has_one_name_stem() {
             bad.push(format!("{name}: folder `{folder}`, stem `{stem}`"));
         }
         for t in p["targets"].as_array().unwrap() {
-            let lib = t["kind"].as_array().unwrap().iter().any(|k| k == "lib");
-            if lib && t["name"].as_str() != Some(&stem.replace('-', "_")) {
-                bad.push(format!("{name}: library `{}`, stem `{stem}`", t["name"]));
+            let kinds = t["kind"].as_array().unwrap();
+            if !kinds.iter().any(|k| LIBRARY_KINDS.iter().any(|l| k == l)) {
+                continue;
+            }
+            let want = if name == LIBRARY_NAME_EXCEPTION.0 {
+                exception_found = true;
+                LIBRARY_NAME_EXCEPTION.1.to_owned()
+            } else {
+                stem.replace('-', "_")
+            };
+            if t["name"].as_str() != Some(&want) {
+                bad.push(format!("{name}: library `{}`, expected `{want}`", t["name"]));
             }
         }
         stems.push(stem.to_owned());
     }
     assert!(bad.is_empty(), "crates whose names disagree:\n{}", bad.join("\n"));
-    for lib in ["polytope", "invariant", "mpc", "anytime", "sim", "campaign", "cli", "tests"] {
+    assert!(
+        exception_found,
+        "the name exception {LIBRARY_NAME_EXCEPTION:?} matches no library: remove it"
+    );
+    for lib in ["polytope", "invariant", "mpc", "anytime", "sim", "campaign", "cli", "ffi", "tests"]
+    {
         assert!(stems.iter().any(|s| s == lib), "no crate `{lib}` in {stems:?}");
     }
 }
