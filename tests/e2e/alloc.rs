@@ -8,7 +8,8 @@
 //! episodes with resets allocates nothing after its first episode and does
 //! not grow the heap. The tests take a lock: the counters are process-wide.
 
-// A global allocator is unsafe by nature; nothing else in the workspace is.
+// A global allocator is unsafe by nature; outside the C ABI (`crates/ffi`)
+// and its own allocation test, nothing else in the workspace is.
 #![allow(unsafe_code)]
 
 use anytime::{Controller, Decision, Parallelism, Step};
