@@ -29,6 +29,11 @@
 //! text, its exit status, stdout and stderr. With `RMPC_TUTORIAL_KEEP=1` the
 //! working directory is kept and its path printed.
 //!
+//! Section 6 compiles a C program against `libanytime_rmpc.a` found next to
+//! the `rmpc` binary (`target/<profile>/`): `cargo test --workspace` builds
+//! it with every other target; running this test alone needs
+//! `cargo build --profile ci-test -p anytime-rmpc-ffi` first.
+//!
 //! A second test checks that the tutorial still has an `sh` block for every
 //! step it teaches ([`REQUIRED`]), so deleting a section fails too.
 
@@ -42,6 +47,8 @@ const REQUIRED: &[(&str, &str)] = &[
     ("rmpc sets", "3. read the offline sets"),
     ("rmpc simulate", "4. run the closed loop"),
     ("rmpc campaign", "5. choose α with a campaign"),
+    ("rmpc build", "6. write the tables artifact"),
+    ("./quad_loop quadrotor.rmpc", "6. run the C loop on it"),
 ];
 
 /// Info strings that look like commands but are not `sh`.
