@@ -202,6 +202,9 @@ pub struct ModeData {
     key: TerminalKey,
     diagnostics: Diagnostics,
     tol: polytope::Tol,
+    /// Not serialized (a wall-clock time would make equal tables differ
+    /// byte for byte): zero for data read from a file.
+    #[serde(skip)]
     build_time: Duration,
 }
 
@@ -500,7 +503,8 @@ impl ModeData {
     pub fn tol(&self) -> polytope::Tol {
         self.tol
     }
-    /// Wall time of [`ModeData::build`].
+    /// Wall time of [`ModeData::build`] (zero for data read from a tables
+    /// file: timings are not stored, so that equal tables are equal bytes).
     pub fn build_time(&self) -> Duration {
         self.build_time
     }

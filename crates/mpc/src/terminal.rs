@@ -116,6 +116,9 @@ pub struct TerminalSet {
     /// Number of rows of `set`.
     pub facets: usize,
     /// Wall time of the computation (of the original run, for a cached set).
+    /// (Not serialized, so that equal tables are equal bytes: zero for a
+    /// set read from a tables file.)
+    #[serde(skip)]
     pub elapsed: Duration,
     /// Worst invariance margin found by the verifier (≥ −tol means it holds),
     /// `None` when not verified.

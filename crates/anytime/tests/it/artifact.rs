@@ -81,6 +81,15 @@ fn loaded_tables_decide_bit_for_bit_as_built_ones() {
     }
 }
 
+/// Two builds of the same problem write the same bytes (no wall-clock time
+/// or other run-dependent datum is stored).
+#[test]
+fn equal_tables_are_equal_bytes() {
+    for gram in [GramPolicy::Lazy, GramPolicy::Precomputed] {
+        assert!(built(gram).to_bytes().unwrap() == built(gram).to_bytes().unwrap(), "{gram:?}");
+    }
+}
+
 #[test]
 fn the_gram_matrices_are_optional_and_cost_their_size() {
     let lazy = built(GramPolicy::Lazy).to_bytes().unwrap();
