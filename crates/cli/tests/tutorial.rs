@@ -22,6 +22,8 @@
 //!
 //! - `PATH`: the folder of the `rmpc` binary under test first;
 //! - `RMPC_REPO`: the repository's root (for headers, sources, examples);
+//! - `RMPC_LIB_DIR`: the folder holding `libanytime_rmpc.a` of the same
+//!   build (`target/<profile>/deps/` under `cargo test`, else the binary's);
 //! - `CC`: the C compiler, the test's `CC` if set, else `cc`;
 //! - `LC_ALL=C`, so that sort, awk and grep behave the same everywhere.
 //!
@@ -29,9 +31,9 @@
 //! text, its exit status, stdout and stderr. With `RMPC_TUTORIAL_KEEP=1` the
 //! working directory is kept and its path printed.
 //!
-//! Section 6 compiles a C program against `libanytime_rmpc.a` found next to
-//! the `rmpc` binary (`target/<profile>/`): `cargo test --workspace` builds
-//! it with every other target; running this test alone needs
+//! Section 6 compiles a C program against `libanytime_rmpc.a`
+//! (`RMPC_LIB_DIR`): `cargo test --workspace` builds it with every other
+//! target; running this test alone needs
 //! `cargo build --profile ci-test -p anytime-rmpc-ffi` first.
 //!
 //! A second test checks that the tutorial still has an `sh` block for every
@@ -203,8 +205,16 @@ fn block_env() -> Vec<(&'static str, String)> {
         paths.extend(std::env::split_paths(&p));
     }
     let path = std::env::join_paths(paths).expect("a PATH");
+    // `cargo test` leaves the C ABI's static library in `deps/` (it copies
+    // it next to the binaries only for `cargo build`): prefer that one, from
+    // the same build as the binary.
+    let lib_dir = [bin_dir.join("deps"), bin_dir.to_path_buf()]
+        .into_iter()
+        .find(|d| d.join("libanytime_rmpc.a").is_file())
+        .unwrap_or_else(|| bin_dir.to_path_buf());
     vec![
         ("PATH", path.to_string_lossy().into_owned()),
+        ("RMPC_LIB_DIR", lib_dir.to_string_lossy().into_owned()),
         ("RMPC_REPO", repo().to_string_lossy().into_owned()),
         ("CC", std::env::var("CC").unwrap_or_else(|_| "cc".to_owned())),
         ("LC_ALL", "C".to_owned()),
