@@ -16,8 +16,11 @@ use anytime::{ArtifactError, Tables};
 /// # Example
 /// ```
 /// use sim::{Scenario, TablesFile};
+/// use std::sync::Arc;
 /// let exp = Scenario::resolve("paper-scaled-cost", None).unwrap().prepare().unwrap();
-/// let tables = exp.with_gram(mpc::GramPolicy::Lazy).build_tables(None, None).unwrap();
+/// let exp = exp.with_gram(mpc::GramPolicy::Lazy);
+/// let shipped = Arc::new(sim::offline::SetStore::standard(None));
+/// let tables = exp.build_tables(Some(shipped), None).unwrap();
 /// let dir = tempfile::tempdir().unwrap();
 /// let path = dir.path().join("robot.rmpc");
 /// tables.save(&path).unwrap();
