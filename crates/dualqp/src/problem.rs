@@ -460,29 +460,62 @@ mod f64s {
     }
 }
 
+/// [`ProblemData`] borrowed from a [`Problem`], field for field (the same
+/// wire form), so that writing copies no array before encoding it.
+#[derive(serde::Serialize)]
+struct ProblemRef<'a> {
+    n: u64,
+    m: u64,
+    #[serde(with = "f64s")]
+    chol: &'a [f64],
+    #[serde(with = "f64s")]
+    rows: &'a [f64],
+    #[serde(with = "f64s")]
+    inv_norm: &'a [f64],
+    zero_row: &'a [bool],
+    policy: GramPolicy,
+    #[serde(with = "f64s")]
+    gram_lower: Vec<f64>,
+    param: Option<ParametricRef<'a>>,
+    shift: &'a [u32],
+}
+
+#[derive(serde::Serialize)]
+struct ParametricRef<'a> {
+    p: u64,
+    #[serde(with = "f64s")]
+    w0: &'a [f64],
+    #[serde(with = "f64s")]
+    v: &'a [f64],
+    #[serde(with = "f64s")]
+    d0: &'a [f64],
+    #[serde(with = "f64s")]
+    d: &'a [f64],
+}
+
 impl serde::Serialize for Problem {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        ProblemData {
+        ProblemRef {
             n: self.n as u64,
             m: self.m as u64,
-            chol: self.chol.clone(),
-            rows: self.rows.clone(),
-            inv_norm: self.inv_norm.clone(),
-            zero_row: self.zero_row.clone(),
+            chol: &self.chol,
+            rows: &self.rows,
+            inv_norm: &self.inv_norm,
+            zero_row: &self.zero_row,
             policy: self.policy,
             // Empty unless the Gram matrix is precomputed (m² entries).
             gram_lower: (0..self.m)
                 .filter(|_| self.gram.len() == self.m * self.m)
                 .flat_map(|i| self.gram[i * self.m + i..(i + 1) * self.m].iter().copied())
                 .collect(),
-            param: self.param.as_ref().map(|p| ParametricData {
+            param: self.param.as_ref().map(|p| ParametricRef {
                 p: p.p as u64,
-                w0: p.w0.clone(),
-                v: p.v.clone(),
-                d0: p.d0.clone(),
-                d: p.d.clone(),
+                w0: &p.w0,
+                v: &p.v,
+                d0: &p.d0,
+                d: &p.d,
             }),
-            shift: self.shift.clone(),
+            shift: &self.shift,
         }
         .serialize(s)
     }
