@@ -43,9 +43,13 @@
 //! was last evaluated and carried over with the distance $u$ has moved since
 //! and the change of $d_i$ (both lowered by a rounding allowance), so the row
 //! chosen is the one a full scan would choose, bit for bit (checked against
-//! a full scan in debug builds). An evaluated slack costs $O(|\mathcal A|)$
-//! from the Gram columns of the working set ([`GramPolicy`]) or $O(n)$ from
-//! the row itself. When most rows must be evaluated (a cold start, or the
+//! a full scan in debug builds). The slacks left are evaluated from the Gram
+//! columns of the working set ([`GramPolicy`]), streamed over all rows
+//! ($|\mathcal A|\,r$ doubles) or gathered row by row ($|\mathcal A|$ cache
+//! lines per row), or from the rows themselves ($n$ doubles per row),
+//! whichever reads the fewest doubles: on the case study at $N = 100$
+//! ($n = 202$, $|\mathcal A| \approx 60$) gathering Gram entries missed the
+//! cache once per entry and took half of every step in the transient. When most rows must be evaluated (a cold start, or the
 //! first solve from a working set loaded from another problem), an iteration
 //! costs $O(|\mathcal A|^2 + r\,|\mathcal A|)$ for $r$ rows (or
 //! $O(|\mathcal A|^2 + r\,n)$ without Gram columns); in a receding-horizon

@@ -10,11 +10,48 @@ use std::time::Instant;
 /// "No cached Gram column".
 const NO_SLOT: u32 = u32::MAX;
 
-/// The Gram slacks are evaluated for the rows left by the bounds only when
-/// they are fewer than one in `GATHER_RATIO`, else streamed by columns for
-/// all rows (a gathered entry costs a few streamed ones, and a cache line of
-/// its own when the rows are spread).
-const GATHER_RATIO: usize = 3;
+/// The cost of one gathered Gram entry in streamed doubles: the rows left by
+/// the bounds are spread over the problem, so each entry $(M M_q^\top)_r$
+/// read from a Gram column is a cache line of its own (8 doubles), while a
+/// streamed column or a row of $M$ is read line after line.
+const GATHER_COST: usize = 8;
+
+/// How `most_violated` evaluates the slacks it cannot skip, chosen per call
+/// by the number of doubles it reads (`SlackPath::choose`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SlackPath {
+    /// $s_r = d_r + \sum_q \lambda_q (M M_q^\top)_r$, streaming every
+    /// working-set Gram column over all rows ($|\mathcal A|\,r$ doubles).
+    Stream,
+    /// The same sum, gathering the entries of the needed rows only
+    /// ($|\mathcal A|$ cache lines per row).
+    Gather,
+    /// $s_r = d_r - M_r u$ from the row itself ($n$ doubles per row).
+    Direct,
+}
+
+impl SlackPath {
+    /// The path that reads the fewest doubles for `need` of `m` rows with a
+    /// working set of `k` rows in `n` variables; [`SlackPath::Direct`] when
+    /// some working-set row has no Gram column (`gram` false). Stream and
+    /// Gather give the same bits (the same sum in the same order); Direct
+    /// rounds differently, within the allowance of the slack bounds.
+    fn choose(gram: bool, need: usize, m: usize, k: usize, n: usize) -> Self {
+        if !gram {
+            return SlackPath::Direct;
+        }
+        let stream = k.saturating_mul(m);
+        let gather = need.saturating_mul(k).saturating_mul(GATHER_COST);
+        let direct = need.saturating_mul(n);
+        if stream <= gather && stream <= direct {
+            SlackPath::Stream
+        } else if gather <= direct {
+            SlackPath::Gather
+        } else {
+            SlackPath::Direct
+        }
+    }
+}
 
 /// The mutable state of the solver for one [`Problem`]: working set, its
 /// $\bar L D \bar L^\top$ factors, multipliers, buffers, the lazy Gram cache
@@ -63,6 +100,10 @@ pub struct Workspace {
     /// The rows evaluated by `most_violated`.
     need: Vec<usize>,
     sol: Solution,
+    /// A slack path imposed on `most_violated` (the tests' cross-check of
+    /// the three paths).
+    #[cfg(test)]
+    force_path: Option<SlackPath>,
 }
 
 /// A cap on the iterations counter (`u32`).
@@ -111,6 +152,8 @@ impl Workspace {
             d_rec: vec![0.0; m],
             need: Vec::with_capacity(m),
             sol: Solution::new(n),
+            #[cfg(test)]
+            force_path: None,
         }
     }
 
@@ -640,11 +683,11 @@ impl Workspace {
             for q in 0..k {
                 self.lam[q] = self.lam_star[q].max(0.0);
             }
-            // Most violated row: s = d − M u with M u = −Σ_q λ_q (M M_qᵀ) when
-            // every multiplier's Gram column is available (O(r·|A|); u is then
-            // only formed at the optimum), else directly (O(r·n)).
-            // u is formed at every iteration: it moves the slack bounds
-            // (see `most_violated`), and at the optimum it is the solution.
+            // Most violated row: s = d − M u, with M u = −Σ_q λ_q (M M_qᵀ)
+            // from the Gram columns or directly from the rows, whichever reads
+            // less (`SlackPath`). u is formed at every iteration: it moves the
+            // slack bounds (see `most_violated`), and at the optimum it is the
+            // solution.
             self.primal_from_multipliers(p);
             let add = self.most_violated(p);
             match add {
@@ -771,9 +814,12 @@ impl Workspace {
             }
             self.need.push(r);
         }
-        let gram = self.gram_ready(p);
-        let stream = gram && self.need.len() * GATHER_RATIO >= m;
-        if gram {
+        let k = self.active.len();
+        let path = SlackPath::choose(self.gram_ready(p), self.need.len(), m, k, n);
+        #[cfg(test)]
+        let path = self.force_path.filter(|_| self.gram_ready(p)).unwrap_or(path);
+        if path != SlackPath::Direct {
+            let stream = path == SlackPath::Stream;
             // s_r = d_r + Σ_q λ_q (M M_qᵀ)_r, column by column in working-set
             // order (so that every row sums its terms in the same order):
             // streamed over all rows when most are needed, else over the
@@ -803,10 +849,10 @@ impl Workspace {
         let mut add = None;
         for idx in 0..self.need.len() {
             let r = self.need[idx];
-            let s = if gram {
-                self.mu[r]
-            } else {
+            let s = if path == SlackPath::Direct {
                 self.d[r] - dot(&p.rows[r * n..(r + 1) * n], &self.u)
+            } else {
+                self.mu[r]
             };
             // The bound recorded for later calls (NaN-safe: a NaN bound
             // proves nothing and the row is evaluated again).
@@ -818,15 +864,15 @@ impl Workspace {
                 add = Some(r);
             }
         }
-        debug_assert_eq!(add, self.full_scan(p), "the slack bounds skipped the row to add");
+        debug_assert_eq!(add, self.full_scan(p, path), "the slack bounds skipped the row to add");
         add
     }
 
     /// The most violated row by evaluating every slack, as `most_violated`
     /// would without bounds (the check of its bounds in debug builds).
-    fn full_scan(&self, p: &Problem) -> Option<usize> {
+    fn full_scan(&self, p: &Problem, path: SlackPath) -> Option<usize> {
         let (n, m) = (self.n, self.m);
-        let gram = self.gram_ready(p);
+        let gram = path != SlackPath::Direct;
         let mut worst = -self.settings.primal_tol;
         let mut add = None;
         for r in 0..m {
@@ -975,6 +1021,88 @@ mod tests {
             l.map(f64::to_bits).collect(),
             ws.ldl_d[..k].iter().map(|v| v.to_bits()).collect(),
         )
+    }
+
+    #[test]
+    fn the_slack_path_reads_the_fewest_doubles() {
+        use SlackPath::*;
+        // Without every Gram column only the rows themselves can be used.
+        assert_eq!(SlackPath::choose(false, 10, 1000, 2, 100), Direct);
+        // Most rows needed, a small working set: stream the columns.
+        assert_eq!(SlackPath::choose(true, 900, 1000, 5, 100), Stream);
+        // Few rows, a tiny working set: gather their entries.
+        assert_eq!(SlackPath::choose(true, 20, 1000, 2, 100), Gather);
+        // Few rows, a large working set (the case study at N = 100: an entry
+        // per working-set row and cache line): the rows themselves.
+        assert_eq!(SlackPath::choose(true, 60, 1428, 68, 202), Direct);
+        // Many rows and a large working set: streaming still reads less.
+        assert_eq!(SlackPath::choose(true, 1000, 1428, 56, 202), Stream);
+        assert_eq!(SlackPath::choose(true, usize::MAX, usize::MAX, 3, 4), Stream);
+    }
+
+    /// A warm-started sequence of solves with every slack evaluation forced
+    /// onto `path`: (status, working set, x, objective) per solve.
+    fn forced(
+        p: &Problem,
+        path: Option<SlackPath>,
+        seed: u64,
+    ) -> Vec<(Status, Vec<usize>, Vec<f64>, f64)> {
+        let (n, m) = (p.n, p.m);
+        let mut g = Rng(seed | 1);
+        let f0 = faer::Col::<f64>::from_fn(n, |_| 3.0 * g.next());
+        let h0 = faer::Col::<f64>::from_fn(m, |_| 0.2 + g.next().abs());
+        let mut ws = Workspace::new(p, Settings::default());
+        ws.force_path = path;
+        let mut out = Vec::new();
+        for k in 0..25 {
+            // Data that drifts, as in a receding-horizon loop.
+            let t = 0.15 * k as f64;
+            let f = faer::Col::<f64>::from_fn(n, |i| f0[i] * (1.0 + t.sin()) + 0.1 * g.next());
+            let h = faer::Col::<f64>::from_fn(m, |i| h0[i] + 0.05 * g.next());
+            let sol = ws.solve(p, f.as_ref(), h.as_ref());
+            let x = sol.x().map_or(Vec::new(), |x| x.iter().copied().collect());
+            out.push((sol.status(), sol.working_set().to_vec(), x, sol.objective().unwrap_or(0.0)));
+        }
+        out
+    }
+
+    #[test]
+    fn every_slack_path_reaches_the_same_solutions() {
+        for seed in 1..5 {
+            let p = problem(16, 120, GramPolicy::Precomputed, seed);
+            let stream = forced(&p, Some(SlackPath::Stream), seed);
+            let gather = forced(&p, Some(SlackPath::Gather), seed);
+            let direct = forced(&p, Some(SlackPath::Direct), seed);
+            let chosen = forced(&p, None, seed);
+            assert!(stream.iter().any(|s| s.0 == Status::Solved && s.1.len() > 2), "seed {seed}");
+            // The two Gram paths compute the same sums in the same order.
+            let bits = |v: &[(Status, Vec<usize>, Vec<f64>, f64)]| {
+                v.iter()
+                    .map(|(s, w, x, o)| {
+                        (
+                            *s,
+                            w.clone(),
+                            x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            o.to_bits(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&stream), bits(&gather), "seed {seed}");
+            // The rows themselves round differently: the same verdicts and
+            // optimal points within the solver's tolerances.
+            for other in [&direct, &chosen] {
+                for (k, (a, b)) in stream.iter().zip(other.iter()).enumerate() {
+                    assert_eq!(a.0, b.0, "seed {seed}, solve {k}");
+                    let dx = a.2.iter().zip(&b.2).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max);
+                    assert!(dx <= 1e-8, "seed {seed}, solve {k}: |Δx| = {dx}");
+                    assert!(
+                        (a.3 - b.3).abs() <= 1e-9 * (1.0 + a.3.abs()),
+                        "seed {seed}, solve {k}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
