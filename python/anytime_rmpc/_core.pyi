@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from typing import Any, Literal, Protocol
+from typing import Any, Literal, Protocol, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -194,6 +194,16 @@ class StepInfo:
         ``max-iterations``, ``time-limit``, ``numerical-failure`` or
         ``initial-state-rejected``."""
 
+class Calibration(TypedDict):
+    """``Controller.calibration``: median step times at x0 each way."""
+
+    choice: Literal["sequential", "rayon"]
+    sequential_us: float
+    rayon_us: float
+    steps: int
+    threads: int
+
+
 class Controller:
     """Algorithm 1 on shared tables, or the fixed-mode robust MPC of one mode."""
 
@@ -205,10 +215,15 @@ class Controller:
         initial_mode: int | None = None,
         u_prev: ArrayLike | None = None,
         fixed_mode: int | None = None,
-        parallel: bool = False,
+        parallel: bool | Literal["sequential", "auto", "rayon"] = False,
         max_iter: int | None = None,
         time_budget: float | None = None,
     ) -> None: ...
+    @property
+    def calibration(self) -> Calibration | None:
+        """What ``parallel=True`` (``"auto"``) measured when the controller
+        was built: the faster way of solving a step's modes; None for any
+        other ``parallel``."""
     def step(self, x_hat: ArrayLike | None, *, latency: float | None = None) -> tuple[FloatArray | None, int, StepInfo]:
         """``(u, next_mode, info)``; ``u`` is None when there is no input
         (hold the previous one). ``x_hat=None`` (missing), a non-finite entry
@@ -297,7 +312,7 @@ def simulate(
     *,
     tables: Tables | None = None,
     baselines: bool = True,
-    parallel: bool = False,
+    parallel: bool | Literal["sequential", "auto", "rayon"] = False,
     allow_infeasible_start: bool = False,
     progress: ProgressArg = None,
     cache_dir: str | os.PathLike[str] | None = None,

@@ -73,11 +73,14 @@ impl PyController {
     /// Builds the controller on `tables`. Defaults come from the tables'
     /// scenario, as in `rmpc simulate`: its α, initial mode (1-based) and
     /// u_prev. `fixed_mode` (1-based) gives the fixed-mode robust MPC of
-    /// that mode; `parallel` solves the modes of a step on rayon's pool;
+    /// that mode; `parallel` solves the modes of a step on rayon's pool
+    /// (`"rayon"`), or only where a measurement finds it faster (`True` or
+    /// `"auto"`: measured when the controller is built, at the scenario's
+    /// x0; `Controller.calibration` says what it chose);
     /// `max_iter` and `time_budget` (seconds) cap every QP solve (a capped
     /// step falls back to the shifted plan of eq. 15).
     #[new]
-    #[pyo3(signature = (tables, *, alpha = None, initial_mode = None, u_prev = None, fixed_mode = None, parallel = false, max_iter = None, time_budget = None))]
+    #[pyo3(signature = (tables, *, alpha = None, initial_mode = None, u_prev = None, fixed_mode = None, parallel = None, max_iter = None, time_budget = None))]
     fn new(
         py: Python<'_>,
         tables: Bound<'_, PyTables>,
@@ -85,14 +88,14 @@ impl PyController {
         initial_mode: Option<usize>,
         u_prev: Option<&Bound<'_, PyAny>>,
         fixed_mode: Option<usize>,
-        parallel: bool,
+        parallel: Option<&Bound<'_, PyAny>>,
         max_iter: Option<usize>,
         time_budget: Option<f64>,
     ) -> PyResult<Self> {
         let t = tables.get();
         let s = &t.scenario;
         let (n, m, k) = (s.n(), s.m(), s.modes.len());
-        let par = if parallel { Parallelism::Rayon } else { Parallelism::Sequential };
+        let par = parallel.map_or(Ok(Parallelism::Sequential), crate::convert::parallelism_arg)?;
         let mut o = sim::simulate::controller_options(s, par);
         if let Some(a) = alpha {
             o = o.with_alpha(a);
@@ -121,6 +124,11 @@ impl PyController {
         };
         if max_iter.is_some() || budget.is_some() {
             ctrl.set_solver_limits(max_iter, budget);
+        }
+        if par == Parallelism::Auto {
+            let x0 = sim::scenario::to_col(&s.x0);
+            py.detach(|| ctrl.calibrate(x0.as_ref(), anytime::CALIBRATION_STEPS))
+                .map_err(|e| anytime_error(py, &e))?;
         }
         Ok(PyController {
             state: Mutex::new(State { ctrl, fallback: false }),
@@ -170,6 +178,25 @@ impl PyController {
             Decision::NoneFeasible => None,
         };
         Ok((u, next + 1, PyStepInfo { step: st, n_modes: self.n_modes }))
+    }
+
+    /// What `parallel=True` (`"auto"`) measured when the controller was
+    /// built: a dict with `choice` (`"sequential"` or `"rayon"`), the median
+    /// step times `sequential_us` and `rayon_us`, `steps` and `threads`;
+    /// None for any other `parallel`.
+    #[getter]
+    fn calibration<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = lock(&self.state).ctrl.calibration().copied() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        let choice = if c.choice == Parallelism::Rayon { "rayon" } else { "sequential" };
+        d.set_item("choice", choice)?;
+        d.set_item("sequential_us", c.sequential.as_secs_f64() * 1e6)?;
+        d.set_item("rayon_us", c.rayon.as_secs_f64() * 1e6)?;
+        d.set_item("steps", c.steps)?;
+        d.set_item("threads", c.threads)?;
+        Ok(Some(d))
     }
 
     /// Prepares the solvers for a run that starts near `x_hat` (solves every

@@ -35,6 +35,29 @@ pub fn rows<'py>(py: Python<'py>, r: &[Vec<f64>], ncols: usize) -> Bound<'py, Py
     PyArray2::from_owned_array(py, Array2::from_shape_fn((r.len(), ncols), |(i, j)| r[i][j]))
 }
 
+/// The `parallel` argument: `False` or `"sequential"` (one mode after the
+/// other), `True` or `"auto"` (rayon only where a measurement at x0 finds it
+/// faster, as `rmpc simulate --parallel`), `"rayon"` (always the pool);
+/// `ValueError` naming the argument otherwise.
+pub fn parallelism_arg(obj: &Bound<'_, PyAny>) -> PyResult<anytime::Parallelism> {
+    use anytime::Parallelism;
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(if b.is_true() { Parallelism::Auto } else { Parallelism::Sequential });
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        match s.to_cow()?.as_ref() {
+            "sequential" => return Ok(Parallelism::Sequential),
+            "auto" => return Ok(Parallelism::Auto),
+            "rayon" => return Ok(Parallelism::Rayon),
+            _ => {}
+        }
+    }
+    Err(PyValueError::new_err(format!(
+        "parallel: {} is not one of False, True, \"sequential\", \"auto\", \"rayon\"",
+        obj.repr()?
+    )))
+}
+
 /// A 1-D array-like of `n` finite numbers as a column; `ValueError`
 /// naming `what` otherwise.
 pub fn vector_arg(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Col<f64>> {

@@ -170,13 +170,13 @@ impl PyPlant {
 /// otherwise they are built here (`progress`, `cache_dir`, `shipped` as in
 /// `build_tables`). The interpreter is released meanwhile.
 #[pyfunction]
-#[pyo3(signature = (scenario, *, tables = None, baselines = true, parallel = false, allow_infeasible_start = false, progress = None, cache_dir = None, shipped = true))]
+#[pyo3(signature = (scenario, *, tables = None, baselines = true, parallel = None, allow_infeasible_start = false, progress = None, cache_dir = None, shipped = true))]
 pub fn simulate(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     tables: Option<Bound<'_, PyTables>>,
     baselines: bool,
-    parallel: bool,
+    parallel: Option<&Bound<'_, PyAny>>,
     allow_infeasible_start: bool,
     progress: Option<Py<PyAny>>,
     cache_dir: Option<PathBuf>,
@@ -184,7 +184,8 @@ pub fn simulate(
 ) -> PyResult<PyTrace> {
     let s = scenario_arg(scenario)?;
     let exp: Arc<Experiment> = s.exp.clone();
-    let par = if parallel { anytime::Parallelism::Rayon } else { anytime::Parallelism::Sequential };
+    let par =
+        parallel.map_or(Ok(anytime::Parallelism::Sequential), crate::convert::parallelism_arg)?;
     let opts = SimOptions::default()
         .with_baselines(baselines)
         .with_parallelism(par)

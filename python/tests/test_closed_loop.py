@@ -147,6 +147,28 @@ def test_parallel_solves_give_the_same_runs(tables, scenario):
             assert np.array_equal(seq.run(c)[key], par.run(c)[key], equal_nan=True), (c, key)
 
 
+def test_every_parallel_choice_gives_the_same_runs(tables, scenario):
+    s = scenario.replace(steps=30)
+    seq = ar.simulate(s, tables=tables, baselines=False)
+    for how in ("auto", "rayon", "sequential"):
+        other = ar.simulate(s, tables=tables, baselines=False, parallel=how)
+        for key in ("x", "u", "mode", "mode_costs", "qp_iterations"):
+            assert np.array_equal(seq.run()[key], other.run()[key], equal_nan=True), (how, key)
+    with pytest.raises(ValueError, match="parallel: 'threads' is not one of"):
+        ar.simulate(s, tables=tables, parallel="threads")
+
+
+def test_an_auto_controller_says_what_it_measured(tables):
+    assert ar.Controller(tables).calibration is None
+    assert ar.Controller(tables, parallel="rayon").calibration is None
+    c = ar.Controller(tables, parallel=True).calibration
+    assert c["choice"] in ("sequential", "rayon")
+    assert c["sequential_us"] > 0 and c["rayon_us"] > 0
+    assert c["steps"] >= 1 and c["threads"] >= 1
+    with pytest.raises(ValueError, match="parallel: 2 is not one of"):
+        ar.Controller(tables, parallel=2)
+
+
 def test_simulate_rejects_tables_of_another_scenario(tables, scenario):
     other = scenario.replace(horizon=20)
     with pytest.raises(ValueError, match="offline data"):

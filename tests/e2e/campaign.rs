@@ -334,7 +334,8 @@ rules = ["paper", "interval"]
 }
 
 /// `rmpc simulate` gives the same trace (every column but the step time)
-/// with a cold cache, a warm one, `--no-cache` and `--parallel`.
+/// with a cold cache, a warm one, `--no-cache`, `--parallel` (auto) and
+/// `--parallel rayon`.
 #[test]
 fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
     let braking = Path::new(env!("CARGO_MANIFEST_DIR")).join("../campaigns/braking.toml");
@@ -361,11 +362,13 @@ fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
     let cold = run("cold", &["--cache", c]);
     let warm = run("warm", &["--cache", c]);
     let none = run("none", &["--no-cache"]);
-    let par = run("parallel", &["--cache", c, "--parallel"]);
+    let auto = run("parallel", &["--cache", c, "--parallel"]);
+    let rayon = run("rayon", &["--cache", c, "--parallel", "rayon"]);
     assert!(cold.lines().count() > 40);
     assert_eq!(warm, cold, "warm cache");
     assert_eq!(none, cold, "--no-cache");
-    assert_eq!(par, cold, "--parallel");
+    assert_eq!(auto, cold, "--parallel (auto)");
+    assert_eq!(rayon, cold, "--parallel rayon");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

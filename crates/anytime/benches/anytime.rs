@@ -10,7 +10,8 @@
 //! controllers reset at the end of the replay. Both controllers decide the
 //! same at every step (ties go to the lowest index), so they do the same
 //! work. After the groups, a table prints the medians, the speed-up and
-//! the ideal speed-up K / ⌈K / cores⌉ and the share of it reached.
+//! the ideal speed-up K / ⌈K / cores⌉, the share of it reached, and what
+//! `Parallelism::Auto` chooses for the same tables (`Controller::calibrate`).
 //!
 //! Run with `cargo bench -p anytime-rmpc-anytime --bench anytime`; the
 //! terminal sets are computed once per (N, mode) at start-up (about a
@@ -140,14 +141,26 @@ fn main() {
                 medians[slot] = times[times.len() / 2];
             }
             let ideal = k as f64 / k.div_ceil(cores) as f64;
-            rows.push((k, n, medians[0], medians[1], ideal));
+            // What Parallelism::Auto chooses here (calibrated at the first
+            // replayed estimate, as `prime` does at x0).
+            let opts = ControllerOptions::default().with_alpha(100.0);
+            let mut auto =
+                Controller::new(tables.clone(), opts.with_parallelism(Parallelism::Auto))
+                    .expect("controller");
+            let cal = auto
+                .calibrate(replay[0].as_ref(), anytime::CALIBRATION_STEPS)
+                .expect("calibration");
+            let choice = if cal.choice == Parallelism::Rayon { "rayon" } else { "sequential" };
+            rows.push((k, n, medians[0], medians[1], ideal, choice));
         }
     }
     c.final_summary();
-    println!("\nK modes  N    sequential µs  rayon µs  speed-up  ideal ({cores} cores)  of ideal");
-    for (k, n, s, r, ideal) in rows {
+    println!(
+        "\nK modes  N    sequential µs  rayon µs  speed-up  ideal ({cores} cores)  of ideal  Auto chooses"
+    );
+    for (k, n, s, r, ideal, choice) in rows {
         println!(
-            "{k:>7} {n:>4} {s:>14.1} {r:>9.1} {:>9.2} {ideal:>7.2} {:>17.0} %",
+            "{k:>7} {n:>4} {s:>14.1} {r:>9.1} {:>9.2} {ideal:>7.2} {:>17.0} %  {choice}",
             s / r,
             100.0 * (s / r) / ideal
         );

@@ -9,6 +9,7 @@
 
 use crate::error::{Error, Exclusion, Result};
 use crate::mode::Mode;
+use crate::parallel::{Calibration, Parallelism, median};
 use crate::selection::{Scorer, SelectionRule};
 use crate::step::{Decision, EstimateFault, ModeOutcome, Step};
 use crate::tables::Tables;
@@ -21,7 +22,9 @@ use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
-pub use mpc::Parallelism;
+/// The steps [`Controller::prime`] times each way to resolve
+/// [`Parallelism::Auto`].
+pub const CALIBRATION_STEPS: usize = 25;
 
 /// Which QP solver a [`Controller`] uses for every mode pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,8 +58,9 @@ impl Default for Backend {
 /// default: with the dual active-set backend one solve takes microseconds,
 /// less than handing work to rayon's pool costs (on the case study one
 /// 3-mode step measured 30 µs sequential and 54 µs on rayon on a 2-core
-/// machine; see the `online` benchmark of `sim`). Rayon pays off with slow
-/// backends or many modes.
+/// machine; see the `online` benchmark of `sim`). Rayon pays off with long
+/// horizons and many modes (the `anytime` benchmark's matrix);
+/// [`Parallelism::Auto`] measures which is faster for the tables at hand.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct ControllerOptions {
@@ -184,6 +188,10 @@ pub struct Controller {
     /// Whether the next step's solves are capped at zero iterations
     /// ([`Controller::cap_next_step`]).
     cap_next: bool,
+    /// The options it was built with (for the twin of [`Controller::calibrate`]).
+    options: ControllerOptions,
+    /// What [`Controller::calibrate`] measured (resolves [`Parallelism::Auto`]).
+    calibration: Option<Calibration>,
     /// The mode-selection rule and its state.
     scorer: Scorer,
     /// The current mode of the last step that solved its problems: when the
@@ -343,6 +351,8 @@ impl Controller {
             limits: (None, None),
             cap_next: false,
             scorer: Scorer::new(o.selection, cfg, tables.modes()),
+            calibration: None,
+            options: o,
             last_row: None,
             tables,
         })
@@ -462,6 +472,10 @@ impl Controller {
     /// If `x_hat` has the wrong length.
     #[track_caller]
     pub fn prime(&mut self, x_hat: ColRef<'_, f64>) {
+        if self.parallelism == Parallelism::Auto && self.calibration.is_none() {
+            // Cannot fail: these options were accepted when this controller was built.
+            let _ = self.calibrate(x_hat, CALIBRATION_STEPS);
+        }
         // Every pair is now warm near x_hat: nothing to carry over.
         self.last_row = None;
         let Controller { tables, pairs, slots, u_prev, current, .. } = self;
@@ -497,6 +511,83 @@ impl Controller {
     /// Sets how steps solve their per-mode problems.
     pub fn set_parallelism(&mut self, p: Parallelism) {
         self.parallelism = p;
+    }
+
+    /// How steps solve their per-mode problems, as set.
+    pub fn parallelism(&self) -> Parallelism {
+        self.parallelism
+    }
+
+    /// What [`Controller::calibrate`] measured last (`None`: never calibrated).
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.calibration.as_ref()
+    }
+
+    /// The parallelism steps use now: [`Parallelism::Auto`] resolved by the
+    /// calibration (sequential until there is one).
+    pub fn effective_parallelism(&self) -> Parallelism {
+        match self.parallelism {
+            Parallelism::Auto => self.calibration.map_or(Parallelism::Sequential, |c| c.choice),
+            p => p,
+        }
+    }
+
+    /// Measures whether this controller's steps run faster sequentially or
+    /// on rayon's pool, for [`Parallelism::Auto`]: a twin built on the same
+    /// tables with the same options, primed at `x_hat`, steps `steps` times
+    /// each way from the current mode and $u_{k-1}$ at `x_hat`, in
+    /// interleaved pairs (so that a burst of machine noise hits both), and
+    /// the medians decide ([`Calibration::choice`]). This controller's state
+    /// is untouched (it solves nothing), so decisions do not depend on
+    /// whether or what it measured. It allocates the twin's workspaces.
+    ///
+    /// The steps measured are warm steps at one state, like the steady
+    /// state of a closed loop, which decides the median; the transient's
+    /// longer solves favour rayon more.
+    ///
+    /// # Errors
+    /// As [`Controller::new`] (not expected: this controller's options were
+    /// accepted).
+    ///
+    /// # Panics
+    /// If `x_hat` has the wrong length.
+    #[track_caller]
+    pub fn calibrate(&mut self, x_hat: ColRef<'_, f64>, steps: usize) -> Result<Calibration> {
+        let options = ControllerOptions {
+            initial_mode: self.current,
+            u_prev: Some(self.u_prev.clone()),
+            // The twin is set each way explicitly (an Auto twin would calibrate in `prime`).
+            parallelism: Parallelism::Sequential,
+            ..self.options.clone()
+        };
+        let mut twin = Self::build(self.tables.clone(), self.fixed, options)?;
+        twin.set_solver_limits(self.limits.0, self.limits.1);
+        twin.prime(x_hat);
+        let steps = steps.max(1);
+        let mut times = [Vec::with_capacity(steps), Vec::with_capacity(steps)];
+        let mut out = Step::empty();
+        let u_prev = self.u_prev.clone();
+        for i in 0..steps {
+            // Alternate which goes first, so that neither always runs on a
+            // cache the other warmed.
+            let order = if i % 2 == 0 { [0, 1] } else { [1, 0] };
+            for which in order {
+                twin.parallelism = [Parallelism::Sequential, Parallelism::Rayon][which];
+                twin.reset(self.current, u_prev.as_ref())?;
+                let t = Instant::now();
+                twin.step_into(x_hat, &mut out);
+                times[which].push(t.elapsed());
+            }
+        }
+        let [mut seq, mut par] = times;
+        let cal = Calibration::new(
+            median(&mut seq),
+            median(&mut par),
+            steps,
+            rayon::current_num_threads(),
+        );
+        self.calibration = Some(cal);
+        Ok(cal)
     }
 
     /// Restarts the closed loop in `mode` with previous input `u_prev`, keeping
@@ -662,10 +753,14 @@ impl Controller {
             let qp = &problems[slots[i]].qp;
             p.outcome = qp.solve_into(p.solver.as_mut(), x_hat, u_prev, eps_k, &mut p.ws);
         };
+        let parallelism = match self.parallelism {
+            Parallelism::Auto => self.calibration.map_or(Parallelism::Sequential, |c| c.choice),
+            p => p,
+        };
         let row = &mut self.pairs[self.current];
-        match self.parallelism {
-            Parallelism::Sequential => row.iter_mut().enumerate().for_each(solve),
+        match parallelism {
             Parallelism::Rayon => row.par_iter_mut().enumerate().for_each(solve),
+            _ => row.iter_mut().enumerate().for_each(solve),
         }
         let mut best: Option<(usize, f64)> = None;
         let mut in_force: Option<f64> = None;

@@ -64,7 +64,8 @@
 //! they are excluded when the tables are built and listed by
 //! [`Tables::excluded`] (the build fails only when no mode survives). The mode solves of one
 //! step are independent and run on rayon's pool when
-//! [`Parallelism::Rayon`] is chosen at run time.
+//! [`Parallelism::Rayon`] is chosen at run time, or when
+//! [`Parallelism::Auto`] measured that it pays ([`Controller::calibrate`]).
 //!
 //! # Worst case of a step
 //! A step solves one QP per candidate mode of the mode in force (at most
@@ -103,14 +104,16 @@ pub mod artifact;
 mod controller;
 mod error;
 mod mode;
+mod parallel;
 pub mod selection;
 mod step;
 mod tables;
 
 pub use artifact::{ArtifactError, problem_fingerprint};
-pub use controller::{Backend, Controller, ControllerOptions, Parallelism};
+pub use controller::{Backend, CALIBRATION_STEPS, Controller, ControllerOptions};
 pub use error::{Error, Exclusion, Result};
 pub use mode::Mode;
+pub use parallel::{Calibration, Parallelism, RAYON_MARGIN};
 pub use selection::SelectionRule;
 pub use step::{Decision, EstimateFault, ModeOutcome, Step};
 pub use tables::{ProgressFn, Tables, TablesOptions};

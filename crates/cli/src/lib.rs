@@ -144,10 +144,13 @@ pub struct SimulateArgs {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
-    /// Solve the modes of each step in parallel (rayon) instead of one
-    /// after the other (the default, measured faster for three small QPs).
-    #[arg(long)]
-    pub parallel: bool,
+    /// Solve the modes of each step in parallel where it pays: `auto` (the
+    /// value of a bare `--parallel`) times the steps at x0 both ways and
+    /// uses rayon only if it is faster (the choice is printed on stderr);
+    /// `rayon` always uses rayon's pool. Without the flag the modes are
+    /// solved one after the other. Every choice gives the same results.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "auto", value_name = "HOW")]
+    pub parallel: Option<ParallelArg>,
     /// Run even when the first step is infeasible (x0 outside every mode's
     /// feasible region, so Theorem 2 gives no guarantee); the summary's
     /// `status` and stderr say so. Without it such a run is an error.
@@ -525,14 +528,24 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     };
     let (pb, cb) = offline_progress(a.scenario.log_progress);
     let opts = SimOptions::default()
-        .with_parallelism(if a.parallel { Parallelism::Rayon } else { Parallelism::Sequential })
         .with_baselines(!a.no_baselines)
         .with_allow_infeasible_start(a.allow_infeasible_start);
     let tables = match &a.tables {
         Some(path) => exp.load_tables(path),
         None => exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb)),
     };
-    let trace = tables.and_then(|t| simulate_experiment(&exp, &Arc::new(t), &opts));
+    let trace = tables.map(Arc::new).and_then(|t| {
+        let parallelism = match a.parallel {
+            None => Parallelism::Sequential,
+            Some(ParallelArg::Rayon) => Parallelism::Rayon,
+            Some(ParallelArg::Auto) => {
+                let c = exp.calibrate(&t)?;
+                eprintln!("{}", describe_calibration(&c));
+                c.choice
+            }
+        };
+        simulate_experiment(&exp, &t, &opts.with_parallelism(parallelism))
+    });
     pb.finish_and_clear();
     let trace = no_mode_left(&s, trace, out)?;
     let metrics = Metrics::from(&trace);
@@ -571,6 +584,29 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         dir.join("summary.json").display()
     )?;
     Ok(())
+}
+
+/// How `--parallel` chooses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ParallelArg {
+    /// Rayon only where a measurement at x0 finds it faster.
+    Auto,
+    /// Always rayon's pool.
+    Rayon,
+}
+
+/// The stderr line of `--parallel auto`: what was measured and chosen.
+fn describe_calibration(c: &anytime::Calibration) -> String {
+    let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
+    format!(
+        "parallel: auto chose {} (a step at x0, median of {}: {:.1} µs one mode after the other, \
+         {:.1} µs on rayon's {} threads)",
+        if c.choice == Parallelism::Rayon { "rayon" } else { "sequential" },
+        c.steps,
+        us(c.sequential),
+        us(c.rayon),
+        c.threads,
+    )
 }
 
 /// The value of an offline build or a run, or its error; when every mode

@@ -165,7 +165,12 @@ pub fn simulate_experiment(
     opts: &SimOptions,
 ) -> Result<Trace, Error> {
     let mut trace = Trace::new(exp, tables);
-    for spec in controllers(exp, opts) {
+    // Parallelism::Auto is measured once, for every controller of the run.
+    let mut opts = opts.clone();
+    if opts.parallelism == Parallelism::Auto {
+        opts.parallelism = exp.calibrate(tables)?.choice;
+    }
+    for spec in controllers(exp, &opts) {
         let outcome = exp.run_one(tables, &spec)?;
         if let Outcome::Skipped(s) = &outcome
             && s.controller == ControllerId::Anytime

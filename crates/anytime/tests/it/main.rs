@@ -124,6 +124,47 @@ fn sequential_and_rayon_agree() {
 }
 
 #[test]
+fn auto_parallelism_calibrates_without_touching_the_decisions() {
+    let x0 = col![2.5, 0.0];
+    let mut seq = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    let mut auto = ctrl(&modes(), 1.0, Parallelism::Auto);
+    // Before a calibration, Auto steps sequentially.
+    assert_eq!(auto.effective_parallelism(), Parallelism::Sequential);
+    assert!(auto.calibration().is_none());
+    seq.prime(x0.as_ref());
+    auto.prime(x0.as_ref());
+    // `prime` calibrated: the medians of both ways were measured, and the
+    // choice is one of them.
+    let cal = *auto.calibration().expect("prime calibrates Auto");
+    assert_eq!(cal.steps, anytime::CALIBRATION_STEPS);
+    assert!(cal.sequential > std::time::Duration::ZERO && cal.rayon > std::time::Duration::ZERO);
+    assert!(matches!(cal.choice, Parallelism::Sequential | Parallelism::Rayon));
+    assert_eq!(auto.effective_parallelism(), cal.choice);
+    assert_eq!(cal.threads, rayon::current_num_threads());
+    // A sequential controller is not calibrated by `prime`.
+    assert!(seq.calibration().is_none());
+    // Calibrating again (on a twin) leaves the controller's state as it
+    // was: the same closed loop, bit for bit, as the sequential one.
+    auto.calibrate(col![1.0, -0.5].as_ref(), 3).unwrap();
+    let mut rng = Lcg(7);
+    let mut x = x0;
+    for k in 0..40 {
+        let e = Col::from_fn(2, |_| 0.005 * rng.next_f64());
+        let x_hat = &x + &e;
+        let u_prev = seq.previous_input().to_owned();
+        let (a, b) = (seq.step(x_hat.as_ref()), auto.step(x_hat.as_ref()));
+        assert_eq!(a.decision, b.decision, "step {k}");
+        for (p, q) in a.modes.iter().zip(&b.modes) {
+            assert_eq!((p.mode, p.status, p.iterations), (q.mode, q.status, q.iterations));
+            assert_eq!(p.cost.to_bits(), q.cost.to_bits(), "step {k}");
+        }
+        let Decision::Apply { input, mode } = a.decision else { panic!("step {k}: infeasible") };
+        let d = mpc::discretize(&double_integrator().plant, 0.1, modes()[mode].delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
+    }
+}
+
+#[test]
 fn argmin_of_cost_plus_penalty_with_ties_to_lowest_index() {
     let mut c = ctrl(&modes(), 3.0, Parallelism::Sequential);
     let step = c.step(col![1.0, 0.0].as_ref());

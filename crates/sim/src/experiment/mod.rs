@@ -27,8 +27,8 @@ pub use prepare::{MAGNITUDE_LIMIT, PRODUCT_LIMIT};
 use std::sync::Arc;
 
 use anytime::{
-    Controller, ControllerOptions, Exclusion, Mode, Parallelism, ProgressFn, SelectionRule, Tables,
-    TablesOptions,
+    Calibration, Controller, ControllerOptions, Exclusion, Mode, Parallelism, ProgressFn,
+    SelectionRule, Tables, TablesOptions,
 };
 use faer::ColRef;
 use mpc::{RmpcConfig, TerminalStore};
@@ -324,6 +324,20 @@ impl Experiment {
             .with_initial_mode(self.setup.initial_mode)
             .with_u_prev(self.setup.u_prev.clone())
             .with_parallelism(parallelism)
+    }
+
+    /// Whether Algorithm 1's steps on `tables` run faster sequentially or on
+    /// rayon's pool, measured at $x_0$ from the initial mode
+    /// ([`anytime::Controller::calibrate`], [`anytime::CALIBRATION_STEPS`]
+    /// steps each way): what [`Parallelism::Auto`] resolves to. Resolve it
+    /// once and run every controller with [`Calibration::choice`], instead of
+    /// letting each controller calibrate at its own `prime`.
+    ///
+    /// # Errors
+    /// A controller that cannot be set up.
+    pub fn calibrate(&self, tables: &Arc<Tables>) -> Result<Calibration, Error> {
+        let mut ctrl = Controller::new(tables.clone(), self.controller_options(Parallelism::Auto))?;
+        Ok(ctrl.calibrate(self.setup.x0.as_ref(), anytime::CALIBRATION_STEPS)?)
     }
 
     /// Runs `controllers` in closed loop on `tables` (built by

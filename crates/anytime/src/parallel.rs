@@ -1,0 +1,98 @@
+//! How a step solves its per-mode problems: one after the other, on rayon's
+//! pool, or whichever of the two a measurement on these tables found faster.
+//!
+//! This module owns [`Parallelism`] and [`Calibration`]. The mode solves of
+//! one step (Algorithm 1, lines 4–8) are independent, and each writes only
+//! its own pair's workspace, so every choice gives the same decisions bit
+//! for bit: the choice is one of wall time only. Rayon pays when a solve
+//! costs much more than handing it to the pool (long horizons, many modes);
+//! for a few small QPs the hand-off costs more than it saves, which is why
+//! [`Parallelism::Auto`] measures instead of guessing.
+
+use std::time::Duration;
+
+/// How a step solves its per-mode problems.
+///
+/// Every variant gives the same decisions bit for bit (the solves are
+/// independent and ties go to the lowest index); they differ in wall time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Parallelism {
+    /// On the calling thread, in mode order.
+    #[default]
+    Sequential,
+    /// On rayon's global pool (the calling thread takes part).
+    Rayon,
+    /// Sequential or rayon, whichever steps faster on these tables and this
+    /// machine: measured by [`Controller::calibrate`](crate::Controller::calibrate)
+    /// (which [`Controller::prime`](crate::Controller::prime) calls). Until
+    /// then, sequential.
+    Auto,
+}
+
+/// What [`Controller::calibrate`](crate::Controller::calibrate) measured:
+/// median wall times of the same step solved sequentially and on rayon, in
+/// interleaved pairs, and the faster one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// Median step, sequential.
+    pub sequential: Duration,
+    /// Median step, on rayon's pool.
+    pub rayon: Duration,
+    /// The number of steps timed each way.
+    pub steps: usize,
+    /// The threads of rayon's pool.
+    pub threads: usize,
+    /// [`Parallelism::Sequential`] or [`Parallelism::Rayon`]: rayon only when
+    /// its median is at least [`RAYON_MARGIN`] below the sequential one (and
+    /// the pool has more than one thread), so that noise does not pick it.
+    pub choice: Parallelism,
+}
+
+/// The share of the sequential median a rayon step must save to be chosen
+/// (5 %).
+pub const RAYON_MARGIN: f64 = 0.05;
+
+impl Calibration {
+    /// The choice for two medians with a pool of `threads`.
+    pub(crate) fn new(sequential: Duration, rayon: Duration, steps: usize, threads: usize) -> Self {
+        let pays =
+            threads > 1 && rayon.as_secs_f64() <= (1.0 - RAYON_MARGIN) * sequential.as_secs_f64();
+        Calibration {
+            sequential,
+            rayon,
+            steps,
+            threads,
+            choice: if pays { Parallelism::Rayon } else { Parallelism::Sequential },
+        }
+    }
+
+    /// Sequential over rayon median (above 1: rayon is faster).
+    pub fn speedup(&self) -> f64 {
+        self.sequential.as_secs_f64() / self.rayon.as_secs_f64().max(f64::MIN_POSITIVE)
+    }
+}
+
+/// The median of `v` (sorted in place); zero for an empty slice.
+pub(crate) fn median(v: &mut [Duration]) -> Duration {
+    v.sort_unstable();
+    v.get(v.len() / 2).copied().unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rayon_is_chosen_only_when_it_saves_the_margin() {
+        let us = Duration::from_micros;
+        assert_eq!(Calibration::new(us(100), us(60), 9, 2).choice, Parallelism::Rayon);
+        assert_eq!(Calibration::new(us(100), us(96), 9, 2).choice, Parallelism::Sequential);
+        assert_eq!(Calibration::new(us(100), us(140), 9, 2).choice, Parallelism::Sequential);
+        // One thread: rayon cannot pay, whatever the noise measured.
+        assert_eq!(Calibration::new(us(100), us(50), 9, 1).choice, Parallelism::Sequential);
+        assert!((Calibration::new(us(100), us(50), 9, 2).speedup() - 2.0).abs() < 1e-12);
+        let mut v = vec![us(5), us(1), us(3)];
+        assert_eq!(median(&mut v), us(3));
+        assert_eq!(median(&mut []), Duration::ZERO);
+    }
+}
