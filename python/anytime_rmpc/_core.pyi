@@ -194,7 +194,7 @@ class StepInfo:
         ``max-iterations``, ``time-limit``, ``numerical-failure`` or
         ``initial-state-rejected``."""
 
-class Calibration(TypedDict):
+class _Calibration(TypedDict):
     """``Controller.calibration``: median step times at x0 each way."""
 
     choice: Literal["sequential", "rayon"]
@@ -220,7 +220,7 @@ class Controller:
         time_budget: float | None = None,
     ) -> None: ...
     @property
-    def calibration(self) -> Calibration | None:
+    def calibration(self) -> _Calibration | None:
         """What ``parallel=True`` (``"auto"``) measured when the controller
         was built: the faster way of solving a step's modes; None for any
         other ``parallel``."""

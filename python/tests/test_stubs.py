@@ -11,7 +11,7 @@ import anytime_rmpc as ar
 from anytime_rmpc import _core
 
 STUB = pathlib.Path(ar.__file__).with_name("_core.pyi")
-PRIVATE_STUB_NAMES = {"FloatArray", "ArrayLike", "ScenarioLike", "ProgressArg", "_Bar"}
+PRIVATE_STUB_NAMES = {"FloatArray", "ArrayLike", "ScenarioLike", "ProgressArg", "_Bar", "_Calibration"}
 
 
 def stub_names() -> dict[str, set[str] | None]:

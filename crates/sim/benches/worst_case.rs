@@ -1,0 +1,127 @@
+//! The worst step of Algorithm 1 over many closed loops (issue 21): per
+//! step, the active-set iterations (summed over the modes) and the wall
+//! time, over `RMPC_WC_LOOPS` closed loops (seeds 1, 2, …; default 100) of
+//! `paper-scaled-cost` (N = 50), the same with N = 100, and the braking cart
+//! of `campaigns/braking.toml`, each with uniform and with vertex errors.
+//! Tables are built once per scenario; every loop runs Algorithm 1 only,
+//! primed at x0 as `rmpc simulate` does.
+//!
+//! Printed per case: the median, 99th percentile and maximum of the
+//! iterations and of the step time, where the slowest step fell (seed, k,
+//! and whether it was a mode switch), and the ratio of the worst step to the
+//! median step.
+//!
+//! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
+//! `RMPC_WC_CASES=paper-scaled-cost` keeps the cases whose name contains it).
+//! For instruction counts that do not depend on the machine's noise, run
+//! the bench binary under callgrind with collection on inside the step only:
+//!
+//! ```text
+//! valgrind --tool=callgrind --collect-atstart=no \
+//!   --toggle-collect='*Controller*step_timed_into*' \
+//!   target/release/deps/worst_case-<hash> --bench
+//! ```
+//!
+//! and divide the total `Ir` by the number of steps printed.
+
+use sim::Scenario;
+use sim::closed_loop::ControllerId;
+use sim::offline::SetStore;
+use sim::scenario::EstimatorSpec;
+use sim::simulate::{SimOptions, simulate_with};
+use std::path::Path;
+use std::sync::Arc;
+
+/// One step of one loop.
+struct Sample {
+    seed: u64,
+    k: usize,
+    switch: bool,
+    iterations: u32,
+    micros: f64,
+}
+
+fn nearest_rank<T: Copy>(sorted: &[T], pct: usize) -> T {
+    let i = (sorted.len() * pct).div_ceil(100).max(1) - 1;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn main() {
+    let loops: u64 =
+        std::env::var("RMPC_WC_LOOPS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let filter = std::env::var("RMPC_WC_CASES").unwrap_or_default();
+    let braking = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/braking.toml");
+    let base = |name: &str| -> Scenario {
+        match name {
+            "braking" => Scenario::read_toml_file(&braking).expect("campaigns/braking.toml"),
+            _ => Scenario::builtin("paper-scaled-cost").expect("built-in scenario"),
+        }
+    };
+    let cases: [(&str, &str, Option<usize>); 3] = [
+        ("paper-scaled-cost", "paper", None),
+        ("paper-scaled-cost N=100", "paper", Some(100)),
+        ("braking", "braking", None),
+    ];
+    let store = Arc::new(SetStore::standard(None));
+    println!(
+        "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>6} | slowest step",
+        "case (loops)", "steps", "it50", "it99", "max", "p50 µs", "p99 µs", "max µs", "max/p50"
+    );
+    for (name, which, horizon) in cases {
+        if !name.contains(filter.as_str()) {
+            continue;
+        }
+        let mut s0 = base(which);
+        if let Some(n) = horizon {
+            s0.horizon = n;
+        }
+        let tables =
+            Arc::new(sim::simulate::build_tables(&s0, Some(store.clone()), None).expect("tables"));
+        for (ename, est) in
+            [("uniform", EstimatorSpec::Uniform {}), ("vertex", EstimatorSpec::Vertex {})]
+        {
+            let mut samples = Vec::new();
+            for seed in 1..=loops {
+                let mut s = s0.clone();
+                s.seed = seed;
+                s.estimator = est.clone();
+                let opts = SimOptions::default().with_baselines(false);
+                let trace = simulate_with(&s, &tables, &opts).expect("closed loop");
+                let run = trace.run(ControllerId::Anytime).expect("anytime run");
+                let mut prev = s.initial_mode_index();
+                for r in &run.records {
+                    samples.push(Sample {
+                        seed,
+                        k: r.k,
+                        switch: r.mode != prev,
+                        iterations: r.qp_iterations,
+                        micros: r.step_time.as_secs_f64() * 1e6,
+                    });
+                    prev = r.mode;
+                }
+            }
+            let mut it: Vec<u32> = samples.iter().map(|s| s.iterations).collect();
+            it.sort_unstable();
+            let mut t: Vec<f64> = samples.iter().map(|s| s.micros).collect();
+            t.sort_by(f64::total_cmp);
+            let worst = samples.iter().max_by(|a, b| a.micros.total_cmp(&b.micros)).expect("steps");
+            let p50 = nearest_rank(&t, 50);
+            println!(
+                "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7.1} {:>7.1} {:>8.1} {:>6.1}x | seed {} k {}{} ({} iterations)",
+                format!("{name}, {ename} ({loops})"),
+                samples.len(),
+                nearest_rank(&it, 50),
+                nearest_rank(&it, 99),
+                it[it.len() - 1],
+                p50,
+                nearest_rank(&t, 99),
+                t[t.len() - 1],
+                t[t.len() - 1] / p50,
+                worst.seed,
+                worst.k,
+                if worst.switch { ", a mode switch" } else { "" },
+                worst.iterations,
+            );
+        }
+    }
+}
