@@ -106,6 +106,13 @@ public:
         return decided(
             rmpc_controller_step_missing(p_.get(), &result, input, nu, costs, n_modes));
     }
+    // The preparation phase after a step (outside its delay); returns the
+    // number of problems solved (non-zero only after a mode switch).
+    std::size_t prepare() {
+        std::size_t solved = 0;
+        check(rmpc_controller_prepare(p_.get(), &solved));
+        return solved;
+    }
     void reset(std::uint32_t mode, const double *u_prev = nullptr, std::size_t nu = 0) {
         check(rmpc_controller_reset(p_.get(), mode, u_prev, nu));
     }

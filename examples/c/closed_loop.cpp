@@ -84,6 +84,7 @@ int main(int argc, char **argv) try {
         print_step(k, mode, next, decided ? RMPC_STATUS_OK : RMPC_STATUS_NONE_FEASIBLE,
                    static_cast<int>(r.estimate_fault), r.fallback ? 1 : 0, u, x, costs.data(),
                    n_modes);
+        ctrl.prepare();  // the preparation phase, before the next sample
         double x_next[PLANT_NX];
         plant_step(&plants[mode], x, u_prev, u, x_next);
         std::memcpy(x, x_next, sizeof x);

@@ -231,6 +231,10 @@ class Controller:
         the shifted plan of eq. (15) is applied. ValueError for a wrong length."""
     def prime(self, x_hat: ArrayLike) -> None:
         """Warm-starts every solver near ``x_hat`` (``simulate`` primes at x0)."""
+    def prepare(self) -> int:
+        """The preparation phase after a step (outside its delay): after a
+        mode switch, solves the new mode's problems at the predicted next
+        state; returns how many problems it solved."""
     def cap_next_step(self) -> None:
         """Caps every solve of the next step to no iteration (fault injection)."""
     def reset(self, mode: int | None = None, u_prev: ArrayLike | None = None) -> None: ...
@@ -299,7 +303,7 @@ class Trace:
     def run(self, controller: str = "anytime") -> dict[str, Any]:
         """``k``, ``mode``, ``x``, ``x_hat``, ``u``, ``cost``,
         ``estimation_cost``, ``feasible``, ``state_margin``,
-        ``input_margin``, ``mode_costs``, ``step_time_us``, ``qp_iterations``, ``x_final``,
+        ``input_margin``, ``mode_costs``, ``step_time_us``, ``prepare_time_us``, ``qp_iterations``, ``x_final``,
         ``final_state_margin``."""
     def metrics(self) -> dict[str, Any]: ...
     def summary(self, *, timings: bool = True) -> dict[str, Any]:

@@ -199,6 +199,15 @@ impl PyController {
         Ok(Some(d))
     }
 
+    /// The preparation phase: call it after applying a step's input and
+    /// before the next estimate arrives. After a mode switch it solves the
+    /// new mode's problems at the state the plan predicts, so that the next
+    /// step costs what a steady one does; otherwise it does nothing. Returns
+    /// the number of problems solved. `simulate` calls it after every step.
+    fn prepare(&self, py: Python<'_>) -> usize {
+        py.detach(|| lock(&self.state).ctrl.prepare())
+    }
+
     /// Prepares the solvers for a run that starts near `x_hat` (solves every
     /// problem once there, so the first step is warm-started); the state
     /// (mode, u_prev, plan) is unchanged. `simulate` primes every

@@ -307,6 +307,7 @@ impl PyTrace {
     /// step k), `x` and `x_hat` (K × n), `u` (K × m), `cost`,
     /// `estimation_cost`, `feasible`, `state_margin`, `input_margin`,
     /// `mode_costs` (K × modes, NaN: no value), `step_time_us`,
+    /// `prepare_time_us` (the preparation phase after the step),
     /// `qp_iterations` (per step, summed over the modes), `x_final`,
     /// `final_state_margin`.
     #[pyo3(signature = (controller = "anytime"))]
@@ -336,6 +337,7 @@ impl PyTrace {
             mat(k, &|i, j| rec[i].mode_costs.get(j).copied().flatten().unwrap_or(f64::NAN)),
         )?;
         d.set_item("step_time_us", f64s(&|i| rec[i].step_time.as_secs_f64() * 1e6))?;
+        d.set_item("prepare_time_us", f64s(&|i| rec[i].prepare_time.as_secs_f64() * 1e6))?;
         d.set_item(
             "qp_iterations",
             PyArray1::from_iter(py, rec.iter().map(|r| i64::from(r.qp_iterations))),

@@ -29,6 +29,7 @@ def python_loop(s: ar.Scenario, tables: ar.Tables, fixed: int | None = None) -> 
     for _ in range(s.steps):
         x_hat = x + est.next_error(eps[mode - 1])
         u, nxt, info = ctrl.step(x_hat, latency=delays[mode - 1])  # on time
+        ctrl.prepare()  # the preparation phase, as `simulate` runs it after every step
         feasible = u is not None
         if not feasible:
             u, nxt = u_prev, mode  # hold the input and the mode
@@ -90,13 +91,14 @@ def test_summary_equals_the_cli_summary(trace, cli_summary):
     assert all(timed[k] > 0 for k in timing)
 
 
-TIMED = "step_time_us"  # the only column that differs between two runs
+TIMED = ("step_time_us", "prepare_time_us")  # the only columns that differ between two runs
 
 
 def without_timing(text: str) -> list[list[str]]:
     rows = [line.split(",") for line in text.splitlines()]
-    j = rows[0].index(TIMED)
-    return [r[:j] + r[j + 1:] for r in rows]
+    keep = [j for j, c in enumerate(rows[0]) if c not in TIMED]
+    assert len(keep) + len(TIMED) == len(rows[0])
+    return [[r[j] for j in keep] for r in rows]
 
 
 def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
@@ -111,8 +113,8 @@ def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
     text_cols = ["controller", "faults", "estimate_fault"]
     ref = pd.read_csv(cli_out / "trace.csv", dtype={c: str for c in text_cols}, keep_default_na=False,
                       na_values={c: [""] for c in header if c.startswith("J_")})
-    assert (df[TIMED] > 0).all()
-    pd.testing.assert_frame_equal(df.drop(columns=TIMED), ref.drop(columns=TIMED), check_exact=True)
+    assert (df["step_time_us"] > 0).all() and (df["prepare_time_us"] >= 0).all()
+    pd.testing.assert_frame_equal(df.drop(columns=list(TIMED)), ref.drop(columns=list(TIMED)), check_exact=True)
     assert df["mode"].dtype == np.int64 and df["feasible"].dtype == bool
     assert cols["faults"].dtype == object and set(cols["faults"]) == {""}
     run = trace.run("anytime")
@@ -167,6 +169,22 @@ def test_an_auto_controller_says_what_it_measured(tables):
     assert c["steps"] >= 1 and c["threads"] >= 1
     with pytest.raises(ValueError, match="parallel: 2 is not one of"):
         ar.Controller(tables, parallel=2)
+
+
+def test_prepare_solves_only_after_a_mode_switch(tables, scenario):
+    c = ar.Controller(tables)
+    assert c.prepare() == 0  # no plan yet
+    c.prime(scenario.x0)
+    run = ar.simulate(scenario.replace(steps=40), tables=tables, baselines=False).run()
+    n_modes = len(scenario.modes)
+    switches = 0
+    for k in range(40):
+        _, next_mode, info = c.step(run["x_hat"][k])
+        switched = next_mode != info.current_mode
+        switches += switched
+        assert c.prepare() == (n_modes if switched else 0), k
+        assert c.prepare() == 0  # prepared once
+    assert switches >= 1
 
 
 def test_simulate_rejects_tables_of_another_scenario(tables, scenario):

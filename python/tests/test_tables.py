@@ -155,8 +155,9 @@ def test_every_mode_excluded_is_an_offline_error_with_the_exclusions(scenario):
 
 def _without_times(trace: ar.Trace) -> list[str]:
     lines = trace.csv().splitlines()
-    j = lines[0].split(",").index("step_time_us")
-    return [",".join(c for i, c in enumerate(line.split(",")) if i != j) for line in lines]
+    timed = {i for i, c in enumerate(lines[0].split(",")) if c in ("step_time_us", "prepare_time_us")}
+    assert len(timed) == 2
+    return [",".join(c for i, c in enumerate(line.split(",")) if i not in timed) for line in lines]
 
 
 def test_a_saved_and_loaded_tables_file_decides_bit_for_bit(tables, trace, scenario, tmp_path):

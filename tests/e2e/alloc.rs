@@ -181,7 +181,7 @@ impl Stopwatch for CountingClock {
 
 /// The closed loop of every front (`sim::Experiment::run_one_timed`, as
 /// `rmpc simulate` and campaigns run it) allocates nothing inside the
-/// region it times, for Algorithm 1 and every fixed mode, after the first
+/// regions it times (the step, and the preparation phase after it), for Algorithm 1 and every fixed mode, after the first
 /// step: the loop steps the controller into a reused `Step` and records it
 /// afterwards. With faults where the controller itself does not allocate:
 /// errors beyond ε at random steps, and a missing estimate, a capped solve
@@ -218,23 +218,26 @@ fn closed_loop_timed_regions_do_not_allocate() {
         let specs = std::iter::once(ControllerSpec::anytime())
             .chain((0..3).map(ControllerSpec::fixed_mode));
         for spec in specs {
-            let mut clock =
-                CountingClock { regions: Vec::with_capacity(s.steps), wall: Default::default() };
+            // Two timed regions per step: the step, then its preparation phase.
+            let mut clock = CountingClock {
+                regions: Vec::with_capacity(2 * s.steps),
+                wall: Default::default(),
+            };
             let Outcome::Ran { run, .. } = exp.run_one_timed(&tables, &spec, &mut clock).unwrap()
             else {
                 panic!("{spec:?} did not run");
             };
-            assert_eq!(clock.regions.len(), s.steps);
+            assert_eq!(clock.regions.len(), 2 * s.steps);
             // The reused `Step` is filled the first time by the first step
             // that solves (step 0, or step 1 after a fault at step 0).
             let first = run.records.iter().position(|r| r.feasible && !r.fallback).unwrap();
             assert!(first <= 1, "{:?}: first solved step {first}", spec.id);
-            for (k, (r, &n)) in run.records.iter().zip(&clock.regions).enumerate() {
+            for (k, (r, n)) in run.records.iter().zip(clock.regions.chunks(2)).enumerate() {
                 if k > first && !r.fallback {
                     assert_eq!(
                         n,
-                        0,
-                        "{:?} step {k} ({}) allocated {n} times",
+                        [0, 0],
+                        "{:?} step {k} ({}) allocated [step, prepare] times",
                         spec.id,
                         r.faults.label()
                     );

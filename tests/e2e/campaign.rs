@@ -39,12 +39,18 @@ fn opts() -> RunOptions {
     RunOptions::default().with_store(Arc::new(SetStore::standard(None)))
 }
 
-/// The trace.csv of `out`, without its step-time column.
+/// The trace.csv of `out`, without its two wall-time columns
+/// (`step_time_us`, `prepare_time_us`).
 fn trace_without_time(out: &Path) -> String {
     let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
-    let j = rows[0].iter().position(|c| *c == "step_time_us").unwrap();
-    rows.iter().map(|r| [&r[..j], &r[j + 1..]].concat().join(",")).collect::<Vec<_>>().join("\n")
+    let timed = |c: &str| c == "step_time_us" || c == "prepare_time_us";
+    let keep: Vec<usize> = (0..rows[0].len()).filter(|&j| !timed(rows[0][j])).collect();
+    assert_eq!(keep.len() + 2, rows[0].len(), "two timing columns in {:?}", rows[0]);
+    rows.iter()
+        .map(|r| keep.iter().map(|&j| r[j]).collect::<Vec<_>>().join(","))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn deterministic(rows: &[Row]) -> Vec<String> {

@@ -192,6 +192,8 @@ pub struct Controller {
     options: ControllerOptions,
     /// What [`Controller::calibrate`] measured (resolves [`Parallelism::Auto`]).
     calibration: Option<Calibration>,
+    /// The predicted next estimate of [`Controller::prepare`] ($n_x$).
+    predicted: Col<f64>,
     /// The mode-selection rule and its state.
     scorer: Scorer,
     /// The current mode of the last step that solved its problems: when the
@@ -352,6 +354,7 @@ impl Controller {
             cap_next: false,
             scorer: Scorer::new(o.selection, cfg, tables.modes()),
             calibration: None,
+            predicted: Col::zeros(cfg.plant.nx()),
             options: o,
             last_row: None,
             tables,
@@ -722,8 +725,84 @@ impl Controller {
         out.elapsed = start.elapsed();
     }
 
+    /// Before row `row` is solved: if the last row solved was another one
+    /// (a mode switch), each of its pairs is seeded with the final working
+    /// set of the same candidate under that row.
+    fn seed_row(&mut self, row: usize) {
+        if let Some(prev) = self.last_row.filter(|&r| r != row) {
+            let (src, dst) = two_rows(&mut self.pairs, prev, row);
+            for p in dst.iter_mut() {
+                p.seed.clear();
+                if let Some(s) = src.iter().find(|s| s.mode == p.mode) {
+                    p.seed.extend_from_slice(s.solver.working_set());
+                }
+            }
+        }
+        self.last_row = Some(row);
+    }
+
+    /// The preparation phase of a real-time loop: call it after the input of
+    /// a step is applied and before the next estimate arrives (the time that
+    /// does not count towards the delay δ, as in the preparation/feedback
+    /// split of real-time iteration schemes). After a step that switched
+    /// mode, it solves the new mode's problems once at the state the plan
+    /// predicts for the next sample, $ar x_{k+1|k}$ (eq. 9b), from the
+    /// working sets of the mode just left, so that the next step finds them
+    /// warm: its working sets are near the solution, its slack bounds recent
+    /// and its data in cache, and the switch costs what a steady step costs.
+    /// After any other step (or without a plan) it does nothing.
+    ///
+    /// The controller's state (mode, $u_{k-1}$, plan) is unchanged; the next
+    /// step's decisions are the same up to the round-off of the QP
+    /// solutions (its solves start from other working sets). It allocates
+    /// nothing and returns the number of problems it solved.
+    pub fn prepare(&mut self) -> usize {
+        if !self.plan.valid || self.last_row.is_none_or(|r| r == self.current) {
+            return 0;
+        }
+        let next = self.current;
+        // x̄_{k+1|k}: the first prediction step (Â(δ_k), B̂(δ_k)) of the plan.
+        let nx = self.predicted.nrows();
+        {
+            let qp = &self.tables.pairs(self.plan.current)
+                [self.slots[self.plan.current][self.plan.slot]]
+                .qp;
+            let [(a1, b1), _] = qp.models();
+            let (z0, u) = (&self.plan.z0, &self.plan.u);
+            for i in 0..nx {
+                let mut v = 0.0;
+                for j in 0..z0.nrows() {
+                    v += a1[(i, j)] * z0[j];
+                }
+                for j in 0..b1.ncols() {
+                    v += b1[(i, j)] * u[j];
+                }
+                self.predicted[i] = v;
+            }
+        }
+        if !self.predicted.is_all_finite() {
+            return 0;
+        }
+        self.seed_row(next);
+        let eps = self.tables.modes()[next].eps;
+        let problems = self.tables.pairs(next);
+        let slots = &self.slots[next];
+        let (x, u_prev) = (self.predicted.as_ref(), self.u_prev.as_ref());
+        let row = &mut self.pairs[next];
+        for (i, p) in row.iter_mut().enumerate() {
+            if !p.seed.is_empty() {
+                p.solver.set_working_set(&p.seed);
+                p.seed.clear();
+            }
+            let qp = &problems[slots[i]].qp;
+            p.outcome = qp.solve_into(p.solver.as_mut(), x, u_prev, eps, &mut p.ws);
+        }
+        row.len()
+    }
+
     fn solve_step(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
         let start = Instant::now();
+        self.seed_row(self.current);
         let modes = self.tables.modes();
         let eps_k = modes[self.current].eps;
         let u_prev = self.u_prev.as_ref();
@@ -734,17 +813,8 @@ impl Controller {
         // sets are stale; the pairs of the same candidate modes under the
         // previous current mode were solved at the last step, from nearly
         // the same state, and have the same constraint rows (the two pairs
-        // differ only in the model of the first prediction step).
-        if let Some(prev) = self.last_row.filter(|&r| r != self.current) {
-            let (src, dst) = two_rows(&mut self.pairs, prev, self.current);
-            for p in dst.iter_mut() {
-                p.seed.clear();
-                if let Some(s) = src.iter().find(|s| s.mode == p.mode) {
-                    p.seed.extend_from_slice(s.solver.working_set());
-                }
-            }
-        }
-        self.last_row = Some(self.current);
+        // differ only in the model of the first prediction step): see
+        // `seed_row`, called above.
         let solve = |(i, p): (usize, &mut Pair)| {
             if !p.seed.is_empty() {
                 p.solver.set_working_set(&p.seed);

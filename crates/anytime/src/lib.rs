@@ -70,33 +70,40 @@
 //! # Worst case of a step
 //! A step solves one QP per candidate mode of the mode in force (at most
 //! the number of modes), each with the dual active-set backend, warm-started
-//! from the working set that problem ended with at the last step, or, at a
-//! mode switch, from the working set of the same candidate under the
-//! previous mode (same constraint rows, solved one step earlier). What
+//! from the working set that problem ended with at the last step. What
 //! bounds a step:
 //! - the **iteration cap** of every solve ([`Controller::set_solver_limits`];
 //!   the backend's default is `dualqp::Settings::max_iter`, 10,000) and an
 //!   optional **wall-time budget** per solve. An iteration costs one scan of
-//!   the rows not proven satisfied and one update of the $LDL^\top$
-//!   factors ($O(n\,|\mathcal W|)$ for $n$ inputs over the horizon and
-//!   working set $\mathcal W$); loading a working set at a switch costs one
-//!   factorization ($O(|\mathcal W|\,n^2)$).
+//!   the rows not proven satisfied (each evaluated slack reads $n$ doubles
+//!   of its row, or $|\mathcal W|$ Gram entries, whichever is fewer) and one
+//!   update of the $LDL^\top$ factors ($O(n\,|\mathcal W|)$ for $n$ inputs
+//!   over the horizon and working set $\mathcal W$).
 //! - the **fallback of eq. (15)**: a solve that hits a limit counts as
 //!   undecided, and when no mode is decided the step applies the shifted
 //!   plan of the last solved step, which is feasible by Theorem 2. So a
 //!   deadline is kept by the limits, not by the data.
+//! - **mode switches**: the new mode's problems were last solved many
+//!   steps ago. A step that meets them cold loads the working sets of the
+//!   same candidates under the previous mode (one factorization each,
+//!   $O(|\mathcal W|^3)$) and evaluates most slacks once, on data out of
+//!   cache: the slowest steps of a loop. [`Controller::prepare`], called
+//!   after the input is applied and before the next sample (the
+//!   preparation phase, outside the delay δ), does that work for the mode
+//!   just chosen at the state the plan predicts, so the step after a switch
+//!   costs what a steady step costs. `sim`, the C example and the Python
+//!   `simulate` call it after every step; it is free after a step that did
+//!   not switch.
 //!
-//! Measured (per step, active-set iterations summed over the three modes;
-//! 100 closed loops each, `rmpc simulate --seed 1..100`, the
-//! `qp_iterations` column of `trace.csv`): `paper-scaled-cost` (400 steps)
-//! median 3, 99th percentile 11–12, worst 16 (uniform and vertex errors);
-//! the braking cart of `campaigns/braking.toml` (100 steps) median 7–8,
-//! 99th percentile 33, worst 38. The most iterations fall in the transients
-//! where the constraints bind (steps 43–61 of `paper-scaled-cost` seed 1,
-//! the braking phase of the cart). A mode switch takes only 4–5 iterations
-//! but the longest wall time (release, N = 50: 149–320 µs against a median
-//! of 18–29 µs): loading the working set (one factorization) and the new
-//! mode's problem data, not iterations.
+//! Measured over 100 closed loops per case (`cargo bench -p anytime-rmpc-sim
+//! --bench worst_case`, release, per step: active-set iterations summed over
+//! the three modes, and wall time; instruction counts by callgrind on the
+//! same binary) — see docs/reproduction.md ("Online timing") for the
+//! tables. At N = 50 the slowest step is within 2× the median once the
+//! switches are prepared; at N = 100 the worst steps are those of the
+//! transient where 60 constraints bind (3–4 iterations per problem, each
+//! reading rows of 202 doubles), 5–7× the median of the steady state,
+//! where the working set is empty.
 
 #![deny(missing_docs)]
 

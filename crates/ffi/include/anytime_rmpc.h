@@ -471,6 +471,22 @@ void rmpc_controller_free(struct RmpcController *controller);
 RmpcStatus rmpc_controller_prime(struct RmpcController *controller, const double *x_hat, size_t nx);
 
 /*
+ The preparation phase: call it after applying a step's input and before
+ the next estimate arrives (it does not count towards the delay). After a
+ step that switched mode it solves the new mode's problems at the state
+ the plan predicts for the next sample, so that the next step costs what
+ a steady step does; after any other step it does nothing. The number of
+ problems solved goes to `*solved` (null: not written). Decisions are the
+ same as without it, up to the round-off of the QP solutions. It
+ allocates nothing.
+
+ # Safety
+ `controller` must be null or a live handle used by no other thread
+ during the call; `solved` null or valid for a write of a `size_t`.
+ */
+RmpcStatus rmpc_controller_prepare(struct RmpcController *controller, size_t *solved);
+
+/*
  One step of Algorithm 1 (or of the fixed mode) for the estimate `x_hat`
  (`nx` values) of the mode in force, delivered `latency` seconds after
  the sampling instant. An estimate later than the delay δ of the mode in

@@ -301,6 +301,35 @@ pub unsafe extern "C" fn rmpc_controller_prime(
     unsafe { with_controller(controller, body) }
 }
 
+/// The preparation phase: call it after applying a step's input and before
+/// the next estimate arrives (it does not count towards the delay). After a
+/// step that switched mode it solves the new mode's problems at the state
+/// the plan predicts for the next sample, so that the next step costs what
+/// a steady step does; after any other step it does nothing. The number of
+/// problems solved goes to `*solved` (null: not written). Decisions are the
+/// same as without it, up to the round-off of the QP solutions. It
+/// allocates nothing.
+///
+/// # Safety
+/// `controller` must be null or a live handle used by no other thread
+/// during the call; `solved` null or valid for a write of a `size_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn rmpc_controller_prepare(
+    controller: *mut RmpcController,
+    solved: *mut usize,
+) -> RmpcStatus {
+    let body = |c: &mut RmpcController| {
+        let n = c.ctrl.prepare();
+        if solved.is_null() {
+            return Ok(());
+        }
+        // SAFETY: valid for a write of a `usize` (contract).
+        unsafe { raw::write(solved, n, "solved") }
+    };
+    // SAFETY: a live handle used by this call only (contract).
+    unsafe { with_controller(controller, body) }
+}
+
 fn estimate<'a>(c: &RmpcController, x: &'a [f64]) -> Result<ColRef<'a, f64>, Fail> {
     if x.len() != c.nx {
         return Err(bad_len("x_hat", x.len(), c.nx));

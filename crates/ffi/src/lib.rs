@@ -101,8 +101,9 @@ mod raw;
 pub use controller::{
     RmpcController, RmpcControllerOptions, RmpcEstimateFault, RmpcStepResult,
     rmpc_controller_current_mode, rmpc_controller_free, rmpc_controller_new,
-    rmpc_controller_options_default, rmpc_controller_previous_input, rmpc_controller_prime,
-    rmpc_controller_reset, rmpc_controller_step, rmpc_controller_step_missing,
+    rmpc_controller_options_default, rmpc_controller_prepare, rmpc_controller_previous_input,
+    rmpc_controller_prime, rmpc_controller_reset, rmpc_controller_step,
+    rmpc_controller_step_missing,
 };
 pub use status::{
     RMPC_ABI_VERSION, RmpcStatus, rmpc_abi_version, rmpc_last_error, rmpc_status_name, rmpc_version,

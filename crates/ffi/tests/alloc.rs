@@ -18,7 +18,9 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use anytime_rmpc::{RmpcControllerOptions, RmpcStatus, rmpc_controller_options_default};
+use anytime_rmpc::{
+    RmpcControllerOptions, RmpcStatus, rmpc_controller_options_default, rmpc_controller_prepare,
+};
 use common::{ControllerHandle, Replay, TablesHandle, empty_result};
 
 struct Counting;
@@ -87,6 +89,14 @@ fn allocations(t: &TablesHandle, options: &RmpcControllerOptions) -> usize {
             let (s, n) = counted(|| c.step(&x_hat, modes[mode].0, &mut r, &mut u, &mut costs));
             assert_eq!(s, RmpcStatus::Ok, "episode {episode} step {k}");
             assert!(!r.fallback, "episode {episode} step {k} fell back");
+            total += n;
+            // The preparation phase allocates nothing either (and solves the
+            // new mode's problems only after a switch).
+            let mut solved = usize::MAX;
+            // SAFETY: a live handle; `solved` is valid for a write.
+            let (s, n) = counted(|| unsafe { rmpc_controller_prepare(c.0, &mut solved) });
+            assert_eq!(s, RmpcStatus::Ok, "episode {episode} step {k}");
+            assert_eq!(solved > 0, r.next_mode != r.current_mode, "episode {episode} step {k}");
             total += n;
             x = plants[mode].step(&x, &u_prev, &u);
             u_prev = u;

@@ -185,6 +185,7 @@ fn reference(tables: &Arc<Tables>, replay: &[Replay], fixed: Option<usize>) -> V
             line.push_str(&hex(*v));
         }
         lines.push(line);
+        ctrl.prepare();
         x = plants[mode].step(&x, &u_prev, &u);
         u_prev = u;
         mode = next;

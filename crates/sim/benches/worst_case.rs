@@ -12,7 +12,8 @@
 //! median step.
 //!
 //! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
-//! `RMPC_WC_CASES=paper-scaled-cost` keeps the cases whose name contains it).
+//! `RMPC_WC_CASES=paper,paper100,braking` picks cases, `RMPC_WC_ERRORS=vertex`
+//! one error model).
 //! For instruction counts that do not depend on the machine's noise, run
 //! the bench binary under callgrind with collection on inside the step only:
 //!
@@ -49,7 +50,9 @@ fn nearest_rank<T: Copy>(sorted: &[T], pct: usize) -> T {
 fn main() {
     let loops: u64 =
         std::env::var("RMPC_WC_LOOPS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let filter = std::env::var("RMPC_WC_CASES").unwrap_or_default();
+    let picked = |var: &str, id: &str| {
+        std::env::var(var).map_or(true, |v| v.split(',').any(|c| c.trim() == id))
+    };
     let braking = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/braking.toml");
     let base = |name: &str| -> Scenario {
         match name {
@@ -57,18 +60,18 @@ fn main() {
             _ => Scenario::builtin("paper-scaled-cost").expect("built-in scenario"),
         }
     };
-    let cases: [(&str, &str, Option<usize>); 3] = [
-        ("paper-scaled-cost", "paper", None),
-        ("paper-scaled-cost N=100", "paper", Some(100)),
-        ("braking", "braking", None),
+    let cases: [(&str, &str, &str, Option<usize>); 3] = [
+        ("paper", "paper-scaled-cost", "paper", None),
+        ("paper100", "paper-scaled-cost N=100", "paper", Some(100)),
+        ("braking", "braking", "braking", None),
     ];
     let store = Arc::new(SetStore::standard(None));
     println!(
         "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>6} | slowest step",
         "case (loops)", "steps", "it50", "it99", "max", "p50 µs", "p99 µs", "max µs", "max/p50"
     );
-    for (name, which, horizon) in cases {
-        if !name.contains(filter.as_str()) {
+    for (id, name, which, horizon) in cases {
+        if !picked("RMPC_WC_CASES", id) {
             continue;
         }
         let mut s0 = base(which);
@@ -80,6 +83,9 @@ fn main() {
         for (ename, est) in
             [("uniform", EstimatorSpec::Uniform {}), ("vertex", EstimatorSpec::Vertex {})]
         {
+            if !picked("RMPC_WC_ERRORS", ename) {
+                continue;
+            }
             let mut samples = Vec::new();
             for seed in 1..=loops {
                 let mut s = s0.clone();

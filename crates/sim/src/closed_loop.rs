@@ -69,6 +69,10 @@ pub trait Policy {
     /// Caps every solve of the next step (fault injection). The default
     /// does nothing.
     fn cap_next_step(&mut self) {}
+    /// The preparation phase after a step's input is applied and before the
+    /// next estimate (timed apart from the step, as `prepare_time`). The
+    /// default does nothing.
+    fn prepare(&mut self) {}
 }
 
 impl Policy for Controller {
@@ -80,6 +84,9 @@ impl Policy for Controller {
     }
     fn cap_next_step(&mut self) {
         Controller::cap_next_step(self);
+    }
+    fn prepare(&mut self) {
+        Controller::prepare(self);
     }
 }
 
@@ -158,6 +165,11 @@ pub struct StepRecord {
     pub input_margin: f64,
     /// Wall time of the controller's step.
     pub step_time: Duration,
+    /// Wall time of the controller's preparation phase after the step
+    /// (`anytime::Controller::prepare`: after a mode switch, the new mode's
+    /// problems solved at the predicted next state; zero work otherwise).
+    /// Not part of the delay: it runs after $u_k$ is applied.
+    pub prepare_time: Duration,
     /// Active-set iterations of the step's QP solves, summed over the modes
     /// solved (0 for a step without a usable estimate): with `step_time`,
     /// what attributes a slow step.
@@ -310,6 +322,11 @@ pub fn run_closed_loop_with(
             policy.step_timed_into(x_hat.as_ref(), latency, &mut st);
         }
         let step_time = clock.stop();
+        // The preparation phase (after u_k is applied, before the next
+        // sample): timed apart, by the same clock.
+        clock.start();
+        policy.prepare();
+        let prepare_time = clock.stop();
         if k == 0 {
             infeasible_start = is_infeasible_start(&st);
         }
@@ -343,6 +360,7 @@ pub fn run_closed_loop_with(
             state_margin: margin(&setup.state_set, x.as_ref()),
             input_margin: margin(&setup.input_set, u.as_ref()),
             step_time,
+            prepare_time,
             qp_iterations: st.modes.iter().map(|o| o.iterations).fold(0, u32::saturating_add),
             mode_costs,
         });

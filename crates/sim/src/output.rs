@@ -2,13 +2,15 @@
 //!
 //! This module owns the output formats. `trace.csv` has one row per step
 //! and controller:
-//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,qp_iterations,J_1..J_K`
+//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1..J_K`
 //! (numbers in Rust's shortest round-trip form; `mode` is the 1-based mode in force at step `k`, `cost` is
 //! $\ell(x_k, u_k)$ on the true state, `fallback` whether the input is the
 //! shifted plan of eq. (15), `faults` the injected faults joined by `+`
 //! (empty for none), `estimate_fault` what the controller detected
 //! (`missing`, `late`, `non-finite` or empty), `step_time_us` the wall time of the
-//! controller's step, `qp_iterations` the active-set iterations of its QP
+//! controller's step, `prepare_time_us` that of its preparation phase after
+//! the step (`anytime::Controller::prepare`, not part of the delay),
+//! `qp_iterations` the active-set iterations of its QP
 //! solves summed over the modes, `J_i` the total $J^\star + \alpha\pi$
 //! the controller found for mode `i` at that step, empty when that problem
 //! was infeasible or not solved). `summary.json` is a [`Summary`]:
@@ -236,6 +238,8 @@ pub struct TraceRow {
     pub estimate_fault: String,
     /// Wall time of the controller's step (µs).
     pub step_time_us: Num,
+    /// Wall time of the controller's preparation phase after the step (µs).
+    pub prepare_time_us: Num,
     /// Active-set iterations of the step's QP solves, over all modes.
     pub qp_iterations: u32,
     /// $J^\star + \alpha\pi$ per mode (empty: infeasible or not solved).
@@ -259,6 +263,7 @@ pub fn trace_header(n: usize, m: usize, modes: usize) -> Vec<String> {
         "faults",
         "estimate_fault",
         "step_time_us",
+        "prepare_time_us",
         "qp_iterations",
     ] {
         h.push(c.into());
@@ -291,6 +296,7 @@ pub fn trace_rows(trace: &Trace) -> Vec<TraceRow> {
                 faults: r.faults.label(),
                 estimate_fault: r.estimate_fault.map(|f| f.to_string()).unwrap_or_default(),
                 step_time_us: Num(r.step_time.as_secs_f64() * 1e6),
+                prepare_time_us: Num(r.prepare_time.as_secs_f64() * 1e6),
                 qp_iterations: r.qp_iterations,
                 mode_costs: (0..k_modes)
                     .map(|i| r.mode_costs.get(i).copied().flatten().map(Num))
@@ -364,6 +370,7 @@ pub fn trace_columns(trace: &Trace) -> Vec<(String, Column)> {
     cols.push(text(&|r| r.faults.clone()));
     cols.push(text(&|r| r.estimate_fault.clone()));
     cols.push(float(&|r| r.step_time_us.0));
+    cols.push(float(&|r| r.prepare_time_us.0));
     cols.push(int(&|r| r.qp_iterations as usize));
     for i in 0..k {
         cols.push(float(&|r| r.mode_costs[i].map_or(f64::NAN, |v| v.0)));

@@ -165,6 +165,53 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
 }
 
 #[test]
+fn prepare_after_a_switch_keeps_the_decisions_and_saves_the_iterations() {
+    // Two controllers on the same estimates; one runs the preparation phase
+    // after every step.
+    let mut plain = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    let mut prep = ctrl(&modes(), 1.0, Parallelism::Sequential);
+    // Without a plan there is nothing to prepare.
+    assert_eq!(prep.prepare(), 0);
+    let x0 = col![2.5, 0.0];
+    plain.prime(x0.as_ref());
+    prep.prime(x0.as_ref());
+    let mut rng = Lcg(11);
+    let mut x = x0;
+    let (mut switches, mut prepared, mut saved) = (0, 0, 0i64);
+    for k in 0..60 {
+        let eps = plain.modes()[plain.current_mode()].eps;
+        let e = Col::from_fn(2, |_| eps * rng.next_f64());
+        let x_hat = &x + &e;
+        let (before, u_prev) = (plain.current_mode(), plain.previous_input().to_owned());
+        let (a, b) = (plain.step(x_hat.as_ref()), prep.step(x_hat.as_ref()));
+        let (Decision::Apply { mode: ma, input: ua }, Decision::Apply { mode: mb, input: ub }) =
+            (&a.decision, &b.decision)
+        else {
+            panic!("step {k}: infeasible");
+        };
+        assert_eq!(ma, mb, "step {k}: the same mode");
+        assert!((ua - ub).norm_max() <= 1e-9, "step {k}: {ua:?} vs {ub:?}");
+        let iters =
+            |s: &anytime::Step| s.modes.iter().map(|o| i64::from(o.iterations)).sum::<i64>();
+        saved += iters(&a) - iters(&b);
+        let n = prep.prepare();
+        if *mb != before {
+            switches += 1;
+            // After a switch, every candidate of the new mode was solved.
+            assert_eq!(n, prep.modes().len(), "step {k}");
+            prepared += 1;
+        } else {
+            assert_eq!(n, 0, "step {k}: nothing to prepare without a switch");
+        }
+        let d = mpc::discretize(&double_integrator().plant, 0.1, modes()[before].delay).unwrap();
+        x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * ua;
+    }
+    assert!(switches >= 1 && prepared == switches, "{switches} switches");
+    // The prepared steps after the switches took fewer iterations in all.
+    assert!(saved > 0, "iterations saved: {saved}");
+}
+
+#[test]
 fn argmin_of_cost_plus_penalty_with_ties_to_lowest_index() {
     let mut c = ctrl(&modes(), 3.0, Parallelism::Sequential);
     let step = c.step(col![1.0, 0.0].as_ref());

@@ -146,6 +146,14 @@ impl ControllerHandle {
         check(unsafe { rmpc_controller_prime(self.0, x.as_ptr(), x.len()) })
     }
 
+    /// `rmpc_controller_prepare`: the number of problems solved.
+    pub fn prepare(&mut self) -> Result<usize, Failure> {
+        let mut n = usize::MAX;
+        // SAFETY: a live handle; `n` is valid for a write.
+        check(unsafe { rmpc_controller_prepare(self.0, &mut n) })?;
+        Ok(n)
+    }
+
     /// `rmpc_controller_step` (the status is returned, not checked).
     pub fn step(
         &mut self,

@@ -19,6 +19,7 @@ fn rec(k: usize, mode: usize, cost: f64, feasible: bool, sm: f64, um: f64, us: u
         state_margin: sm,
         input_margin: um,
         step_time: Duration::from_micros(us),
+        prepare_time: Duration::ZERO,
         qp_iterations: (us / 10) as u32,
         mode_costs: vec![],
     }
