@@ -6,10 +6,15 @@
 //! Tables are built once per scenario; every loop runs Algorithm 1 only,
 //! primed at x0 as `rmpc simulate` does.
 //!
-//! Printed per case: the median, 99th percentile and maximum of the
-//! iterations and of the step time, where the slowest step fell (seed, k,
-//! and whether it was a mode switch), and the ratio of the worst step to the
-//! median step.
+//! Every loop runs `RMPC_WC_REPEATS` times (default 5; the loops are
+//! deterministic, so the repeats take the same decisions) and a step's time
+//! is the median of its repeats: a single sample's maximum on a shared
+//! machine is the scheduler's (a preempted 20 µs step takes milliseconds),
+//! not the algorithm's. Printed per case: the median, 99th percentile and
+//! maximum of the iterations and of the step time, the ratio of the worst
+//! step to the median step, the median and maximum of the preparation
+//! phase after a switch (`Controller::prepare`, outside the step), and where
+//! the slowest step fell (seed, k, and whether it was a mode switch).
 //!
 //! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
 //! `RMPC_WC_CASES=paper,paper100,braking` picks cases, `RMPC_WC_ERRORS=vertex`
@@ -40,6 +45,8 @@ struct Sample {
     switch: bool,
     iterations: u32,
     micros: f64,
+    /// The preparation phase after the step (µs).
+    prepare: f64,
 }
 
 fn nearest_rank<T: Copy>(sorted: &[T], pct: usize) -> T {
@@ -50,6 +57,8 @@ fn nearest_rank<T: Copy>(sorted: &[T], pct: usize) -> T {
 fn main() {
     let loops: u64 =
         std::env::var("RMPC_WC_LOOPS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let repeats: usize =
+        std::env::var("RMPC_WC_REPEATS").ok().and_then(|s| s.parse().ok()).unwrap_or(5).max(1);
     let picked = |var: &str, id: &str| {
         std::env::var(var).map_or(true, |v| v.split(',').any(|c| c.trim() == id))
     };
@@ -67,8 +76,17 @@ fn main() {
     ];
     let store = Arc::new(SetStore::standard(None));
     println!(
-        "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>6} | slowest step",
-        "case (loops)", "steps", "it50", "it99", "max", "p50 µs", "p99 µs", "max µs", "max/p50"
+        "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>7} | {:>10} | slowest step",
+        "case (loops)",
+        "steps",
+        "it50",
+        "it99",
+        "max",
+        "p50 µs",
+        "p99 µs",
+        "max µs",
+        "max/p50",
+        "prepare µs"
     );
     for (id, name, which, horizon) in cases {
         if !picked("RMPC_WC_CASES", id) {
@@ -92,16 +110,28 @@ fn main() {
                 s.seed = seed;
                 s.estimator = est.clone();
                 let opts = SimOptions::default().with_baselines(false);
-                let trace = simulate_with(&s, &tables, &opts).expect("closed loop");
-                let run = trace.run(ControllerId::Anytime).expect("anytime run");
+                let runs: Vec<_> = (0..repeats)
+                    .map(|_| {
+                        let trace = simulate_with(&s, &tables, &opts).expect("closed loop");
+                        trace.run(ControllerId::Anytime).expect("anytime run").clone()
+                    })
+                    .collect();
+                let run = &runs[0];
                 let mut prev = s.initial_mode_index();
-                for r in &run.records {
+                for (i, r) in run.records.iter().enumerate() {
+                    let median = |f: &dyn Fn(&sim::closed_loop::StepRecord) -> f64| {
+                        let mut t: Vec<f64> = runs.iter().map(|x| f(&x.records[i])).collect();
+                        t.sort_by(f64::total_cmp);
+                        t[t.len() / 2]
+                    };
+                    assert!(runs.iter().all(|x| x.records[i].mode == r.mode), "repeats agree");
                     samples.push(Sample {
                         seed,
                         k: r.k,
                         switch: r.mode != prev,
                         iterations: r.qp_iterations,
-                        micros: r.step_time.as_secs_f64() * 1e6,
+                        micros: median(&|x| x.step_time.as_secs_f64() * 1e6),
+                        prepare: median(&|x| x.prepare_time.as_secs_f64() * 1e6),
                     });
                     prev = r.mode;
                 }
@@ -112,8 +142,19 @@ fn main() {
             t.sort_by(f64::total_cmp);
             let worst = samples.iter().max_by(|a, b| a.micros.total_cmp(&b.micros)).expect("steps");
             let p50 = nearest_rank(&t, 50);
+            // The preparation phases that did work: those before a switch step.
+            let mut prep: Vec<f64> = samples
+                .windows(2)
+                .filter(|w| w[1].switch && w[1].seed == w[0].seed)
+                .map(|w| w[0].prepare)
+                .collect();
+            prep.sort_by(f64::total_cmp);
+            let prep = match prep.last() {
+                None => "-".to_string(),
+                Some(max) => format!("{:.0} / {max:.0}", nearest_rank(&prep, 50)),
+            };
             println!(
-                "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7.1} {:>7.1} {:>8.1} {:>6.1}x | seed {} k {}{} ({} iterations)",
+                "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7.1} {:>7.1} {:>8.1} {:>6.1}x | {:>10} | seed {} k {}{} ({} iterations)",
                 format!("{name}, {ename} ({loops})"),
                 samples.len(),
                 nearest_rank(&it, 50),
@@ -123,6 +164,7 @@ fn main() {
                 nearest_rank(&t, 99),
                 t[t.len() - 1],
                 t[t.len() - 1] / p50,
+                prep,
                 worst.seed,
                 worst.k,
                 if worst.switch { ", a mode switch" } else { "" },
