@@ -40,7 +40,8 @@ pub struct Calibration {
     pub rayon: Duration,
     /// The number of steps timed each way.
     pub steps: usize,
-    /// The threads of rayon's pool.
+    /// The threads of rayon's pool (1 when no step has more than one
+    /// problem to solve: a fixed-mode controller, or a single mode).
     pub threads: usize,
     /// [`Parallelism::Sequential`] or [`Parallelism::Rayon`]: rayon only when
     /// its median is at least [`RAYON_MARGIN`] below the sequential one (and

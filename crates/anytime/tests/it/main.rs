@@ -141,6 +141,13 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
     assert!(matches!(cal.choice, Parallelism::Sequential | Parallelism::Rayon));
     assert_eq!(auto.effective_parallelism(), cal.choice);
     assert_eq!(cal.threads, rayon::current_num_threads());
+    // A fixed-mode controller has one problem per step: sequential.
+    let tables = auto.tables().clone();
+    let opts = ControllerOptions::default().with_parallelism(Parallelism::Auto);
+    let mut fixed = Controller::fixed_mode(tables, 1, opts).unwrap();
+    fixed.prime(x0.as_ref());
+    let f = *fixed.calibration().expect("calibrated");
+    assert_eq!((f.threads, f.choice), (1, Parallelism::Sequential));
     // A sequential controller is not calibrated by `prime`.
     assert!(seq.calibration().is_none());
     // Calibrating again (on a twin) leaves the controller's state as it
