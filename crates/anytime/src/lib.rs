@@ -96,14 +96,18 @@
 //!   not switch.
 //!
 //! Measured over 100 closed loops per case (`cargo bench -p anytime-rmpc-sim
-//! --bench worst_case`, release, per step: active-set iterations summed over
-//! the three modes, and wall time; instruction counts by callgrind on the
-//! same binary) — see docs/reproduction.md ("Online timing") for the
-//! tables. At N = 50 the slowest step is within 2× the median once the
-//! switches are prepared; at N = 100 the worst steps are those of the
-//! transient where 60 constraints bind (3–4 iterations per problem, each
-//! reading rows of 202 doubles), 5–7× the median of the steady state,
-//! where the working set is empty.
+//! --bench worst_case`: seeds 1–100, uniform and vertex errors, release,
+//! each step's time the median of 5 runs of the deterministic loop; the
+//! tables are in docs/reproduction.md): per step, the active-set iterations
+//! summed over the three modes are at most 16 for `paper-scaled-cost`
+//! (median 3, 99th percentile 11–12), 18 with N = 100 (median 3, p99 14),
+//! and 38 for the braking cart (median 6–7, p99 33). With switches
+//! prepared, the slowest step of `paper-scaled-cost` is 1.9–3.6× the median
+//! step (17 µs); at N = 100 it is 9–12× (35 µs), and 12–14× for the cart
+//! (8 µs): those are the transient's steps with the most iterations, where
+//! 60 constraints bind (N = 100) or the cart brakes, against a steady state
+//! whose working set is empty. Deterministic instruction counts of the
+//! same steps (callgrind) are in docs/reproduction.md.
 
 #![deny(missing_docs)]
 
