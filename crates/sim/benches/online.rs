@@ -8,6 +8,9 @@
 //! - `online/step/{dual,clarabel}/{sequential,rayon}`: one Algorithm 1 step
 //!   (3 QPs), replaying the recorded estimates of a closed loop;
 //! - `online/closed_loop/dual/400`: a whole 400-step closed loop;
+//! - `online/closed_loop_prepared/N{50,100}/400`: the same with the
+//!   preparation phase after every step (`Controller::prepare`), at N = 50
+//!   and N = 100;
 //! - `online/fresh_loop/{lazy,precomputed,precomputed-primed}/400`: a whole
 //!   400-step closed loop from a freshly built controller, so step 0 and the
 //!   first activation of every constraint row are included, with the Gram
@@ -215,6 +218,36 @@ fn main() {
             }
         })
     });
+    // Whole loops with the preparation phase after every step (as `sim`
+    // runs them: the total work, steps and preparations), at N = 50 and
+    // N = 100 (the same scenario with `horizon = 100`).
+    let mut long = f.scenario.clone();
+    long.horizon = 100;
+    let store = Arc::new(SetStore::standard(None));
+    let long_tables = Arc::new(build_tables(&long, Some(store), None).expect("N = 100 tables"));
+    let opts = SimOptions::default().with_baselines(false);
+    let long_trace = simulate_with(&long, &long_tables, &opts).expect("N = 100 closed loop");
+    let long_run = long_trace.run(ControllerId::Anytime).expect("anytime run");
+    let long_x: Vec<Col<f64>> =
+        long_run.records.iter().map(|r| Col::from_fn(r.x_hat.len(), |i| r.x_hat[i])).collect();
+    let short_x: Vec<Col<f64>> = f.trace.iter().map(|t| t.0.clone()).collect();
+    for (n, s, tables, xs) in
+        [(50, &f.scenario, &f.tables, &short_x), (100, &long, &long_tables, &long_x)]
+    {
+        let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
+        let mut ctrl =
+            Controller::new(tables.clone(), controller_options(s, Parallelism::Sequential))
+                .unwrap();
+        c.bench_function(&format!("online/closed_loop_prepared/N{n}/400"), |b| {
+            b.iter(|| {
+                ctrl.reset(s.initial_mode_index(), u0.as_ref()).unwrap();
+                for x_hat in xs {
+                    ctrl.step_into(black_box(x_hat.as_ref()), &mut step);
+                    ctrl.prepare();
+                }
+            })
+        });
+    }
     // Fresh controllers: the first step of a run is included.
     let cfg = f.scenario.rmpc_config().expect("config");
     let build = |gram| {
