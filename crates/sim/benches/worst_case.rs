@@ -20,15 +20,21 @@
 //! `RMPC_WC_CASES=paper,paper100,braking` picks cases, `RMPC_WC_ERRORS=vertex`
 //! one error model).
 //! For instruction counts that do not depend on the machine's noise, run
-//! the bench binary under callgrind with collection on inside the step only:
+//! the bench binary under callgrind with collection on inside the step
+//! only and one profile written after every step:
 //!
 //! ```text
-//! valgrind --tool=callgrind --collect-atstart=no \
-//!   --toggle-collect='*Controller*step_timed_into*' \
+//! RMPC_WC_REPEATS=1 RMPC_WC_LOOPS=10 RMPC_WC_CASES=paper \
+//! valgrind --tool=callgrind --collect-atstart=no --dump-instr=no --dump-line=no \
+//!   --toggle-collect='anytime::controller::Controller::step_timed_into' \
+//!   --dump-after='anytime::controller::Controller::step_timed_into' \
 //!   target/release/deps/worst_case-<hash> --bench
 //! ```
 //!
-//! and divide the total `Ir` by the number of steps printed.
+//! The `summary:` line of profile `callgrind.out.<pid>.<i>` is the
+//! instruction count of step i (1-based, in the order: errors uniform then
+//! vertex, seeds 1, 2, …, steps 0, 1, …). The preparation phase is outside
+//! the toggled function and not counted.
 
 use sim::Scenario;
 use sim::closed_loop::ControllerId;
