@@ -195,7 +195,7 @@ class StepInfo:
         ``initial-state-rejected``."""
 
 class _Calibration(TypedDict):
-    """``Controller.calibration``: median step times at x0 each way."""
+    """``Controller.calibration``: median step times each way on a nominal loop from x0."""
 
     choice: Literal["sequential", "rayon"]
     sequential_us: float

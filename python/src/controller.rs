@@ -75,8 +75,9 @@ impl PyController {
     /// u_prev. `fixed_mode` (1-based) gives the fixed-mode robust MPC of
     /// that mode; `parallel` solves the modes of a step on rayon's pool
     /// (`"rayon"`), or only where a measurement finds it faster (`True` or
-    /// `"auto"`: measured when the controller is built, at the scenario's
-    /// x0; `Controller.calibration` says what it chose);
+    /// `"auto"`: measured when the controller is built, on a short nominal
+    /// loop from the scenario's x0; `Controller.calibration` says what it
+    /// chose);
     /// `max_iter` and `time_budget` (seconds) cap every QP solve (a capped
     /// step falls back to the shifted plan of eq. 15).
     #[new]

@@ -36,7 +36,7 @@ pub fn rows<'py>(py: Python<'py>, r: &[Vec<f64>], ncols: usize) -> Bound<'py, Py
 }
 
 /// The `parallel` argument: `False` or `"sequential"` (one mode after the
-/// other), `True` or `"auto"` (rayon only where a measurement at x0 finds it
+/// other), `True` or `"auto"` (rayon only where a measurement from x0 finds it
 /// faster, as `rmpc simulate --parallel`), `"rayon"` (always the pool);
 /// `ValueError` naming the argument otherwise.
 pub fn parallelism_arg(obj: &Bound<'_, PyAny>) -> PyResult<anytime::Parallelism> {

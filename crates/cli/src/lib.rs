@@ -145,8 +145,9 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub no_plots: bool,
     /// Solve the modes of each step in parallel where it pays: `auto` (the
-    /// value of a bare `--parallel`) times the steps at x0 both ways and
-    /// uses rayon only if it is faster (the choice is printed on stderr);
+    /// value of a bare `--parallel`) times the steps of a short nominal loop
+    /// from x0 both ways and uses rayon only if it is faster (the choice is
+    /// printed on stderr);
     /// `rayon` always uses rayon's pool. Without the flag the modes are
     /// solved one after the other. Every choice gives the same results.
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "auto", value_name = "HOW")]
@@ -599,8 +600,8 @@ pub enum ParallelArg {
 fn describe_calibration(c: &anytime::Calibration) -> String {
     let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
     format!(
-        "parallel: auto chose {} (a step at x0, median of {}: {:.1} µs one mode after the other, \
-         {:.1} µs on rayon's {} threads)",
+        "parallel: auto chose {} (median step of a {}-step nominal loop from x0: {:.1} µs one mode \
+         after the other, {:.1} µs on rayon's {} threads)",
         if c.choice == Parallelism::Rayon { "rayon" } else { "sequential" },
         c.steps,
         us(c.sequential),

@@ -327,7 +327,7 @@ impl Experiment {
     }
 
     /// Whether Algorithm 1's steps on `tables` run faster sequentially or on
-    /// rayon's pool, measured at $x_0$ from the initial mode
+    /// rayon's pool, measured on a nominal loop from $x_0$ in the initial mode
     /// ([`anytime::Controller::calibrate`], [`anytime::CALIBRATION_STEPS`]
     /// steps each way): what [`Parallelism::Auto`] resolves to. Resolve it
     /// once and run every controller with [`Calibration::choice`], instead of
