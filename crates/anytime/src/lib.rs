@@ -106,8 +106,10 @@
 //! step (17 µs); at N = 100 it is 9–12× (35 µs), and 12–14× for the cart
 //! (8 µs): those are the transient's steps with the most iterations, where
 //! 60 constraints bind (N = 100) or the cart brakes, against a steady state
-//! whose working set is empty. Deterministic instruction counts of the
-//! same steps (callgrind) are in docs/reproduction.md.
+//! whose working set is empty. In instructions (callgrind, the same
+//! steps) the slowest step is 1.7× the median at N = 50 and 3.2× at
+//! N = 100: the rest of the N = 100 ratio is memory traffic, the binding
+//! constraints' rows and Gram columns read out of cache.
 
 #![deny(missing_docs)]
 
