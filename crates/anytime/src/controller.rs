@@ -148,6 +148,25 @@ struct Pair {
     seed: Vec<usize>,
 }
 
+impl Pair {
+    /// Solves this pair's problem at $(\hat x, u_{k-1})$ with the error
+    /// bound `eps_k` of the mode in force, first loading the seeded working
+    /// set if there is one (see `Controller::seed_row`).
+    fn solve(
+        &mut self,
+        qp: &mpc::CondensedQp,
+        x_hat: ColRef<'_, f64>,
+        u_prev: ColRef<'_, f64>,
+        eps_k: f64,
+    ) {
+        if !self.seed.is_empty() {
+            self.solver.set_working_set(&self.seed);
+            self.seed.clear();
+        }
+        self.outcome = qp.solve_into(self.solver.as_mut(), x_hat, u_prev, eps_k, &mut self.ws);
+    }
+}
+
 /// The plan chosen at the last step: enough to rebuild its nominal
 /// trajectory and shift it (eq. 15) if the next step's solves fail.
 struct Plan {
@@ -745,7 +764,12 @@ impl Controller {
 
     /// Before row `row` is solved: if the last row solved was another one
     /// (a mode switch), each of its pairs is seeded with the final working
-    /// set of the same candidate under that row.
+    /// set of the same candidate under that row. The problems of the new
+    /// current mode were last solved many steps ago (or only at `prime`), so
+    /// their own working sets are stale; the pairs of the same candidates
+    /// under the previous current mode were solved at the last step, from
+    /// nearly the same state, and have the same constraint rows (the two
+    /// pairs differ only in the model of the first prediction step).
     fn seed_row(&mut self, row: usize) {
         if let Some(prev) = self.last_row.filter(|&r| r != row) {
             let (src, dst) = two_rows(&mut self.pairs, prev, row);
@@ -764,7 +788,7 @@ impl Controller {
     /// does not count towards the delay δ, as in the preparation/feedback
     /// split of real-time iteration schemes). After a step that switched
     /// mode, it solves the new mode's problems once at the state the plan
-    /// predicts for the next sample, $ar x_{k+1|k}$ (eq. 9b), from the
+    /// predicts for the next sample, $\bar x_{k+1|k}$ (eq. 9b), from the
     /// working sets of the mode just left, so that the next step finds them
     /// warm: its working sets are near the solution, its slack bounds recent
     /// and its data in cache, and the switch costs what a steady step costs.
@@ -808,12 +832,7 @@ impl Controller {
         let (x, u_prev) = (self.predicted.as_ref(), self.u_prev.as_ref());
         let row = &mut self.pairs[next];
         for (i, p) in row.iter_mut().enumerate() {
-            if !p.seed.is_empty() {
-                p.solver.set_working_set(&p.seed);
-                p.seed.clear();
-            }
-            let qp = &problems[slots[i]].qp;
-            p.outcome = qp.solve_into(p.solver.as_mut(), x, u_prev, eps, &mut p.ws);
+            p.solve(&problems[slots[i]].qp, x, u_prev, eps);
         }
         row.len()
     }
@@ -821,29 +840,14 @@ impl Controller {
     fn solve_step(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
         let start = Instant::now();
         self.seed_row(self.current);
+        let parallelism = self.effective_parallelism();
         let modes = self.tables.modes();
         let eps_k = modes[self.current].eps;
         let u_prev = self.u_prev.as_ref();
         let problems = self.tables.pairs(self.current);
         let slots = &self.slots[self.current];
-        // A mode switch: the problems of the new current mode were last
-        // solved many steps ago (or only at `prime`), so their own working
-        // sets are stale; the pairs of the same candidate modes under the
-        // previous current mode were solved at the last step, from nearly
-        // the same state, and have the same constraint rows (the two pairs
-        // differ only in the model of the first prediction step): see
-        // `seed_row`, called above.
         let solve = |(i, p): (usize, &mut Pair)| {
-            if !p.seed.is_empty() {
-                p.solver.set_working_set(&p.seed);
-                p.seed.clear();
-            }
-            let qp = &problems[slots[i]].qp;
-            p.outcome = qp.solve_into(p.solver.as_mut(), x_hat, u_prev, eps_k, &mut p.ws);
-        };
-        let parallelism = match self.parallelism {
-            Parallelism::Auto => self.calibration.map_or(Parallelism::Sequential, |c| c.choice),
-            p => p,
+            p.solve(&problems[slots[i]].qp, x_hat, u_prev, eps_k);
         };
         let row = &mut self.pairs[self.current];
         match parallelism {

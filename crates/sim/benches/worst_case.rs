@@ -55,9 +55,9 @@ struct Sample {
     prepare: f64,
 }
 
+/// The nearest-rank percentile of a non-empty sorted sample.
 fn nearest_rank<T: Copy>(sorted: &[T], pct: usize) -> T {
-    let i = (sorted.len() * pct).div_ceil(100).max(1) - 1;
-    sorted[i.min(sorted.len() - 1)]
+    sim::metrics::nearest_rank(sorted, pct).expect("a non-empty sample")
 }
 
 fn main() {

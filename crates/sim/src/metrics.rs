@@ -237,8 +237,14 @@ fn nan_min(a: f64, b: f64) -> f64 {
     if a.is_nan() || b.is_nan() { f64::NAN } else { a.min(b) }
 }
 
-/// The `q`-th percentile of `sorted` by nearest rank: the smallest value with
-/// at least `q` % of the values at or below it (`None` when empty).
-fn nearest_rank<T: Copy>(sorted: &[T], q: usize) -> Option<T> {
+/// The `q`-th percentile (0–100) of `sorted` (ascending) by nearest rank:
+/// the smallest value with at least `q` % of the values at or below it
+/// (`None` when empty). The percentiles of [`ControllerMetrics`].
+///
+/// ```
+/// assert_eq!(sim::metrics::nearest_rank(&[1, 2, 3, 4], 50), Some(2));
+/// assert_eq!(sim::metrics::nearest_rank::<u32>(&[], 99), None);
+/// ```
+pub fn nearest_rank<T: Copy>(sorted: &[T], q: usize) -> Option<T> {
     (!sorted.is_empty()).then(|| sorted[(sorted.len() * q).div_ceil(100).max(1) - 1])
 }
