@@ -170,7 +170,7 @@ def test_a_saved_and_loaded_tables_file_decides_bit_for_bit(tables, trace, scena
 
 def test_a_file_of_rmpc_build_loads_in_python(rmpc, scenario, tables, trace, tmp_path):
     path = tmp_path / "built.rmpc"
-    p = run_cli(rmpc, "build", "--no-gram", "-o", str(path))
+    p = run_cli(rmpc, "build", "-o", str(path))
     assert p.returncode == 0, p.stderr
     assert tables.fingerprint in p.stdout
     loaded = ar.Tables.load(str(path), scenario)

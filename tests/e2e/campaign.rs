@@ -394,15 +394,16 @@ fn simulate_on_a_tables_file_equals_simulate_on_built_tables() {
         trace_without_time(&out)
     };
     let full = d.join("full.rmpc");
-    let lean = d.join("lean.rmpc");
     let said = cli(&["rmpc", "build", "-o", full.to_str().unwrap()]).unwrap();
-    assert!(said.contains("gram        included") && said.contains("wrote"), "{said}");
-    cli(&["rmpc", "build", "--no-gram", "-o", lean.to_str().unwrap()]).unwrap();
-    assert!(std::fs::metadata(&lean).unwrap().len() < std::fs::metadata(&full).unwrap().len());
+    assert!(said.contains("fingerprint") && said.contains("wrote"), "{said}");
+    // The option that left the Gram matrices out is gone with them.
+    let e = cli(&["rmpc", "build", "--no-gram", "-o", full.to_str().unwrap()]).unwrap_err();
+    assert!(e.contains("--no-gram"), "{e}");
     let built = trace("built", &[]);
     assert_eq!(built.lines().count(), 1 + 4 * 400, "Algorithm 1 and 3 fixed modes, 400 steps");
-    assert_eq!(trace("full", &["--tables", full.to_str().unwrap()]), built, "with Gram");
-    assert_eq!(trace("lean", &["--tables", lean.to_str().unwrap()]), built, "without Gram");
+    assert_eq!(trace("full", &["--tables", full.to_str().unwrap()]), built, "loaded");
+    let lean = d.join("lean.rmpc");
+    std::fs::copy(&full, &lean).unwrap();
     let out = d.join("x");
     let e = cli(&[
         "rmpc",

@@ -137,12 +137,11 @@ fn huge_sizes_are_rejected_before_allocation() {
     let mut s = Scenario::builtin("paper-scaled-cost").unwrap();
     s.steps = 1_000_000;
     s.validate().unwrap();
-    // The Gram matrices are precomputed when they fit, else filled lazily,
-    // and a horizon of 1000 still fits the memory limit.
-    assert_eq!(s.gram_policy(), mpc::GramPolicy::Precomputed);
+    // A horizon of 1000 still fits the memory limit: the tables hold
+    // factors, O(N²) numbers per pair.
     s.horizon = 1000;
-    assert_eq!(s.gram_policy(), mpc::GramPolicy::Lazy);
     s.validate().unwrap();
+    assert!(s.tables_bytes_estimate() < 8 << 30, "{}", s.tables_bytes_estimate());
 }
 
 /// An unbounded S is a field error at `scenario check`, not a chained

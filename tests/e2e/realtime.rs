@@ -34,7 +34,7 @@ fn polish(
     let hm = qp.hessian();
     let f = qp.linear_term(x_hat, u_prev);
     let h = qp.rhs(x_hat, u_prev, eps_k);
-    let gu = g * uc;
+    let gu = &g * uc;
     let act: Vec<usize> = (0..g.nrows()).filter(|&r| h[r] - gu[r] < 1e-6).collect();
     let (n, k) = (qp.nvars(), act.len());
     let kkt = faer::Mat::from_fn(n + k, n + k, |i, j| match (i < n, j < n) {
@@ -50,7 +50,7 @@ fn polish(
     }
     let res = (&kkt * &sol - &rhs).norm_l2() / (1.0 + rhs.norm_l2());
     let u = sol.subrows(0, n).to_owned();
-    let gu = g * &u;
+    let gu = &g * &u;
     let feasible = (0..g.nrows()).all(|r| gu[r] - h[r] <= 1e-9);
     let dual_ok = (n..n + k).all(|i| sol[i] >= -1e-8);
     (res < 1e-10 && feasible && dual_ok).then_some(u)

@@ -7,10 +7,13 @@
 //! ([`problem_fingerprint`]). A deployed controller loads the tables that
 //! `rmpc build` wrote instead of recomputing them: every mode's data
 //! (eq. 2, 8, 10–14), the condensed QP of every (current, candidate) pair
-//! (problem (9)) and the dual active-set set-up of each pair, with its Gram
-//! matrix when the tables were built with `GramPolicy::Precomputed`.
+//! (problem (9)) and the dual active-set set-up of each pair. Only factors
+//! are stored: the condensed QP's prediction maps, weights and row normals,
+//! and the solver's reversed Cholesky factor, stage basis and normals; no
+//! product of them (no constraint matrix, no Gram matrix). Version 1 files
+//! (which held both) are refused with [`ArtifactError::Version`].
 //!
-//! # Format (version 1)
+//! # Format (version 2)
 //! All integers little-endian.
 //!
 //! | bytes | content |
@@ -25,8 +28,7 @@
 //! The checksum detects damage (every burst of up to 32 flipped bits, all
 //! but 2⁻³² of the others) at memory speed (crc32fast); the identity of
 //! the problem is the SHA-256 fingerprint. Matrices travel as byte strings
-//! of little-endian `f64` (`polytope::serde_faer`), the Gram matrices as
-//! their lower triangles.
+//! of little-endian `f64` (`polytope::serde_faer`).
 //!
 //! Why postcard: a serde format with a documented, frozen wire
 //! specification (1.0), maintained, small, no C code, compact (varint
@@ -61,7 +63,7 @@ use crate::tables::{PairTable, Tables, validate_modes};
 /// The first 8 bytes of a tables file.
 pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The length of the header, in bytes.
 pub const HEADER_LEN: usize = 56;
 
@@ -156,8 +158,7 @@ pub enum ArtifactError {
 /// The fingerprint of an offline problem, the configuration and the mode
 /// table that [`Tables::build`] takes: SHA-256 (lower-case hex) of a layout
 /// tag and the postcard encoding of both (every float by its bits). Equal
-/// problems give equal fingerprints on every machine; the Gram policy, a
-/// build option that does not change the problem, is not part of it.
+/// problems give equal fingerprints on every machine.
 ///
 /// # Errors
 /// [`ArtifactError::Encode`] for a configuration that cannot be serialized.

@@ -75,10 +75,11 @@
 //! - the **iteration cap** of every solve ([`Controller::set_solver_limits`];
 //!   the backend's default is `dualqp::Settings::max_iter`, 10,000) and an
 //!   optional **wall-time budget** per solve. An iteration costs one scan of
-//!   the rows not proven satisfied (each evaluated slack reads $n$ doubles
-//!   of its row, or $|\mathcal W|$ Gram entries, whichever is fewer) and one
-//!   update of the $LDL^\top$ factors ($O(n\,|\mathcal W|)$ for $n$ inputs
-//!   over the horizon and working set $\mathcal W$).
+//!   the rows not proven satisfied (each evaluated slack costs $n + m$
+//!   multiply-adds on its stage's prediction product, formed once per stage
+//!   and iteration) and one update of the $LDL^\top$ factors
+//!   ($O(n\,|\mathcal W|)$ for $n$ inputs over the horizon and working set
+//!   $\mathcal W$).
 //! - the **fallback of eq. (15)**: a solve that hits a limit counts as
 //!   undecided, and when no mode is decided the step applies the shifted
 //!   plan of the last solved step, which is feasible by Theorem 2. So a

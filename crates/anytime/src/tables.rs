@@ -13,7 +13,7 @@
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
-use mpc::{CondensedQp, DualSetup, GramPolicy, ModeData, Progress, RmpcConfig, TerminalStore};
+use mpc::{CondensedQp, DualSetup, ModeData, Progress, RmpcConfig, TerminalStore};
 use rayon::prelude::*;
 
 use crate::error::{Error, Exclusion, Result};
@@ -35,11 +35,6 @@ pub struct TablesOptions {
     pub store: Option<Arc<dyn TerminalStore>>,
     /// Progress of the per-mode offline work (`None`: silent).
     pub on_progress: Option<Arc<ProgressFn>>,
-    /// Whether the dual active-set set-up of every pair precomputes its Gram
-    /// matrix $M M^\top$ (shared by all controllers, r² doubles per pair;
-    /// no Gram column is then filled during a step) or fills it lazily in
-    /// each controller's workspace (the default).
-    pub gram: GramPolicy,
 }
 
 impl TablesOptions {
@@ -56,13 +51,6 @@ impl TablesOptions {
         self.on_progress = Some(f);
         self
     }
-
-    /// With a Gram policy of the dual active-set set-ups.
-    #[must_use]
-    pub fn with_gram(mut self, gram: GramPolicy) -> Self {
-        self.gram = gram;
-        self
-    }
 }
 
 impl std::fmt::Debug for TablesOptions {
@@ -70,7 +58,6 @@ impl std::fmt::Debug for TablesOptions {
         f.debug_struct("TablesOptions")
             .field("store", &self.store.is_some())
             .field("on_progress", &self.on_progress.is_some())
-            .field("gram", &self.gram)
             .finish()
     }
 }
@@ -222,7 +209,7 @@ impl Tables {
                     (None, None) => return (c, Err(Error::NoModes)),
                 };
                 let pair = qp.map_err(|source| Error::Mpc { mode: t, source }).and_then(|qp| {
-                    let dual = DualSetup::for_condensed(&qp, options.gram)
+                    let dual = DualSetup::for_condensed(&qp)
                         .map_err(|source| Error::Dual { mode: t, source })?;
                     Ok(PairTable { mode: t, qp, dual })
                 });

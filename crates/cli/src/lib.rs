@@ -173,11 +173,6 @@ pub struct BuildArgs {
     /// The tables file to write.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub out: PathBuf,
-    /// Leave the Gram matrices of the dual solver out of the file (smaller;
-    /// each controller then fills the Gram columns it needs during its
-    /// first steps). By default they are included when they fit.
-    #[arg(long)]
-    pub no_gram: bool,
 }
 
 /// `rmpc sets`.
@@ -633,10 +628,7 @@ fn no_mode_left<T>(
 
 fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let s = load_scenario(&a.scenario.scenario)?;
-    let mut exp = prepare(&a.scenario.scenario, &s)?;
-    if a.no_gram {
-        exp = exp.with_gram(mpc::GramPolicy::Lazy);
-    }
+    let exp = prepare(&a.scenario.scenario, &s)?;
     let (pb, cb) = offline_progress(a.scenario.log_progress);
     let start = std::time::Instant::now();
     let tables = exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb));
@@ -658,8 +650,6 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
             format!("excluded: {} (see `rmpc sets`)", excluded.join(", "))
         }
     )?;
-    let gram = exp.gram() == mpc::GramPolicy::Precomputed;
-    writeln!(out, "gram        {}", if gram { "included" } else { "not included" })?;
     writeln!(out, "fingerprint {}", tables.fingerprint().map_err(sim::Error::from)?)?;
     writeln!(out, "built in    {:.3} s", built.as_secs_f64())?;
     writeln!(out, "wrote {} ({bytes} bytes)", a.out.display())?;

@@ -195,7 +195,7 @@ pub fn export(
         problem: "minimize 0.5 U'HU + f'U subject to G U <= h (rows of G have unit norm)",
         h_matrix: rows(qp.hessian()),
         f: f.iter().copied().collect(),
-        g: rows(qp.constraint_matrix()),
+        g: rows(qp.constraint_matrix().as_ref()),
         h: h.iter().copied().collect(),
         constant,
         solution: QpSolutionFile {

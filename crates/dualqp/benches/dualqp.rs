@@ -3,18 +3,17 @@
 //! r = 1300 rows), whose right-hand side drifts between solves as in a
 //! receding-horizon loop.
 //!
-//! Groups (each for `lazy` and `precomputed` Gram):
-//! - `dualqp/setup/{policy}`: `Problem::new` (Cholesky, scaled rows, Gram);
-//! - `dualqp/first_solve/{policy}`: a fresh `Workspace` and its first solve
-//!   (where the lazy policy fills its Gram columns);
-//! - `dualqp/cold/{policy}`: a cold solve (working set cleared) on a
-//!   workspace whose lazy cache is already filled;
-//! - `dualqp/warm/{policy}`: a warm solve from the previous working set.
+//! Groups (the dense layout; the staged one is measured on the MPC problems
+//! themselves by the `mpc` and `sim` benches):
+//! - `dualqp/setup/dense`: `Problem::new` (Cholesky, scaled rows);
+//! - `dualqp/first_solve/dense`: a fresh `Workspace` and its first solve;
+//! - `dualqp/cold/dense`: a cold solve (working set cleared);
+//! - `dualqp/warm/dense`: a warm solve from the previous working set.
 //!
 //! Run with `cargo bench -p dualqp --bench dualqp`.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use dualqp::{GramPolicy, Problem, Settings, Status, WarmStart, Workspace};
+use dualqp::{Problem, Settings, Status, WarmStart, Workspace};
 use faer::{Col, Mat};
 use std::hint::black_box;
 
@@ -51,11 +50,12 @@ fn qp() -> (Mat<f64>, Mat<f64>, Col<f64>, Vec<Col<f64>>) {
 
 fn benches(c: &mut Criterion) {
     let (h, g, f, rhs) = qp();
-    for (name, policy) in [("lazy", GramPolicy::Lazy), ("precomputed", GramPolicy::Precomputed)] {
+    {
+        let name = "dense";
         c.bench_function(&format!("dualqp/setup/{name}"), |b| {
-            b.iter(|| Problem::new(black_box(h.as_ref()), g.as_ref(), policy).unwrap())
+            b.iter(|| Problem::new(black_box(h.as_ref()), g.as_ref()).unwrap())
         });
-        let p = Problem::new(h.as_ref(), g.as_ref(), policy).unwrap();
+        let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
         c.bench_function(&format!("dualqp/first_solve/{name}"), |b| {
             b.iter_batched(
                 || (),
@@ -92,7 +92,7 @@ fn benches(c: &mut Criterion) {
         });
     }
     // Size and work of one solve, printed once for the notes.
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&p, Settings::default().with_warm_start(WarmStart::Cold));
     let s = ws.solve(&p, f.as_ref(), rhs[0].as_ref());
     println!(

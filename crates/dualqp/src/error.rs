@@ -8,9 +8,14 @@ pub enum Matrix {
     H,
     /// The constraint matrix $G$.
     G,
-    /// The scaled constraint rows $M = G L^{-\top}$ (an overflow in the
-    /// forward substitution).
+    /// The scaled constraint rows $M = G U^{-\top}$, or the stage basis
+    /// $B U^{-\top}$ (an overflow in the triangular solve).
     M,
+    /// The stage basis $B$ of [`crate::StagedRows`] (`row` is the basis row).
+    Basis,
+    /// The normals of [`crate::StagedRows`] (`row` is the constraint row,
+    /// `col` the entry of its normal).
+    Normals,
     /// The constant linear term $f_0$ of the parametric form.
     F0,
     /// The parametric linear map $F$ of $f(\theta) = f_0 + F\theta$.
@@ -20,7 +25,7 @@ pub enum Matrix {
     /// The parametric right-hand-side map $E$ of $h(\theta) = h_0 + E\theta$.
     E,
     /// The least-distance data derived from $(f_0, F, h_0, E)$ (an overflow);
-    /// `row` is the variable (for $L^{-1}f_0$, $L^{-1}F$) or the constraint
+    /// `row` is the variable (for $U^{-1}f_0$, $U^{-1}F$) or the constraint
     /// row, `col` the parameter.
     LeastDistance,
 }

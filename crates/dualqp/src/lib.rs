@@ -1,10 +1,10 @@
 #![doc = include_str!("../README.md")]
 //!
 //! # Algorithm
-//! With the Cholesky factor $H = L L^\top$ and $u = L^\top x + L^{-1} f$ the
-//! QP becomes the least-distance problem
-//! $\min_u \tfrac12\|u\|^2$ s.t. $M u \le d$ with $M = G L^{-\top}$ and
-//! $d = h + M L^{-1} f$ (rows of $M$ scaled to unit norm, $d$ with them).
+//! With the reversed Cholesky factor $H = U U^\top$ ($U$ upper triangular)
+//! and $u = U^\top x + U^{-1} f$ the QP becomes the least-distance problem
+//! $\min_u \tfrac12\|u\|^2$ s.t. $M u \le d$ with $M = G U^{-\top}$ and
+//! $d = h + M U^{-1} f$ (rows of $M$ scaled to unit norm, $d$ with them).
 //! Its dual is $\min_{\lambda \ge 0} \tfrac12 \lambda^\top M M^\top \lambda +
 //! d^\top \lambda$. The solver keeps a working set $\mathcal A$ of linearly
 //! independent rows, the factorization $M_{\mathcal A} M_{\mathcal A}^\top =
@@ -37,26 +37,38 @@
 //! bit for bit as appending its rows one by one would, in $|\mathcal A|^3/6$
 //! vectorized multiply-adds.
 //!
-//! Step 3 needs the slack $d_i - M_i u$ of every row. It is evaluated only
-//! for rows that might be violated: the others are proven satisfied by
+//! # Data layout: factors, not products
+//! The rows of $M$ are held either densely ([`Problem::new`]) or as a stage
+//! basis with one short normal per row ([`Problem::staged`],
+//! [`StagedRows`]): row $i$ is $\bar a_i^\top \tilde B_{s(i)}$ with $\tilde
+//! B_s = B_s U^{-\top}$. The factor is reversed so that $U^{-\top}$ is lower
+//! triangular: a block whose rows involve only the first $\ell_s$ variables
+//! (a prediction stage $s$ of a condensed MPC problem depends on the inputs
+//! $0..s-1$ only) keeps that support, and is stored and multiplied on it. No
+//! Gram matrix $MM^\top$ is formed: the Gram entries the factorization needs
+//! are dot products of the working set's rows, cached in the
+//! [`Workspace`] when a row enters ($|\mathcal A|$ dot products per added
+//! row), and the slack $d_r - M_r u$ of a row costs a block product
+//! $\tilde B_s u$ (once per block and iteration) and $n_s$ multiply-adds. The
+//! memory of a condensed MPC problem with horizon $N$ is then $O(N^2)$, like
+//! that of DAQP's dense $M$ divided by the stage count, instead of the
+//! $O(r^2)$ of a Gram matrix.
+//!
+//! Step 3 needs the slack of every row. It is evaluated only for rows that
+//! might be violated: the others are proven satisfied by
 //! $d_i - M_i u \ge d_i - \|u\|$, or by a lower bound recorded when the slack
 //! was last evaluated and carried over with the distance $u$ has moved since
 //! and the change of $d_i$ (both lowered by a rounding allowance), so the row
 //! chosen is the one a full scan would choose, bit for bit (checked against
-//! a full scan in debug builds). The slacks left are evaluated from the Gram
-//! columns of the working set ([`GramPolicy`]), streamed over all rows
-//! ($|\mathcal A|\,r$ doubles) or gathered row by row ($|\mathcal A|$ cache
-//! lines per row), or from the rows themselves ($n$ doubles per row),
-//! whichever reads the fewest doubles: on the case study at $N = 100$
-//! ($n = 202$, $|\mathcal A| \approx 60$) gathering Gram entries missed the
-//! cache once per entry and took half of every step in the transient. When most rows must be evaluated (a cold start, or the
-//! first solve from a working set loaded from another problem), an iteration
-//! costs $O(|\mathcal A|^2 + r\,|\mathcal A|)$ for $r$ rows (or
-//! $O(|\mathcal A|^2 + r\,n)$ without Gram columns); in a receding-horizon
-//! loop, where $u$ moves little from solve to solve, it costs
-//! $O(|\mathcal A|^2 + |\mathcal A|\,n + r)$ plus the rows near activity.
-//! An infeasibility verdict is only returned when the certificate checks out
-//! numerically; otherwise the status is [`Status::NumericalError`].
+//! a full scan in debug builds). In a receding-horizon loop, where $u$ moves
+//! little from solve to solve, an iteration costs $O(|\mathcal A|^2 +
+//! |\mathcal A|\,n + r)$ plus the rows near activity. An infeasibility
+//! verdict is only returned when the certificate checks out numerically;
+//! otherwise the status is [`Status::NumericalError`].
+//!
+//! Every kernel (the Cholesky factorization included) has a fixed order of
+//! operations, written in this crate: a problem built on one machine and
+//! loaded on another solves bit for bit alike.
 //!
 //! # Design
 //! - [`Problem`] is the immutable set-up (`Send + Sync`, shared by `Arc`);
@@ -70,6 +82,7 @@
 #![forbid(unsafe_code)]
 
 mod error;
+mod layout;
 mod linalg;
 mod problem;
 mod settings;
@@ -77,7 +90,8 @@ mod solution;
 mod workspace;
 
 pub use error::{Matrix, SetupError};
-pub use problem::{GramPolicy, Problem};
+pub use layout::StagedRows;
+pub use problem::{Layout, Problem};
 pub use settings::{Settings, WarmStart};
 pub use solution::{Solution, Status, Summary};
 pub use workspace::Workspace;

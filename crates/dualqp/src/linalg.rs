@@ -1,7 +1,11 @@
-//! Small dense kernels on row-major slices.
+//! Small dense kernels on row-major slices, each with a fixed order of
+//! operations (no run-time dispatch on the processor), so that the same
+//! inputs give the same bits on every machine that runs the same binary.
 
 /// Dot product with four independent accumulators (lets the compiler use
-/// SIMD and hides the latency of the additions).
+/// SIMD and hides the latency of the additions). `dot(a, b)` and
+/// `dot(b, a)` give the same bits (the products commute, the sums are taken
+/// in the same order).
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
@@ -22,18 +26,6 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// Solves L x = b in place (L lower triangular, row-major n × n).
-pub(crate) fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        let row = &l[i * n..i * n + i];
-        for k in 0..i {
-            s -= row[k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-}
-
 /// y += t·x, element by element (vectorized; each entry's rounding is that
 /// of `y[i] += x[i] * t`).
 #[inline]
@@ -43,14 +35,54 @@ pub(crate) fn axpy(y: &mut [f64], t: f64, x: &[f64]) {
     }
 }
 
-/// Solves Lᵀ x = b in place (L lower triangular, row-major n × n).
-pub(crate) fn backward_transposed(l: &[f64], n: usize, b: &mut [f64]) {
+/// The reversed Cholesky factorization $H = U U^\top$, $U$ upper triangular
+/// (row-major n × n; the strict lower triangle is zero), from the lower
+/// triangle of `h` (row-major n × n): the pivots are taken from the last
+/// variable to the first, so that $U^{-\top}$ is lower triangular and a
+/// constraint row that only involves the first $\ell$ variables keeps that
+/// support in least-distance coordinates (see [`crate::Problem::staged`]).
+///
+/// # Errors
+/// The index of the first pivot (in the order taken) that is not positive
+/// or not finite.
+pub(crate) fn cholesky_reversed(h: &[f64], n: usize) -> Result<Vec<f64>, usize> {
+    let mut u = vec![0.0; n * n];
+    for j in (0..n).rev() {
+        // U[j][j]² = H[j][j] − Σ_{k>j} U[j][k]².
+        let tail = &u[j * n + j + 1..(j + 1) * n];
+        let d = h[j * n + j] - dot(tail, tail);
+        if !(d > 0.0) || !d.is_finite() {
+            return Err(j);
+        }
+        let ujj = d.sqrt();
+        u[j * n + j] = ujj;
+        // U[i][j] = (H[i][j] − Σ_{k>j} U[i][k] U[j][k]) / U[j][j], i < j
+        // (H[i][j] read from the lower triangle, H[j][i]).
+        for i in 0..j {
+            let (top, bottom) = u.split_at_mut(j * n);
+            let s = h[j * n + i] - dot(&top[i * n + j + 1..(i + 1) * n], &bottom[j + 1..n]);
+            top[i * n + j] = s / ujj;
+        }
+    }
+    Ok(u)
+}
+
+/// Solves $U y = b$ in place (U upper triangular, row-major n × n). Entries
+/// of `b` past the last non-zero stay exactly zero.
+pub(crate) fn upper_solve(u: &[f64], n: usize, b: &mut [f64]) {
     for i in (0..n).rev() {
-        let xi = b[i] / l[i * n + i];
+        let s = b[i] - dot(&u[i * n + i + 1..(i + 1) * n], &b[i + 1..n]);
+        b[i] = s / u[i * n + i];
+    }
+}
+
+/// Solves $U^\top x = b$ in place (U upper triangular, row-major n × n).
+pub(crate) fn upper_transposed_solve(u: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let xi = b[i] / u[i * n + i];
         b[i] = xi;
-        let row = &l[i * n..i * n + i];
-        for (bk, &lk) in b[..i].iter_mut().zip(row) {
-            *bk -= lk * xi;
+        for (bk, &uk) in b[i + 1..n].iter_mut().zip(&u[i * n + i + 1..(i + 1) * n]) {
+            *bk -= uk * xi;
         }
     }
 }
@@ -64,5 +96,51 @@ pub(crate) fn back_unit_transposed(l: &[f64], n: usize, k: usize, b: &mut [f64])
         for q in 0..i {
             b[q] -= row[q] * xi;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reversed_factor_reproduces_h_and_its_solves_invert_it() {
+        let n = 5;
+        // H = AᵀA + I for a fixed A.
+        let a: Vec<f64> = (0..n * n).map(|k| ((k * 7 + 3) % 11) as f64 / 11.0 - 0.4).collect();
+        let mut h = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                h[i * n + j] = (0..n).map(|k| a[k * n + i] * a[k * n + j]).sum::<f64>()
+                    + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let u = cholesky_reversed(&h, n).unwrap();
+        for i in 0..n {
+            for j in 0..n {
+                if j < i {
+                    assert_eq!(u[i * n + j], 0.0);
+                }
+                let uut: f64 = (0..n).map(|k| u[i * n + k] * u[j * n + k]).sum();
+                assert!((uut - h[i * n + j]).abs() < 1e-12, "({i}, {j})");
+            }
+        }
+        // U y = b then Uᵀ x = y: x = H⁻¹ b.
+        let b: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+        let mut x = b.clone();
+        upper_solve(&u, n, &mut x);
+        upper_transposed_solve(&u, n, &mut x);
+        for i in 0..n {
+            let hx: f64 = (0..n).map(|k| h[i * n + k] * x[k]).sum();
+            assert!((hx - b[i]).abs() < 1e-12);
+        }
+        // A prefix support survives U⁻¹: zeros past entry 1 stay zeros.
+        let mut p = vec![0.3, -0.2, 0.0, 0.0, 0.0];
+        upper_solve(&u, n, &mut p);
+        assert!(p[2..].iter().all(|&v| v == 0.0));
+        // Not positive definite: the failing pivot, counted from the end.
+        let mut bad = h.clone();
+        bad[3 * n + 3] = -1.0;
+        assert_eq!(cholesky_reversed(&bad, n), Err(3));
     }
 }

@@ -1,43 +1,20 @@
-//! The immutable set-up of one QP: [`Problem`] and its [`GramPolicy`].
+//! The immutable set-up of one QP: [`Problem`], in the dense or the staged
+//! layout of its rows ([`crate::layout`]).
 
 use crate::error::{Matrix, SetupError};
-use crate::linalg::{dot, forward};
-use faer::linalg::cholesky::llt::factor::LltError;
-use faer::{ColRef, MatRef, Side};
+use crate::layout::{Rows, Staged, StagedRows};
+use crate::linalg::{cholesky_reversed, dot, upper_solve};
+use faer::{ColRef, MatRef};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// "No row" in the stage-shift map.
 pub(crate) const NO_ROW: u32 = u32::MAX;
 
-/// Rows of $G L^{-\top}$ with a norm at or below this do not depend on $x$
+/// Rows of $G U^{-\top}$ with a norm at or below this do not depend on $x$
 /// and are treated as constant rows $0 \le h_i$.
 const ZERO_ROW: f64 = 1e-14;
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
-
-/// How the Gram matrix $M M^\top$ of the normalized rows is made available.
-///
-/// The slacks $d - Mu$ of all $r$ rows are computed from Gram columns in
-/// $O(r\,|\mathcal A|)$ instead of $O(r\,n)$ per iteration, once every row
-/// of the working set has its column.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
-)]
-#[non_exhaustive]
-pub enum GramPolicy {
-    /// Each [`crate::Workspace`] computes the Gram column of a row the first
-    /// time that row enters its working set ($O(rn)$, once), for up to
-    /// $\min(r, 4n)$ distinct rows; after that the slacks of a working set
-    /// with an uncached row come from $Mu$ directly. Memory: $r \min(r, 4n)$
-    /// doubles per workspace. The first solves of a workspace are slower.
-    #[default]
-    Lazy,
-    /// The full $r \times r$ Gram matrix is computed once at set-up
-    /// ($O(r^2 n)$) and shared by every workspace: no Gram work online, so
-    /// the first solve costs what later ones do. Memory: $r^2$ doubles in the
-    /// [`Problem`], none in the workspaces.
-    Precomputed,
-}
 
 /// The parametric form in least-distance coordinates:
 /// $v_0(\theta) = w_0 + V\theta$, $d(\theta) = d_0 + D\theta$.
@@ -49,9 +26,9 @@ pub enum GramPolicy {
 #[derive(Debug, Clone)]
 pub(crate) struct Parametric {
     pub(crate) p: usize,
-    /// $w_0 = L^{-1} f_0$ (n).
+    /// $w_0 = U^{-1} f_0$ (n).
     pub(crate) w0: Vec<f64>,
-    /// $V = L^{-1} F$, column-major n × p (column c at `c * n..`).
+    /// $V = U^{-1} F$, column-major n × p (column c at `c * n..`).
     pub(crate) v: Vec<f64>,
     /// $d_0 = \nu^{-1} h_0 + M w_0$ (r).
     pub(crate) d0: Vec<f64>,
@@ -62,30 +39,31 @@ pub(crate) struct Parametric {
 /// The immutable set-up of the strictly convex QP
 /// $\min_x \tfrac12 x^\top H x + f^\top x$ s.t. $G x \le h$, $H \succ 0$.
 ///
-/// It holds the Cholesky factor $H = LL^\top$, the rows of $M = G L^{-\top}$
-/// normalized to unit norm with their inverse norms $\nu_i^{-1}$, optionally
-/// the full Gram matrix $MM^\top$ ([`GramPolicy::Precomputed`]), the
+/// It holds the reversed Cholesky factor $H = UU^\top$ ($U$ upper
+/// triangular), the rows of $M = G U^{-\top}$ normalized to unit norm with
+/// their inverse norms $\nu_i^{-1}$ — as a dense matrix ([`Problem::new`])
+/// or as a stage basis and short normals ([`Problem::staged`]) — the
 /// parametric maps ([`Problem::with_parameter`]) and a stage-shift map for
-/// warm starts ([`Problem::with_stage_shift`]). It is built once (offline),
-/// is `Send + Sync`, and is typically shared by `Arc` among many
+/// warm starts ([`Problem::with_stage_shift`]). No product of these factors
+/// (no Gram matrix $MM^\top$) is formed. It is built once (offline), is
+/// `Send + Sync`, and is typically shared by `Arc` among many
 /// [`crate::Workspace`]s, each solving its own instances.
 #[derive(Clone)]
 pub struct Problem {
     pub(crate) id: u64,
     pub(crate) n: usize,
     pub(crate) m: usize,
-    /// Cholesky factor of H, row-major lower triangle (n × n).
+    /// The reversed Cholesky factor U of H, row-major upper triangle (n × n).
     pub(crate) chol: Vec<f64>,
-    /// Rows of M = G L^{-T}, normalized, row-major (m × n).
-    pub(crate) rows: Vec<f64>,
-    /// 1 / ‖(G L^{-T})_i‖ (0 for rows that vanish).
+    /// The unit rows of M.
+    pub(crate) rows: Rows,
+    /// 1 / ‖(G U^{-T})_i‖ (0 for rows that vanish).
     pub(crate) inv_norm: Vec<f64>,
     pub(crate) zero_row: Vec<bool>,
     /// The indices of the vanishing rows (`zero_row`), usually none.
     pub(crate) zero_rows: Vec<usize>,
-    pub(crate) policy: GramPolicy,
-    /// Full Gram matrix, column i at `i * m..(i + 1) * m` (Precomputed only).
-    pub(crate) gram: Vec<f64>,
+    /// The largest rounding factor of a row product (`Rows::kappa_max`).
+    pub(crate) kappa: f64,
     pub(crate) param: Option<Parametric>,
     /// Row of the previous stage for each row (`NO_ROW`: none); empty when
     /// no stage-shift map was given.
@@ -102,11 +80,27 @@ impl std::fmt::Debug for Problem {
         f.debug_struct("Problem")
             .field("nvars", &self.n)
             .field("nrows", &self.m)
-            .field("gram", &self.policy)
+            .field("layout", &self.layout())
             .field("nparams", &self.nparams())
             .field("stage_shift", &!self.shift.is_empty())
             .finish()
     }
+}
+
+/// How the rows of a [`Problem`] are held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Layout {
+    /// The $r \times n$ matrix of unit rows ([`Problem::new`]).
+    Dense,
+    /// A stage basis and one normal per row ([`Problem::staged`]).
+    Staged {
+        /// The number of blocks.
+        blocks: usize,
+        /// $\sum_s n_s \ell_s$, the numbers of the basis in least-distance
+        /// coordinates.
+        basis_len: usize,
+    },
 }
 
 fn first_non_finite(a: MatRef<'_, f64>, matrix: Matrix) -> Result<(), SetupError> {
@@ -135,42 +129,41 @@ fn first_non_finite_by_rows(a: &[f64], rows: usize, cols: usize) -> Option<(usiz
         .find(|&(r, c)| !a[c * rows + r].is_finite())
 }
 
+/// The reversed Cholesky factor of the lower triangle of `h`.
+fn factor(h: MatRef<'_, f64>) -> Result<Vec<f64>, SetupError> {
+    let n = h.nrows();
+    let mut lower = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            lower[i * n + j] = h[(i, j)];
+        }
+    }
+    cholesky_reversed(&lower, n).map_err(|pivot| SetupError::NotPositiveDefinite { pivot })
+}
+
 impl Problem {
     /// The set-up of $\min \tfrac12 x^\top H x + f^\top x$ s.t. $Gx \le h$
-    /// for any later $(f, h)$. Only the lower triangle of $H$ is read.
+    /// for any later $(f, h)$, with the rows of $M = G U^{-\top}$ held as a
+    /// dense matrix ($rn$ numbers). Only the lower triangle of $H$ is read.
     ///
     /// # Errors
     /// [`SetupError::NonFinite`] for a non-finite entry of $H$ or $G$ (or an
-    /// overflow in $G L^{-\top}$), [`SetupError::NotPositiveDefinite`] with
-    /// the failing pivot if the Cholesky factorization of $H$ fails.
+    /// overflow in $G U^{-\top}$), [`SetupError::NotPositiveDefinite`] with
+    /// the failing pivot if the Cholesky factorization of $H$ fails (pivots
+    /// are taken from the last variable to the first).
     ///
     /// # Panics
     /// If $H$ is not square or $G$ has a different number of columns.
     #[track_caller]
-    pub fn new(
-        h: MatRef<'_, f64>,
-        g: MatRef<'_, f64>,
-        gram: GramPolicy,
-    ) -> Result<Self, SetupError> {
+    pub fn new(h: MatRef<'_, f64>, g: MatRef<'_, f64>) -> Result<Self, SetupError> {
         let n = h.nrows();
         assert_eq!(h.ncols(), n, "H must be square");
         assert_eq!(g.ncols(), n, "G must have as many columns as H");
         first_non_finite(h, Matrix::H)?;
         first_non_finite(g, Matrix::G)?;
         let m = g.nrows();
-        let llt = h.llt(Side::Lower).map_err(|e| match e {
-            LltError::NonPositivePivot { index } => {
-                SetupError::NotPositiveDefinite { pivot: index }
-            }
-        })?;
-        let lf = llt.L();
-        let mut chol = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..=i {
-                chol[i * n + j] = lf[(i, j)];
-            }
-        }
-        // M = G L^{-T}: row i solves L m_i = g_i (forward substitution).
+        let chol = factor(h)?;
+        // M = G U^{-T}: row i solves U m_i = g_i.
         let mut rows = vec![0.0; m * n];
         let mut inv_norm = vec![0.0; m];
         let mut zero_row = vec![false; m];
@@ -179,7 +172,7 @@ impl Problem {
             for k in 0..n {
                 r[k] = g[(i, k)];
             }
-            forward(&chol, n, r);
+            upper_solve(&chol, n, r);
             if let Some(col) = r.iter().position(|v| !v.is_finite()) {
                 return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col });
             }
@@ -195,8 +188,114 @@ impl Problem {
                 r.iter_mut().for_each(|v| *v /= norm);
             }
         }
+        Ok(Self::assemble(n, chol, Rows::Dense(rows), inv_norm, zero_row))
+    }
+
+    /// The set-up of the same QP with rows given as factors: row $i$ of $G$
+    /// is $a_i^\top B_{s(i)}$ ([`StagedRows`]). The solver keeps $\tilde B_s
+    /// = B_s U^{-\top}$ (each block on its support) and the normals, never
+    /// $G$, $M$ or a Gram matrix, and forms every product it needs from them.
+    /// For a condensed MPC problem with $N$ stages this holds $O(N^2)$
+    /// numbers instead of $O(N^3)$ for $M$ and $O(N^2)$ rows squared for the
+    /// Gram matrix.
+    ///
+    /// # Errors
+    /// As [`Problem::new`]; a non-finite basis entry is reported as
+    /// [`Matrix::Basis`], a non-finite normal as [`Matrix::Normals`] (row
+    /// and entry of the normal).
+    ///
+    /// # Panics
+    /// If $H$ is not square or the basis has a different number of columns.
+    #[track_caller]
+    pub fn staged(h: MatRef<'_, f64>, rows: StagedRows<'_>) -> Result<Self, SetupError> {
+        let n = h.nrows();
+        assert_eq!(h.ncols(), n, "H must be square");
+        assert_eq!(rows.basis.ncols(), n, "the basis must have as many columns as H");
+        first_non_finite(h, Matrix::H)?;
+        first_non_finite(rows.basis, Matrix::Basis)?;
+        let mut at = 0;
+        for (i, &b) in rows.row_block.iter().enumerate() {
+            let nb = rows.block_sizes[b];
+            if let Some(k) = rows.normals[at..at + nb].iter().position(|v| !v.is_finite()) {
+                return Err(SetupError::NonFinite { matrix: Matrix::Normals, row: i, col: k });
+            }
+            at += nb;
+        }
+        let chol = factor(h)?;
+        // B̃ = B U^{-T}, row by row; each block keeps the support of its rows.
+        let nbasis = rows.basis.nrows();
+        let mut full = vec![0.0; nbasis * n];
+        for k in 0..nbasis {
+            let r = &mut full[k * n..(k + 1) * n];
+            for c in 0..n {
+                r[c] = rows.basis[(k, c)];
+            }
+            upper_solve(&chol, n, r);
+            if let Some(col) = r.iter().position(|v| !v.is_finite()) {
+                return Err(SetupError::NonFinite { matrix: Matrix::M, row: k, col });
+            }
+        }
+        let mut lens = Vec::with_capacity(rows.block_sizes.len());
+        let mut first = 0;
+        for &nb in rows.block_sizes {
+            let len = (first..first + nb)
+                .map(|k| {
+                    full[k * n..(k + 1) * n].iter().rposition(|&v| v != 0.0).map_or(0, |c| c + 1)
+                })
+                .max()
+                .unwrap_or(0);
+            lens.push(len);
+            first += nb;
+        }
+        let blocks = Staged::blocks(rows.block_sizes, &lens);
+        let mut basis = Vec::with_capacity(blocks.iter().map(|b| b.nb * b.len).sum());
+        let mut first = 0;
+        for b in &blocks {
+            for k in first..first + b.nb {
+                basis.extend_from_slice(&full[k * n..k * n + b.len]);
+            }
+            first += b.nb;
+        }
+        let row_block: Vec<u32> = rows.row_block.iter().map(|&b| b as u32).collect();
+        let normal_at = Staged::normal_offsets(&blocks, &row_block);
+        let ny = rows.block_sizes.iter().sum();
+        let mut staged =
+            Staged { blocks, basis, row_block, normal_at, normals: rows.normals.to_vec(), ny };
+        // ν_i = ‖a_iᵀ B̃_s‖; the normals are divided by it.
+        let m = rows.nrows();
+        let mut inv_norm = vec![0.0; m];
+        let mut zero_row = vec![false; m];
+        let mut row = vec![0.0; n];
+        for i in 0..m {
+            let len = staged.row_into(i, &mut row);
+            let norm = dot(&row[..len], &row[..len]).sqrt();
+            if !norm.is_finite() {
+                return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col: 0 });
+            }
+            let (o, nb) = (staged.normal_at[i], staged.blocks[staged.row_block[i] as usize].nb);
+            let a = &mut staged.normals[o..o + nb];
+            if norm <= ZERO_ROW {
+                zero_row[i] = true;
+                a.iter_mut().for_each(|v| *v = 0.0);
+            } else {
+                inv_norm[i] = 1.0 / norm;
+                a.iter_mut().for_each(|v| *v /= norm);
+            }
+        }
+        Ok(Self::assemble(n, chol, Rows::Staged(staged), inv_norm, zero_row))
+    }
+
+    fn assemble(
+        n: usize,
+        chol: Vec<f64>,
+        rows: Rows,
+        inv_norm: Vec<f64>,
+        zero_row: Vec<bool>,
+    ) -> Self {
+        let m = inv_norm.len();
         let zero_rows = (0..m).filter(|&i| zero_row[i]).collect();
-        let mut p = Problem {
+        let kappa = rows.kappa_max();
+        Problem {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             n,
             m,
@@ -205,32 +304,15 @@ impl Problem {
             inv_norm,
             zero_row,
             zero_rows,
-            policy: gram,
-            gram: Vec::new(),
+            kappa,
             param: None,
             shift: Vec::new(),
-        };
-        if gram == GramPolicy::Precomputed {
-            p.gram = vec![0.0; m * m];
-            for i in 0..m {
-                let mi = &p.rows[i * n..(i + 1) * n];
-                // The same products, in the same order, as a lazily filled
-                // column; entry (r, i) equals (i, r) bit for bit (the
-                // products commute and are summed in the same order), so
-                // the lower half is computed and mirrored.
-                for r in i..m {
-                    let v = dot(&p.rows[r * n..(r + 1) * n], mi);
-                    p.gram[i * m + r] = v;
-                    p.gram[r * m + i] = v;
-                }
-            }
         }
-        Ok(p)
     }
 
     /// Adds the parametric form $f(\theta) = f_0 + F\theta$,
     /// $h(\theta) = h_0 + E\theta$, $\theta \in \mathbb R^p$, precomputed
-    /// into the least-distance data ($v_0 = L^{-1}f$ and $d$ become affine in
+    /// into the least-distance data ($v_0 = U^{-1}f$ and $d$ become affine in
     /// $\theta$), so that [`crate::Workspace::solve_parametric`] forms an
     /// instance in $O((r + n)p)$ operations.
     ///
@@ -257,36 +339,39 @@ impl Problem {
         first_non_finite(f, Matrix::F)?;
         first_non_finite_col(h0, Matrix::H0)?;
         first_non_finite(e, Matrix::E)?;
-        // w0 = L⁻¹ f0, V = L⁻¹ F (column by column).
+        // w0 = U⁻¹ f0, V = U⁻¹ F (column by column).
         let mut w0: Vec<f64> = (0..n).map(|i| f0[i]).collect();
-        forward(&self.chol, n, &mut w0);
+        upper_solve(&self.chol, n, &mut w0);
         let mut v = vec![0.0; n * p];
         let mut col = vec![0.0; n];
         for c in 0..p {
             for r in 0..n {
                 col[r] = f[(r, c)];
             }
-            forward(&self.chol, n, &mut col);
+            upper_solve(&self.chol, n, &mut col);
             v[c * n..(c + 1) * n].copy_from_slice(&col);
         }
         // d0 = ν⁻¹ h0 + M w0, D = ν⁻¹ E + M V (raw rows for vanishing ones).
+        let mut y = vec![0.0; self.rows.ny()];
         let mut d0 = vec![0.0; m];
-        let mut d = vec![0.0; m * p];
+        self.rows.products(&w0, &mut y);
         for i in 0..m {
-            let (scale, mi) = if self.zero_row[i] {
-                (1.0, None)
+            d0[i] = if self.zero_row[i] {
+                h0[i]
             } else {
-                (self.inv_norm[i], Some(&self.rows[i * n..(i + 1) * n]))
+                h0[i] * self.inv_norm[i] + self.rows.times(i, n, &w0, &y)
             };
-            d0[i] = h0[i] * scale + mi.map_or(0.0, |mi| dot(mi, &w0));
-            for c in 0..p {
-                let mut s = e[(i, c)] * scale;
-                if let Some(mi) = mi {
-                    for r in 0..n {
-                        s += mi[r] * v[c * n + r];
-                    }
-                }
-                d[c * m + i] = s;
+        }
+        let mut d = vec![0.0; m * p];
+        for c in 0..p {
+            let vc = &v[c * n..(c + 1) * n];
+            self.rows.products(vc, &mut y);
+            for i in 0..m {
+                d[c * m + i] = if self.zero_row[i] {
+                    e[(i, c)]
+                } else {
+                    e[(i, c)] * self.inv_norm[i] + self.rows.times(i, n, vc, &y)
+                };
             }
         }
         // An overflow in the derived data: report the constraint row (or,
@@ -357,9 +442,12 @@ impl Problem {
         !self.shift.is_empty()
     }
 
-    /// The Gram policy.
-    pub fn gram_policy(&self) -> GramPolicy {
-        self.policy
+    /// How the rows are held.
+    pub fn layout(&self) -> Layout {
+        match &self.rows {
+            Rows::Dense(_) => Layout::Dense,
+            Rows::Staged(s) => Layout::Staged { blocks: s.blocks.len(), basis_len: s.basis.len() },
+        }
     }
 
     /// The heap memory held by this set-up, in bytes.
@@ -369,7 +457,8 @@ impl Problem {
             .param
             .as_ref()
             .map_or(0, |p| (p.w0.len() + p.v.len() + p.d0.len() + p.d.len()) * f);
-        (self.chol.len() + self.rows.len() + self.inv_norm.len() + self.gram.len()) * f
+        (self.chol.len() + self.inv_norm.len()) * f
+            + self.rows.heap_bytes()
             + self.zero_row.len()
             + self.zero_rows.len() * std::mem::size_of::<usize>()
             + self.shift.len() * 4
@@ -377,31 +466,43 @@ impl Problem {
     }
 }
 
-/// The serialized form of a [`Problem`]: every array as computed, so that a
-/// deserialized set-up solves bit for bit as the original (the identity that
-/// workspaces use to recognize their set-up is not stored: a deserialized
-/// problem gets a fresh one). The Gram matrix is stored as its lower
-/// triangle, column by column (it is symmetric bit for bit, see
-/// [`Problem::new`]), and every array as one byte string ([`f64s`]).
-#[derive(serde::Serialize, serde::Deserialize)]
+/// The serialized form of a [`Problem`]: the factors only (the reversed
+/// Cholesky factor, the rows in their layout, the scales, the parametric
+/// maps and the stage shift), every array as computed, so that a
+/// deserialized set-up solves bit for bit as the original. What is derived
+/// at load (the rounding factor, the offsets of the normals) is derived by
+/// this crate's fixed-order kernels. The identity that workspaces use to
+/// recognize their set-up is not stored: a deserialized problem gets a fresh
+/// one.
+#[derive(serde::Deserialize)]
 struct ProblemData {
     n: u64,
     m: u64,
     #[serde(with = "f64s")]
     chol: Vec<f64>,
-    #[serde(with = "f64s")]
-    rows: Vec<f64>,
+    rows: RowsData,
     #[serde(with = "f64s")]
     inv_norm: Vec<f64>,
     zero_row: Vec<bool>,
-    policy: GramPolicy,
-    #[serde(with = "f64s")]
-    gram_lower: Vec<f64>,
     param: Option<ParametricData>,
     shift: Vec<u32>,
 }
 
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(serde::Deserialize)]
+enum RowsData {
+    Dense(#[serde(with = "f64s")] Vec<f64>),
+    Staged {
+        block_nb: Vec<u64>,
+        block_len: Vec<u64>,
+        #[serde(with = "f64s")]
+        basis: Vec<f64>,
+        row_block: Vec<u32>,
+        #[serde(with = "f64s")]
+        normals: Vec<f64>,
+    },
+}
+
+#[derive(serde::Deserialize)]
 struct ParametricData {
     p: u64,
     #[serde(with = "f64s")]
@@ -468,16 +569,26 @@ struct ProblemRef<'a> {
     m: u64,
     #[serde(with = "f64s")]
     chol: &'a [f64],
-    #[serde(with = "f64s")]
-    rows: &'a [f64],
+    rows: RowsRef<'a>,
     #[serde(with = "f64s")]
     inv_norm: &'a [f64],
     zero_row: &'a [bool],
-    policy: GramPolicy,
-    #[serde(with = "f64s")]
-    gram_lower: Vec<f64>,
     param: Option<ParametricRef<'a>>,
     shift: &'a [u32],
+}
+
+#[derive(serde::Serialize)]
+enum RowsRef<'a> {
+    Dense(#[serde(with = "f64s")] &'a [f64]),
+    Staged {
+        block_nb: Vec<u64>,
+        block_len: Vec<u64>,
+        #[serde(with = "f64s")]
+        basis: &'a [f64],
+        row_block: &'a [u32],
+        #[serde(with = "f64s")]
+        normals: &'a [f64],
+    },
 }
 
 #[derive(serde::Serialize)]
@@ -499,15 +610,18 @@ impl serde::Serialize for Problem {
             n: self.n as u64,
             m: self.m as u64,
             chol: &self.chol,
-            rows: &self.rows,
+            rows: match &self.rows {
+                Rows::Dense(r) => RowsRef::Dense(r),
+                Rows::Staged(st) => RowsRef::Staged {
+                    block_nb: st.blocks.iter().map(|b| b.nb as u64).collect(),
+                    block_len: st.blocks.iter().map(|b| b.len as u64).collect(),
+                    basis: &st.basis,
+                    row_block: &st.row_block,
+                    normals: &st.normals,
+                },
+            },
             inv_norm: &self.inv_norm,
             zero_row: &self.zero_row,
-            policy: self.policy,
-            // Empty unless the Gram matrix is precomputed (m² entries).
-            gram_lower: (0..self.m)
-                .filter(|_| self.gram.len() == self.m * self.m)
-                .flat_map(|i| self.gram[i * self.m + i..(i + 1) * self.m].iter().copied())
-                .collect(),
             param: self.param.as_ref().map(|p| ParametricRef {
                 p: p.p as u64,
                 w0: &p.w0,
@@ -523,8 +637,9 @@ impl serde::Serialize for Problem {
 
 impl<'de> serde::Deserialize<'de> for Problem {
     /// Checks every length against `n`, `m` and `p`, the finiteness of every
-    /// entry, a positive Cholesky diagonal and the stage-shift range, so
-    /// that a deserialized problem cannot make a solve index out of bounds.
+    /// entry, a positive Cholesky diagonal, the block structure and the
+    /// stage-shift range, so that a deserialized problem cannot make a solve
+    /// index out of bounds.
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use serde::de::Error as _;
         let data = ProblemData::deserialize(d)?;
@@ -542,31 +657,64 @@ impl Problem {
                 Err(format!("{what} has {found} entries, expected {expected:?} (n = {n}, m = {m})"))
             }
         };
+        let finite = |what: &str, v: &[f64]| match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(format!("{what}[{i}] is not finite")),
+            None => Ok(()),
+        };
         len("chol", d.chol.len(), n.checked_mul(n))?;
-        len("rows", d.rows.len(), m.checked_mul(n))?;
         len("inv_norm", d.inv_norm.len(), Some(m))?;
         len("zero_row", d.zero_row.len(), Some(m))?;
-        let gram_len = match d.policy {
-            GramPolicy::Precomputed => m.checked_mul(m + 1).map(|x| x / 2),
-            GramPolicy::Lazy => Some(0),
+        finite("chol", &d.chol)?;
+        finite("inv_norm", &d.inv_norm)?;
+        if let Some(i) = (0..n).find(|&i| d.chol[i * n + i] <= 0.0) {
+            return Err(format!("the Cholesky factor has a non-positive pivot at {i}"));
+        }
+        let rows = match d.rows {
+            RowsData::Dense(r) => {
+                len("rows", r.len(), m.checked_mul(n))?;
+                finite("rows", &r)?;
+                Rows::Dense(r)
+            }
+            RowsData::Staged { block_nb, block_len, basis, row_block, normals } => {
+                len("block_len", block_len.len(), Some(block_nb.len()))?;
+                len("row_block", row_block.len(), Some(m))?;
+                let to_usize = |v: &[u64]| -> Result<Vec<usize>, String> {
+                    v.iter()
+                        .map(|&x| {
+                            usize::try_from(x).map_err(|_| "a block size does not fit".to_string())
+                        })
+                        .collect()
+                };
+                let (sizes, lens) = (to_usize(&block_nb)?, to_usize(&block_len)?);
+                if let Some(l) = lens.iter().find(|&&l| l > n) {
+                    return Err(format!("a block's support {l} exceeds n = {n}"));
+                }
+                if let Some(b) = row_block.iter().find(|&&b| b as usize >= sizes.len()) {
+                    return Err(format!(
+                        "a row names block {b}, out of range ({} blocks)",
+                        sizes.len()
+                    ));
+                }
+                let want = sizes.iter().zip(&lens).try_fold(0usize, |a, (&nb, &l)| {
+                    nb.checked_mul(l).and_then(|x| a.checked_add(x))
+                });
+                len("basis", basis.len(), want)?;
+                let want =
+                    row_block.iter().try_fold(0usize, |a, &b| a.checked_add(sizes[b as usize]));
+                len("normals", normals.len(), want)?;
+                finite("basis", &basis)?;
+                finite("normals", &normals)?;
+                let blocks = Staged::blocks(&sizes, &lens);
+                let normal_at = Staged::normal_offsets(&blocks, &row_block);
+                let ny = sizes.iter().sum();
+                Rows::Staged(Staged { blocks, basis, row_block, normal_at, normals, ny })
+            }
         };
-        len("gram (lower triangle)", d.gram_lower.len(), gram_len)?;
         if !(d.shift.is_empty() || d.shift.len() == m) {
             return Err(format!("shift has {} entries, expected 0 or m = {m}", d.shift.len()));
         }
         if let Some(s) = d.shift.iter().find(|&&s| s != NO_ROW && s as usize >= m) {
             return Err(format!("shift names row {s}, out of range (m = {m})"));
-        }
-        let finite = |what: &str, v: &[f64]| match v.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(format!("{what}[{i}] is not finite")),
-            None => Ok(()),
-        };
-        finite("chol", &d.chol)?;
-        finite("rows", &d.rows)?;
-        finite("inv_norm", &d.inv_norm)?;
-        finite("gram", &d.gram_lower)?;
-        if let Some(i) = (0..n).find(|&i| d.chol[i * n + i] <= 0.0) {
-            return Err(format!("the Cholesky factor has a non-positive pivot at {i}"));
         }
         let param = match d.param {
             None => None,
@@ -583,34 +731,9 @@ impl Problem {
                 Some(Parametric { p: pp, w0: p.w0, v: p.v, d0: p.d0, d: p.d })
             }
         };
-        let zero_rows = (0..m).filter(|&i| d.zero_row[i]).collect();
-        // Column i of the lower triangle holds rows i..m of column i.
-        let mut gram = Vec::new();
-        if d.policy == GramPolicy::Precomputed {
-            gram = vec![0.0; m * m];
-            let mut at = 0;
-            for i in 0..m {
-                for r in i..m {
-                    let v = d.gram_lower[at];
-                    gram[i * m + r] = v;
-                    gram[r * m + i] = v;
-                    at += 1;
-                }
-            }
-        }
-        Ok(Problem {
-            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
-            n,
-            m,
-            chol: d.chol,
-            rows: d.rows,
-            inv_norm: d.inv_norm,
-            zero_row: d.zero_row,
-            zero_rows,
-            policy: d.policy,
-            gram,
-            param,
-            shift: d.shift,
-        })
+        let mut problem = Self::assemble(n, d.chol, rows, d.inv_norm, d.zero_row);
+        problem.param = param;
+        problem.shift = d.shift;
+        Ok(problem)
     }
 }

@@ -11,10 +11,10 @@
 //!   both controllers decide the same, bit for bit, so they do the same
 //!   work, and the difference of the two is the ABI's overhead (checks,
 //!   conversions, the panic guard, the last-error slot, the copies);
-//! - `ffi/load_file/{gram,no-gram}`: `rmpc_tables_load_file` of the tables
+//! - `ffi/load_file/factors`: `rmpc_tables_load_file` of the tables
 //!   file (read, checksum, decoding, every consistency check, the
 //!   fingerprint), timed without the free;
-//! - `ffi/load_buffer/{gram,no-gram}`: `rmpc_tables_load_buffer` of the
+//! - `ffi/load_buffer/factors`: `rmpc_tables_load_buffer` of the
 //!   bytes in memory.
 //!
 //! Printed first: the file sizes, and a paired measurement of the step that
@@ -66,26 +66,23 @@ fn recorded_estimates(tables: &Arc<Tables>) -> Vec<([f64; 4], f64)> {
 }
 
 fn main() {
-    let (full, lean) = (common::tables(true), common::tables(false));
+    let full = common::tables();
     let dir = tempfile::tempdir().unwrap();
-    let (full_path, lean_path) = (dir.path().join("gram.rmpc"), dir.path().join("no-gram.rmpc"));
+    let full_path = dir.path().join("tables.rmpc");
     full.save(&full_path).unwrap();
-    lean.save(&lean_path).unwrap();
     let size = |p: &std::path::Path| std::fs::metadata(p).unwrap().len();
     println!(
-        "tables files (paper-scaled-cost): with Gram {} bytes ({:.1} MiB), without {} bytes ({:.1} MiB)",
+        "tables file (paper-scaled-cost): {} bytes ({:.1} MiB)",
         size(&full_path),
-        size(&full_path) as f64 / 1048576.0,
-        size(&lean_path),
-        size(&lean_path) as f64 / 1048576.0
+        size(&full_path) as f64 / 1048576.0
     );
     let estimates = recorded_estimates(&full);
     let opts = ControllerOptions::default().with_alpha(common::ALPHA);
     // Both controllers on tables read from the same bytes (a build and a
     // load decide the same but lay out memory differently).
-    let loaded = Arc::new(Tables::from_bytes(common::tables_bytes(true), None).unwrap());
+    let loaded = Arc::new(Tables::from_bytes(common::tables_bytes(), None).unwrap());
     let mut rust = Controller::new(loaded, opts).unwrap();
-    let handle = TablesHandle::from_bytes(common::tables_bytes(true), None).unwrap();
+    let handle = TablesHandle::from_bytes(common::tables_bytes(), None).unwrap();
     let abi_opts =
         RmpcControllerOptions { alpha: common::ALPHA, ..rmpc_controller_options_default() };
     let mut abi = ControllerHandle::new(&handle, &abi_opts).unwrap();
@@ -134,7 +131,7 @@ fn main() {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(8));
-    for (name, path) in [("gram", &full_path), ("no-gram", &lean_path)] {
+    for (name, path) in [("factors", &full_path)] {
         g.bench_function(format!("load_file/{name}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
@@ -148,8 +145,8 @@ fn main() {
             })
         });
     }
-    for (name, gram) in [("gram", true), ("no-gram", false)] {
-        let bytes = common::tables_bytes(gram);
+    {
+        let (name, bytes) = ("factors", common::tables_bytes());
         g.bench_function(format!("load_buffer/{name}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;

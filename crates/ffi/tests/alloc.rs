@@ -66,7 +66,7 @@ fn counted(f: impl FnOnce() -> RmpcStatus) -> (RmpcStatus, usize) {
 fn allocations(t: &TablesHandle, options: &RmpcControllerOptions) -> usize {
     let mut c = ControllerHandle::new(t, options).unwrap();
     let modes: Vec<(f64, f64)> =
-        common::tables(false).modes().iter().map(|m| (m.delay, m.eps)).collect();
+        common::tables().modes().iter().map(|m| (m.delay, m.eps)).collect();
     let plants: Vec<common::Plant> = modes.iter().map(|m| common::Plant::new(0.02, m.0)).collect();
     let replay = common::replay(3, common::STEPS, 0.0, 0.0);
     let mut total = 0;
@@ -126,19 +126,19 @@ fn allocations(t: &TablesHandle, options: &RmpcControllerOptions) -> usize {
 #[test]
 fn steps_through_the_abi_do_not_allocate() {
     // The counter counts: a failing call allocates its message.
-    let t = TablesHandle::from_bytes(common::tables_bytes(false), None).unwrap();
+    let t = TablesHandle::from_bytes(common::tables_bytes(), None).unwrap();
     let mut c = ControllerHandle::new(&t, &rmpc_controller_options_default()).unwrap();
     let (mut u, mut r) = ([0.0; 2], empty_result());
     let (s, n) = counted(|| c.step(&common::X0[..3], 0.0, &mut r, &mut u, &mut [0.0; 3]));
     assert!(s == RmpcStatus::BadLength && n > 0, "{s:?}, {n} allocations");
 
-    for gram in [true, false] {
-        let t = TablesHandle::from_bytes(common::tables_bytes(gram), None).unwrap();
+    {
+        let t = TablesHandle::from_bytes(common::tables_bytes(), None).unwrap();
         let base =
             RmpcControllerOptions { alpha: common::ALPHA, ..rmpc_controller_options_default() };
         for fixed in [-1, 0, 1, 2] {
             let n = allocations(&t, &RmpcControllerOptions { fixed_mode: fixed, ..base });
-            assert_eq!(n, 0, "gram {gram}, fixed mode {fixed}: {n} allocations");
+            assert_eq!(n, 0, "fixed mode {fixed}: {n} allocations");
         }
     }
 }

@@ -206,10 +206,9 @@ fn c_example_equals_the_rust_loop_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exp = common::experiment();
     let fingerprint = exp.fingerprint().unwrap();
-    let (full, lean) = (common::tables(true), common::tables(false));
-    let (full_path, lean_path) = (dir.path().join("gram.rmpc"), dir.path().join("no-gram.rmpc"));
+    let full = common::tables();
+    let full_path = dir.path().join("tables.rmpc");
     full.save(&full_path).unwrap();
-    lean.save(&lean_path).unwrap();
     let steps = common::replay(20261221, STEPS, 0.03, 0.02);
     let replay_path = dir.path().join("replay.txt");
     std::fs::write(&replay_path, common::replay_text(&steps)).unwrap();
@@ -220,16 +219,13 @@ fn c_example_equals_the_rust_loop_bit_for_bit() {
     compile(&cc, "c11", &repo().join("examples/c/closed_loop.c"), &c_exe, &libs)
         .unwrap_or_else(|e| panic!("{e}"));
 
-    let (full_s, lean_s, replay_s) =
-        (full_path.to_str().unwrap(), lean_path.to_str().unwrap(), replay_path.to_str().unwrap());
-    // Algorithm 1, α = 100, on the tables with and without Gram matrices.
+    let (full_s, replay_s) = (full_path.to_str().unwrap(), replay_path.to_str().unwrap());
+    // Algorithm 1, α = 100 (the scenario's, then given explicitly).
     let want = reference(&full, &steps, None);
-    let lean_want = reference(&lean, &steps, None);
-    check_equal("Rust on the tables without Gram", &lean_want, &want);
     let got = run(&c_exe, &[full_s, replay_s, "--expect", &fingerprint]);
     check_equal("Algorithm 1", &got, &want);
-    let got = run(&c_exe, &[lean_s, replay_s, "--alpha", "100"]);
-    check_equal("Algorithm 1 without Gram", &got, &want);
+    let got = run(&c_exe, &[full_s, replay_s, "--alpha", "100"]);
+    check_equal("Algorithm 1, --alpha 100", &got, &want);
     // The run exercises what the ABI forwards: switches, fallbacks on
     // missing and late estimates, every step decided.
     let field = |l: &String, i: usize| l.split(' ').nth(i).unwrap().to_owned();

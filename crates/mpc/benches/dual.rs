@@ -4,14 +4,13 @@
 //! (`paper-scaled` modes, N = 50, terminal set = the constraint set, so
 //! n = 102 variables and r = 714 rows), solved along a 60-step closed loop
 //! with bounded noise:
-//! - `mpc/dual/first_solve`: a new solver (its own set-up, lazy Gram) and its
-//!   first solve;
+//! - `mpc/dual/first_solve`: a new solver (its own set-up) and its first
+//!   solve;
 //! - `mpc/dual/{warm,cold}`: a solve from the previous working set / from
 //!   the empty one;
-//! - `mpc/dual/setup/{lazy,precomputed}`: `DualSetup::for_condensed`;
-//! - `mpc/dual/first_solve_shared/{lazy,precomputed}`: a new workspace on an
-//!   existing shared set-up, and its first solve;
-//! - `mpc/dual/{warm,cold}/precomputed`.
+//! - `mpc/dual/setup`: `DualSetup::for_condensed`;
+//! - `mpc/dual/first_solve_shared`: a new workspace on an existing shared
+//!   set-up, and its first solve.
 //!
 //! Run with `cargo bench -p mpc --bench dual`.
 
@@ -87,40 +86,16 @@ fn dual_benches(c: &mut Criterion) {
         })
     });
     // BEGIN shared set-up
-    for (name, policy) in [("lazy", GramPolicy::Lazy), ("precomputed", GramPolicy::Precomputed)] {
-        c.bench_function(&format!("mpc/dual/setup/{name}"), |b| {
-            b.iter(|| DualSetup::for_condensed(black_box(&qp), policy).unwrap())
+    {
+        c.bench_function("mpc/dual/setup", |b| {
+            b.iter(|| DualSetup::for_condensed(black_box(&qp)).unwrap())
         });
-        let setup = DualSetup::for_condensed(&qp, policy).unwrap();
-        c.bench_function(&format!("mpc/dual/first_solve_shared/{name}"), |b| {
+        let setup = DualSetup::for_condensed(&qp).unwrap();
+        c.bench_function("mpc/dual/first_solve_shared", |b| {
             b.iter(|| {
                 let mut s = DualActiveSet::from_setup(setup.clone(), DualSettings::default());
                 let p = &params[0];
                 qp.solve_into(&mut s, black_box(p.0.as_ref()), p.1.as_ref(), eps, &mut ws)
-            })
-        });
-        if policy == GramPolicy::Lazy {
-            continue;
-        }
-        let mut warm = DualActiveSet::from_setup(setup.clone(), DualSettings::default());
-        for p in &params {
-            qp.solve_into(&mut warm, p.0.as_ref(), p.1.as_ref(), eps, &mut ws);
-        }
-        let mut k = 0;
-        c.bench_function(&format!("mpc/dual/warm/{name}"), |b| {
-            b.iter(|| {
-                k += 1;
-                let p = &params[k % params.len()];
-                qp.solve_into(&mut warm, black_box(p.0.as_ref()), p.1.as_ref(), eps, &mut ws)
-            })
-        });
-        let mut k = 0;
-        c.bench_function(&format!("mpc/dual/cold/{name}"), |b| {
-            b.iter(|| {
-                k += 1;
-                warm.clear_working_set();
-                let p = &params[k % params.len()];
-                qp.solve_into(&mut warm, black_box(p.0.as_ref()), p.1.as_ref(), eps, &mut ws)
             })
         });
     }

@@ -44,8 +44,6 @@ pub struct CondensedQp {
     #[serde(with = "polytope::serde_faer::mat")]
     c_z: Mat<f64>,
     #[serde(with = "polytope::serde_faer::mat")]
-    g: Mat<f64>,
-    #[serde(with = "polytope::serde_faer::mat")]
     g_z: Mat<f64>,
     #[serde(with = "polytope::serde_faer::col")]
     h0: Col<f64>,
@@ -238,7 +236,6 @@ impl CondensedQp {
             hg[row] = term.g()[i];
             row += 1;
         }
-        let mut g = Mat::<f64>::zeros(nrows, nv);
         let mut g_z = Mat::<f64>::zeros(nrows, nz);
         let mut row_scale = Col::<f64>::zeros(nrows);
         for r in 0..nrows {
@@ -249,9 +246,6 @@ impl CondensedQp {
             let norm = gr.norm_l2();
             let scale = if norm > ZERO_ROW { norm } else { 1.0 };
             row_scale[r] = scale;
-            for c in 0..nv {
-                g[(r, c)] = gr[c] / scale;
-            }
             for c in 0..nz {
                 g_z[(r, c)] = gzr[c] / scale;
             }
@@ -268,7 +262,6 @@ impl CondensedQp {
             hessian,
             f_z,
             c_z,
-            g,
             g_z,
             h0,
             hg,
@@ -300,10 +293,10 @@ impl CondensedQp {
     pub fn check_shapes(&self) -> Result<()> {
         let (nx, nu, nz, n_h) = (self.nx, self.nu, self.nz, self.horizon);
         let nv = nu.saturating_mul(n_h.saturating_add(1));
-        let m = self.g.nrows();
+        let m = self.h0.nrows();
         let rz = self.z_rows.nrows();
         let stacked = nz.saturating_mul(n_h.saturating_add(2));
-        let checks: [(&'static str, usize, usize); 32] = [
+        let checks: [(&'static str, usize, usize); 31] = [
             ("n + m", nz, nx.saturating_add(nu)),
             ("Hessian rows", self.hessian.nrows(), nv),
             ("Hessian columns", self.hessian.ncols(), nv),
@@ -311,7 +304,6 @@ impl CondensedQp {
             ("F_z columns", self.f_z.ncols(), nz),
             ("C_z rows", self.c_z.nrows(), nz),
             ("C_z columns", self.c_z.ncols(), nz),
-            ("G columns", self.g.ncols(), nv),
             ("G_z rows", self.g_z.nrows(), m),
             ("G_z columns", self.g_z.ncols(), nz),
             ("h0 rows", self.h0.nrows(), m),
@@ -372,9 +364,40 @@ impl CondensedQp {
     pub fn hessian(&self) -> MatRef<'_, f64> {
         self.hessian.as_ref()
     }
-    /// $G$, rows normalized to unit norm (except rows that do not depend on $U$).
-    pub fn constraint_matrix(&self) -> MatRef<'_, f64> {
-        self.g.as_ref()
+    /// $G$, rows normalized to unit norm (except rows that do not depend on
+    /// $U$), formed from its factors: row $r$ is $a_r^\top \Gamma_{s(r)} /
+    /// c_r$ with the normal $a_r$ ([`CondensedQp::row_normals`]) on the
+    /// stage $s(r)$ ([`CondensedQp::row_stage`]) and the scale $c_r$
+    /// ([`CondensedQp::row_scale`]). The QP holds only these factors (and
+    /// the solver its own, [`crate::DualSetup`]); this allocates the
+    /// $r \times m(N+1)$ matrix, for backends and exports that need it.
+    pub fn constraint_matrix(&self) -> Mat<f64> {
+        let (nz, nv) = (self.nz, self.nvars());
+        let mut g = Mat::<f64>::zeros(self.nrows(), nv);
+        for r in 0..self.nrows() {
+            let gr = self.row_normal.as_ref().row(r)
+                * self.gamma.as_ref().subrows(self.row_stage[r] * nz, nz);
+            for c in 0..nv {
+                g[(r, c)] = gr[c] / self.row_scale[r];
+            }
+        }
+        g
+    }
+
+    /// $GU$ from the factors of $G$: the stacked $\Gamma U$ once, then one
+    /// normal per row (a distance per row, as the rows of $G$ have unit
+    /// norm).
+    fn constraint_times(&self, u: ColRef<'_, f64>) -> Col<f64> {
+        let nz = self.nz;
+        let y: Col<f64> = &self.gamma * u;
+        Col::from_fn(self.nrows(), |r| {
+            let s = self.row_stage[r];
+            let mut v = 0.0;
+            for k in 0..nz {
+                v += self.row_normal[(r, k)] * y[s * nz + k];
+            }
+            v / self.row_scale[r]
+        })
     }
     /// Number of variables $m(N+1)$.
     pub fn nvars(&self) -> usize {
@@ -382,7 +405,7 @@ impl CondensedQp {
     }
     /// Number of constraint rows ($N$ times the rows of $\mathcal Z$, plus the rows of $\mathcal C$).
     pub fn nrows(&self) -> usize {
-        self.g.nrows()
+        self.row_stage.len()
     }
     /// Number of stage rows (the first rows; terminal rows follow).
     pub fn n_stage_rows(&self) -> usize {
@@ -420,6 +443,39 @@ impl CondensedQp {
     pub fn row_normals(&self) -> MatRef<'_, f64> {
         self.row_normal.as_ref()
     }
+    /// The stacked prediction map $\Gamma = (\Gamma_0; …; \Gamma_{N+1})$,
+    /// $(n+m)(N+2) \times m(N+1)$: $\bar z_j = \Phi_j \bar z_0 + \Gamma_j U$,
+    /// and $\Gamma_j$ involves the inputs $0..j-1$ only.
+    pub fn prediction_map(&self) -> MatRef<'_, f64> {
+        self.gamma.as_ref()
+    }
+
+    /// The heap memory of this QP's data, in bytes (its matrices and
+    /// vectors; the solver's set-up is counted by [`crate::DualSetup::heap_bytes`]).
+    pub fn heap_bytes(&self) -> usize {
+        let mats = [
+            &self.hessian,
+            &self.f_z,
+            &self.c_z,
+            &self.g_z,
+            &self.row_normal,
+            &self.phi,
+            &self.gamma,
+            &self.z_rows,
+            &self.a_first,
+            &self.b_first,
+            &self.a_mode,
+            &self.b_mode,
+            &self.q_tilde,
+            &self.r,
+        ];
+        let cols = [&self.h0, &self.hg, &self.row_scale, &self.z_b, &self.z_g0];
+        let f = std::mem::size_of::<f64>();
+        mats.iter().map(|m| m.nrows() * m.ncols() * f).sum::<usize>()
+            + cols.iter().map(|c| c.nrows() * f).sum::<usize>()
+            + self.row_stage.len() * std::mem::size_of::<usize>()
+    }
+
     /// The positive factor each row was divided by.
     pub fn row_scale(&self) -> ColRef<'_, f64> {
         self.row_scale.as_ref()
@@ -632,7 +688,7 @@ impl CondensedQp {
     /// On wrong lengths.
     #[track_caller]
     pub fn max_violation(&self, u: ColRef<'_, f64>, h: ColRef<'_, f64>) -> (f64, usize) {
-        let gu = &self.g * u;
+        let gu = self.constraint_times(u);
         let mut worst = (f64::NEG_INFINITY, 0);
         for i in 0..self.nrows() {
             let v = gu[i] - h[i];
@@ -647,7 +703,7 @@ impl CondensedQp {
     /// $GU \le h$ in the crate's one convention: every row (unit norm) holds
     /// up to the mode's `tol.slack(h_i)`, and nothing is NaN.
     pub fn accepts_solution(&self, u: ColRef<'_, f64>, h: ColRef<'_, f64>) -> bool {
-        let gu = &self.g * u;
+        let gu = self.constraint_times(u);
         (0..self.nrows()).all(|i| gu[i] - h[i] <= self.tol.slack(h[i]))
     }
 

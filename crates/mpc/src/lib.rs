@@ -98,7 +98,7 @@ pub use model::{
     ContinuousLti, DelayedLti, SampledDisturbance, discretize, discretize_disturbance,
 };
 pub use qp::clarabel::{ClarabelQp, QpForm};
-pub use qp::dual::{DualActiveSet, DualSettings, DualSetup, DualSetupError, GramPolicy, WarmStart};
+pub use qp::dual::{DualActiveSet, DualSettings, DualSetup, DualSetupError, WarmStart};
 pub use qp::{QpSolver, QpStatus, Summary};
 pub use terminal::{
     MemoryStore, TerminalChoice, TerminalKey, TerminalMethod, TerminalOptions, TerminalRecord,

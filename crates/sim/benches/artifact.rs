@@ -4,12 +4,10 @@
 //! Groups:
 //! - `artifact/build/{no-cache,shipped-sets}`: `Experiment::build_tables`
 //!   with every terminal set computed, and with the terminal sets read from
-//!   the sets shipped in `sim` (both with the Gram matrices precomputed, as
-//!   `rmpc simulate` and `rmpc build` do);
-//! - `artifact/load/{gram,no-gram}`: `Tables::from_bytes` of the file's
-//!   bytes already in memory (checksum, decoding, every consistency check),
-//!   with and without the Gram matrices;
-//! - `artifact/save/{gram,no-gram}`: `Tables::to_bytes`.
+//!   the sets shipped in `sim` (as `rmpc simulate` and `rmpc build` do);
+//! - `artifact/load`: `Tables::from_bytes` of the file's bytes already in
+//!   memory (checksum, decoding, every consistency check);
+//! - `artifact/save`: `Tables::to_bytes`.
 //!
 //! The file sizes are printed first. Run with
 //! `cargo bench -p anytime-rmpc-sim --bench artifact`.
@@ -24,17 +22,13 @@ use std::time::Duration;
 
 fn main() {
     let exp = Scenario::resolve("paper-scaled-cost", None).unwrap().prepare().unwrap();
-    let lean_exp = exp.clone().with_gram(mpc::GramPolicy::Lazy);
     let store: Arc<dyn mpc::TerminalStore> = Arc::new(SetStore::standard(None));
     let full = exp.build_tables(Some(store.clone()), None).unwrap();
-    let lean = lean_exp.build_tables(Some(store.clone()), None).unwrap();
-    let (full_bytes, lean_bytes) = (full.to_bytes().unwrap(), lean.to_bytes().unwrap());
+    let full_bytes = full.to_bytes().unwrap();
     println!(
-        "artifact sizes (paper-scaled-cost): with Gram {} bytes ({:.1} MiB), without {} bytes ({:.1} MiB)",
+        "artifact size (paper-scaled-cost): {} bytes ({:.1} MiB)",
         full_bytes.len(),
         full_bytes.len() as f64 / 1048576.0,
-        lean_bytes.len(),
-        lean_bytes.len() as f64 / 1048576.0
     );
     let mut c = Criterion::default()
         .configure_from_args()
@@ -48,14 +42,10 @@ fn main() {
     g.bench_function("build/shipped-sets", |b| {
         b.iter(|| black_box(exp.build_tables(Some(store.clone()), None).unwrap()))
     });
-    g.bench_function("load/gram", |b| {
+    g.bench_function("load", |b| {
         b.iter(|| black_box(Tables::from_bytes(&full_bytes, None).unwrap()))
     });
-    g.bench_function("load/no-gram", |b| {
-        b.iter(|| black_box(Tables::from_bytes(&lean_bytes, None).unwrap()))
-    });
-    g.bench_function("save/gram", |b| b.iter(|| black_box(full.to_bytes().unwrap())));
-    g.bench_function("save/no-gram", |b| b.iter(|| black_box(lean.to_bytes().unwrap())));
+    g.bench_function("save", |b| b.iter(|| black_box(full.to_bytes().unwrap())));
     g.finish();
     c.final_summary();
 }

@@ -11,12 +11,10 @@
 //! - `online/closed_loop_prepared/N{50,100}/400`: the same with the
 //!   preparation phase after every step (`Controller::prepare`), at N = 50
 //!   and N = 100;
-//! - `online/fresh_loop/{lazy,precomputed,precomputed-primed}/400`: a whole
-//!   400-step closed loop from a freshly built controller, so step 0 and the
-//!   first activation of every constraint row are included, with the Gram
-//!   matrix of the dual solver filled lazily online or precomputed offline
-//!   (the tables' policy; `sim` uses precomputed), and with the solvers
-//!   primed at x0 before the loop (`Controller::prime`, as `sim` does); the
+//! - `online/fresh_loop/{fresh,primed}/400`: a whole 400-step closed loop
+//!   from a freshly built controller, so step 0 and the first activation of
+//!   every constraint row are included, without and with the solvers primed
+//!   at x0 before the loop (`Controller::prime`, as `sim` does); the
 //!   separate pass prints p50, p99 and the maximum step time over 20 fresh
 //!   loops, and the median of step 0.
 //!
@@ -115,7 +113,7 @@ fn main() {
     for name in ["dual", "dual-shifted", "clarabel"] {
         let mut solver = make(name);
         let mut ws = QpWorkspace::new(&qp);
-        // Warm up (fills the dual solver's Gram-column cache).
+        // Warm up (caches and the working sets of a steady loop).
         for p in &params {
             solve_one(&qp, solver.as_mut(), &mut ws, p, eps);
         }
@@ -156,7 +154,7 @@ fn main() {
             }
             let (p50, p99) = percentiles(samples);
             report.push(("qp/dual/cold".into(), p50, p99));
-            // The very first solve of a fresh solver also fills its Gram cache.
+            // The very first solve of a fresh solver starts from an empty working set.
             let t = Instant::now();
             let mut fresh = DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap();
             solve_one(&qp, &mut fresh, &mut ws, &params[0], eps);
@@ -250,21 +248,13 @@ fn main() {
     }
     // Fresh controllers: the first step of a run is included.
     let cfg = f.scenario.rmpc_config().expect("config");
-    let build = |gram| {
-        let topts = anytime::TablesOptions::default()
-            .with_store(Arc::new(SetStore::standard(None)))
-            .with_gram(gram);
-        let t0 = Instant::now();
-        let t = Arc::new(Tables::build(&cfg, &f.modes, &topts).expect("tables"));
-        (t, t0.elapsed())
-    };
-    let (lazy, build_lazy) = build(mpc::GramPolicy::Lazy);
-    let (pre, build_pre) = build(mpc::GramPolicy::Precomputed);
+    let topts = anytime::TablesOptions::default().with_store(Arc::new(SetStore::standard(None)));
+    let t0 = Instant::now();
+    let pre = Arc::new(Tables::build(&cfg, &f.modes, &topts).expect("tables"));
+    let build_time = t0.elapsed();
     let x0 = Col::from_fn(f.scenario.x0.len(), |i| f.scenario.x0[i]);
     let mut maxima: Vec<(String, f64, f64, f64, f64)> = Vec::new();
-    for (gname, tables, primed) in
-        [("lazy", &lazy, false), ("precomputed", &pre, false), ("precomputed-primed", &pre, true)]
-    {
+    for (gname, tables, primed) in [("fresh", &pre, false), ("primed", &pre, true)] {
         let fresh = || {
             let opts = controller_options(&f.scenario, Parallelism::Sequential);
             let mut c = Controller::new(tables.clone(), opts).expect("controller");
@@ -310,11 +300,7 @@ fn main() {
     for (w, p50, p99, max, first) in maxima {
         println!("{w:<36} {p50:>10.1} {p99:>10.1} {max:>10.1} {first:>12.1}");
     }
-    println!(
-        "tables build: lazy Gram {:.1} ms, precomputed Gram {:.1} ms",
-        build_lazy.as_secs_f64() * 1e3,
-        build_pre.as_secs_f64() * 1e3
-    );
+    println!("tables build: {:.1} ms", build_time.as_secs_f64() * 1e3);
     println!("\nper-call wall time (separate pass):");
     println!("{:<36} {:>10} {:>10}", "what", "p50 µs", "p99 µs");
     for (w, p50, p99) in report {

@@ -1,7 +1,7 @@
 //! The worst step of Algorithm 1 over many closed loops (issue 21): per
 //! step, the active-set iterations (summed over the modes) and the wall
 //! time, over `RMPC_WC_LOOPS` closed loops (seeds 1, 2, …; default 100) of
-//! `paper-scaled-cost` (N = 50), the same with N = 100, and the braking cart
+//! `paper-scaled-cost` (N = 50), the same with N = 20, 100 and 200, and the braking cart
 //! of `campaigns/braking.toml`, each with uniform and with vertex errors.
 //! Tables are built once per scenario; every loop runs Algorithm 1 only,
 //! primed at x0 as `rmpc simulate` does.
@@ -17,7 +17,7 @@
 //! the slowest step fell (seed, k, and whether it was a mode switch).
 //!
 //! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
-//! `RMPC_WC_CASES=paper,paper100,braking` picks cases, `RMPC_WC_ERRORS=vertex`
+//! `RMPC_WC_CASES=paper20,paper,paper100,paper200,braking` picks cases, `RMPC_WC_ERRORS=vertex`
 //! one error model).
 //! For instruction counts that do not depend on the machine's noise, run
 //! the bench binary under callgrind with collection on inside the step
@@ -75,9 +75,11 @@ fn main() {
             _ => Scenario::builtin("paper-scaled-cost").expect("built-in scenario"),
         }
     };
-    let cases: [(&str, &str, &str, Option<usize>); 3] = [
+    let cases: [(&str, &str, &str, Option<usize>); 5] = [
+        ("paper20", "paper-scaled-cost N=20", "paper", Some(20)),
         ("paper", "paper-scaled-cost", "paper", None),
         ("paper100", "paper-scaled-cost N=100", "paper", Some(100)),
+        ("paper200", "paper-scaled-cost N=200", "paper", Some(200)),
         ("braking", "braking", "braking", None),
     ];
     let store = Arc::new(SetStore::standard(None));

@@ -8,15 +8,14 @@ use anytime::{
     problem_fingerprint,
 };
 use faer::{Col, col};
-use mpc::GramPolicy;
 use std::sync::Arc;
 use testkit::Lcg;
 
-fn built(gram: GramPolicy) -> Tables {
+fn built() -> Tables {
     // The last mode (ε = 0.5) is excluded: exclusions round-trip too.
     let mut m = modes();
     m.push(Mode::new(0.01, 0.5, 0.0));
-    Tables::build(&double_integrator(), &m, &TablesOptions::default().with_gram(gram)).unwrap()
+    Tables::build(&double_integrator(), &m, &TablesOptions::default()).unwrap()
 }
 
 /// One closed loop of `steps` steps on the delayed double integrator, with
@@ -58,8 +57,8 @@ fn run(c: &mut Controller, steps: usize) -> Vec<(usize, Vec<u64>, Vec<u64>, bool
 
 #[test]
 fn loaded_tables_decide_bit_for_bit_as_built_ones() {
-    for gram in [GramPolicy::Lazy, GramPolicy::Precomputed] {
-        let t = built(gram);
+    {
+        let t = built();
         let bytes = t.to_bytes().unwrap();
         let fp = problem_fingerprint(t.config(), t.modes()).unwrap();
         let loaded = Tables::from_bytes(&bytes, Some(&fp)).unwrap();
@@ -72,11 +71,11 @@ fn loaded_tables_decide_bit_for_bit_as_built_ones() {
         let mut b = Controller::new(loaded.clone(), opts.clone()).unwrap();
         let ta = run(&mut a, 150);
         assert!(ta.iter().any(|s| s.0 != ta[0].0), "the loop should switch modes");
-        assert_eq!(ta, run(&mut b, 150), "Algorithm 1, {gram:?}");
+        assert_eq!(ta, run(&mut b, 150), "Algorithm 1");
         for m in 0..3 {
             let mut a = Controller::fixed_mode(t.clone(), m, opts.clone()).unwrap();
             let mut b = Controller::fixed_mode(loaded.clone(), m, opts.clone()).unwrap();
-            assert_eq!(run(&mut a, 60), run(&mut b, 60), "fixed mode {m}, {gram:?}");
+            assert_eq!(run(&mut a, 60), run(&mut b, 60), "fixed mode {m}");
         }
     }
 }
@@ -85,16 +84,7 @@ fn loaded_tables_decide_bit_for_bit_as_built_ones() {
 /// or other run-dependent datum is stored).
 #[test]
 fn equal_tables_are_equal_bytes() {
-    for gram in [GramPolicy::Lazy, GramPolicy::Precomputed] {
-        assert!(built(gram).to_bytes().unwrap() == built(gram).to_bytes().unwrap(), "{gram:?}");
-    }
-}
-
-#[test]
-fn the_gram_matrices_are_optional_and_cost_their_size() {
-    let lazy = built(GramPolicy::Lazy).to_bytes().unwrap();
-    let full = built(GramPolicy::Precomputed).to_bytes().unwrap();
-    assert!(full.len() > lazy.len(), "{} vs {}", full.len(), lazy.len());
+    assert!(built().to_bytes().unwrap() == built().to_bytes().unwrap());
 }
 
 fn kind(e: &ArtifactError) -> &'static str {
@@ -119,7 +109,7 @@ fn with_checksum(mut bytes: Vec<u8>) -> Vec<u8> {
 
 #[test]
 fn every_kind_of_damage_is_its_own_clear_error() {
-    let t = built(GramPolicy::Lazy);
+    let t = built();
     let good = t.to_bytes().unwrap();
     let err = |b: &[u8]| Tables::from_bytes(b, None).map(|_| ()).unwrap_err();
     // Truncated: inside the header, then inside the payload.
@@ -145,6 +135,10 @@ fn every_kind_of_damage_is_its_own_clear_error() {
         let e = err(&b);
         assert_eq!(kind(&e), "version");
         assert!(e.to_string().contains(word) && e.to_string().contains("rmpc build"), "{e}");
+        // Both versions are named (a version 1 file, which held the products,
+        // is refused this way).
+        let (found, ours) = (format!("version {v}"), format!("version {FORMAT_VERSION}"));
+        assert!(e.to_string().contains(&found) && e.to_string().contains(&ours), "{e}");
     }
     // Another problem's fingerprint, asked for by the caller.
     let mut other = modes();
@@ -171,7 +165,7 @@ fn every_kind_of_damage_is_its_own_clear_error() {
 /// that pass them can be stepped without a panic.
 #[test]
 fn damage_behind_a_valid_checksum_never_panics() {
-    let good = built(GramPolicy::Lazy).to_bytes().unwrap();
+    let good = built().to_bytes().unwrap();
     let mut rng = Lcg(99);
     let mut seen = std::collections::BTreeMap::<&str, usize>::new();
     for i in 0..400 {

@@ -2,7 +2,7 @@
 //! conditions and infeasibility certificates checked independently.
 
 use crate::common::{clarabel_qp, random_qp};
-use dualqp::{GramPolicy, Problem, Settings, Status, Workspace};
+use dualqp::{Problem, Settings, Status, Workspace};
 use faer::{Col, Mat};
 use proptest::prelude::*;
 
@@ -59,7 +59,7 @@ pub fn check_farkas(g: &Mat<f64>, b: &Col<f64>, sol: &dualqp::Solution) {
 }
 
 fn check_against_clarabel(h: &Mat<f64>, f: &Col<f64>, g: &Mat<f64>, b: &Col<f64>) {
-    let problem = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let problem = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&problem, Settings::default());
     let ours = ws.solve(&problem, f.as_ref(), b.as_ref()).clone();
     let (status, x, obj) = clarabel_qp(h.as_ref(), f.as_ref(), g.as_ref(), b.as_ref());
@@ -101,7 +101,7 @@ fn infeasible_certificates_check_out() {
     let mut found = 0;
     for seed in 0..40u64 {
         let (h, f, g, b) = random_qp(6, 25, true, seed);
-        let problem = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+        let problem = Problem::new(h.as_ref(), g.as_ref()).unwrap();
         let mut ws = Workspace::new(&problem, Settings::default());
         let sol = ws.solve(&problem, f.as_ref(), b.as_ref());
         assert_eq!(sol.status(), Status::Infeasible, "seed {seed}");

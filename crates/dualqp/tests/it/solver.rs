@@ -1,13 +1,16 @@
 //! Closed-form cases, statuses, set-up errors, and equivalences between the
-//! Gram policies and between the parametric and the explicit form.
+//! dense and the staged layout, a problem and its serialized copy, and the
+//! parametric and the explicit form.
 
 use crate::common::{Rng, random_qp};
-use dualqp::{GramPolicy, Matrix, Problem, Settings, SetupError, Status, WarmStart, Workspace};
+use dualqp::{
+    Layout, Matrix, Problem, Settings, SetupError, StagedRows, Status, WarmStart, Workspace,
+};
 use faer::{Col, Mat, col, mat};
 use std::time::Duration;
 
 fn solve_once(h: &Mat<f64>, f: &Col<f64>, g: &Mat<f64>, b: &Col<f64>) -> dualqp::Solution {
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&p, Settings::default());
     ws.solve(&p, f.as_ref(), b.as_ref()).clone()
 }
@@ -84,7 +87,7 @@ fn iteration_cap_is_reported() {
     let f = col![-3.0, 3.0, -3.0];
     let g = mat![[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
     let b = col![1.0, 1.0, 1.0];
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let settings = Settings::default().with_max_iter(1).with_warm_start(WarmStart::Cold);
     let mut ws = Workspace::new(&p, settings);
     let sol = ws.solve(&p, f.as_ref(), b.as_ref());
@@ -103,7 +106,7 @@ fn time_limit_is_reported() {
     // iterations, and a zero budget is exceeded by the first check.
     let (h, f, g, b) = random_qp(30, 200, false, 7);
     let f = f * 20.0;
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&p, Settings::default().with_warm_start(WarmStart::Cold));
     let full = ws.solve(&p, f.as_ref(), b.as_ref());
     assert_eq!(full.status(), Status::Solved);
@@ -123,22 +126,22 @@ fn set_up_errors_name_the_pivot_and_the_entry() {
     let g = mat![[1.0, 0.0]];
     let h = mat![[1.0, 0.0], [0.0, -1.0]];
     assert_eq!(
-        Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap_err(),
+        Problem::new(h.as_ref(), g.as_ref()).unwrap_err(),
         SetupError::NotPositiveDefinite { pivot: 1 }
     );
     let h = mat![[1.0, 0.0], [0.0, f64::NAN]];
     assert_eq!(
-        Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap_err(),
+        Problem::new(h.as_ref(), g.as_ref()).unwrap_err(),
         SetupError::NonFinite { matrix: Matrix::H, row: 1, col: 1 }
     );
     let h = Mat::<f64>::identity(2, 2);
     let g = mat![[1.0, 0.0], [0.0, f64::INFINITY]];
     assert_eq!(
-        Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap_err(),
+        Problem::new(h.as_ref(), g.as_ref()).unwrap_err(),
         SetupError::NonFinite { matrix: Matrix::G, row: 1, col: 1 }
     );
     let g = mat![[1.0, 0.0]];
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let e = mat![[f64::NAN]];
     let err = p
         .with_parameter(
@@ -156,7 +159,7 @@ fn set_up_errors_name_the_pivot_and_the_entry() {
 fn non_finite_data_is_a_numerical_error() {
     let h = Mat::<f64>::identity(2, 2);
     let g = mat![[1.0, 0.0]];
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&p, Settings::default());
     let sol = ws.solve(&p, col![f64::NAN, 0.0].as_ref(), col![1.0].as_ref());
     assert_eq!(sol.status(), Status::NumericalError);
@@ -168,8 +171,8 @@ fn non_finite_data_is_a_numerical_error() {
 fn a_workspace_belongs_to_its_problem() {
     let h = Mat::<f64>::identity(2, 2);
     let g = mat![[1.0, 0.0]];
-    let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
-    let q = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap();
+    let q = Problem::new(h.as_ref(), g.as_ref()).unwrap();
     let mut ws = Workspace::new(&p, Settings::default());
     ws.solve(&q, col![0.0, 0.0].as_ref(), col![1.0].as_ref());
 }
@@ -177,16 +180,15 @@ fn a_workspace_belongs_to_its_problem() {
 /// One trace entry of a sequence of warm solves: everything a solve returns.
 type Trace = Vec<(Status, u32, Vec<usize>, Vec<u64>, Vec<u64>)>;
 
-fn trace(policy: GramPolicy, seed: u64, warm: WarmStart) -> Trace {
-    let (h, f, g, b) = random_qp(12, 40, false, seed);
-    let p = Problem::new(h.as_ref(), g.as_ref(), policy).unwrap();
-    let mut ws = Workspace::new(&p, Settings::default().with_warm_start(warm));
+fn trace(p: &Problem, seed: u64, warm: WarmStart) -> Trace {
+    let (_, f, _, b) = random_qp(12, 40, false, seed);
+    let mut ws = Workspace::new(p, Settings::default().with_warm_start(warm));
     let mut rng = Rng(seed ^ 0x9e37);
     let mut out = Vec::new();
     for _ in 0..20 {
         let fk = Col::from_fn(f.nrows(), |i| f[i] * (1.0 + 2.0 * rng.next()));
         let bk = Col::from_fn(b.nrows(), |i| b[i] + 0.3 * rng.next());
-        let sol = ws.solve(&p, fk.as_ref(), bk.as_ref());
+        let sol = ws.solve(p, fk.as_ref(), bk.as_ref());
         let x = sol.x().map_or(Vec::new(), |x| x.iter().map(|v| v.to_bits()).collect());
         let mu = sol.multipliers().iter().map(|v| v.to_bits()).collect();
         out.push((sol.status(), sol.iterations(), sol.working_set().to_vec(), x, mu));
@@ -194,25 +196,77 @@ fn trace(policy: GramPolicy, seed: u64, warm: WarmStart) -> Trace {
     out
 }
 
+/// The same rows in the staged layout: G = I · G (one block whose basis is
+/// the identity, the rows of G as normals) and, split in two blocks, the
+/// rows of each half as normals of a basis of its own.
+fn staged_forms(h: &Mat<f64>, g: &Mat<f64>) -> Vec<Problem> {
+    let (m, n) = (g.nrows(), g.ncols());
+    let eye = Mat::<f64>::identity(n, n);
+    let normals: Vec<f64> = (0..m).flat_map(|i| (0..n).map(move |c| g[(i, c)])).collect();
+    let one = vec![0usize; m];
+    let a = Problem::staged(h.as_ref(), StagedRows::new(eye.as_ref(), &[n], &one, &normals));
+    // Two blocks [I; 2I]: rows of the second half use 2I with halved normals.
+    let basis = Mat::from_fn(2 * n, n, |r, c| if r % n == c { 1.0 + (r / n) as f64 } else { 0.0 });
+    let two: Vec<usize> = (0..m).map(|i| usize::from(i >= m / 2)).collect();
+    let halved: Vec<f64> = (0..m)
+        .flat_map(|i| (0..n).map(move |c| if i >= m / 2 { 0.5 * g[(i, c)] } else { g[(i, c)] }))
+        .collect();
+    let b = Problem::staged(h.as_ref(), StagedRows::new(basis.as_ref(), &[n, n], &two, &halved));
+    vec![a.unwrap(), b.unwrap()]
+}
+
 #[test]
-fn precomputed_and_lazy_gram_give_identical_iterates() {
-    // Here r ≤ 4n, so the lazy cache never runs out: both policies take the
-    // same path through the same floating-point operations.
-    for seed in 1..8 {
-        for warm in [WarmStart::Previous, WarmStart::Cold] {
-            let lazy = trace(GramPolicy::Lazy, seed, warm);
-            let pre = trace(GramPolicy::Precomputed, seed, warm);
-            assert!(lazy.iter().any(|t| t.0 == Status::Solved && !t.2.is_empty()));
-            assert_eq!(lazy, pre, "seed {seed}, {warm:?}");
+fn a_deserialized_problem_solves_bit_for_bit() {
+    for seed in 1..6 {
+        let (h, _, g, _) = random_qp(12, 40, false, seed);
+        let dense = Problem::new(h.as_ref(), g.as_ref()).unwrap();
+        let mut problems = staged_forms(&h, &g);
+        problems.push(dense);
+        for p in &problems {
+            let json = serde_json::to_string(p).unwrap();
+            let q: Problem = serde_json::from_str(&json).unwrap();
+            assert_eq!(q.layout(), p.layout());
+            for warm in [WarmStart::Previous, WarmStart::Cold] {
+                let (a, b) = (trace(p, seed, warm), trace(&q, seed, warm));
+                assert!(a.iter().any(|t| t.0 == Status::Solved && !t.2.is_empty()));
+                assert_eq!(a, b, "seed {seed}, {warm:?}, {:?}", p.layout());
+            }
         }
     }
-    let (h, _, g, _) = random_qp(12, 40, false, 1);
-    let lazy = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap();
-    let pre = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Precomputed).unwrap();
-    assert!(pre.heap_bytes() >= lazy.heap_bytes() + 40 * 40 * 8);
-    let (wl, wp) =
-        (Workspace::new(&lazy, Settings::default()), Workspace::new(&pre, Settings::default()));
-    assert!(wl.heap_bytes() >= wp.heap_bytes() + 40 * 40 * 8);
+}
+
+#[test]
+fn staged_and_dense_layouts_reach_the_same_solutions() {
+    for seed in 1..6 {
+        let (h, _, g, _) = random_qp(12, 40, false, seed);
+        let dense = Problem::new(h.as_ref(), g.as_ref()).unwrap();
+        let want = trace(&dense, seed, WarmStart::Previous);
+        for p in staged_forms(&h, &g) {
+            assert!(matches!(p.layout(), Layout::Staged { .. }));
+            let got = trace(&p, seed, WarmStart::Previous);
+            for (k, (a, b)) in want.iter().zip(&got).enumerate() {
+                assert_eq!(a.0, b.0, "seed {seed}, solve {k}");
+                let xa = a.3.iter().map(|&v| f64::from_bits(v));
+                let dx = xa
+                    .zip(b.3.iter().map(|&v| f64::from_bits(v)))
+                    .map(|(u, v)| (u - v).abs())
+                    .fold(0.0, f64::max);
+                assert!(dx <= 1e-9, "seed {seed}, solve {k}: |Δx| = {dx}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_malformed_serialized_problem_is_rejected_with_its_reason() {
+    let (h, _, g, _) = random_qp(4, 6, false, 3);
+    let p = &staged_forms(&h, &g)[1];
+    let json = serde_json::to_string(p).unwrap();
+    // A row naming a block that does not exist.
+    let bad = json.replacen("\"row_block\":[0", "\"row_block\":[7", 1);
+    assert_ne!(bad, json);
+    let err = serde_json::from_str::<Problem>(&bad).unwrap_err().to_string();
+    assert!(err.contains("block 7"), "{err}");
 }
 
 #[test]
@@ -223,7 +277,7 @@ fn parametric_and_explicit_forms_agree() {
         let mut rng = Rng(seed * 77 + 1);
         let fm = Mat::from_fn(n, np, |_, _| rng.next());
         let e = Mat::from_fn(m, np, |_, _| 0.2 * rng.next());
-        let p = Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy)
+        let p = Problem::new(h.as_ref(), g.as_ref())
             .unwrap()
             .with_parameter(f0.as_ref(), fm.as_ref(), h0.as_ref(), e.as_ref())
             .unwrap();
@@ -263,8 +317,7 @@ fn shifted_warm_start_maps_the_working_set() {
         if c == var { sign } else { 0.0 }
     });
     let shift: Vec<Option<usize>> = (0..8).map(|r| (r >= 4).then(|| r - 4)).collect();
-    let p =
-        Problem::new(h.as_ref(), g.as_ref(), GramPolicy::Lazy).unwrap().with_stage_shift(&shift);
+    let p = Problem::new(h.as_ref(), g.as_ref()).unwrap().with_stage_shift(&shift);
     assert!(p.has_stage_shift());
     let b = Col::from_fn(8, |_| 1.0);
     let mut ws = Workspace::new(&p, Settings::default().with_warm_start(WarmStart::Shifted));

@@ -29,32 +29,23 @@ pub fn experiment() -> sim::Experiment {
     Scenario::resolve(SCENARIO, None).unwrap().prepare().unwrap()
 }
 
-/// The tables of [`SCENARIO`], with the Gram matrices precomputed (`gram`,
-/// the scenario's default and `rmpc build`'s) or not (`--no-gram`), built
-/// once per test binary with the shipped terminal sets.
-pub fn tables(gram: bool) -> Arc<Tables> {
-    static FULL: OnceLock<Arc<Tables>> = OnceLock::new();
-    static LEAN: OnceLock<Arc<Tables>> = OnceLock::new();
-    let cell = if gram { &FULL } else { &LEAN };
-    cell.get_or_init(|| {
-        let mut exp = experiment();
-        if !gram {
-            exp = exp.with_gram(mpc::GramPolicy::Lazy);
-        } else {
-            assert_eq!(exp.gram(), mpc::GramPolicy::Precomputed);
-        }
-        let store: Arc<dyn mpc::TerminalStore> = Arc::new(SetStore::standard(None));
-        Arc::new(exp.build_tables(Some(store), None).unwrap())
-    })
-    .clone()
+/// The tables of [`SCENARIO`], built once per test binary with the shipped
+/// terminal sets.
+pub fn tables() -> Arc<Tables> {
+    static TABLES: OnceLock<Arc<Tables>> = OnceLock::new();
+    TABLES
+        .get_or_init(|| {
+            let exp = experiment();
+            let store: Arc<dyn mpc::TerminalStore> = Arc::new(SetStore::standard(None));
+            Arc::new(exp.build_tables(Some(store), None).unwrap())
+        })
+        .clone()
 }
 
 /// The bytes of the tables file of [`tables`].
-pub fn tables_bytes(gram: bool) -> &'static [u8] {
-    static FULL: OnceLock<Vec<u8>> = OnceLock::new();
-    static LEAN: OnceLock<Vec<u8>> = OnceLock::new();
-    let cell = if gram { &FULL } else { &LEAN };
-    cell.get_or_init(|| tables(gram).to_bytes().unwrap())
+pub fn tables_bytes() -> &'static [u8] {
+    static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+    BYTES.get_or_init(|| tables().to_bytes().unwrap())
 }
 
 /// The thread's last-error message.

@@ -18,7 +18,7 @@ use common::{ControllerHandle, TablesHandle, empty_result, last_error};
 use faer::Col;
 
 fn bytes() -> &'static [u8] {
-    common::tables_bytes(false)
+    common::tables_bytes()
 }
 
 fn loaded() -> TablesHandle {
@@ -46,7 +46,7 @@ fn tables_load_and_describe_the_problem() {
     // SAFETY: a live handle.
     let (horizon, period) = unsafe { (rmpc_tables_horizon(t.0), rmpc_tables_period(t.0)) };
     assert_eq!((horizon, period), (50, 0.02));
-    let modes = common::tables(false).modes().to_vec();
+    let modes = common::tables().modes().to_vec();
     for (i, m) in modes.iter().enumerate() {
         let mut out = RmpcMode { delay: 0.0, eps: 0.0, penalty: 0.0, excluded: true };
         // SAFETY: a live handle and a writable `RmpcMode`.
@@ -341,7 +341,7 @@ fn status_names_and_versions() {
 /// directly, side by side: the same inputs, modes, costs and counts.
 #[test]
 fn a_step_through_the_abi_reports_the_controllers_decision() {
-    let tables = common::tables(false);
+    let tables = common::tables();
     let t = loaded();
     let mut abi = ControllerHandle::new(&t, &options()).unwrap();
     let mut rust =

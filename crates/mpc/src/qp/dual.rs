@@ -15,6 +15,13 @@
 //! the least-distance data of the solver before it became a crate of its
 //! own). Rows of stage $j \ge 2$ shift onto the same row of stage $j - 1$,
 //! terminal rows onto themselves ([`WarmStart::Shifted`]).
+//!
+//! The rows are handed to the solver as factors ([`dualqp::StagedRows`]):
+//! the stage basis is the prediction map $\Gamma_1, …, \Gamma_{N+1}$ (one
+//! block of $n + m$ rows per stage) and row $r$ is its unit normal
+//! $a_r / c_r$ on the block of its stage, so the set-up holds $O(N^2)$
+//! numbers (the blocks on their supports: $\Gamma_j$ involves the inputs
+//! $0..j-1$ only) and no Gram matrix.
 
 use crate::condensed::CondensedQp;
 use crate::qp::QpSolver;
@@ -23,12 +30,13 @@ use faer::{ColMut, ColRef};
 use std::sync::Arc;
 use std::time::Duration;
 
-pub use dualqp::{GramPolicy, Settings as DualSettings, SetupError as DualSetupError, WarmStart};
+pub use dualqp::{Settings as DualSettings, SetupError as DualSetupError, WarmStart};
 
-/// The immutable `dualqp` set-up of one [`CondensedQp`] (Cholesky factor,
-/// scaled rows, parametric maps of $(\varepsilon_k, \bar z_0)$, stage shift,
-/// optionally the full Gram matrix). `Send + Sync`: build it once offline
-/// and share it by `Arc` among the [`DualActiveSet`]s of many controllers.
+/// The immutable `dualqp` set-up of one [`CondensedQp`] (reversed Cholesky
+/// factor, the stage basis and the rows' normals, parametric maps of
+/// $(\varepsilon_k, \bar z_0)$, stage shift). `Send + Sync`: build it once
+/// offline and share it by `Arc` among the [`DualActiveSet`]s of many
+/// controllers.
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct DualSetup {
     problem: Problem,
@@ -46,7 +54,7 @@ impl DualSetup {
     /// # Errors
     /// [`DualSetupError`] (which pivot of $H$, which entry) if `dualqp`
     /// rejects the data.
-    pub fn for_condensed(qp: &CondensedQp, gram: GramPolicy) -> Result<Arc<Self>, DualSetupError> {
+    pub fn for_condensed(qp: &CondensedQp) -> Result<Arc<Self>, DualSetupError> {
         let maps = qp.affine_maps();
         let (nv, m, nz) = (qp.nvars(), qp.nrows(), maps.f_z.ncols());
         let f =
@@ -71,7 +79,15 @@ impl DualSetup {
                 _ => None,
             })
             .collect();
-        let problem = Problem::new(qp.hessian(), qp.constraint_matrix(), gram)?
+        // The stage basis Γ_1..Γ_{N+1} and the rows' normals a_r / c_r.
+        let basis = qp.prediction_map().subrows(nz, nz * (horizon + 1));
+        let sizes = vec![nz; horizon + 1];
+        let row_block: Vec<usize> = stages.iter().map(|&s| s - 1).collect();
+        let (normals_z, scale) = (qp.row_normals(), qp.row_scale());
+        let normals: Vec<f64> =
+            (0..m).flat_map(|r| (0..nz).map(move |k| normals_z[(r, k)] / scale[r])).collect();
+        let rows = dualqp::StagedRows::new(basis, &sizes, &row_block, &normals);
+        let problem = Problem::staged(qp.hessian(), rows)?
             .with_parameter(faer::Col::zeros(nv).as_ref(), f.as_ref(), maps.h0, e.as_ref())?
             .with_stage_shift(&shift);
         Ok(Arc::new(DualSetup { problem, nz }))
@@ -103,13 +119,12 @@ pub struct DualActiveSet {
 }
 
 impl DualActiveSet {
-    /// A solver with its own set-up of `qp` (lazy Gram columns, as before
-    /// the set-up could be shared).
+    /// A solver with its own set-up of `qp`.
     ///
     /// # Errors
     /// As [`DualSetup::for_condensed`].
     pub fn for_condensed(qp: &CondensedQp, settings: DualSettings) -> Result<Self, DualSetupError> {
-        Ok(Self::from_setup(DualSetup::for_condensed(qp, GramPolicy::Lazy)?, settings))
+        Ok(Self::from_setup(DualSetup::for_condensed(qp)?, settings))
     }
 
     /// A solver on a shared set-up, with a fresh workspace.

@@ -318,28 +318,26 @@ fn outcome_bits(o: &QpOutcome, ws: &QpWorkspace) -> (QpStatus, u32, u64, Vec<u64
 }
 
 /// The dual backend on a shared set-up: two controllers' solvers on one
-/// `Arc<DualSetup>` give the outcomes of a solver with its own set-up, and
-/// the precomputed Gram matrix gives the lazy policy's iterates bit for bit.
+/// `Arc<DualSetup>` give the outcomes of a solver with its own set-up, bit
+/// for bit, and the set-up holds factors: less than one dense copy of the
+/// constraint matrix, far less than its Gram matrix.
 #[test]
-fn dual_setup_is_shared_and_gram_policies_agree() {
+fn dual_setup_is_shared_and_holds_factors() {
     let (cfg, modes) = case_study_modes(50);
     let qp = CondensedQp::build(&modes[0], &modes[2], &cfg).unwrap();
-    let lazy = DualSetup::for_condensed(&qp, GramPolicy::Lazy).unwrap();
-    let pre = DualSetup::for_condensed(&qp, GramPolicy::Precomputed).unwrap();
+    let shared = DualSetup::for_condensed(&qp).unwrap();
     let (m, n) = (qp.nrows(), qp.nvars());
-    assert_eq!(pre.heap_bytes() - lazy.heap_bytes(), m * m * 8);
+    assert!(shared.heap_bytes() < m * n * 8, "{} bytes, r n = {}", shared.heap_bytes(), m * n);
     let mut solvers = [
         DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap(),
-        DualActiveSet::from_setup(lazy.clone(), DualSettings::default()),
-        DualActiveSet::from_setup(lazy.clone(), DualSettings::default()),
-        DualActiveSet::from_setup(pre.clone(), DualSettings::default()),
+        DualActiveSet::from_setup(shared.clone(), DualSettings::default()),
+        DualActiveSet::from_setup(shared.clone(), DualSettings::default()),
     ];
-    assert_eq!(Arc::strong_count(&lazy), 3);
-    assert!(
-        solvers[1].workspace_bytes() >= solvers[3].workspace_bytes() + m * m.min(4 * n) * 8,
-        "the lazy workspace holds the Gram cache"
-    );
-    let mut wss: Vec<QpWorkspace> = (0..4).map(|_| QpWorkspace::new(&qp)).collect();
+    assert_eq!(Arc::strong_count(&shared), 3);
+    // A workspace holds the working set's factors and rows, O(n²), and
+    // per-row slack data, O(r): not an r × r (or r × 4n) Gram cache.
+    assert!(solvers[1].workspace_bytes() < 3 * n * n * 8 + 8 * m * 8);
+    let mut wss: Vec<QpWorkspace> = (0..3).map(|_| QpWorkspace::new(&qp)).collect();
     let mut g = Lcg(11);
     let mut solved = 0;
     for k in 0..40 {
@@ -408,22 +406,17 @@ fn dual_memory_of_the_case_study() {
         for (b, mode) in modes.iter().enumerate() {
             let qp = CondensedQp::build(first, mode, &cfg).unwrap();
             let t = std::time::Instant::now();
-            let lazy = DualSetup::for_condensed(&qp, GramPolicy::Lazy).unwrap();
-            let tl = t.elapsed();
-            let t = std::time::Instant::now();
-            let pre = DualSetup::for_condensed(&qp, GramPolicy::Precomputed).unwrap();
-            let tp = t.elapsed();
-            let wl = DualActiveSet::from_setup(lazy.clone(), DualSettings::default());
-            let wp = DualActiveSet::from_setup(pre.clone(), DualSettings::default());
+            let setup = DualSetup::for_condensed(&qp).unwrap();
+            let ts = t.elapsed();
+            let ws = DualActiveSet::from_setup(setup.clone(), DualSettings::default());
             let mib = |b: usize| b as f64 / (1024.0 * 1024.0);
             println!(
-                "pair ({a},{b}): n = {}, r = {}; set-up lazy {:.2} MiB in {tl:?}, precomputed {:.2} MiB in {tp:?}; workspace lazy {:.2} MiB, precomputed {:.2} MiB",
+                "pair ({a},{b}): n = {}, r = {}; set-up {:.3} MiB in {ts:?}; workspace {:.3} MiB; condensed QP {:.3} MiB",
                 qp.nvars(),
                 qp.nrows(),
-                mib(lazy.heap_bytes()),
-                mib(pre.heap_bytes()),
-                mib(wl.workspace_bytes()),
-                mib(wp.workspace_bytes()),
+                mib(setup.heap_bytes()),
+                mib(ws.workspace_bytes()),
+                mib(qp.heap_bytes()),
             );
         }
     }

@@ -50,7 +50,6 @@ pub struct Experiment {
     scenario: Scenario,
     config: Arc<RmpcConfig>,
     modes: Vec<Mode>,
-    gram: mpc::GramPolicy,
     setup: LoopSetup,
     estimator: Estimator,
     disturbance: Disturbance,
@@ -228,12 +227,6 @@ impl Experiment {
     pub fn disturbance(&self) -> Disturbance {
         self.disturbance.clone()
     }
-    /// How the dual solver's Gram matrices are held (see
-    /// [`Scenario::gram_policy`]).
-    pub fn gram_policy(&self) -> mpc::GramPolicy {
-        self.gram
-    }
-
     /// The same experiment with another seed (estimation errors,
     /// disturbances and faults drawn afresh; nothing to validate).
     #[must_use]
@@ -257,9 +250,7 @@ impl Experiment {
         Ok(self)
     }
 
-    /// Builds the offline tables (the one build path of the offline data),
-    /// with the Gram matrices of the dual solver precomputed when they fit
-    /// in [`crate::scenario::GRAM_PRECOMPUTE_LIMIT_BYTES`].
+    /// Builds the offline tables (the one build path of the offline data).
     ///
     /// # Errors
     /// [`Error::Anytime`] with [`anytime::Error::AllModesExcluded`] when no
@@ -273,24 +264,7 @@ impl Experiment {
         let mut topts = TablesOptions::default();
         topts.store = store;
         topts.on_progress = on_progress;
-        // The full Gram matrices are computed offline when they fit, so that
-        // no step fills one online (see the `online` bench).
-        topts.gram = self.gram;
         Ok(Tables::build(&self.config, &self.modes, &topts)?)
-    }
-
-    /// The same experiment with another Gram policy of the dual solver's
-    /// set-ups (the default precomputes them when they fit in
-    /// [`crate::scenario::GRAM_PRECOMPUTE_LIMIT_BYTES`]).
-    #[must_use]
-    pub fn with_gram(mut self, gram: mpc::GramPolicy) -> Self {
-        self.gram = gram;
-        self
-    }
-
-    /// The Gram policy of [`Experiment::build_tables`].
-    pub fn gram(&self) -> mpc::GramPolicy {
-        self.gram
     }
 
     /// The fingerprint of this experiment's offline problem (configuration

@@ -187,7 +187,6 @@ impl Scenario {
             scenario: self.clone(),
             config: Arc::new(config),
             modes,
-            gram: self.gram_policy(),
             setup,
             estimator,
             disturbance,

@@ -100,11 +100,6 @@ pub struct Scenario {
     pub faults: FaultsSpec,
 }
 
-/// The memory the precomputed Gram matrices of a scenario's tables may
-/// take (1 GiB); above it they are filled lazily online
-/// ([`Scenario::gram_policy`]).
-pub const GRAM_PRECOMPUTE_LIMIT_BYTES: u64 = 1 << 30;
-
 /// The memory a scenario may ask for, for its offline tables and for its
 /// trace alike, checked before anything is allocated (8 GiB, a third of the
 /// 24 GiB machines this is developed on).
@@ -234,26 +229,17 @@ impl Scenario {
     }
 
     /// A lower estimate of the memory of the offline tables, in bytes: per
-    /// (current, candidate) pair of modes the condensed Hessian
-    /// ($n_v^2$ with $n_v = m(N+1)$), the constraint matrix and the scaled
-    /// rows of the dual set-up (twice $r\,n_v$ with $r = (N+2)$ times the
-    /// rows of $\mathcal Z$, terminal rows not counted) and the Gram
-    /// matrix of the dual solver ($r^2$ when precomputed, see
-    /// [`Scenario::gram_policy`]; a lazy cache, which grows with the rows
-    /// that become active, is not counted), 8 bytes each.
+    /// (current, candidate) pair of modes the condensed Hessian and the
+    /// solver's Cholesky factor (twice $n_v^2$ with $n_v = m(N+1)$) and the
+    /// stacked prediction map ($(n+m)(N+2)\,n_v$), 8 bytes each. The
+    /// constraint rows are held as factors (a normal per row), not as an
+    /// $r \times n_v$ matrix, and no Gram matrix is formed.
     pub fn tables_bytes_estimate(&self) -> u64 {
-        let (nv, r, pairs) = self.qp_sizes();
-        // A lazy cache grows only with the rows that become active: not
-        // counted in this lower estimate.
-        let gram = if self.gram_policy() == mpc::GramPolicy::Precomputed {
-            r.saturating_mul(r)
-        } else {
-            0
-        };
-        let per_pair = nv
-            .saturating_mul(nv)
-            .saturating_add(r.saturating_mul(nv).saturating_mul(2))
-            .saturating_add(gram);
+        let (nv, _, pairs) = self.qp_sizes();
+        let nz = (self.n() + self.m()) as u128;
+        let stacked = nz.saturating_mul(self.horizon as u128 + 2);
+        let per_pair =
+            nv.saturating_mul(nv).saturating_mul(2).saturating_add(stacked.saturating_mul(nv));
         let bytes = pairs.saturating_mul(8).saturating_mul(per_pair);
         u64::try_from(bytes).unwrap_or(u64::MAX)
     }
@@ -271,20 +257,6 @@ impl Scenario {
         let r = (h + 2).saturating_mul(z_rows);
         let pairs = (self.modes.len() as u128).saturating_pow(2);
         (nv, r, pairs)
-    }
-
-    /// How the dual solver's Gram matrices are held:
-    /// [`mpc::GramPolicy::Precomputed`] (no Gram work online, so the first
-    /// step is as fast as later ones) when all of them together take at
-    /// most [`GRAM_PRECOMPUTE_LIMIT_BYTES`], else [`mpc::GramPolicy::Lazy`].
-    pub fn gram_policy(&self) -> mpc::GramPolicy {
-        let (_, r, pairs) = self.qp_sizes();
-        let bytes = pairs.saturating_mul(8).saturating_mul(r.saturating_mul(r));
-        if bytes <= GRAM_PRECOMPUTE_LIMIT_BYTES as u128 {
-            mpc::GramPolicy::Precomputed
-        } else {
-            mpc::GramPolicy::Lazy
-        }
     }
 
     /// An estimate of the memory of the closed-loop trace, in bytes: one
