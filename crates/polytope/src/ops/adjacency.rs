@@ -293,10 +293,7 @@ impl FacetGraph {
     /// The facets as a polytope (rows in increasing id order).
     pub fn polytope(&self) -> Polytope {
         let ids: Vec<usize> = self.ids().collect();
-        let n = self.n;
-        let a = Mat::from_fn(ids.len(), n, |i, j| self.a[ids[i] * n + j]);
-        let b = Col::from_fn(ids.len(), |i| self.b[ids[i]]);
-        Polytope::from_unit_rows(a, b)
+        self.rows_polytope(&ids)
     }
 
     fn rows_of(&self, ids: &[usize]) -> Rows {
@@ -672,8 +669,16 @@ impl FacetGraph {
     ///
     /// # Errors
     /// [`Error::NonFinite`] / [`Error::ZeroRow`] for bad rows,
-    /// [`Error::Empty`] when the rows leave nothing of the set,
-    /// [`Error::Lp`] when an LP fails.
+    /// [`Error::Empty`] when the rows leave nothing of the set (no interior:
+    /// decided by a certified LP over the facets and the rows when a chunk
+    /// of rows kills every facet), [`Error::Lp`] when an LP fails,
+    /// [`Error::Unbounded`] when a facet is left without neighbours (an
+    /// uncertified, collapsing step).
+    ///
+    /// After an error the graph is still the facet graph of a set between
+    /// the old one and the intersection: the rows are inserted a few at a
+    /// time, and the chunk that failed is undone (the rows before it stay
+    /// inserted).
     ///
     /// # Panics
     /// If `a.ncols() != self.dim()` or `b.nrows() != a.nrows()`.
@@ -885,6 +890,36 @@ impl FacetGraph {
         Ok(out)
     }
 
+    /// Rows `ids` as a polytope (in that order).
+    fn rows_polytope(&self, ids: &[usize]) -> Polytope {
+        let n = self.n;
+        let a = Mat::from_fn(ids.len(), n, |i, j| self.a[ids[i] * n + j]);
+        let b = Col::from_fn(ids.len(), |i| self.b[ids[i]]);
+        Polytope::from_unit_rows(a, b)
+    }
+
+    /// Undoes a chunk that failed before its neighbour lists were touched:
+    /// puts the `taken` facets back, forgets the rows from `first_new` on
+    /// and restores the count; returns `e`.
+    fn roll_back(
+        &mut self,
+        first_new: usize,
+        taken: Vec<(usize, Facet)>,
+        alive: usize,
+        e: Error,
+    ) -> Error {
+        for (q, f) in taken {
+            self.facets[q] = Some(f);
+        }
+        self.facets.truncate(first_new);
+        self.a.truncate(first_new * self.n);
+        self.b.truncate(first_new);
+        self.stamp.truncate(first_new);
+        self.alive = alive;
+        self.cut_basis = None;
+        e
+    }
+
     /// Inserts the rows `part` (input index into `rows_in`, ids active at
     /// their maximizer over the current set), all of which cut the set.
     /// Records in `snapshot` the neighbour list of every existing facet
@@ -952,10 +987,15 @@ impl FacetGraph {
         }
         // 3. Touched old facets: recompute from old neighbours and the new
         // rows touching them.
+        // Until step 5 only `self.facets` of touched and new ids, `alive`
+        // and the rows are changed, so that a failure can be undone.
+        let alive_before = self.alive;
+        let mut taken: Vec<(usize, Facet)> = Vec::with_capacity(touching.len());
         let mut old_nbr: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
         let mut died: Vec<usize> = Vec::new();
         for (&q, rs) in &touching {
-            let f = self.facets[q].take().expect("touched facets are facets");
+            taken.push((q, self.facets[q].take().expect("touched facets are facets")));
+            let f = &taken.last().expect("just pushed").1;
             // Old neighbours whose ridge with q a new row may cut: those the
             // new rows touching q also touch. The others keep their ridge.
             let at_risk: Vec<u32> = f
@@ -969,7 +1009,10 @@ impl FacetGraph {
                     })
                 })
                 .collect();
-            let nf = self.update_facet(q, &f, rs, &at_risk)?;
+            let nf = match self.update_facet(q, f, rs, &at_risk) {
+                Ok(nf) => nf,
+                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
+            };
             old_nbr.insert(q, f.nbr.clone());
             match nf {
                 Some(nf) => self.facets[q] = Some(nf),
@@ -979,27 +1022,44 @@ impl FacetGraph {
                 }
             }
         }
-        // 4. New facets.
+        // 4. New facets. Within the hyperplane of a new row, the rows of the
+        // facets it touches bound the old set, dead ones included (without
+        // them, a row made redundant by the others of its chunk could bound
+        // a piece of its hyperplane outside the old set and pass for a
+        // facet); a dead row does not meet the new set, so it is no
+        // neighbour of a facet that is left.
         for (t, found) in touched_by.iter().enumerate() {
             let r = new_ids[t];
             let mut cand: Vec<u32> = Vec::new();
             for &q in found {
-                if self.facets[q].is_some() {
-                    cand.push(q as u32);
-                }
+                cand.push(q as u32);
                 if let Some(rs) = touching.get(&q) {
                     cand.extend(rs.iter().copied().filter(|&x| x as usize != r));
                 }
             }
             cand.sort_unstable();
             cand.dedup();
-            if let Some(f) = self.facet_of(r, &cand, None)? {
-                self.facets[r] = Some(f);
-                self.alive += 1;
+            match self.facet_of(r, &cand, None) {
+                Ok(Some(f)) => {
+                    self.facets[r] = Some(f);
+                    self.alive += 1;
+                }
+                Ok(None) => {}
+                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
             }
         }
         if self.alive == 0 {
-            return Err(Error::Empty);
+            // Every facet died and no new one was born: the rows emptied the
+            // set, which a certified LP over the old facets and the new rows
+            // confirms (an interior point there is a failure of the graph).
+            let mut ids: Vec<usize> = taken.iter().map(|(q, _)| *q).collect();
+            ids.extend_from_slice(&new_ids);
+            let e = match self.rows_polytope(&ids).chebyshev_lp() {
+                Ok(c) if c.is_empty(self.tol) || c.radius <= self.tol.abs => Error::Empty,
+                Ok(_) => Error::Lp { status: LpStatus::NumericalFailure },
+                Err(e) => e,
+            };
+            return Err(self.roll_back(first_new, taken, alive_before, e));
         }
         // 5. Drop dead ids from neighbour lists and symmetrize by union.
         let mut affected: Vec<usize> = touching.keys().copied().collect();
@@ -1232,6 +1292,132 @@ mod tests {
             .intersection(&Polytope::from_bounds(lo.as_ref(), hi.as_ref()).unwrap())
             .remove_redundant(Tol::DEFAULT)
             .unwrap()
+    }
+
+    fn cube(r: f64) -> Polytope {
+        let lo = Col::from_fn(3, |_| -r);
+        let hi = Col::from_fn(3, |_| r);
+        Polytope::from_bounds(lo.as_ref(), hi.as_ref()).unwrap()
+    }
+
+    /// Whether `p ∩ {a x ≤ b}` is empty, by the certified LP of
+    /// [`Polytope::is_empty`] (independent of the graph).
+    fn lp_empty(p: &Polytope, a: &Mat<f64>, b: &Col<f64>) -> bool {
+        p.intersection(&Polytope::new(a.clone(), b.clone()).unwrap())
+            .is_empty(Tol::DEFAULT)
+            .unwrap()
+    }
+
+    /// A row that cuts the whole set away: `Empty`, and the graph is left as
+    /// it was (same facets, same adjacency, still usable).
+    #[test]
+    fn a_row_that_empties_the_set_is_empty() {
+        let p = cube(1.0);
+        let mut g = FacetGraph::new(&p, Tol::DEFAULT).unwrap();
+        let before = g.polytope();
+        let edges: Vec<Vec<u32>> = g.ids().map(|i| g.neighbors(i).to_vec()).collect();
+        // x1 ≥ 2.
+        let (a, b) =
+            (Mat::from_fn(1, 3, |_, j| if j == 0 { -1.0 } else { 0.0 }), Col::from_fn(1, |_| -2.0));
+        assert!(lp_empty(&p, &a, &b));
+        assert!(matches!(g.insert(a.as_ref(), b.as_ref()), Err(Error::Empty)));
+        assert_eq!(g.polytope(), before);
+        assert_eq!(g.ids().map(|i| g.neighbors(i).to_vec()).collect::<Vec<_>>(), edges);
+        // Still usable: a row that cuts gives a facet.
+        let (a, b) =
+            (Mat::from_fn(1, 3, |_, j| if j == 0 { -1.0 } else { 0.0 }), Col::from_fn(1, |_| -0.5));
+        let ins = g.insert(a.as_ref(), b.as_ref()).unwrap();
+        assert!(ins.ids[0].is_some());
+        assert_eq!(g.len(), 6);
+        // And a row at the far side of the new set empties it too.
+        let (a, b) =
+            (Mat::from_fn(1, 3, |_, j| if j == 0 { 1.0 } else { 0.0 }), Col::from_fn(1, |_| 0.25));
+        assert!(matches!(g.insert(a.as_ref(), b.as_ref()), Err(Error::Empty)));
+    }
+
+    /// Rows that empty the set only together, inserted as one batch (in
+    /// every order, and in batches that split them): `Empty`; when one row
+    /// of the batch is left out the set is not empty and the graph is the
+    /// exact intersection.
+    #[test]
+    fn a_batch_that_empties_the_set_is_empty() {
+        let p = cube(1.0);
+        // x_i ≥ 0.5 (i = 1..3), x1 + x2 + x3 ≤ 1.
+        let rows: Vec<([f64; 3], f64)> = vec![
+            ([-1.0, 0.0, 0.0], -0.5),
+            ([0.0, -1.0, 0.0], -0.5),
+            ([0.0, 0.0, -1.0], -0.5),
+            ([1.0, 1.0, 1.0], 1.0),
+        ];
+        let perms: Vec<[usize; 4]> =
+            vec![[0, 1, 2, 3], [3, 2, 1, 0], [3, 0, 1, 2], [1, 3, 0, 2], [2, 0, 3, 1]];
+        for perm in &perms {
+            let a = Mat::from_fn(4, 3, |i, j| rows[perm[i]].0[j]);
+            let b = Col::from_fn(4, |i| rows[perm[i]].1);
+            assert!(lp_empty(&p, &a, &b));
+            let mut g = FacetGraph::new(&p, Tol::DEFAULT).unwrap();
+            assert!(matches!(g.insert(a.as_ref(), b.as_ref()), Err(Error::Empty)), "{perm:?}");
+            // Split into two batches: the second one empties the set.
+            for split in 1..4 {
+                let mut g = FacetGraph::new(&p, Tol::DEFAULT).unwrap();
+                let (a1, b1) = (a.subrows(0, split), b.subrows(0, split));
+                g.insert(a1, b1).unwrap();
+                let kept = g.polytope();
+                let (a2, b2) = (a.subrows(split, 4 - split), b.subrows(split, 4 - split));
+                assert!(matches!(g.insert(a2, b2), Err(Error::Empty)), "{perm:?} {split}");
+                // Left usable, holding a set between the first batch's
+                // intersection and it cut by rows of the second.
+                assert!(g.polytope().is_subset_of(&kept, Tol::DEFAULT).unwrap());
+                assert!(!g.polytope().is_empty(Tol::DEFAULT).unwrap());
+            }
+            // Without any one row, not empty: the graph is the intersection.
+            for skip in 0..4 {
+                let keep: Vec<usize> = (0..4).filter(|&i| i != skip).collect();
+                let a = Mat::from_fn(3, 3, |i, j| rows[perm[keep[i]]].0[j]);
+                let b = Col::from_fn(3, |i| rows[perm[keep[i]]].1);
+                assert!(!lp_empty(&p, &a, &b));
+                let mut g = FacetGraph::new(&p, Tol::DEFAULT).unwrap();
+                g.insert(a.as_ref(), b.as_ref()).unwrap();
+                let exact = p
+                    .intersection(&Polytope::new(a, b).unwrap())
+                    .remove_redundant(Tol::DEFAULT)
+                    .unwrap();
+                assert!(g.polytope().approx_eq(&exact, Tol::DEFAULT.scaled(10.0)).unwrap());
+                assert_eq!(g.len(), exact.nrows());
+            }
+        }
+    }
+
+    /// Random batches against the LP: a batch empties the set exactly when
+    /// the LP says so (with a margin either way), and otherwise the graph is
+    /// the intersection.
+    #[test]
+    fn emptiness_agrees_with_the_lp() {
+        for seed in 0..40u64 {
+            let n = 3 + (seed % 2) as usize;
+            let p = random_polytope(n, 10, seed + 300);
+            let extra = random_polytope(n, 12, seed + 400);
+            // Shift the extra rows in so that the batch empties the set about
+            // half of the time.
+            let shift = if seed % 2 == 0 { -1.1 } else { -0.6 };
+            let a = Mat::from_fn(extra.nrows(), n, |i, j| extra.a()[(i, j)]);
+            let b = Col::from_fn(extra.nrows(), |i| extra.b()[i] + shift);
+            let q = p.intersection(&Polytope::new(a.clone(), b.clone()).unwrap());
+            let c = q.chebyshev_lp().unwrap();
+            if c.radius.abs() < 1e-4 {
+                continue; // too close to call either way
+            }
+            let mut g = FacetGraph::new(&p, Tol::DEFAULT).unwrap();
+            match g.insert(a.as_ref(), b.as_ref()) {
+                Err(Error::Empty) => assert!(c.radius < 0.0, "seed {seed}: not empty by the LP"),
+                Ok(_) => {
+                    assert!(c.radius > 0.0, "seed {seed}: empty by the LP");
+                    let exact = q.remove_redundant(Tol::DEFAULT).unwrap();
+                    assert!(g.polytope().approx_eq(&exact, Tol::DEFAULT.scaled(10.0)).unwrap());
+                }
+                Err(e) => panic!("seed {seed}: {e}"),
+            }
+        }
     }
 
     /// The graph equals the brute-force adjacency of random polytopes, and
