@@ -179,11 +179,6 @@ impl<'a> Backward<'a> {
         let y = self.shadow.projection();
         self.pull_back(y.a(), |i| y.b()[i])
     }
-
-    /// Facets of the lifted set $L$.
-    pub(crate) fn lifted_facets(&self) -> usize {
-        self.shadow.lifted().len()
-    }
 }
 
 /// The rows of $L$ for unit rows `[a | b]` of $\Omega$: shifted by

@@ -52,7 +52,7 @@ pub struct OuterBound {
     pub method: Method,
     /// Why the computation stopped (never [`Termination::Converged`]).
     pub termination: Termination,
-    /// Iterations performed.
+    /// Iterations performed: `outer_bound` is iterate number `iterations`.
     pub iterations: usize,
     /// Rows of each iterate, starting with the constraint set.
     pub facets: Vec<usize>,
@@ -60,6 +60,10 @@ pub struct OuterBound {
     pub residual: f64,
     /// Wall-clock time spent.
     pub elapsed: Duration,
+    /// The restart of [`crate::max_rci`] on the Fourier–Motzkin path, when
+    /// the incremental engine gave up (`iterations` and `facets` are then
+    /// the restarted run's).
+    pub restart: Option<crate::Restart>,
 }
 
 /// Errors of the `invariant` crate.

@@ -105,7 +105,7 @@ pub use error::{Error, OuterBound, Result, Role};
 pub use pre::{pre, pre_with};
 pub use rci::{grow_rci, max_rci, max_rci_bracket};
 pub use report::{
-    LpEngine, Method, Options, Parallelism, Progress, Projection, Report, Termination,
+    LpEngine, Method, Options, Parallelism, Progress, Projection, Report, Restart, Termination,
 };
 pub use rpi::max_rpi;
 pub use system::{System, feedback_constraints};

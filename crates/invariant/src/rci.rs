@@ -12,7 +12,7 @@ use crate::batch::{self, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
 use crate::pre::{is_empty_rep, pre_with};
 use crate::report::{
-    LpEngine, Method, Options, Progress, Projection, Report, Termination, over_budget,
+    LpEngine, Method, Options, Progress, Projection, Report, Restart, Termination, over_budget,
 };
 use crate::rpi::prepare_constraints;
 use crate::system::System;
@@ -82,7 +82,7 @@ fn stop_reason(
     *last = Instant::now();
     if on_progress(progress).is_break() {
         Some(Termination::Stopped)
-    } else if progress.iterations >= opts.max_iter {
+    } else if progress.iterate >= opts.max_iter {
         Some(Termination::MaxIterations)
     } else if over_budget(opts.time_budget, start.elapsed(), step) {
         Some(Termination::TimeBudget)
@@ -110,9 +110,16 @@ fn stop_reason(
 /// only the facets of $\mathrm{Pre}$ that they create are discovered
 /// (`polytope::ops::Shadow`). It has converged when an insertion leaves the
 /// lifted set unchanged: $\mathrm{Pre}$ stopped changing, so $\Omega_k$ is a
-/// fixed point. When the engine cannot certify a step (a collapsing set
-/// leaves a facet without neighbours, or an LP without a certified answer)
-/// the Fourier–Motzkin path below decides instead, from the start. With [`Projection::FourierMotzkin`] each iteration projects
+/// fixed point. The iterate $\Omega_k$ is kept beside the lifted set: its
+/// irredundant rows are what [`Progress::facets`] and [`Report::facets`]
+/// count, and an empty iterate is reported at its own index. When the
+/// engine cannot certify a step (a facet of the lifted set left without
+/// neighbours, or an LP without a certified answer) the Fourier–Motzkin
+/// path below decides instead, from $\Omega_0$, and says so: its progress
+/// and its report carry the [`Restart`] (with the reason), its
+/// [`Progress::iterations`] go on counting from the engine's, while
+/// [`Progress::iterate`], the report's iterations and facets and the cap
+/// [`Options::max_iter`] are those of the restarted run. With [`Projection::FourierMotzkin`] each iteration projects
 /// the whole lifted set, tests each row of $\mathrm{Pre}(\Omega_k)$ against
 /// $\Omega_k$ by LP and appends the rows that cut; it has converged when no
 /// row cuts. Either way every RCI subset of $\mathcal X$ (for $\mathcal W
@@ -163,15 +170,22 @@ pub fn max_rci(
     }
     let omega = prepare_constraints(sys, x, opts)?;
     let engine = opts.projection == Projection::Auto && supports_shadow(sys, input);
-    let mut report =
-        match engine.then(|| outside_in(sys, &omega, input, opts, start, &mut on_progress)) {
-            // The engine could not certify a step (a facet of the lifted set
-            // left without neighbours, an LP without a certified answer: the set
-            // is collapsing): the reference path decides, from the start.
-            Some(Err(Error::Polytope(polytope::Error::Unbounded | polytope::Error::Lp { .. })))
-            | None => max_rci_fm(sys, omega, input, opts, start, &mut on_progress)?,
-            Some(r) => r?,
-        };
+    let mut done = 0usize;
+    let mut report = match engine
+        .then(|| outside_in(sys, &omega, input, opts, start, &mut done, &mut on_progress))
+    {
+        // The engine could not certify a step (a facet of the lifted set
+        // left without neighbours, an LP without a certified answer): the
+        // reference path decides, from the start, and says so.
+        Some(Err(Error::Polytope(
+            reason @ (polytope::Error::Unbounded | polytope::Error::Lp { .. }),
+        ))) => {
+            let restart = Restart { after: done, reason };
+            max_rci_fm(sys, omega, input, opts, start, Some(restart), &mut on_progress)?
+        }
+        None => max_rci_fm(sys, omega, input, opts, start, None, &mut on_progress)?,
+        Some(r) => r?,
+    };
     let vopts = crate::VerifyOptions { tol: opts.tol, ..Default::default() };
     report.verdict = Some(crate::verify_rci(sys, &report.set, input, &vopts)?);
     report.elapsed = start.elapsed();
@@ -221,41 +235,47 @@ pub fn max_rci_bracket(
     Ok(inner)
 }
 
-/// The report of an outside-in run that converged at iteration `k` (the
+/// What an outside-in run knows about itself when it ends.
+struct RunEnd {
+    /// Index of the last iterate.
+    k: usize,
+    /// Irredundant rows of every iterate.
+    facets: Vec<usize>,
+    residual: f64,
+    start: Instant,
+    restart: Option<Restart>,
+}
+
+/// The report of an outside-in run that converged at iterate `end.k` (the
 /// verdict is the caller's).
-fn converged(set: Polytope, k: usize, facets: Vec<usize>, residual: f64, start: Instant) -> Report {
+fn converged(set: Polytope, end: RunEnd) -> Report {
     Report {
         set,
         termination: Termination::Converged,
         method: Method::OutsideIn,
-        iterations: k,
-        determinedness_index: Some(k),
+        iterations: end.k,
+        determinedness_index: Some(end.k),
         verdict: None,
-        facets,
-        residual,
-        elapsed: start.elapsed(),
+        facets: end.facets,
+        residual: end.residual,
+        elapsed: end.start.elapsed(),
         bracket: None,
+        restart: end.restart,
     }
 }
 
-/// The error of an outside-in run stopped at iteration `k`: its iterate, an
-/// outer bound.
-fn not_converged(
-    outer_bound: Polytope,
-    termination: Termination,
-    k: usize,
-    facets: Vec<usize>,
-    residual: f64,
-    start: Instant,
-) -> Error {
+/// The error of an outside-in run stopped at iterate `end.k`: that
+/// iterate, an outer bound.
+fn not_converged(outer_bound: Polytope, termination: Termination, end: RunEnd) -> Error {
     Error::NotConverged(Box::new(OuterBound {
         outer_bound,
         method: Method::OutsideIn,
         termination,
-        iterations: k,
-        facets,
-        residual,
-        elapsed: start.elapsed(),
+        iterations: end.k,
+        facets: end.facets,
+        residual: end.residual,
+        elapsed: end.start.elapsed(),
+        restart: end.restart,
     }))
 }
 
@@ -273,13 +293,24 @@ fn supports_shadow(sys: &System, input: Option<&Polytope>) -> bool {
 
 /// The outside-in recursion on the incremental engine
 /// ([`crate::backward`]), with margin `opts.margin`: iterates until
-/// $\mathrm{Pre}$ stops changing. The verdict is left to the caller.
+/// $\mathrm{Pre}$ stops changing. `done` counts the iterations completed
+/// (for the report of a restart when the engine gives up). The verdict is
+/// left to the caller.
+///
+/// The engine's step $k$ inserts the rows of $\Omega_{k+1}$ into the lifted
+/// set, which becomes $L_{k+1} = M(\Omega_{k+1} \ominus \mathcal W)$; the
+/// iterate itself is kept beside it (its irredundant rows are what the
+/// progress and the report count), so an emptiness is reported at the
+/// first empty iterate: $\Omega_{k+1}$ when it is empty, and
+/// $\Omega_{k+2} = \mathcal X \cap \mathrm{Pre}(\Omega_{k+1})$ when only
+/// $L_{k+1}$ is.
 fn outside_in(
     sys: &System,
     x: &Polytope,
     input: Option<&Polytope>,
     opts: &Options,
     start: Instant,
+    done: &mut usize,
     on_progress: &mut impl FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Report> {
     let method = Method::OutsideIn;
@@ -288,6 +319,7 @@ fn outside_in(
         Error::Polytope(polytope::Error::Empty) => Error::EmptySet { method, iteration: k },
         e => e,
     };
+    // L_0 empty: Pre(Ω_0) = ∅, so Ω_1 is the first empty iterate.
     let (mut eng, mut fresh) =
         Backward::new(sys, x, input, opts.margin, tol).map_err(|e| emptied(e, 1))?;
     eng.skip = 0.5 * opts.margin;
@@ -297,51 +329,96 @@ fn outside_in(
         let pre_set = Polytope::new(pre_rows.subcols(0, n).to_owned(), pre_rows.col(n).to_owned())?;
         Ok(x.intersection(&pre_set).remove_redundant(tol)?)
     };
-    let mut facets = vec![x.nrows()];
+    let mut omega = x.clone();
+    let mut facets = vec![omega.nrows()];
     let mut k = 0usize;
     let mut last = Instant::now();
     loop {
-        let st = eng.step(fresh.as_ref()).map_err(|e| emptied(e, k + 1))?;
-        k += 1;
-        facets.push(eng.lifted_facets());
-        let residual = st.depth;
-        if st.inserted == 0 {
-            // Pre stopped changing: X ∩ Pre is the fixed point.
-            let omega = current(&eng).map_err(|e| emptied(e, k))?;
-            if is_empty_rep(&omega) {
-                return Err(Error::EmptySet { method, iteration: k });
-            }
-            if let Some(f) = facets.last_mut() {
-                *f = omega.nrows();
-            }
-            return Ok(converged(omega, k, facets, residual, start));
+        // Ω_{k+1} = X ∩ Pre(Ω_k) = Ω_k ∩ {the new facets of Pre(Ω_k)}.
+        let n = sys.dim();
+        let rows = (fresh.nrows() > 0)
+            .then(|| Polytope::new(fresh.subcols(0, n).to_owned(), fresh.col(n).to_owned()))
+            .transpose()?;
+        let next = match &rows {
+            None => omega.clone(),
+            Some(rows) => omega.intersection(rows).remove_redundant(tol)?,
+        };
+        if is_empty_rep(&next) {
+            return Err(Error::EmptySet { method, iteration: k + 1 });
         }
-        fresh = st.fresh;
+        #[cfg(test)]
+        if tests::GIVE_UP_AT.with(|g| g.get()) == Some(k + 1) {
+            return Err(Error::Polytope(polytope::Error::Unbounded));
+        }
+        let (st, emptied_next) = match eng.step(fresh.as_ref()) {
+            Ok(st) => (Some(st), false),
+            // L_{k+1} is empty: Pre(Ω_{k+1}) = ∅, so Ω_{k+2} is the first
+            // empty iterate; Ω_{k+1} is reported first, as the reference
+            // path does.
+            Err(Error::Polytope(polytope::Error::Empty)) => (None, true),
+            Err(e) => return Err(e),
+        };
+        // The residual: the cut depth of Ω_{k+1}'s new rows in L_k (in Ω_k
+        // when the step emptied L).
+        let residual = match (&st, &rows) {
+            (Some(st), _) => st.depth,
+            (None, Some(rows)) => cuts(&omega, rows, opts, method, k)?.0,
+            (None, None) => f64::NEG_INFINITY,
+        };
+        k += 1;
+        *done = k;
+        omega = next;
+        facets.push(omega.nrows());
+        let end = |facets: Vec<usize>| RunEnd { k, facets, residual, start, restart: None };
+        if let Some(st) = st {
+            if st.inserted == 0 {
+                // Pre stopped changing: X ∩ Pre is the fixed point (Ω_k
+                // itself).
+                let fixed = current(&eng).map_err(|e| emptied(e, k))?;
+                if is_empty_rep(&fixed) {
+                    return Err(Error::EmptySet { method, iteration: k });
+                }
+                if let Some(f) = facets.last_mut() {
+                    *f = fixed.nrows();
+                }
+                return Ok(converged(fixed, end(facets)));
+            }
+            fresh = st.fresh;
+        }
         let progress = Progress {
             method,
             iterations: k,
-            facets: eng.lifted_facets(),
+            iterate: k,
+            facets: omega.nrows(),
             residual,
             elapsed: start.elapsed(),
+            restart: None,
         };
         if let Some(termination) = stop_reason(on_progress, &progress, opts, start, &mut last) {
-            let omega = current(&eng).map_err(|e| emptied(e, k))?;
-            return Err(not_converged(omega, termination, k, facets, residual, start));
+            return Err(not_converged(omega, termination, end(facets)));
+        }
+        if emptied_next {
+            return Err(Error::EmptySet { method, iteration: k + 1 });
         }
     }
 }
 
 /// [`max_rci`] with Fourier–Motzkin projections of the whole set in every
-/// iteration (the reference path, [`Projection::FourierMotzkin`]).
+/// iteration (the reference path, [`Projection::FourierMotzkin`]), from
+/// $\Omega_0$; `restart` says why when it runs after the incremental
+/// engine gave up (its progress then counts the engine's iterations in
+/// [`Progress::iterations`] and carries the restart).
 fn max_rci_fm(
     sys: &System,
     mut omega: Polytope,
     input: Option<&Polytope>,
     opts: &Options,
     start: Instant,
+    restart: Option<Restart>,
     on_progress: &mut impl FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Report> {
     let method = Method::OutsideIn;
+    let before = restart.as_ref().map_or(0, |r| r.after);
     let mut facets = vec![omega.nrows()];
     let mut k = 0usize;
     let mut last = Instant::now();
@@ -358,9 +435,10 @@ fn max_rci_fm(
             return Err(Error::EmptySet { method, iteration: k + 1 });
         }
         let (residual, rows) = cuts(&omega, &p, opts, method, k)?;
+        let end = |k, facets| RunEnd { k, facets, residual, start, restart: restart.clone() };
         if rows.is_empty() {
             // The caller runs the exact verifier on a fresh Pre.
-            return Ok(converged(omega, k, facets, residual, start));
+            return Ok(converged(omega, end(k, facets)));
         }
         let next = batch::append_rows(&omega, &p, &rows)?;
         k += 1;
@@ -371,13 +449,15 @@ fn max_rci_fm(
         facets.push(omega.nrows());
         let progress = Progress {
             method,
-            iterations: k,
+            iterations: before + k,
+            iterate: k,
             facets: omega.nrows(),
             residual,
             elapsed: start.elapsed(),
+            restart: restart.clone(),
         };
         if let Some(termination) = stop_reason(on_progress, &progress, opts, start, &mut last) {
-            return Err(not_converged(omega, termination, k, facets, residual, start));
+            return Err(not_converged(omega, termination, end(k, facets)));
         }
     }
 }
@@ -473,6 +553,7 @@ pub fn grow_rci(
             residual,
             elapsed: start.elapsed(),
             bracket: None,
+            restart: None,
         };
         if grow_rows.is_empty() {
             return Ok(report(Termination::Converged, facets, kset));
@@ -480,13 +561,95 @@ pub fn grow_rci(
         let progress = Progress {
             method,
             iterations: k,
+            iterate: k,
             facets: kset.nrows(),
             residual,
             elapsed: start.elapsed(),
+            restart: None,
         };
         if let Some(termination) = stop_reason(&mut on_progress, &progress, opts, start, &mut last)
         {
             return Ok(report(termination, facets, kset));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::{Mat, col, mat};
+    use polytope::{Ball, LinearMap, Norm, Tol};
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Makes the incremental engine give up at this step (a test seam:
+        /// no known input makes it fail since emptiness is decided in the
+        /// facet graph).
+        pub(super) static GIVE_UP_AT: Cell<Option<usize>> = const { Cell::new(None) };
+    }
+
+    /// The one-axis expanded double integrator of the case study (δ = 5 ms).
+    fn expanded_3d() -> (System, Polytope) {
+        let (t, delta): (f64, f64) = (0.02, 0.005);
+        let (b1, b2) =
+            ([t * delta - delta * delta / 2.0, delta], [(t - delta).powi(2) / 2.0, t - delta]);
+        let a = mat![[1.0, t, b1[0]], [0.0, 1.0, b1[1]], [0.0, 0.0, 0.0]];
+        let b = mat![[b2[0]], [b2[1]], [1.0]];
+        let f = Mat::from_fn(3, 2, |i, j| if i == j { 1.0 } else { 0.0 });
+        let w = LinearMap::new(f, Ball::centered(Norm::Inf, 2, 1e-3).unwrap());
+        let z =
+            Polytope::from_bounds(col![-5.0, -6.0, -10.0].as_ref(), col![5.0, 6.0, 10.0].as_ref())
+                .unwrap();
+        (System::new(a, b, w).unwrap(), z)
+    }
+
+    /// When the engine gives up, the restart is reported: the progress
+    /// values before it have no restart, those after it name the path, the
+    /// engine's iterations and the reason, their iteration count goes on
+    /// from the engine's while their iterate index starts again; and the
+    /// report is the Fourier–Motzkin run's, with the restart.
+    #[test]
+    fn a_restart_is_reported_as_one() {
+        let (sys, z) = expanded_3d();
+        let run = |give_up: Option<usize>, opts: &Options| {
+            GIVE_UP_AT.with(|g| g.set(give_up));
+            let mut log: Vec<Progress> = Vec::new();
+            let r = max_rci(&sys, &z, None, opts, |p| {
+                log.push(p.clone());
+                ControlFlow::Continue(())
+            });
+            GIVE_UP_AT.with(|g| g.set(None));
+            (r.unwrap(), log)
+        };
+        let (r, log) = run(Some(4), &Options::default());
+        let fm = Options { projection: Projection::FourierMotzkin, ..Default::default() };
+        let (reference, fm_log) = run(None, &fm);
+        let restart = r.restart.clone().expect("the restart is in the report");
+        assert_eq!(restart.after, 3);
+        assert_eq!(restart.reason, polytope::Error::Unbounded);
+        assert!(restart.to_string().contains("gave up after 3 iterations"), "{restart}");
+        assert!(r.set.approx_eq(&reference.set, Tol::DEFAULT.scaled(100.0)).unwrap());
+        assert_eq!((r.iterations, &r.facets), (reference.iterations, &reference.facets));
+        assert!(reference.restart.is_none());
+        assert_eq!(log.len(), 3 + fm_log.len());
+        for (i, p) in log.iter().enumerate() {
+            assert_eq!(p.iterations, i + 1, "the count never goes back");
+            if i < 3 {
+                assert!(p.restart.is_none());
+                assert_eq!(p.iterate, i + 1);
+            } else {
+                assert_eq!(p.restart.as_ref(), Some(&restart));
+                assert_eq!(p.iterate, i - 2);
+                assert_eq!(p.facets, fm_log[i - 3].facets);
+            }
+        }
+        // The cap counts the restarted run's iterates.
+        let capped = Options { max_iter: 2, ..Default::default() };
+        GIVE_UP_AT.with(|g| g.set(Some(2)));
+        let e = max_rci(&sys, &z, None, &capped, |_| ControlFlow::Continue(()));
+        GIVE_UP_AT.with(|g| g.set(None));
+        let Err(Error::NotConverged(o)) = e else { panic!("{e:?}") };
+        assert_eq!(o.iterations, 2);
+        assert_eq!(o.restart.map(|r| r.after), Some(1));
     }
 }

@@ -161,15 +161,57 @@ pub(crate) fn over_budget(budget: Option<Duration>, elapsed: Duration, last: Dur
 pub struct Progress {
     /// The running algorithm.
     pub method: Method,
-    /// Iterations completed so far.
+    /// Iterations completed so far, those of a run abandoned by a
+    /// [`Restart`] included: the count never goes back.
     pub iterations: usize,
-    /// Rows of the current iterate.
+    /// Index $k$ of the current iterate ($\Omega_k$, $K_k$ or $O_k$): equal
+    /// to `iterations`, but after a restart, where it counts from the
+    /// restart's starting set again.
+    pub iterate: usize,
+    /// Irredundant rows of the current iterate.
     pub facets: usize,
     /// Largest violation of the convergence test in this iteration (a
     /// distance; at most `tol` once converged).
     pub residual: f64,
     /// Time since the computation started.
     pub elapsed: Duration,
+    /// Set when the iterations run again from the starting set on another
+    /// path (see [`Restart`]).
+    pub restart: Option<Restart>,
+}
+
+/// A restart of [`crate::max_rci`]: the incremental engine could not
+/// certify a step, and the iteration ran again from $\Omega_0 = \mathcal X$
+/// on the path of [`Projection::FourierMotzkin`] (each iteration projects the
+/// whole lifted set, by [`Options::projection`], and tests the rows of
+/// $\mathrm{Pre}$ against the iterate by LP).
+///
+/// The abandoned iterates are outer bounds like any other, but they are not
+/// reported: the report's iterates, iterations and facets are the
+/// restarted run's.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Restart {
+    /// Iterations the incremental engine completed before it gave up.
+    pub after: usize,
+    /// Why it gave up: the error of the step it could not certify
+    /// ([`polytope::Error::Unbounded`] for a facet of the lifted set left
+    /// without neighbours, [`polytope::Error::Lp`] for an LP without a
+    /// certified answer).
+    pub reason: polytope::Error,
+}
+
+impl std::fmt::Display for Restart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the incremental engine gave up after {} iteration{} ({}): restarted from the \
+             constraint set with a whole projection per iteration",
+            self.after,
+            if self.after == 1 { "" } else { "s" },
+            self.reason
+        )
+    }
 }
 
 /// The result of an invariant-set computation.
@@ -211,9 +253,10 @@ pub struct Report {
     /// of [`crate::verify_rpi`]; `None` for [`Method::InsideOut`], whose
     /// iterates are RCI by construction.
     pub verdict: Option<Verdict>,
-    /// Rows of each iterate: `facets[0]` is the starting set, `facets[k]` the
-    /// `k`-th iterate (for Gilbert–Tan, rows kept after pruning the new ones;
-    /// the last entry is the irredundant count of `set`).
+    /// Irredundant rows of each iterate: `facets[0]` is the starting set,
+    /// `facets[k]` the `k`-th iterate (for Gilbert–Tan, rows kept after
+    /// pruning the new ones; the last entry is the irredundant count of
+    /// `set`).
     pub facets: Vec<usize>,
     /// Largest violation of the convergence test at the last iteration: at
     /// most `tol` when converged (`-∞` when every test was decided by a
@@ -227,6 +270,10 @@ pub struct Report {
     /// For [`crate::max_rci_bracket`], the gap between `set` (certified) and
     /// an outer bound of the maximal RCI set; `None` otherwise.
     pub bracket: Option<Bracket>,
+    /// For [`crate::max_rci`], the restart on the Fourier–Motzkin path when
+    /// the incremental engine gave up (`iterations` and `facets` are then
+    /// the restarted run's); `None` otherwise.
+    pub restart: Option<Restart>,
 }
 
 impl Report {

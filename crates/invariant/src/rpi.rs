@@ -182,6 +182,7 @@ pub fn max_rpi(
                 residual,
                 elapsed: start.elapsed(),
                 bracket: None,
+                restart: None,
             });
         }
         let m1 = set.nrows();
@@ -206,9 +207,11 @@ pub fn max_rpi(
         let progress = Progress {
             method,
             iterations: t,
+            iterate: t,
             facets: set.nrows(),
             residual,
             elapsed: start.elapsed(),
+            restart: None,
         };
         let stop = if on_progress(&progress).is_break() {
             Some(Termination::Stopped)
@@ -229,6 +232,7 @@ pub fn max_rpi(
                 facets,
                 residual,
                 elapsed: start.elapsed(),
+                restart: None,
             })));
         }
     }

@@ -129,13 +129,18 @@ fn case_study_6d_pre() {
 /// −20 ≤ p ≤ 45 and |v| ≤ 100, it converges too, but after 181 iterations
 /// with 366 facets.)
 pub(crate) fn expanded_3d(delta: f64) -> (System, Polytope) {
+    expanded_3d_w(delta, 1e-3)
+}
+
+/// [`expanded_3d`] with W the `w` ∞-ball on (p, v).
+pub(crate) fn expanded_3d_w(delta: f64, w: f64) -> (System, Polytope) {
     let t = 0.02;
     let (b1, b2) =
         ([t * delta - delta * delta / 2.0, delta], [(t - delta).powi(2) / 2.0, t - delta]);
     let a = mat![[1.0, t, b1[0]], [0.0, 1.0, b1[1]], [0.0, 0.0, 0.0]];
     let b = mat![[b2[0]], [b2[1]], [1.0]];
     let f = Mat::from_fn(3, 2, |i, j| if i == j { 1.0 } else { 0.0 });
-    let w = LinearMap::new(f, Ball::centered(Norm::Inf, 2, 1e-3).unwrap());
+    let w = LinearMap::new(f, Ball::centered(Norm::Inf, 2, w).unwrap());
     let z = Polytope::from_bounds(col![-5.0, -6.0, -10.0].as_ref(), col![5.0, 6.0, 10.0].as_ref())
         .unwrap();
     (System::new(a, b, w).unwrap(), z)

@@ -23,6 +23,7 @@ mod errors;
 mod exact_verify;
 mod mpt3;
 mod properties;
+mod reports;
 
 fn go(_: &invariant::Progress) -> ControlFlow<()> {
     ControlFlow::Continue(())
