@@ -1,0 +1,550 @@
+//! Insertion of halfspaces into a [`FacetGraph`] (see the parent module's
+//! algorithm): the cut LPs, the chunks of a batch, the breadth-first search
+//! of the touched facets, their update, the new facets, and the undoing of
+//! a chunk that fails.
+
+use super::{CHUNK, Facet, FacetGraph, Insertion, PARALLEL};
+use crate::error::{Error, Result};
+use crate::lp::{LpSolver, LpStatus};
+use crate::ops::simplex::{self, Outcome, Rows};
+use faer::{Col, Mat, MatRef};
+
+impl FacetGraph {
+    /// $\max_{x \in P} a^\top x$ with the rows active at the maximizer:
+    /// `(value, active ids)`.
+    fn cut_lp(&mut self, rows: &Rows, ids: &[usize], a: &[f64]) -> Result<(f64, Vec<usize>)> {
+        let warm: Vec<usize> = match &self.cut_basis {
+            Some(bs) => {
+                // Map ids to positions in `rows`.
+                let pos: Vec<usize> =
+                    bs.iter().filter_map(|&id| ids.binary_search(&id).ok()).collect();
+                if pos.len() == self.n { pos } else { Vec::new() }
+            }
+            None => Vec::new(),
+        };
+        let w: Vec<&[usize]> = if warm.is_empty() { vec![] } else { vec![&warm[..]] };
+        match simplex::maximize(rows, a, &self.interior, &w, f64::INFINITY) {
+            Outcome::Optimal { value, basis, .. } => {
+                let act: Vec<usize> = basis.iter().map(|&k| ids[k]).collect();
+                self.cut_basis = Some(act.clone());
+                Ok((value, act))
+            }
+            Outcome::Unbounded { .. } => Err(Error::Unbounded),
+            Outcome::Reached { .. } | Outcome::Failed => {
+                // The certified LP core with its clarabel fallback.
+                let m = ids.len();
+                let am = Mat::from_fn(m, self.n, |i, j| rows.row(i)[j]);
+                let bm = Col::from_fn(m, |i| rows.b[i]);
+                let c = Col::from_fn(self.n, |j| -a[j]);
+                let s = LpSolver::new(am.as_ref(), bm.as_ref()).minimize(c.as_ref());
+                match s.status {
+                    LpStatus::Optimal => {
+                        let x: Vec<f64> = (0..self.n).map(|j| s.x[j]).collect();
+                        let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let act: Vec<usize> = (0..m)
+                            .filter(|&i| {
+                                rows.dot_row(i, &x)
+                                    >= rows.b[i] - 1e-9 * (1.0 + rows.b[i].abs() + xn)
+                            })
+                            .map(|i| ids[i])
+                            .collect();
+                        Ok((-s.value, act))
+                    }
+                    LpStatus::Unbounded => Err(Error::Unbounded),
+                    LpStatus::Infeasible => Err(Error::Empty),
+                    status => Err(Error::Lp { status }),
+                }
+            }
+        }
+    }
+
+    /// Inserts the halfspaces $a_r^\top x \le b_r$ (rows of `a`, any
+    /// scaling) and updates the facets and their adjacency.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] / [`Error::ZeroRow`] for bad rows,
+    /// [`Error::Empty`] when the rows leave nothing of the set (no interior:
+    /// decided by a certified LP over the facets and the rows when a chunk
+    /// of rows kills every facet), [`Error::Lp`] when an LP fails,
+    /// [`Error::Unbounded`] when a facet is left without neighbours (an
+    /// uncertified, collapsing step).
+    ///
+    /// After an error the graph is still the facet graph of a set between
+    /// the old one and the intersection: the rows are inserted a few at a
+    /// time, and the chunk that failed is undone (the rows before it stay
+    /// inserted).
+    ///
+    /// # Panics
+    /// If `a.ncols() != self.dim()` or `b.nrows() != a.nrows()`.
+    #[track_caller]
+    pub fn insert(&mut self, a: MatRef<'_, f64>, b: faer::ColRef<'_, f64>) -> Result<Insertion> {
+        self.insert_deeper(a, b, 0.0)
+    }
+
+    /// [`FacetGraph::insert`], inserting only the rows that cut the set by
+    /// more than `min_depth` (a distance; the tolerance applies below it).
+    /// The set then contains the exact intersection and exceeds it by at
+    /// most `min_depth` along the normal of every skipped row.
+    ///
+    /// # Errors
+    /// As [`FacetGraph::insert`].
+    ///
+    /// # Panics
+    /// As [`FacetGraph::insert`].
+    #[track_caller]
+    pub fn insert_deeper(
+        &mut self,
+        a: MatRef<'_, f64>,
+        b: faer::ColRef<'_, f64>,
+        min_depth: f64,
+    ) -> Result<Insertion> {
+        let n = self.n;
+        assert_eq!(a.ncols(), n, "FacetGraph::insert: rows of the wrong dimension");
+        assert_eq!(b.nrows(), a.nrows(), "FacetGraph::insert: b has the wrong length");
+        let k = a.nrows();
+        let mut out = Insertion { ids: vec![None; k], depth: vec![0.0; k], ..Default::default() };
+        if k == 0 {
+            return Ok(out);
+        }
+        // Normalized input rows.
+        let mut rows_in: Vec<(Vec<f64>, f64)> = Vec::with_capacity(k);
+        for i in 0..k {
+            let r: Vec<f64> = (0..n).map(|j| a[(i, j)]).collect();
+            if !r.iter().all(|v| v.is_finite()) || !b[i].is_finite() {
+                return Err(Error::NonFinite { what: "inserted row", row: i, col: 0 });
+            }
+            let s = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if s == 0.0 {
+                return Err(Error::ZeroRow { row: i });
+            }
+            let scale = simplex::pow2_near(s);
+            let r: Vec<f64> = r.iter().map(|v| v / scale).collect();
+            let nrm = simplex::dot(&r, &r).sqrt();
+            rows_in.push((r.iter().map(|v| v / nrm).collect(), b[i] / scale / nrm));
+        }
+        // 1. Cut LPs over the current set.
+        let old_ids: Vec<usize> = self.ids().collect();
+        let rows = self.rows_of(&old_ids);
+        let mut cutting: Vec<(usize, Vec<usize>)> = Vec::new(); // (input index, active ids)
+        for (i, (r, rb)) in rows_in.iter().enumerate() {
+            let (v, act) = self.cut_lp(&rows, &old_ids, r)?;
+            out.depth[i] = v - rb;
+            if !self.tol.le_dist(v, *rb) && v - rb > min_depth {
+                cutting.push((i, act));
+            }
+        }
+        // Parallel duplicates within the batch: keep the tightest.
+        cutting.sort_by(|x, y| {
+            let (ra, ba) = &rows_in[x.0];
+            let (rb_, bb) = &rows_in[y.0];
+            for j in 0..n {
+                let o = ra[j].total_cmp(&rb_[j]);
+                if o != std::cmp::Ordering::Equal && (ra[j] - rb_[j]).abs() > 1e-12 {
+                    return o;
+                }
+            }
+            ba.total_cmp(bb)
+        });
+        cutting.dedup_by(|y, x| {
+            let (ra, _) = &rows_in[x.0];
+            let (rb_, _) = &rows_in[y.0];
+            (0..n).all(|j| (ra[j] - rb_[j]).abs() <= 1e-12)
+        });
+        cutting.sort_by_key(|c| c.0);
+        if min_depth > 0.0 && cutting.len() > 1 {
+            // Rows implied within `min_depth` by the set and the other rows of
+            // the batch are not inserted either (one LP each, sequentially,
+            // so that two rows never excuse each other).
+            let mut all = self.rows_of(&old_ids);
+            let base = all.len();
+            for (i, _) in &cutting {
+                all.push(&rows_in[*i].0, rows_in[*i].1);
+            }
+            let mut keep = vec![true; cutting.len()];
+            let mut warm: Option<Vec<usize>> = None;
+            for t in 0..cutting.len() {
+                let k = base + t;
+                let bk = all.b[k];
+                all.b[k] = f64::INFINITY;
+                let (a_k, _) = &rows_in[cutting[t].0];
+                let stop = bk + min_depth;
+                let w: Vec<&[usize]> = warm.as_deref().into_iter().collect();
+                let implied = match simplex::maximize(&all, a_k, &self.interior, &w, stop) {
+                    Outcome::Optimal { value, basis, .. } => {
+                        warm = Some(basis);
+                        value <= stop
+                    }
+                    Outcome::Reached { basis, .. } => {
+                        warm = Some(basis);
+                        false
+                    }
+                    _ => false,
+                };
+                if implied {
+                    keep[t] = false;
+                } else {
+                    all.b[k] = bk;
+                }
+            }
+            let mut t = 0;
+            cutting.retain(|_| {
+                t += 1;
+                keep[t - 1]
+            });
+        }
+        if cutting.is_empty() {
+            return Ok(out);
+        }
+        // 2. Insert in a seeded pseudo-random order, a few rows at a time:
+        // a row's cap over a set that already holds most of its batch is
+        // small (the randomized incremental construction), while a whole
+        // batch cut into the old set at once touches every facet its caps
+        // cross.
+        let mut order: Vec<usize> = (0..cutting.len()).collect();
+        let mut state = 0x9E37_79B9_7F4A_7C15u64 ^ (cutting.len() as u64);
+        for i in (1..order.len()).rev() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            order.swap(i, (state % (i as u64 + 1)) as usize);
+        }
+        let first_new = self.facets.len();
+        let mut snapshot: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        let mut created: Vec<usize> = Vec::new();
+        let mut pos = 0;
+        let mut chunk_len = 1usize;
+        while pos < order.len() {
+            let end = (pos + chunk_len).min(order.len());
+            let chunk: Vec<usize> = order[pos..end].to_vec();
+            pos = end;
+            chunk_len = (chunk_len * 2).min(CHUNK);
+            // Re-test against the current set: earlier rows of the batch may
+            // have made a row redundant.
+            let ids_now: Vec<usize> = self.ids().collect();
+            let rows_now = self.rows_of(&ids_now);
+            let mut part: Vec<(usize, Vec<usize>)> = Vec::with_capacity(chunk.len());
+            for &c in &chunk {
+                let i = cutting[c].0;
+                let (r, rb) = &rows_in[i];
+                let (v, act) = self.cut_lp(&rows_now, &ids_now, r)?;
+                if !self.tol.le_dist(v, *rb) && v - rb > min_depth {
+                    part.push((i, act));
+                }
+            }
+            if part.is_empty() {
+                continue;
+            }
+            let ids = self.insert_chunk(&rows_in, &part, &mut snapshot)?;
+            for (t, id) in ids.into_iter().enumerate() {
+                if let Some(id) = id {
+                    out.ids[part[t].0] = Some(id);
+                    created.push(id);
+                }
+            }
+        }
+        // 3. Report against the state before the call.
+        for slot in out.ids.iter_mut() {
+            if slot.is_some_and(|id| !self.is_facet(id)) {
+                *slot = None;
+            }
+        }
+        let mut edges: Vec<(usize, usize)> = Vec::new();
+        for (&q, old) in &snapshot {
+            if q >= first_new {
+                continue;
+            }
+            match &self.facets[q] {
+                None => out.removed.push(q),
+                Some(f) => {
+                    if f.nbr != *old {
+                        out.changed.push(q);
+                    }
+                    for &p in &f.nbr {
+                        if old.binary_search(&p).is_err() {
+                            let p = p as usize;
+                            edges.push((p.min(q), p.max(q)));
+                        }
+                    }
+                }
+            }
+        }
+        for &r in &created {
+            if let Some(f) = &self.facets[r] {
+                for &p in &f.nbr {
+                    let p = p as usize;
+                    edges.push((p.min(r), p.max(r)));
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        out.new_edges = edges;
+        out.removed.sort_unstable();
+        out.changed.sort_unstable();
+        Ok(out)
+    }
+
+    /// Undoes a chunk that failed before its neighbour lists were touched:
+    /// puts the `taken` facets back, forgets the rows from `first_new` on
+    /// and restores the count; returns `e`.
+    fn roll_back(
+        &mut self,
+        first_new: usize,
+        taken: Vec<(usize, Facet)>,
+        alive: usize,
+        e: Error,
+    ) -> Error {
+        for (q, f) in taken {
+            self.facets[q] = Some(f);
+        }
+        self.facets.truncate(first_new);
+        self.a.truncate(first_new * self.n);
+        self.b.truncate(first_new);
+        self.stamp.truncate(first_new);
+        self.alive = alive;
+        self.cut_basis = None;
+        e
+    }
+
+    /// Inserts the rows `part` (input index into `rows_in`, ids active at
+    /// their maximizer over the current set), all of which cut the set.
+    /// Records in `snapshot` the neighbour list of every existing facet
+    /// before its first change; returns the ids of the rows that became
+    /// facets.
+    fn insert_chunk(
+        &mut self,
+        rows_in: &[(Vec<f64>, f64)],
+        cutting: &[(usize, Vec<usize>)],
+        snapshot: &mut std::collections::BTreeMap<usize, Vec<u32>>,
+    ) -> Result<Vec<Option<usize>>> {
+        let n = self.n;
+        let mut result: Vec<Option<usize>> = vec![None; cutting.len()];
+        // New ids (not facets yet).
+        let first_new = self.facets.len();
+        let mut new_ids = Vec::with_capacity(cutting.len());
+        for (i, _) in cutting {
+            let (r, rb) = &rows_in[*i];
+            self.a.extend_from_slice(r);
+            self.b.push(*rb);
+            self.facets.push(None);
+            new_ids.push(self.facets.len() - 1);
+        }
+        self.stamp.resize(self.facets.len(), 0);
+        // 2. Touched facets of each new row, by breadth-first search.
+        let mut touched_by: Vec<Vec<usize>> = Vec::with_capacity(cutting.len());
+        let mut touching: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        for (t, (_, seeds)) in cutting.iter().enumerate() {
+            let r = new_ids[t];
+            let (ar, br) = (self.a[r * n..(r + 1) * n].to_vec(), self.b[r]);
+            self.epoch = self.epoch.wrapping_add(1);
+            if self.epoch == 0 {
+                self.stamp.iter_mut().for_each(|s| *s = 0);
+                self.epoch = 1;
+            }
+            let ep = self.epoch;
+            let mut queue: Vec<usize> = Vec::new();
+            let mut found: Vec<usize> = Vec::new();
+            for &s in seeds {
+                if self.stamp[s] != ep {
+                    self.stamp[s] = ep;
+                    queue.push(s);
+                }
+            }
+            while let Some(q) = queue.pop() {
+                // Seeds are active at the maximizer: touched without a test.
+                if !(seeds.contains(&q) || self.touches(q, &ar, br)) {
+                    continue;
+                }
+                found.push(q);
+                let nb: Vec<u32> = self.neighbors(q).to_vec();
+                for p in nb {
+                    let p = p as usize;
+                    if self.stamp[p] != ep && self.is_facet(p) {
+                        self.stamp[p] = ep;
+                        queue.push(p);
+                    }
+                }
+            }
+            found.sort_unstable();
+            for &q in &found {
+                touching.entry(q).or_default().push(r as u32);
+            }
+            touched_by.push(found);
+        }
+        // 3. Touched old facets: recompute from old neighbours and the new
+        // rows touching them.
+        // Until step 5 only `self.facets` of touched and new ids, `alive`
+        // and the rows are changed, so that a failure can be undone.
+        let alive_before = self.alive;
+        let mut taken: Vec<(usize, Facet)> = Vec::with_capacity(touching.len());
+        let mut old_nbr: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        let mut died: Vec<usize> = Vec::new();
+        for (&q, rs) in &touching {
+            taken.push((q, self.facets[q].take().expect("touched facets are facets")));
+            let f = &taken.last().expect("just pushed").1;
+            // Old neighbours whose ridge with q a new row may cut: those the
+            // new rows touching q also touch. The others keep their ridge.
+            let at_risk: Vec<u32> = f
+                .nbr
+                .iter()
+                .copied()
+                .filter(|&p| {
+                    rs.iter().any(|&r| {
+                        let t = (r as usize) - first_new;
+                        touched_by[t].binary_search(&(p as usize)).is_ok()
+                    })
+                })
+                .collect();
+            let nf = match self.update_facet(q, f, rs, &at_risk) {
+                Ok(nf) => nf,
+                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
+            };
+            old_nbr.insert(q, f.nbr.clone());
+            match nf {
+                Some(nf) => self.facets[q] = Some(nf),
+                None => {
+                    died.push(q);
+                    self.alive -= 1;
+                }
+            }
+        }
+        // 4. New facets. Within the hyperplane of a new row, the rows of the
+        // facets it touches bound the old set, dead ones included (without
+        // them, a row made redundant by the others of its chunk could bound
+        // a piece of its hyperplane outside the old set and pass for a
+        // facet); a dead row does not meet the new set, so it is no
+        // neighbour of a facet that is left.
+        for (t, found) in touched_by.iter().enumerate() {
+            let r = new_ids[t];
+            let mut cand: Vec<u32> = Vec::new();
+            for &q in found {
+                cand.push(q as u32);
+                if let Some(rs) = touching.get(&q) {
+                    cand.extend(rs.iter().copied().filter(|&x| x as usize != r));
+                }
+            }
+            cand.sort_unstable();
+            cand.dedup();
+            match self.facet_of(r, &cand, None) {
+                Ok(Some(f)) => {
+                    self.facets[r] = Some(f);
+                    self.alive += 1;
+                }
+                Ok(None) => {}
+                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
+            }
+        }
+        if self.alive == 0 {
+            // Every facet died and no new one was born: the rows emptied the
+            // set, which a certified LP over the old facets and the new rows
+            // confirms (an interior point there is a failure of the graph).
+            let mut ids: Vec<usize> = taken.iter().map(|(q, _)| *q).collect();
+            ids.extend_from_slice(&new_ids);
+            let e = match self.rows_polytope(&ids).chebyshev_lp() {
+                Ok(c) if c.is_empty(self.tol) || c.radius <= self.tol.abs => Error::Empty,
+                Ok(_) => Error::Lp { status: LpStatus::NumericalFailure },
+                Err(e) => e,
+            };
+            return Err(self.roll_back(first_new, taken, alive_before, e));
+        }
+        // 5. Drop dead ids from neighbour lists and symmetrize by union.
+        let mut affected: Vec<usize> = touching.keys().copied().collect();
+        affected.extend_from_slice(&new_ids);
+        affected.retain(|&q| self.facets[q].is_some());
+        for &q in &died {
+            if let Some(nb) = old_nbr.get(&q) {
+                affected.extend(nb.iter().map(|&p| p as usize).filter(|&p| self.is_facet(p)));
+            }
+        }
+        affected.sort_unstable();
+        affected.dedup();
+        let mut add: Vec<(usize, usize)> = Vec::new();
+        for &q in &affected {
+            let Some(f) = self.facets[q].as_ref() else { continue };
+            let live: Vec<usize> =
+                (0..f.nbr.len()).filter(|&k| self.is_facet(f.nbr[k] as usize)).collect();
+            for &k in &live {
+                add.push((f.nbr[k] as usize, q));
+            }
+            if live.len() != f.nbr.len() {
+                old_nbr.entry(q).or_insert_with(|| f.nbr.clone());
+                let f = self.facets[q].as_mut().expect("checked");
+                f.keep_neighbors(&live);
+            }
+        }
+        for (p, q) in add {
+            // q lists p; make p list q.
+            let Some(f) = self.facets[p].as_ref() else { continue };
+            if f.nbr.binary_search(&(q as u32)).is_ok() {
+                continue;
+            }
+            let (r, rhs) = self.restrict(p, &f.frame, q);
+            let norm = simplex::dot(&r, &r).sqrt();
+            if norm <= PARALLEL {
+                continue;
+            }
+            old_nbr.entry(p).or_insert_with(|| f.nbr.clone());
+            let rn: Vec<f64> = r.iter().map(|v| v / norm).collect();
+            let f = self.facets[p].as_mut().expect("checked");
+            f.add_neighbor(q as u32, &rn, rhs / norm);
+        }
+        // 6. Report: first-seen neighbour lists of existing facets, ids.
+        for (q, old) in old_nbr {
+            snapshot.entry(q).or_insert(old);
+        }
+        for &q in &died {
+            snapshot.entry(q).or_default();
+        }
+        for (t, _) in cutting.iter().enumerate() {
+            let r = new_ids[t];
+            if self.facets[r].is_some() {
+                result[t] = Some(r);
+            }
+        }
+        debug_assert!(new_ids.iter().all(|&r| r >= first_new));
+        self.refresh_interior()?;
+        Ok(result)
+    }
+
+    /// A Chebyshev centre of the current facets (the simplex from a trivially
+    /// feasible start), kept when the LP gives no certified answer and the
+    /// old point is still interior.
+    fn refresh_interior(&mut self) -> Result<()> {
+        let ids: Vec<usize> = self.ids().collect();
+        let rows = self.rows_of(&ids);
+        let n = self.n;
+        let slack = |x: &[f64]| {
+            (0..rows.len()).map(|i| rows.b[i] - rows.dot_row(i, x)).fold(f64::INFINITY, f64::min)
+        };
+        // Keep the point while it stays well inside (a quarter of the depth
+        // it had when it was computed): the cut LPs only need a strictly
+        // feasible start.
+        let now = slack(&self.interior);
+        if now > 0.25 * self.interior_radius && now > 0.0 {
+            return Ok(());
+        }
+        if let Some(c) = simplex::chebyshev_point(&rows) {
+            let r = slack(&c);
+            if r > 0.0 {
+                self.interior = c;
+                self.interior_radius = r;
+                self.cut_basis = None;
+                return Ok(());
+            }
+        }
+        if now > 0.0 {
+            self.interior_radius = now;
+            return Ok(());
+        }
+        let p = self.polytope();
+        let c = p.chebyshev_lp()?;
+        if c.is_empty(self.tol) || c.radius <= 0.0 {
+            return Err(Error::Empty);
+        }
+        self.interior = c.center;
+        self.interior_radius = c.radius;
+        debug_assert_eq!(self.interior.len(), n);
+        self.cut_basis = None;
+        Ok(())
+    }
+}
