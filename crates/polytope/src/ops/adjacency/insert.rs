@@ -284,6 +284,24 @@ impl FacetGraph {
         Ok(out)
     }
 
+    /// Whether the interior point of facet `f` of row `r` is beyond one of
+    /// the rows `ids` (strictly).
+    fn beyond(&self, r: usize, f: &Facet, ids: &[u32]) -> bool {
+        let n = self.n;
+        let (ar, br) = self.row(r);
+        // x = b_r a_r + U c.
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                let u = &f.frame[i * (n - 1)..(i + 1) * (n - 1)];
+                br * ar[i] + simplex::dot(u, &f.center)
+            })
+            .collect();
+        ids.iter().any(|&q| {
+            let (aq, bq) = self.row(q as usize);
+            simplex::dot(aq, &x) > bq
+        })
+    }
+
     /// Undoes a chunk that failed before its neighbour lists were touched:
     /// puts the `taken` facets back, forgets the rows from `first_new` on
     /// and restores the count; returns `e`.
@@ -408,24 +426,43 @@ impl FacetGraph {
                 }
             }
         }
-        // 4. New facets. Within the hyperplane of a new row, the rows of the
-        // facets it touches bound the old set, dead ones included (without
-        // them, a row made redundant by the others of its chunk could bound
-        // a piece of its hyperplane outside the old set and pass for a
-        // facet); a dead row does not meet the new set, so it is no
-        // neighbour of a facet that is left.
+        // 4. New facets, from the facets each new row touches that are left
+        // and the new rows that touch one of those. Within the row's
+        // hyperplane the old set is bounded by the rows of all the facets it
+        // touches, dead ones included: without them a row made redundant by
+        // the others of its chunk can bound a piece of its hyperplane outside
+        // the old set and pass for a facet (and a row that empties the set
+        // has no candidate at all). So when the facet found has its interior
+        // point beyond a dead row, or none was found for want of rows, it is
+        // computed again with the dead rows (which, not meeting the new set,
+        // are no neighbours of a facet that is left).
         for (t, found) in touched_by.iter().enumerate() {
             let r = new_ids[t];
             let mut cand: Vec<u32> = Vec::new();
+            let mut dead: Vec<u32> = Vec::new();
             for &q in found {
-                cand.push(q as u32);
+                if self.facets[q].is_some() {
+                    cand.push(q as u32);
+                } else {
+                    dead.push(q as u32);
+                }
                 if let Some(rs) = touching.get(&q) {
                     cand.extend(rs.iter().copied().filter(|&x| x as usize != r));
                 }
             }
             cand.sort_unstable();
             cand.dedup();
-            match self.facet_of(r, &cand, None) {
+            let first = match self.facet_of(r, &cand, None) {
+                Ok(Some(f)) if !dead.is_empty() && self.beyond(r, &f, &dead) => None,
+                Err(_) if !dead.is_empty() => None,
+                other => Some(other),
+            };
+            let facet = first.unwrap_or_else(|| {
+                cand.extend_from_slice(&dead);
+                cand.sort_unstable();
+                self.facet_of(r, &cand, None)
+            });
+            match facet {
                 Ok(Some(f)) => {
                     self.facets[r] = Some(f);
                     self.alive += 1;
