@@ -83,12 +83,18 @@ fn paper_mode1() -> (System, Polytope) {
 fn paper_mode1_facets_are_those_of_the_iterates() {
     let (sys, z) = paper_mode1();
     let mut log = Vec::new();
+    let t = std::time::Instant::now();
     let r = max_rci(&sys, &z, None, &Options::default(), record(&mut log));
+    let engine = t.elapsed();
     let mut fm_log = Vec::new();
+    let t = std::time::Instant::now();
     let f = max_rci(&sys, &z, None, &fm(), record(&mut fm_log));
+    let fm_time = t.elapsed();
     let counts: Vec<usize> = log.iter().map(|p| p.facets).collect();
     let fm_counts: Vec<usize> = fm_log.iter().map(|p| p.facets).collect();
-    eprintln!("engine {r:?}: {counts:?}; Fourier–Motzkin {f:?}: {fm_counts:?}");
+    eprintln!(
+        "engine {r:?} in {engine:?}: {counts:?}; Fourier–Motzkin {f:?} in {fm_time:?}: {fm_counts:?}"
+    );
     let Err(Error::EmptySet { iteration, .. }) = r else { panic!("{r:?}") };
     assert_eq!(f, Err(Error::EmptySet { method: Method::OutsideIn, iteration }));
     assert_eq!(iteration, 6);
