@@ -51,7 +51,7 @@ pub(crate) fn cholesky_reversed(h: &[f64], n: usize) -> Result<Vec<f64>, usize> 
         // U[j][j]² = H[j][j] − Σ_{k>j} U[j][k]².
         let tail = &u[j * n + j + 1..(j + 1) * n];
         let d = h[j * n + j] - dot(tail, tail);
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return Err(j);
         }
         let ujj = d.sqrt();

@@ -131,7 +131,8 @@ fn main() {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(8));
-    for (name, path) in [("factors", &full_path)] {
+    {
+        let (name, path) = ("factors", &full_path);
         g.bench_function(format!("load_file/{name}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;

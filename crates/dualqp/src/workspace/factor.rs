@@ -48,7 +48,7 @@ impl Workspace {
             self.lam.resize(self.active.len(), 0.0);
             return;
         }
-        self.free.extend(self.slot.drain(..));
+        self.free.append(&mut self.slot);
         for &r in &self.cand {
             self.in_active[r] = false;
         }

@@ -183,7 +183,7 @@ impl Workspace {
         }
         self.active.clear();
         self.lam.clear();
-        self.free.extend(self.slot.drain(..));
+        self.free.append(&mut self.slot);
     }
 
     /// Replaces the working set by `rows`; dependent, vanishing, repeated or
