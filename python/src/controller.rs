@@ -11,7 +11,7 @@
 
 use std::sync::{Mutex, MutexGuard};
 
-use anytime::{Controller, Decision, Parallelism, Step};
+use anytime::{Controller, Decision, Parallelism, SolverLimits, Step};
 use faer::Col;
 use mpc::QpStatus;
 use numpy::PyArray1;
@@ -114,17 +114,10 @@ impl PyController {
             None => Controller::new(t.tables.clone(), o),
         };
         let mut ctrl = ctrl.map_err(|e| anytime_error(py, &e))?;
-        let budget = match time_budget {
-            Some(b) if b.is_finite() && b > 0.0 => Some(std::time::Duration::from_secs_f64(b)),
-            Some(b) => {
-                return Err(PyValueError::new_err(format!(
-                    "time_budget must be a positive number of seconds, found {b}"
-                )));
-            }
-            None => None,
-        };
-        if max_iter.is_some() || budget.is_some() {
-            ctrl.set_solver_limits(max_iter, budget);
+        let limits =
+            SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
+        if !limits.is_none() {
+            ctrl.set_solver_limits(limits);
         }
         if par == Parallelism::Auto {
             let x0 = sim::scenario::to_col(&s.x0);
@@ -291,17 +284,15 @@ impl PyController {
     /// Caps every later QP solve (`max_iter` iterations, `time_budget`
     /// seconds; None: no cap).
     #[pyo3(signature = (max_iter = None, time_budget = None))]
-    fn set_solver_limits(&self, max_iter: Option<usize>, time_budget: Option<f64>) -> PyResult<()> {
-        let budget = match time_budget {
-            Some(b) if b.is_finite() && b > 0.0 => Some(std::time::Duration::from_secs_f64(b)),
-            Some(b) => {
-                return Err(PyValueError::new_err(format!(
-                    "time_budget must be a positive number of seconds, found {b}"
-                )));
-            }
-            None => None,
-        };
-        lock(&self.state).ctrl.set_solver_limits(max_iter, budget);
+    fn set_solver_limits(
+        &self,
+        py: Python<'_>,
+        max_iter: Option<usize>,
+        time_budget: Option<f64>,
+    ) -> PyResult<()> {
+        let limits =
+            SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
+        lock(&self.state).ctrl.set_solver_limits(limits);
         Ok(())
     }
 

@@ -113,6 +113,7 @@ pub fn anytime_error(py: Python<'_>, e: &anytime::Error) -> PyErr {
         | E::BadAlpha { .. }
         | E::InitialModeOutOfRange { .. }
         | E::BadInitialInput { .. }
+        | E::BadTimeBudget { .. }
         | E::ModeExcluded { .. } => PyValueError::new_err(e.to_string()),
         E::AllModesExcluded { exclusions } => {
             let list = PyList::empty(py);

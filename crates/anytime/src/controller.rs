@@ -8,6 +8,7 @@
 //! $\arg\min_{(\delta,\varepsilon)} J^\star_{\delta,\varepsilon} + \alpha\,\pi(\delta)$.
 
 use crate::error::{Error, Exclusion, Result};
+use crate::limits::SolverLimits;
 use crate::mode::Mode;
 use crate::parallel::{Calibration, Parallelism, median};
 use crate::selection::{Scorer, SelectionRule};
@@ -203,7 +204,7 @@ pub struct Controller {
     /// `tables.config().tol.abs`.
     tol_abs: f64,
     /// The solver limits set by [`Controller::set_solver_limits`].
-    limits: (Option<usize>, Option<std::time::Duration>),
+    limits: SolverLimits,
     /// Whether the next step's solves are capped at zero iterations
     /// ([`Controller::cap_next_step`]).
     cap_next: bool,
@@ -369,7 +370,7 @@ impl Controller {
             shifted: None,
             input_rows: input_rows(cfg),
             tol_abs: cfg.tol.abs,
-            limits: (None, None),
+            limits: SolverLimits::NONE,
             cap_next: false,
             scorer: Scorer::new(o.selection, cfg, tables.modes()),
             calibration: None,
@@ -461,16 +462,18 @@ impl Controller {
     }
 
     /// Real-time controls: an iteration cap and a wall-time budget for every
-    /// QP solve of later steps (`None`: no limit beyond the backend's
-    /// default). A solve that hits a limit counts as undecided; see
-    /// [`Controller::step_into`] for the fallback.
-    pub fn set_solver_limits(
-        &mut self,
-        max_iter: Option<usize>,
-        time_budget: Option<std::time::Duration>,
-    ) {
-        self.limits = (max_iter, time_budget);
-        self.apply_limits(max_iter, time_budget);
+    /// QP solve of later steps ([`SolverLimits`], validated by
+    /// [`SolverLimits::new`]; [`SolverLimits::NONE`]: no limit beyond the
+    /// backend's default). A solve that hits a limit counts as undecided;
+    /// see [`Controller::step_into`] for the fallback.
+    pub fn set_solver_limits(&mut self, limits: SolverLimits) {
+        self.limits = limits;
+        self.apply_limits(limits.max_iter(), limits.time_budget());
+    }
+
+    /// The solver limits set by [`Controller::set_solver_limits`].
+    pub fn solver_limits(&self) -> SolverLimits {
+        self.limits
     }
 
     fn apply_limits(&mut self, max_iter: Option<usize>, time_budget: Option<std::time::Duration>) {
@@ -583,7 +586,7 @@ impl Controller {
                 ..self.options.clone()
             };
             let mut t = Self::build(self.tables.clone(), self.fixed, options)?;
-            t.set_solver_limits(self.limits.0, self.limits.1);
+            t.set_solver_limits(self.limits);
             t.prime(x_hat);
             Ok::<_, Error>(t)
         };
@@ -700,10 +703,10 @@ impl Controller {
             return;
         }
         if self.cap_next {
-            self.apply_limits(Some(0), self.limits.1);
+            self.apply_limits(Some(0), self.limits.time_budget());
             self.solve_step(x_hat, out);
             self.cap_next = false;
-            self.apply_limits(self.limits.0, self.limits.1);
+            self.apply_limits(self.limits.max_iter(), self.limits.time_budget());
         } else {
             self.solve_step(x_hat, out);
         }

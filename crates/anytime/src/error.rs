@@ -71,6 +71,13 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// A solver time budget that is not a finite, positive number of
+    /// seconds a `Duration` can hold ([`crate::SolverLimits::new`]).
+    #[error("time_budget = {seconds} s must be a finite, positive number of seconds")]
+    BadTimeBudget {
+        /// The value found (seconds).
+        seconds: f64,
+    },
     /// A fixed-mode controller was asked for a mode excluded offline.
     #[error("mode {} was excluded offline (one of its sets is empty)", .mode + 1)]
     ModeExcluded {

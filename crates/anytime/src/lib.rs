@@ -116,6 +116,7 @@
 pub mod artifact;
 mod controller;
 mod error;
+mod limits;
 mod mode;
 mod parallel;
 pub mod selection;
@@ -125,6 +126,7 @@ mod tables;
 pub use artifact::{ArtifactError, problem_fingerprint};
 pub use controller::{Backend, CALIBRATION_STEPS, Controller, ControllerOptions};
 pub use error::{Error, Exclusion, Result};
+pub use limits::SolverLimits;
 pub use mode::Mode;
 pub use parallel::{Calibration, Parallelism, RAYON_MARGIN};
 pub use selection::SelectionRule;

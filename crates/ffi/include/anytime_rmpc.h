@@ -228,8 +228,11 @@ typedef struct RmpcControllerOptions {
    */
   uint32_t max_iterations;
   /*
-   A wall-time budget of every QP solve in seconds (0 or less, the
-   default: none), with the same consequence as the cap.
+   A wall-time budget of every QP solve in seconds (0, the default:
+   none), with the same consequence as the cap. Any other value must be
+   finite and positive (`anytime::SolverLimits::new`, the one check of
+   every front): a negative, NaN or too large budget is
+   `RMPC_STATUS_BAD_ARGUMENT`.
    */
   double time_budget;
 } RmpcControllerOptions;

@@ -11,9 +11,8 @@
 //! bit.
 
 use std::mem::MaybeUninit;
-use std::time::Duration;
 
-use anytime::{Controller, ControllerOptions, Decision, EstimateFault, Step};
+use anytime::{Controller, ControllerOptions, Decision, EstimateFault, SolverLimits, Step};
 use faer::{Col, ColRef};
 use mpc::QpStatus;
 
@@ -62,8 +61,11 @@ pub struct RmpcControllerOptions {
     /// 10 000). A solve that hits it counts as undecided: when no mode is
     /// decided the step applies the shifted plan of eq. (15).
     pub max_iterations: u32,
-    /// A wall-time budget of every QP solve in seconds (0 or less, the
-    /// default: none), with the same consequence as the cap.
+    /// A wall-time budget of every QP solve in seconds (0, the default:
+    /// none), with the same consequence as the cap. Any other value must be
+    /// finite and positive (`anytime::SolverLimits::new`, the one check of
+    /// every front): a negative, NaN or too large budget is
+    /// `RMPC_STATUS_BAD_ARGUMENT`.
     pub time_budget: f64,
 }
 
@@ -239,13 +241,13 @@ pub unsafe extern "C" fn rmpc_controller_new(
             Ok(mode) => Controller::fixed_mode(tables, mode, copts),
         }
         .map_err(|e| controller_fail(&e))?;
+        // 0 is the options' "not set" (the default) for both fields; any
+        // other budget goes through the one validation of `anytime`.
         let max_iter = (o.max_iterations > 0).then_some(o.max_iterations as usize);
-        let budget = (o.time_budget > 0.0)
-            .then(|| Duration::try_from_secs_f64(o.time_budget))
-            .transpose()
-            .map_err(|_| bad(format!("time_budget = {} s is out of range", o.time_budget)))?;
-        if max_iter.is_some() || budget.is_some() {
-            ctrl.set_solver_limits(max_iter, budget);
+        let budget = (o.time_budget != 0.0).then_some(o.time_budget);
+        let limits = SolverLimits::new(max_iter, budget).map_err(|e| controller_fail(&e))?;
+        if !limits.is_none() {
+            ctrl.set_solver_limits(limits);
         }
         // The step record with room for every mode and an input, so that
         // not even the first step allocates it.

@@ -1,8 +1,8 @@
 //! Public-API tests of the `anytime` controller (Algorithm 1).
 
 use anytime::{
-    Backend, Controller, ControllerOptions, Decision, Error, Mode, Parallelism, Tables,
-    TablesOptions,
+    Backend, Controller, ControllerOptions, Decision, Error, Mode, Parallelism, SolverLimits,
+    Tables, TablesOptions,
 };
 use faer::{Col, Mat, col, mat};
 use mpc::{ContinuousLti, Feedback, QpForm, QpStatus, RmpcConfig, TerminalChoice, TerminalOptions};
@@ -392,10 +392,10 @@ fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
     let mut fallbacks = 0;
     for k in 0..25 {
         if k == 3 {
-            c.set_solver_limits(Some(0), None);
+            c.set_solver_limits(SolverLimits::NONE.with_max_iter(0));
         }
         if k == 18 {
-            c.set_solver_limits(None, None);
+            c.set_solver_limits(SolverLimits::NONE);
         }
         let mode = c.current_mode();
         let eps = c.modes()[mode].eps;
@@ -421,7 +421,7 @@ fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
     assert_eq!(fallbacks, 15);
     // Without any previous plan there is nothing to fall back on.
     let mut fresh = ctrl(&modes(), 1.0, Parallelism::Sequential);
-    fresh.set_solver_limits(Some(0), None);
+    fresh.set_solver_limits(SolverLimits::NONE.with_max_iter(0));
     let s = fresh.step(col![1.0, 0.0].as_ref());
     assert_eq!(s.decision, Decision::NoneFeasible);
     assert!(!s.fallback);

@@ -276,11 +276,13 @@ fn wrong_lengths_and_values_are_refused() {
         RmpcStatus::BadArgument,
         "u_prev must have 2 finite entries",
     );
-    fails_with(
-        bad(RmpcControllerOptions { time_budget: 1e300, ..options() }),
-        RmpcStatus::BadArgument,
-        "time_budget",
-    );
+    for budget in [1e300, -1.0, f64::NAN] {
+        fails_with(
+            bad(RmpcControllerOptions { time_budget: budget, ..options() }),
+            RmpcStatus::BadArgument,
+            "time_budget",
+        );
+    }
     // A valid u₋₁ and limits.
     let u0 = [1.0, -1.0];
     let o = RmpcControllerOptions {
