@@ -2,7 +2,7 @@
 //!
 //! A thin front over the Rust crates: every computation is the crates' own
 //! ([`sim::Scenario`] and its one validation, [`sim::Experiment`] and its
-//! `build_tables`, [`anytime::Controller`], [`sim::simulate::simulate_experiment`],
+//! `build_tables`, [`anytime::Controller`], [`sim::Experiment::run`],
 //! `campaign::run`, the estimator,
 //! disturbance and plant of the closed loop, [`sim::output`]); this crate
 //! only converts between Python values (numpy arrays, dicts) and Rust

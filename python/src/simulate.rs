@@ -1,10 +1,10 @@
 //! `simulate`, `Trace`, and the parts of the closed loop for a loop driven
 //! from Python: `Estimator`, `Disturbance`, `Plant`.
 //!
-//! This module owns the binding of [`sim::simulate::simulate_experiment`]
-//! (the run of `rmpc simulate`: Algorithm 1 and every fixed-mode baseline
-//! on one build of the tables and one random stream, through the scenario's
-//! prepared [`sim::Experiment`]) and of its [`Trace`]: the columns of
+//! This module owns the binding of [`sim::Experiment::run`] with the plan of
+//! `rmpc simulate` ([`SimOptions::plan`]: Algorithm 1 and every fixed-mode
+//! baseline on one build of the tables and one random stream, through the
+//! scenario's prepared [`sim::Experiment`]) and of its [`Trace`]: the columns of
 //! `trace.csv` are the typed columns of [`sim::output::trace_columns`], the
 //! very rows the CLI writes, without a CSV round trip; the summary is
 //! [`sim::output::Summary`]. The estimator (error stream ẽ_k scaled by ε_k,
@@ -24,7 +24,8 @@ use sim::closed_loop::{ControllerId, Run};
 use sim::estimator::{Disturbance, Estimator};
 use sim::output::Column;
 use sim::plant::Plant;
-use sim::simulate::{SimOptions, SkipReason, Trace};
+use sim::simulate::SimOptions;
+use sim::trace::{SkipReason, Trace};
 use sim::{Experiment, Metrics};
 
 use crate::convert;
@@ -186,10 +187,11 @@ pub fn simulate(
     let exp: Arc<Experiment> = s.exp.clone();
     let par =
         parallel.map_or(Ok(anytime::Parallelism::Sequential), crate::convert::parallelism_arg)?;
-    let opts = SimOptions::default()
+    let plan = SimOptions::default()
         .with_baselines(baselines)
         .with_parallelism(par)
-        .with_allow_infeasible_start(allow_infeasible_start);
+        .with_allow_infeasible_start(allow_infeasible_start)
+        .plan(exp.modes().len());
     let built: Option<Arc<anytime::Tables>> = match &tables {
         Some(t) => {
             if !t.get().scenario.same_offline(exp.scenario()) {
@@ -211,7 +213,7 @@ pub fn simulate(
             Some(t) => t,
             None => Arc::new(exp.build_tables(Some(st), Some(hook))?),
         };
-        sim::simulate::simulate_experiment(&exp, &tables, &opts)
+        exp.run(&tables, &plan)
     })?;
     r.map(|trace| PyTrace { trace, exp: exp.clone() }).map_err(|e| sim_error(py, &e))
 }

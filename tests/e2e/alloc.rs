@@ -16,10 +16,10 @@ use anytime::{Controller, Decision, Parallelism, Step};
 use faer::Col;
 use sim::Scenario;
 use sim::closed_loop::Stopwatch;
-use sim::experiment::{ControllerSpec, Outcome};
 use sim::faults::{FaultRate, FaultsSpec};
 use sim::offline::SetStore;
 use sim::simulate::{build_tables, controller_options};
+use sim::{ControllerSpec, RunPlan};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
 use std::sync::Mutex;
@@ -179,7 +179,7 @@ impl Stopwatch for CountingClock {
     }
 }
 
-/// The closed loop of every front (`sim::Experiment::run_one_timed`, as
+/// The closed loop of every front (`sim::Experiment::run_timed`, as
 /// `rmpc simulate` and campaigns run it) allocates nothing inside the
 /// regions it times (the step, and the preparation phase after it), for Algorithm 1 and every fixed mode, after the first
 /// step: the loop steps the controller into a reused `Step` and records it
@@ -223,8 +223,9 @@ fn closed_loop_timed_regions_do_not_allocate() {
                 regions: Vec::with_capacity(2 * s.steps),
                 wall: Default::default(),
             };
-            let Outcome::Ran { run, .. } = exp.run_one_timed(&tables, &spec, &mut clock).unwrap()
-            else {
+            let plan = RunPlan::new(vec![spec]);
+            let trace = exp.run_timed(&tables, &plan, &mut clock).unwrap();
+            let [run] = &trace.runs[..] else {
                 panic!("{spec:?} did not run");
             };
             assert_eq!(clock.regions.len(), 2 * s.steps);

@@ -11,7 +11,7 @@ use sim::Scenario;
 use sim::offline::OfflineReport;
 use sim::simulate::build_tables;
 
-use crate::common::options;
+use crate::common::offline;
 
 fn rows(m: faer::MatRef<'_, f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
@@ -27,7 +27,7 @@ fn sets_json_exports_models_gain_and_terminal_sets() {
     let report: OfflineReport =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let s = Scenario::builtin("paper-scaled-cost").unwrap();
-    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
     assert_eq!(report.modes.len(), 3);
     for (i, m) in report.modes.iter().enumerate() {
         let data = tables.mode_data(i).unwrap();

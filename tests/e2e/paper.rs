@@ -7,7 +7,7 @@ use sim::Scenario;
 use sim::offline::{ModeStatus, SetStore, offline_report};
 use sim::simulate::simulate;
 
-use crate::common::options;
+use crate::common::{offline, options};
 
 #[test]
 fn paper_reports_its_empty_sets() {
@@ -59,7 +59,7 @@ fn paper_reports_its_empty_sets() {
         assert!(b <= a, "mode 3 (ε = 1) empties at stage {b}, mode 2 (ε = 0.5) at {a}");
     }
     // simulate: a typed error carrying one exclusion per mode.
-    match simulate(&s, &options()) {
+    match simulate(&s, &options(), &offline()) {
         Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
             assert_eq!(exclusions.iter().map(|x| x.mode).collect::<Vec<_>>(), vec![0, 1, 2]);
             for (x, m) in exclusions.iter().zip(&report.modes) {

@@ -12,7 +12,7 @@ use sim::faults::{FaultRate, FaultsSpec};
 use sim::output::Summary;
 use sim::simulate::{build_tables, simulate_with};
 
-use crate::common::options;
+use crate::common::{offline, options};
 
 fn dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("e2e-reliability-{}-{name}", std::process::id()));
@@ -85,7 +85,7 @@ fn infeasible_start_diagnosis_names_the_constraint() {
     let mut s = Scenario::from_toml_file(infeasible_scenario(&d)).unwrap();
     // No estimation error, so that the first estimate is x0 itself.
     s.estimator = sim::scenario::EstimatorSpec::Zero {};
-    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
     let e = simulate_with(&s, &tables, &options()).unwrap_err();
     let sim::Error::InfeasibleStart { mode, detail } = e else { panic!("{e}") };
     assert!(mode < 3);
@@ -148,7 +148,7 @@ fn missing_and_nan_estimates_keep_the_constraints() {
     };
     let mut s = with_faults(100, faults);
     s.estimator = sim::scenario::EstimatorSpec::Vertex {};
-    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
     let (mut missing, mut nan, mut fallbacks) = (0, 0, 0);
     for seed in 1..=100 {
         s.seed = seed;
@@ -207,7 +207,7 @@ fn late_capped_and_beyond_eps_faults() {
         ..Default::default()
     };
     let s = with_faults(30, faults);
-    let tables = Arc::new(build_tables(&s, options().store.clone(), None).unwrap());
+    let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
     let t = simulate_with(&s, &tables, &options()).unwrap();
     let m = sim::Metrics::from(&t);
     for (run, c) in t.runs.iter().zip(&m.controllers) {
@@ -290,7 +290,7 @@ fn recorded_process_noise_replays_exactly() {
     let sc = d.join("s.toml");
     std::fs::write(&sc, with("w.csv")).unwrap();
     let s = Scenario::from_toml_file(&sc).unwrap();
-    let t = sim::simulate(&s, &options()).unwrap();
+    let t = sim::simulate(&s, &options(), &offline()).unwrap();
     let plant = s.prepare().unwrap().plant().clone();
     for run in &t.runs {
         let mut u_prev = faer::Col::from_fn(2, |i| s.u_prev[i]);
@@ -340,7 +340,7 @@ fn faults_at_step_0_are_not_an_infeasible_start() {
             _ => f.solver_cap = at_start(),
         }
         let s = with_faults(30, f.clone());
-        let t = sim::simulate(&s, &options()).unwrap();
+        let t = sim::simulate(&s, &options(), &offline()).unwrap();
         assert_eq!(t.runs.len(), 4, "fault {k}: {:?}", t.skipped);
         assert!(t.infeasible_start.is_empty() && t.skipped.is_empty(), "fault {k}");
         assert!(t.runs.iter().all(|r| r.records[0].faults.any()));
@@ -356,7 +356,7 @@ fn faults_at_step_0_are_not_an_infeasible_start() {
         let o = campaign::run(
             &c,
             &d.join("out"),
-            &campaign::RunOptions::default().with_store(options().store.clone().unwrap()),
+            &campaign::RunOptions::default().with_store(offline().store.clone().unwrap()),
         )
         .unwrap();
         assert_eq!(o.rows.len(), 2 * 4);

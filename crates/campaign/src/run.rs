@@ -15,7 +15,7 @@
 //!
 //! A run is one seed of one grid cell with every controller of the
 //! campaign, all on the same random stream (common random numbers, as in
-//! `sim::simulate`). Run `i` (campaign order: cell-major, then seed) belongs
+//! `rmpc simulate`). Run `i` (campaign order: cell-major, then seed) belongs
 //! to shard `K/N` when `i mod N = K − 1`, so the assignment depends only on
 //! the campaign file.
 
@@ -32,9 +32,10 @@ use mpc::TerminalStore;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::closed_loop::ControllerId;
-use sim::experiment::{self, ControllerSpec, SkipReason};
 use sim::metrics::ControllerMetrics;
 use sim::scenario::Scenario;
+use sim::trace::{SkipReason, Slot};
+use sim::{ControllerSpec, InfeasibleStart, RunPlan};
 
 use crate::spec::{Campaign, CampaignError, CampaignSpec, Cell, join};
 use crate::stats::Paired;
@@ -209,7 +210,8 @@ pub fn controller_labels(c: &Campaign) -> Vec<String> {
 
 /// The rows of one run: every controller of the campaign on one seed of one
 /// cell, through the cell's prepared experiment ([`Campaign::experiment`])
-/// and [`sim::Experiment::run_one`], the closed loop of every front. A
+/// and [`sim::Experiment::run`], the run path of every front (one plan of
+/// every controller, [`InfeasibleStart::Skip`]). A
 /// controller whose first step is infeasible stops at step 0: its row says
 /// `infeasible-at-start`, with NaN costs and margins (a fault at step 0, an
 /// estimate fault or a capped solve, is not an infeasible start).
@@ -253,35 +255,38 @@ pub fn run_one(
         mode_steps: String::new(),
         time_s: 0.0,
     };
-    let specs = c
-        .rules
-        .iter()
-        .map(|&rule| (ControllerSpec::anytime().with_selection(rule), format!("anytime:{rule}")))
-        .chain(
-            c.fixed
-                .iter()
-                .map(|&i| (ControllerSpec::fixed_mode(i), ControllerId::FixedMode(i).to_string())),
-        );
-    let mut rows = Vec::with_capacity(c.rules.len() + c.fixed.len());
-    for (spec, label) in specs {
-        let t0 = Instant::now();
-        let outcome = exp.run_one(tables, &spec).map_err(sim_err)?;
-        let time_s = t0.elapsed().as_secs_f64();
-        let row = match outcome {
-            experiment::Outcome::Skipped(k) => {
-                let status = match k.reason {
+    let plan = RunPlan::new(
+        c.rules
+            .iter()
+            .map(|&rule| ControllerSpec::anytime().with_selection(rule))
+            .chain(c.fixed.iter().map(|&i| ControllerSpec::fixed_mode(i)))
+            .collect(),
+    )
+    .with_infeasible_start(InfeasibleStart::Skip);
+    let trace = exp.run(tables, &plan).map_err(sim_err)?;
+    let label = |spec: &ControllerSpec| match spec.id {
+        ControllerId::Anytime => format!("anytime:{}", spec.selection),
+        id => id.to_string(),
+    };
+    let mut rows = Vec::with_capacity(trace.entries.len());
+    for e in &trace.entries {
+        let time_s = e.wall_time.as_secs_f64();
+        let row = match e.slot {
+            Slot::Skipped(i) => {
+                let status = match trace.skipped[i].reason {
                     SkipReason::Excluded => Status::Excluded,
                     SkipReason::InfeasibleAtStart => Status::InfeasibleAtStart,
                 };
-                let mut row = base_row(label, status);
+                let mut row = base_row(label(&e.spec), status);
                 if status == Status::InfeasibleAtStart {
                     row.time_s = time_s;
                 }
                 row
             }
-            experiment::Outcome::Ran { run: r, .. } => {
-                let m = ControllerMetrics::of_run(&r, modes);
-                let mut row = base_row(label, Status::Ok);
+            Slot::Ran(i) => {
+                let r = &trace.runs[i];
+                let m = ControllerMetrics::of_run(r, modes);
+                let mut row = base_row(label(&e.spec), Status::Ok);
                 row.total_cost = m.total_cost;
                 row.control_cost = m.control_cost;
                 row.estimation_cost = m.estimation_cost;

@@ -24,7 +24,8 @@ use sim::offline::{ModeStatus, OfflineReport, SetStore, offline_report_of};
 use sim::output::{Summary, write_csv, write_json};
 use sim::plot;
 use sim::scenario::{BUILTIN_NAMES, EstimatorSpec, Scenario, ScenarioError};
-use sim::simulate::{SimOptions, SkipReason, Trace, simulate_experiment};
+use sim::simulate::SimOptions;
+use sim::trace::{SkipReason, Trace};
 
 /// Robust MPC with anytime estimation: simulate Algorithm 1 of Nghiem, Pant
 /// and Mangharam on a scenario, inspect its offline sets, or start a
@@ -528,27 +529,26 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         }
     };
     let (pb, cb) = offline_progress(a.scenario.log_progress);
-    let opts = SimOptions::default()
+    let parallelism = match a.parallel {
+        None => Parallelism::Sequential,
+        Some(ParallelArg::Rayon) => Parallelism::Rayon,
+        Some(ParallelArg::Auto) => Parallelism::Auto,
+    };
+    let plan = SimOptions::default()
         .with_baselines(!a.no_baselines)
-        .with_allow_infeasible_start(a.allow_infeasible_start);
+        .with_allow_infeasible_start(a.allow_infeasible_start)
+        .with_parallelism(parallelism)
+        .plan(exp.modes().len());
     let tables = match &a.tables {
         Some(path) => exp.load_tables(path),
         None => exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb)),
     };
-    let trace = tables.map(Arc::new).and_then(|t| {
-        let parallelism = match a.parallel {
-            None => Parallelism::Sequential,
-            Some(ParallelArg::Rayon) => Parallelism::Rayon,
-            Some(ParallelArg::Auto) => {
-                let c = exp.calibrate(&t)?;
-                eprintln!("{}", describe_calibration(&c));
-                c.choice
-            }
-        };
-        simulate_experiment(&exp, &t, &opts.with_parallelism(parallelism))
-    });
+    let trace = tables.map(Arc::new).and_then(|t| exp.run(&t, &plan));
     pb.finish_and_clear();
     let trace = no_mode_left(&s, trace, out)?;
+    if let Some(c) = &trace.calibration {
+        eprintln!("{}", describe_calibration(c));
+    }
     let metrics = Metrics::from(&trace);
     print_table(&trace, &metrics, out)?;
     if !trace.infeasible_start.is_empty() {

@@ -16,7 +16,7 @@ use serde::Serialize;
 use super::{CliError, ScenarioArgs, load_scenario, prepare, store};
 use mpc::{DualActiveSet, DualSettings, QpSolver, QpStatus};
 use sim::output::write_json;
-use sim::simulate::{SimOptions, simulate_experiment};
+use sim::{ControllerSpec, RunPlan};
 
 /// `rmpc qp`.
 #[derive(Debug, Args)]
@@ -113,7 +113,7 @@ pub(super) fn qp_cmd(a: QpArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let exp = prepare(&a.scenario.scenario, &s)?;
     let st: Arc<dyn mpc::TerminalStore> = Arc::new(store(&a.scenario));
     let tables = Arc::new(exp.build_tables(Some(st), None)?);
-    let trace = simulate_experiment(&exp, &tables, &SimOptions::default().with_baselines(false))?;
+    let trace = exp.run(&tables, &RunPlan::new(vec![ControllerSpec::anytime()]))?;
     let file = export(&s, &tables, &trace.runs[0], a.step, a.mode - 1)?;
     let (rec, qp) =
         (&trace.runs[0].records[a.step], tables.qp(trace.runs[0].records[a.step].mode, a.mode - 1));

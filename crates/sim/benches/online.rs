@@ -33,7 +33,8 @@ use mpc::{
 use sim::Scenario;
 use sim::closed_loop::ControllerId;
 use sim::offline::SetStore;
-use sim::simulate::{SimOptions, build_tables, controller_options, simulate_with};
+use sim::simulate::{build_tables, controller_options};
+use sim::{ControllerSpec, RunPlan};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -50,8 +51,8 @@ fn fixture() -> Fixture {
     let s = Scenario::builtin("paper-scaled-cost").expect("built-in scenario");
     let store = Arc::new(SetStore::standard(None));
     let tables = Arc::new(build_tables(&s, Some(store), None).expect("tables"));
-    let opts = SimOptions::default().with_baselines(false);
-    let trace = simulate_with(&s, &tables, &opts).expect("reference closed loop");
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()]);
+    let trace = s.prepare().expect("scenario").run(&tables, &plan).expect("reference closed loop");
     let run = trace.run(ControllerId::Anytime).expect("anytime run");
     let mut u_prev = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
     let mut rec = Vec::new();
@@ -225,8 +226,9 @@ fn main() {
     long.horizon = 100;
     let store = Arc::new(SetStore::standard(None));
     let long_tables = Arc::new(build_tables(&long, Some(store), None).expect("N = 100 tables"));
-    let opts = SimOptions::default().with_baselines(false);
-    let long_trace = simulate_with(&long, &long_tables, &opts).expect("N = 100 closed loop");
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()]);
+    let long_trace =
+        long.prepare().expect("scenario").run(&long_tables, &plan).expect("N = 100 closed loop");
     let long_run = long_trace.run(ControllerId::Anytime).expect("anytime run");
     let long_x: Vec<Col<f64>> =
         long_run.records.iter().map(|r| Col::from_fn(r.x_hat.len(), |i| r.x_hat[i])).collect();

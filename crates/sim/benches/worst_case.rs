@@ -40,7 +40,7 @@ use sim::Scenario;
 use sim::closed_loop::ControllerId;
 use sim::offline::SetStore;
 use sim::scenario::EstimatorSpec;
-use sim::simulate::{SimOptions, simulate_with};
+use sim::{ControllerSpec, RunPlan};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -115,10 +115,11 @@ fn main() {
                 let mut s = s0.clone();
                 s.seed = seed;
                 s.estimator = est.clone();
-                let opts = SimOptions::default().with_baselines(false);
+                let plan = RunPlan::new(vec![ControllerSpec::anytime()]);
+                let exp = s.prepare().expect("scenario");
                 let runs: Vec<_> = (0..repeats)
                     .map(|_| {
-                        let trace = simulate_with(&s, &tables, &opts).expect("closed loop");
+                        let trace = exp.run(&tables, &plan).expect("closed loop");
                         trace.run(ControllerId::Anytime).expect("anytime run").clone()
                     })
                     .collect();

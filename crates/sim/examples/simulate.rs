@@ -9,12 +9,12 @@ use std::sync::Arc;
 
 use sim::offline::SetStore;
 use sim::simulate::{SimOptions, simulate};
-use sim::{Metrics, Scenario};
+use sim::{Metrics, OfflineOptions, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = Scenario::builtin("paper-scaled-cost")?;
-    let opts = SimOptions::default().with_store(Arc::new(SetStore::standard(None)));
-    let trace = simulate(&s, &opts)?;
+    let offline = OfflineOptions::default().with_store(Arc::new(SetStore::standard(None)));
+    let trace = simulate(&s, &SimOptions::default(), &offline)?;
     let m = Metrics::from(&trace);
     for c in &m.controllers {
         println!(

@@ -33,8 +33,8 @@ pub enum Error {
     #[error(transparent)]
     Output(#[from] OutputError),
     /// No mode's problem is feasible at the first estimate, the premise of
-    /// Theorem 2 (set [`crate::SimOptions::allow_infeasible_start`] to run
-    /// anyway).
+    /// Theorem 2 (under [`crate::InfeasibleStart::Fail`]; run anyway with
+    /// [`crate::InfeasibleStart::Allow`]).
     #[error(
         "infeasible start: no mode's problem is feasible at x0 (the premise of Theorem 2); \
          closest is mode {}: {detail}. Move x0 or u_prev inside the feasible region, \

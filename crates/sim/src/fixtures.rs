@@ -18,7 +18,7 @@ use crate::offline::{OfflineReport, offline_report_of};
 use crate::output::SkippedEntry;
 use crate::output::Summary;
 use crate::scenario::Scenario;
-use crate::simulate::{SimOptions, simulate_experiment};
+use crate::simulate::SimOptions;
 use std::sync::Arc;
 
 /// Layout version of the fixtures.
@@ -125,7 +125,7 @@ pub fn fixtures(
     let excluded: Vec<ExclusionEntry> = report.modes.iter().filter_map(entry).collect();
     let closed = match tables {
         Some(tables) => {
-            let trace = simulate_experiment(&exp, &tables, &SimOptions::default())?;
+            let trace = exp.run(&tables, &SimOptions::default().plan(exp.modes().len()))?;
             let metrics = Metrics::from(&trace).without_timings();
             let summary = Summary::new(&trace, &metrics, GENERATOR);
             head(excluded, summary.controllers, summary.skipped)

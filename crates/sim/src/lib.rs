@@ -3,10 +3,13 @@
 //!
 //! A [`Scenario`] (TOML, see [`scenario`]) describes a plant, its
 //! constraints and the modes $(\delta_i, \varepsilon_i, \pi_i)$ of an anytime
-//! estimator. [`simulate`](simulate::simulate) builds Algorithm 1 of the paper
-//! ([`anytime::Controller`]) and the fixed-mode baselines, runs them in closed
-//! loop on the true plant of eq. (2) with simulated estimation errors
-//! ([`estimator`]), and returns a [`Trace`]; [`metrics`]
+//! estimator. [`Scenario::prepare`] validates it once into an
+//! [`Experiment`]; [`Experiment::run`], the one run path of every front,
+//! runs the controllers of a [`RunPlan`] (Algorithm 1 of the paper,
+//! [`anytime::Controller`], and the fixed-mode baselines) in closed loop on
+//! the true plant of eq. (2) with simulated estimation errors
+//! ([`estimator`]) and returns a [`Trace`] ([`simulate`](simulate::simulate)
+//! does all of it in one call); [`metrics`]
 //! turns it into costs on the true states, mode histograms, constraint
 //! margins and step times; [`output`] writes `trace.csv` and `summary.json`;
 //! [`plot`] (feature `plots`, on by default) draws the paper's Fig. 3–6;
@@ -27,10 +30,14 @@
 //! Running it (a few seconds with the shipped terminal sets):
 //! ```no_run
 //! use std::sync::Arc;
-//! use sim::{Metrics, Scenario, offline::SetStore, simulate::{SimOptions, simulate}};
+//! use sim::{Metrics, RunPlan, Scenario, offline::SetStore};
 //! let s = Scenario::builtin("paper-scaled-cost").unwrap();
-//! let opts = SimOptions::default().with_store(Arc::new(SetStore::standard(None)));
-//! let trace = simulate(&s, &opts).unwrap();
+//! let exp = s.prepare().unwrap();
+//! let store = Arc::new(SetStore::standard(None));
+//! let tables = Arc::new(exp.build_tables(Some(store), None).unwrap());
+//! // Algorithm 1 and every fixed-mode baseline, as `rmpc simulate` runs them.
+//! let plan = RunPlan::anytime_and_baselines(exp.modes().len(), true);
+//! let trace = exp.run(&tables, &plan).unwrap();
 //! let m = Metrics::from(&trace);
 //! println!("{:?}", m.get("anytime").map(|c| c.total_cost));
 //! ```
@@ -56,16 +63,20 @@ pub mod fixtures;
 pub mod metrics;
 pub mod offline;
 pub mod output;
+pub mod plan;
 pub mod plant;
 #[cfg(feature = "plots")]
 pub mod plot;
 pub mod scenario;
 pub mod simulate;
 pub mod store;
+pub mod trace;
 
 pub use artifact::TablesFile;
 pub use error::Error;
-pub use experiment::{ControllerSpec, Experiment};
+pub use experiment::Experiment;
 pub use metrics::Metrics;
+pub use plan::{ControllerSpec, InfeasibleStart, OfflineOptions, RunPlan};
 pub use scenario::{Scenario, ScenarioError};
-pub use simulate::{SimOptions, Trace, simulate};
+pub use simulate::{SimOptions, simulate};
+pub use trace::Trace;

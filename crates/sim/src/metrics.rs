@@ -12,7 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::Run;
-use crate::simulate::Trace;
+use crate::trace::Trace;
 
 /// The metrics of one controller's run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use crate::closed_loop::ControllerId;
 use crate::metrics::{ControllerMetrics, Metrics};
 use crate::scenario::ModeSpec;
-use crate::simulate::{SkipReason, Trace};
+use crate::trace::{SkipReason, Trace};
 
 /// Version of the [`Summary`] layout (2: `status`, `infeasible_start`,
 /// fault and fallback counts, step-time percentiles).

@@ -22,7 +22,7 @@ use plotters::prelude::*;
 use polytope::{Polytope, Tol};
 
 use crate::closed_loop::{ControllerId, Run};
-use crate::simulate::Trace;
+use crate::trace::Trace;
 
 /// Failure to draw or write a figure.
 #[derive(Debug, thiserror::Error)]

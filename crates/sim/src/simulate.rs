@@ -1,46 +1,47 @@
-//! Closed-loop experiments of a scenario: Algorithm 1 and the fixed-mode
-//! baselines, as `rmpc simulate` runs them.
+//! Closed-loop experiments of a scenario in one call: Algorithm 1 and the
+//! fixed-mode baselines, as `rmpc simulate` runs them.
 //!
-//! This module owns [`simulate`]: the scenario is prepared
-//! ([`Scenario::prepare`], validated once), its offline [`Tables`] built once
-//! ([`Experiment::build_tables`]), and Algorithm 1 and every fixed-mode
-//! baseline run on those shared tables and the same random streams
-//! ([`Experiment::run_one`]). Algorithm 1 runs first: when its first step is
-//! infeasible (and that is not allowed) the simulation stops there with
-//! [`Error::InfeasibleStart`], before any baseline runs; a baseline whose
-//! first step is infeasible stops at step 0 and is listed in
-//! [`Trace::skipped`].
+//! This module owns [`simulate`] and [`SimOptions`], a convenience over the
+//! one run path: the scenario is prepared ([`Scenario::prepare`], validated
+//! once), its offline [`Tables`] built once ([`Experiment::build_tables`](crate::Experiment::build_tables),
+//! with the [`OfflineOptions`]), and the plan of [`SimOptions::plan`]
+//! (Algorithm 1 first, then every fixed-mode baseline) runs on those shared
+//! tables and the same random streams through [`Experiment::run`](crate::Experiment::run). When
+//! Algorithm 1's first step is infeasible (and that is not allowed) the
+//! simulation stops there with [`Error::InfeasibleStart`], before any
+//! baseline runs; a baseline whose first step is infeasible stops at step 0
+//! and is listed in [`Trace::skipped`].
 
 use std::sync::Arc;
 
-use anytime::{Parallelism, ProgressFn, Tables};
+use anytime::{Parallelism, ProgressFn, SolverLimits, Tables};
 use mpc::TerminalStore;
 
-use crate::closed_loop::ControllerId;
 use crate::error::Error;
-pub use crate::experiment::{ControllerSpec, Experiment, Outcome, SkipReason, Skipped, Trace};
+use crate::plan::{InfeasibleStart, OfflineOptions, RunPlan};
 use crate::scenario::Scenario;
+use crate::trace::Trace;
 
-/// Options of [`simulate`].
+/// Options of [`simulate`]: what to run (the offline build has its own
+/// [`OfflineOptions`]).
 ///
 /// `#[non_exhaustive]`: start from [`SimOptions::default`] and set fields,
 /// so that new fields do not break your code.
-#[derive(Clone)]
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct SimOptions {
-    /// How each step solves its per-mode problems (default: sequential).
+    /// How each step solves its per-mode problems (default: sequential;
+    /// [`Parallelism::Auto`] is measured once per run).
     pub parallelism: Parallelism,
     /// Also run every fixed-mode baseline (default: yes).
     pub baselines: bool,
-    /// Terminal-set cache used to build the tables.
-    pub store: Option<Arc<dyn TerminalStore>>,
-    /// Progress of the offline work (returning `Break` cancels it).
-    pub on_progress: Option<Arc<ProgressFn>>,
     /// Run a controller even when its first step is infeasible (default:
     /// no; Algorithm 1 then gives [`Error::InfeasibleStart`] and a baseline
     /// is listed in [`Trace::skipped`]). The controllers that ran so are
     /// listed in [`Trace::infeasible_start`].
     pub allow_infeasible_start: bool,
+    /// The iteration cap and time budget of every QP solve (default: none).
+    pub limits: SolverLimits,
 }
 
 impl Default for SimOptions {
@@ -48,9 +49,8 @@ impl Default for SimOptions {
         SimOptions {
             parallelism: Parallelism::Sequential,
             baselines: true,
-            store: None,
-            on_progress: None,
             allow_infeasible_start: false,
+            limits: SolverLimits::NONE,
         }
     }
 }
@@ -60,18 +60,6 @@ impl SimOptions {
     #[must_use]
     pub fn with_baselines(mut self, on: bool) -> Self {
         self.baselines = on;
-        self
-    }
-    /// With a terminal-set cache.
-    #[must_use]
-    pub fn with_store(mut self, store: Arc<dyn TerminalStore>) -> Self {
-        self.store = Some(store);
-        self
-    }
-    /// With a progress callback for the offline work.
-    #[must_use]
-    pub fn with_progress(mut self, f: Arc<ProgressFn>) -> Self {
-        self.on_progress = Some(f);
         self
     }
     /// Whether to run controllers whose first step is infeasible.
@@ -86,24 +74,35 @@ impl SimOptions {
         self.parallelism = p;
         self
     }
-}
+    /// With solver limits.
+    #[must_use]
+    pub fn with_limits(mut self, limits: SolverLimits) -> Self {
+        self.limits = limits;
+        self
+    }
 
-impl std::fmt::Debug for SimOptions {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SimOptions")
-            .field("parallelism", &self.parallelism)
-            .field("baselines", &self.baselines)
-            .field("store", &self.store.is_some())
-            .field("allow_infeasible_start", &self.allow_infeasible_start)
-            .finish_non_exhaustive()
+    /// The run plan of these options for a table of `modes` modes:
+    /// Algorithm 1 (the paper's rule) and, with `baselines`, every fixed
+    /// mode; [`InfeasibleStart::Allow`] with `allow_infeasible_start`,
+    /// [`InfeasibleStart::Fail`] otherwise.
+    pub fn plan(&self, modes: usize) -> RunPlan {
+        let policy = if self.allow_infeasible_start {
+            InfeasibleStart::Allow
+        } else {
+            InfeasibleStart::Fail
+        };
+        RunPlan::anytime_and_baselines(modes, self.baselines)
+            .with_parallelism(self.parallelism)
+            .with_infeasible_start(policy)
+            .with_limits(self.limits)
     }
 }
 
 /// Builds the offline tables of `s` (prepares it, then
-/// [`Experiment::build_tables`]).
+/// [`Experiment::build_tables`](crate::Experiment::build_tables)).
 ///
 /// # Errors
-/// An invalid scenario, or as [`Experiment::build_tables`].
+/// An invalid scenario, or as [`Experiment::build_tables`](crate::Experiment::build_tables).
 pub fn build_tables(
     s: &Scenario,
     store: Option<Arc<dyn TerminalStore>>,
@@ -114,15 +113,15 @@ pub fn build_tables(
 
 /// Runs Algorithm 1 on `s` and, with `opts.baselines`, every fixed-mode
 /// baseline, all on the same random streams (seed `s.seed`) and on one
-/// shared build of the offline tables.
+/// shared build of the offline tables (with `offline`).
 ///
 /// # Errors
-/// An invalid scenario, as [`Experiment::build_tables`], and
-/// [`Error::InfeasibleStart`] (see [`simulate_experiment`]).
-pub fn simulate(s: &Scenario, opts: &SimOptions) -> Result<Trace, Error> {
+/// An invalid scenario, as [`Experiment::build_tables`](crate::Experiment::build_tables) and as
+/// [`Experiment::run`](crate::Experiment::run) ([`Error::InfeasibleStart`]).
+pub fn simulate(s: &Scenario, opts: &SimOptions, offline: &OfflineOptions) -> Result<Trace, Error> {
     let exp = s.prepare()?;
-    let tables = Arc::new(exp.build_tables(opts.store.clone(), opts.on_progress.clone())?);
-    simulate_experiment(&exp, &tables, opts)
+    let tables = Arc::new(exp.build_tables(offline.store.clone(), offline.on_progress.clone())?);
+    exp.run(&tables, &opts.plan(exp.modes().len()))
 }
 
 /// [`simulate`] on tables built already (by [`build_tables`] on the same
@@ -130,66 +129,18 @@ pub fn simulate(s: &Scenario, opts: &SimOptions) -> Result<Trace, Error> {
 /// seed, steps, estimator, x0).
 ///
 /// # Errors
-/// As [`simulate_experiment`], and an invalid scenario.
+/// As [`Experiment::run`](crate::Experiment::run), and an invalid scenario.
 pub fn simulate_with(
     s: &Scenario,
     tables: &Arc<Tables>,
     opts: &SimOptions,
 ) -> Result<Trace, Error> {
-    simulate_experiment(&s.prepare()?, tables, opts)
-}
-
-/// The controllers of [`simulate`]: Algorithm 1 (the paper's rule) and,
-/// with `opts.baselines`, every fixed mode.
-pub fn controllers(exp: &Experiment, opts: &SimOptions) -> Vec<ControllerSpec> {
-    let spec = |s: ControllerSpec| {
-        s.with_parallelism(opts.parallelism)
-            .with_allow_infeasible_start(opts.allow_infeasible_start)
-    };
-    let baselines = if opts.baselines { exp.modes().len() } else { 0 };
-    std::iter::once(spec(ControllerSpec::anytime()))
-        .chain((0..baselines).map(|i| spec(ControllerSpec::fixed_mode(i))))
-        .collect()
-}
-
-/// Runs the controllers of [`simulate`] on a prepared experiment.
-///
-/// # Errors
-/// [`Error::InfeasibleStart`] when Algorithm 1's first step is infeasible
-/// and `opts.allow_infeasible_start` is off (no baseline is run then), with
-/// the closest mode's constraint that cannot be met; a controller that
-/// cannot be set up.
-pub fn simulate_experiment(
-    exp: &Experiment,
-    tables: &Arc<Tables>,
-    opts: &SimOptions,
-) -> Result<Trace, Error> {
-    let mut trace = Trace::new(exp, tables);
-    // Parallelism::Auto is measured once, for every controller of the run.
-    let mut opts = opts.clone();
-    if opts.parallelism == Parallelism::Auto {
-        opts.parallelism = exp.calibrate(tables)?.choice;
-    }
-    for spec in controllers(exp, &opts) {
-        let outcome = exp.run_one(tables, &spec)?;
-        if let Outcome::Skipped(s) = &outcome
-            && s.controller == ControllerId::Anytime
-            && s.reason == SkipReason::InfeasibleAtStart
-        {
-            return Err(match s.closest {
-                Some((mode, detail)) => Error::InfeasibleStart { mode, detail },
-                None => Error::Anytime(anytime::Error::AllModesExcluded {
-                    exclusions: tables.excluded().to_vec(),
-                }),
-            });
-        }
-        trace.push(outcome);
-    }
-    Ok(trace)
+    let exp = s.prepare()?;
+    exp.run(tables, &opts.plan(exp.modes().len()))
 }
 
 /// The options of the controllers of `s` (its α, initial mode and
-/// $u_{-1}$), as [`Experiment::controller_options`] of its experiment.
+/// $u_{-1}$), as [`Experiment::controller_options`](crate::Experiment::controller_options) of its experiment.
 pub fn controller_options(s: &Scenario, parallelism: Parallelism) -> anytime::ControllerOptions {
     anytime::ControllerOptions::default()
         .with_alpha(s.alpha)

@@ -7,14 +7,16 @@
 //! discretized once per mode, $\mathcal S$ and $\mathcal U$, the estimator
 //! and the disturbance with any replay rows read once, and the
 //! [`LoopSetup`]). [`Experiment::build_tables`] is the one build path of the
-//! offline [`Tables`]; [`Experiment::run`] runs controllers
-//! ([`ControllerSpec`]: Algorithm 1 with a selection rule, or a fixed mode)
-//! in closed loop on those tables with one infeasible-start rule
-//! ([`is_infeasible_start`](crate::closed_loop::is_infeasible_start)): a run whose first problem is infeasible stops
-//! at step 0 (unless the spec allows it), and a fault at step 0 (an estimate
+//! offline [`Tables`]; [`Experiment::run`] is the one run path: it runs the
+//! controllers of a [`RunPlan`] ([`ControllerSpec`]: Algorithm 1 with a
+//! selection rule, or a fixed mode) in closed loop on those tables, with
+//! [`Parallelism::Auto`] resolved once for all of them, the plan's solver
+//! limits, and one infeasible-start rule
+//! ([`is_infeasible_start`](crate::closed_loop::is_infeasible_start)) under
+//! the plan's [`InfeasibleStart`] policy: a fault at step 0 (an estimate
 //! fault or a capped solve) is not an infeasible start. `rmpc simulate`,
-//! `rmpc qp`, `rmpc sets`, campaigns, `cargo xtask fixtures` and the Python
-//! package all go through it.
+//! `rmpc qp`, `rmpc sets`, campaigns, `cargo xtask fixtures`, the benches
+//! and the Python package all go through it.
 //!
 //! The timed region of a step (`step_time_us`) is the controller's step
 //! alone, into reused buffers: the loop allocates nothing inside it (the
@@ -27,20 +29,20 @@ pub use prepare::{MAGNITUDE_LIMIT, PRODUCT_LIMIT};
 use std::sync::Arc;
 
 use anytime::{
-    Calibration, Controller, ControllerOptions, Exclusion, Mode, Parallelism, ProgressFn,
-    SelectionRule, Tables, TablesOptions,
+    Calibration, Controller, ControllerOptions, Mode, Parallelism, ProgressFn, SolverLimits,
+    Tables, TablesOptions,
 };
 use faer::ColRef;
 use mpc::{RmpcConfig, TerminalStore};
 
-use crate::closed_loop::{
-    ControllerId, LoopSetup, Run, Stopwatch, WallClock, run_closed_loop_with,
-};
+use crate::closed_loop::{ControllerId, LoopSetup, Stopwatch, WallClock, run_closed_loop_with};
 use crate::error::Error;
 use crate::estimator::{Disturbance, Estimator};
 use crate::faults::FaultDraws;
+use crate::plan::{ControllerSpec, InfeasibleStart, RunPlan};
 use crate::plant::Plant;
 use crate::scenario::{Scenario, ScenarioError};
+use crate::trace::{Outcome, SkipReason, Skipped, Trace};
 
 /// A scenario validated once, with the typed parts of its runs (see the
 /// module docs). Cheap to clone (the replay rows and the problem are
@@ -54,149 +56,6 @@ pub struct Experiment {
     setup: LoopSetup,
     estimator: Estimator,
     disturbance: Disturbance,
-}
-
-/// A controller to run in closed loop.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub struct ControllerSpec {
-    /// Algorithm 1 ([`ControllerId::Anytime`]) or a fixed mode.
-    pub id: ControllerId,
-    /// The selection rule of Algorithm 1 (ignored by a fixed mode).
-    pub selection: SelectionRule,
-    /// How a step solves its per-mode problems.
-    pub parallelism: Parallelism,
-    /// Run on from an infeasible first step (Theorem 2 does not apply)
-    /// instead of stopping at step 0.
-    pub allow_infeasible_start: bool,
-}
-
-impl ControllerSpec {
-    /// Algorithm 1 with the paper's rule, sequential solves.
-    pub fn anytime() -> Self {
-        ControllerSpec {
-            id: ControllerId::Anytime,
-            selection: SelectionRule::default(),
-            parallelism: Parallelism::Sequential,
-            allow_infeasible_start: false,
-        }
-    }
-    /// The fixed-mode robust MPC of mode `i` (0-based).
-    pub fn fixed_mode(i: usize) -> Self {
-        ControllerSpec { id: ControllerId::FixedMode(i), ..ControllerSpec::anytime() }
-    }
-    /// With a selection rule.
-    #[must_use]
-    pub fn with_selection(mut self, rule: SelectionRule) -> Self {
-        self.selection = rule;
-        self
-    }
-    /// With a parallelism of the per-mode solves.
-    #[must_use]
-    pub fn with_parallelism(mut self, p: Parallelism) -> Self {
-        self.parallelism = p;
-        self
-    }
-    /// Whether to run on from an infeasible first step.
-    #[must_use]
-    pub fn with_allow_infeasible_start(mut self, on: bool) -> Self {
-        self.allow_infeasible_start = on;
-        self
-    }
-}
-
-/// Why a controller was not run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SkipReason {
-    /// The mode's offline sets are empty (see the offline report).
-    Excluded,
-    /// $\mathbb P_{\delta,\varepsilon}(\hat x_0, \delta_0, \varepsilon_0, u_{-1})$
-    /// is infeasible, so Theorem 1 gives no guarantee: the run stopped at
-    /// step 0.
-    InfeasibleAtStart,
-}
-
-/// A controller that was not run, and why.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Skipped {
-    /// The controller.
-    pub controller: ControllerId,
-    /// Why.
-    pub reason: SkipReason,
-    /// For [`SkipReason::InfeasibleAtStart`]: the mode (0-based) whose
-    /// problem is closest to feasible at the first estimate, and its
-    /// constraint that cannot be met (`None` if the diagnosis failed).
-    pub closest: Option<(usize, mpc::Infeasibility)>,
-}
-
-impl Skipped {
-    /// The constraint that cannot be met at the first estimate.
-    pub fn detail(&self) -> Option<&mpc::Infeasibility> {
-        self.closest.as_ref().map(|(_, d)| d)
-    }
-}
-
-/// What became of one controller of [`Experiment::run_one`].
-#[derive(Debug, Clone)]
-pub enum Outcome {
-    /// It ran (from an infeasible first step if `infeasible_start`, on
-    /// request).
-    Ran {
-        /// The run.
-        run: Run,
-        /// Whether its first step was infeasible.
-        infeasible_start: bool,
-    },
-    /// It was not run, or stopped at step 0.
-    Skipped(Skipped),
-}
-
-/// The runs of [`Experiment::run`].
-#[derive(Debug, Clone)]
-pub struct Trace {
-    /// The scenario that was run (with any overrides applied).
-    pub scenario: Scenario,
-    /// One run per controller that ran, in the order asked.
-    pub runs: Vec<Run>,
-    /// Controllers that were not run.
-    pub skipped: Vec<Skipped>,
-    /// Modes removed offline because one of their sets is empty.
-    pub exclusions: Vec<Exclusion>,
-    /// Controllers that ran although their first step was infeasible
-    /// ([`ControllerSpec::allow_infeasible_start`]); Theorem 2 does not
-    /// apply to them.
-    pub infeasible_start: Vec<ControllerId>,
-}
-
-impl Trace {
-    /// The run of a controller.
-    pub fn run(&self, id: ControllerId) -> Option<&Run> {
-        self.runs.iter().find(|r| r.controller == id)
-    }
-
-    /// An empty trace of `exp` on `tables`, to which [`Trace::push`] adds.
-    pub fn new(exp: &Experiment, tables: &Tables) -> Self {
-        Trace {
-            scenario: exp.scenario.clone(),
-            runs: Vec::new(),
-            skipped: Vec::new(),
-            exclusions: tables.excluded().to_vec(),
-            infeasible_start: Vec::new(),
-        }
-    }
-
-    /// Adds an outcome.
-    pub fn push(&mut self, o: Outcome) {
-        match o {
-            Outcome::Ran { run, infeasible_start } => {
-                if infeasible_start {
-                    self.infeasible_start.push(run.controller);
-                }
-                self.runs.push(run);
-            }
-            Outcome::Skipped(s) => self.skipped.push(s),
-        }
-    }
 }
 
 impl Experiment {
@@ -329,63 +188,109 @@ impl Experiment {
     /// Whether Algorithm 1's steps on `tables` run faster sequentially or on
     /// rayon's pool, measured on a nominal loop from $x_0$ in the initial mode
     /// ([`anytime::Controller::calibrate`], [`anytime::CALIBRATION_STEPS`]
-    /// steps each way): what [`Parallelism::Auto`] resolves to. Resolve it
-    /// once and run every controller with [`Calibration::choice`], instead of
-    /// letting each controller calibrate at its own `prime`.
+    /// steps each way, with no solver limits): what [`Parallelism::Auto`]
+    /// resolves to. [`Experiment::run`] measures it once per run (with the
+    /// plan's limits) for every controller, instead of letting each
+    /// controller calibrate at its own `prime`.
     ///
     /// # Errors
     /// A controller that cannot be set up.
     pub fn calibrate(&self, tables: &Arc<Tables>) -> Result<Calibration, Error> {
+        self.calibrate_with(tables, SolverLimits::NONE)
+    }
+
+    fn calibrate_with(
+        &self,
+        tables: &Arc<Tables>,
+        limits: SolverLimits,
+    ) -> Result<Calibration, Error> {
         let mut ctrl = Controller::new(tables.clone(), self.controller_options(Parallelism::Auto))?;
+        if !limits.is_none() {
+            ctrl.set_solver_limits(limits);
+        }
         Ok(ctrl.calibrate(self.setup.x0.as_ref(), anytime::CALIBRATION_STEPS)?)
     }
 
-    /// Runs `controllers` in closed loop on `tables` (built by
+    /// Runs the controllers of `plan` in closed loop on `tables` (built by
     /// [`Experiment::build_tables`] of this experiment, or of one that
     /// differs only in closed-loop settings), each on the same random
-    /// streams, in the order given.
+    /// streams, in the plan's order, timed by the wall clock: the one run
+    /// path of every front.
+    ///
+    /// [`Parallelism::Auto`] is measured once, here, and the choice used by
+    /// every controller ([`Trace::calibration`]); the plan's solver limits
+    /// apply to every solve.
     ///
     /// # Errors
-    /// A controller that cannot be set up.
-    pub fn run(
+    /// [`Error::InfeasibleStart`] when Algorithm 1's first step is
+    /// infeasible under [`InfeasibleStart::Fail`] (no later controller is
+    /// run then), with the closest mode's constraint that cannot be met; a
+    /// controller that cannot be set up.
+    pub fn run(&self, tables: &Arc<Tables>, plan: &RunPlan) -> Result<Trace, Error> {
+        self.run_timed(tables, plan, &mut WallClock::default())
+    }
+
+    /// [`Experiment::run`] with the timed region of every step measured by
+    /// `clock` (which sees exactly the regions `step_time_us` and
+    /// `prepare_time_us` report, two per step, for every controller in
+    /// turn).
+    ///
+    /// # Algorithm
+    /// For each controller: Algorithm 1 (or one mode's robust MPC) through
+    /// [`anytime::Controller`], primed at $x_0$; the true plant by eq. (2)
+    /// with the delay of the mode in force. A fixed mode excluded offline is
+    /// skipped; a first step that
+    /// [`is_infeasible_start`](crate::closed_loop::is_infeasible_start) stops
+    /// the run unless the plan allows it.
+    ///
+    /// # Errors
+    /// As [`Experiment::run`].
+    pub fn run_timed(
         &self,
         tables: &Arc<Tables>,
-        controllers: &[ControllerSpec],
+        plan: &RunPlan,
+        clock: &mut dyn Stopwatch,
     ) -> Result<Trace, Error> {
-        let mut trace = Trace::new(self, tables);
-        for spec in controllers {
-            trace.push(self.run_one(tables, spec)?);
+        let mut trace = Trace::new(self.scenario.clone(), tables.excluded().to_vec());
+        let parallelism = match plan.parallelism {
+            Parallelism::Auto => {
+                let c = self.calibrate_with(tables, plan.limits)?;
+                trace.calibration = Some(c);
+                c.choice
+            }
+            p => p,
+        };
+        for spec in &plan.controllers {
+            let t0 = std::time::Instant::now();
+            let outcome = self.run_controller(tables, spec, parallelism, plan, clock)?;
+            let wall_time = t0.elapsed();
+            if let Outcome::Skipped(s) = &outcome
+                && s.controller == ControllerId::Anytime
+                && s.reason == SkipReason::InfeasibleAtStart
+                && plan.infeasible_start == InfeasibleStart::Fail
+            {
+                return Err(match s.closest {
+                    Some((mode, detail)) => Error::InfeasibleStart { mode, detail },
+                    None => Error::Anytime(anytime::Error::AllModesExcluded {
+                        exclusions: tables.excluded().to_vec(),
+                    }),
+                });
+            }
+            trace.push(*spec, outcome, wall_time);
         }
         Ok(trace)
     }
 
-    /// One controller of [`Experiment::run`], timed by the wall clock.
-    ///
-    /// # Errors
-    /// As [`Experiment::run`].
-    pub fn run_one(&self, tables: &Arc<Tables>, spec: &ControllerSpec) -> Result<Outcome, Error> {
-        self.run_one_timed(tables, spec, &mut WallClock::default())
-    }
-
-    /// [`Experiment::run_one`] with the timed region of every step measured
-    /// by `clock` (which sees exactly the region `step_time_us` reports).
-    ///
-    /// # Algorithm
-    /// Algorithm 1 (or one mode's robust MPC) through
-    /// [`anytime::Controller`], primed at $x_0$; the true plant by eq. (2)
-    /// with the delay of the mode in force. A fixed mode excluded offline is
-    /// skipped; a first step that [`is_infeasible_start`](crate::closed_loop::is_infeasible_start) stops the run
-    /// unless the spec allows it.
-    ///
-    /// # Errors
-    /// As [`Experiment::run`].
-    pub fn run_one_timed(
+    /// One controller of [`Experiment::run_timed`].
+    fn run_controller(
         &self,
         tables: &Arc<Tables>,
         spec: &ControllerSpec,
+        parallelism: Parallelism,
+        plan: &RunPlan,
         clock: &mut dyn Stopwatch,
     ) -> Result<Outcome, Error> {
-        let copts = self.controller_options(spec.parallelism).with_selection(spec.selection);
+        let copts = self.controller_options(parallelism).with_selection(spec.selection);
         let (mut ctrl, only) = match spec.id {
             ControllerId::Anytime => (Controller::new(tables.clone(), copts)?, None),
             ControllerId::FixedMode(i) => {
@@ -399,12 +304,15 @@ impl Experiment {
                 (Controller::fixed_mode(tables.clone(), i, copts)?, Some(i))
             }
         };
+        if !plan.limits.is_none() {
+            ctrl.set_solver_limits(plan.limits);
+        }
         let mut setup = self.setup.clone();
         setup.initial_mode = ctrl.initial_mode();
         // Offline preparation: warm-start every problem near x0, so that
         // step 0 is not a cold solve.
         ctrl.prime(setup.x0.as_ref());
-        let stop = !spec.allow_infeasible_start;
+        let stop = plan.infeasible_start != InfeasibleStart::Allow;
         let (run, infeasible) = run_closed_loop_with(
             &setup,
             spec.id,
@@ -456,3 +364,6 @@ fn closest_mode(
     }
     Ok(best)
 }
+
+#[cfg(test)]
+mod tests;

@@ -3,7 +3,7 @@ use std::time::Duration;
 use super::*;
 use crate::closed_loop::{Run, StepRecord};
 use crate::scenario::Scenario;
-use crate::simulate::Skipped;
+use crate::trace::Skipped;
 
 fn trace() -> Trace {
     let scenario = Scenario::builtin("paper-scaled").unwrap();
@@ -42,6 +42,8 @@ fn trace() -> Trace {
         }],
         exclusions: vec![],
         infeasible_start: vec![],
+        calibration: None,
+        entries: vec![],
     }
 }
 

@@ -38,7 +38,9 @@ pub(crate) fn small_trace() -> Trace {
             Disturbance::new(&s.disturbance, 4, 1, 1000).unwrap(),
         ),
     ];
-    Trace { scenario: s, runs, skipped: vec![], exclusions: vec![], infeasible_start: vec![] }
+    let mut t = Trace::new(s, vec![]);
+    t.runs = runs;
+    t
 }
 
 #[test]
