@@ -6,18 +6,24 @@
 //! solves $\mathbb P_{\delta,\varepsilon}(\hat x_k, \delta_k, \varepsilon_k,
 //! u_{k-1})$ for every mode and picks
 //! $\arg\min_{(\delta,\varepsilon)} J^\star_{\delta,\varepsilon} + \alpha\,\pi(\delta)$.
+//! Its options are [`crate::options`]'s; the submodules hold the
+//! measurement behind [`Parallelism::Auto`] (`calibrate`,
+//! [`Controller::calibrate`]) and the shifted plan of eq. (15) (`shifted`).
+
+mod calibrate;
+mod shifted;
 
 use crate::error::{Error, Exclusion, Result};
 use crate::limits::SolverLimits;
 use crate::mode::Mode;
-use crate::parallel::{Calibration, Parallelism, median};
-use crate::selection::{Scorer, SelectionRule};
+use crate::options::{Backend, ControllerOptions};
+use crate::parallel::{Calibration, Parallelism};
+use crate::selection::Scorer;
 use crate::step::{Decision, EstimateFault, ModeOutcome, Step};
 use crate::tables::Tables;
 use faer::{Col, ColRef, Mat};
 use mpc::{
-    ClarabelQp, DualActiveSet, DualSettings, ModeData, MpcSolution, QpForm, QpOutcome, QpSolver,
-    QpStatus, QpWorkspace,
+    ClarabelQp, DualActiveSet, ModeData, MpcSolution, QpOutcome, QpSolver, QpStatus, QpWorkspace,
 };
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -26,113 +32,6 @@ use std::time::Instant;
 /// The steps [`Controller::prime`] times each way to resolve
 /// [`Parallelism::Auto`].
 pub const CALIBRATION_STEPS: usize = 25;
-
-/// Which QP solver a [`Controller`] uses for every mode pair.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Backend {
-    /// The dense dual active-set solver (`mpc::DualActiveSet`), warm-started
-    /// from the previous working set of the same pair; its settings carry the
-    /// real-time controls (iteration cap, time budget per solve).
-    DualActiveSet(DualSettings),
-    /// clarabel's interior-point method.
-    Clarabel {
-        /// Condensed or explicit-state form.
-        form: QpForm,
-        /// Gap and feasibility tolerance (`None`: clarabel's defaults).
-        tol: Option<f64>,
-    },
-}
-
-impl Default for Backend {
-    fn default() -> Self {
-        Backend::DualActiveSet(DualSettings::default())
-    }
-}
-
-/// Options of a [`Controller`] built on shared [`Tables`].
-///
-/// `#[non_exhaustive]`: start from [`ControllerOptions::default`] and set
-/// fields (or use the `with_*` methods), so that a field added later does
-/// not break your code.
-///
-/// The per-mode solves of a step run [`Parallelism::Sequential`] by
-/// default: with the dual active-set backend one solve takes microseconds,
-/// less than handing work to rayon's pool costs (on the case study one
-/// 3-mode step measured 30 µs sequential and 54 µs on rayon on a 2-core
-/// machine; see the `online` benchmark of `sim`). Rayon pays off with long
-/// horizons and many modes (the `anytime` benchmark's matrix);
-/// [`Parallelism::Auto`] measures which is faster for the tables at hand.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub struct ControllerOptions {
-    /// α ≥ 0, the weight of the estimation cost π(δ) in the mode choice
-    /// $J^\star + \alpha\pi(\delta)$ (also in the reported totals of a
-    /// fixed-mode controller, so that totals mean the same for every controller).
-    pub alpha: f64,
-    /// The mode in force at the first step, 0-based (Algorithm 1, line 2).
-    pub initial_mode: usize,
-    /// $u_{-1}$ (`None`: zero).
-    pub u_prev: Option<Col<f64>>,
-    /// The QP solver of every pair.
-    pub backend: Backend,
-    /// How a step solves its per-mode problems.
-    pub parallelism: Parallelism,
-    /// How the solved modes are ranked (default: the paper's
-    /// $J^\star + \alpha\pi(\delta)$; see [`SelectionRule`]).
-    pub selection: SelectionRule,
-}
-
-impl Default for ControllerOptions {
-    fn default() -> Self {
-        ControllerOptions {
-            alpha: 0.0,
-            initial_mode: 0,
-            u_prev: None,
-            backend: Backend::default(),
-            parallelism: Parallelism::Sequential,
-            selection: SelectionRule::Paper,
-        }
-    }
-}
-
-impl ControllerOptions {
-    /// With α.
-    #[must_use]
-    pub fn with_alpha(mut self, alpha: f64) -> Self {
-        self.alpha = alpha;
-        self
-    }
-    /// With the initial mode (0-based).
-    #[must_use]
-    pub fn with_initial_mode(mut self, mode: usize) -> Self {
-        self.initial_mode = mode;
-        self
-    }
-    /// With $u_{-1}$.
-    #[must_use]
-    pub fn with_u_prev(mut self, u_prev: Col<f64>) -> Self {
-        self.u_prev = Some(u_prev);
-        self
-    }
-    /// With a QP backend.
-    #[must_use]
-    pub fn with_backend(mut self, backend: Backend) -> Self {
-        self.backend = backend;
-        self
-    }
-    /// With a parallelism of the per-mode solves.
-    #[must_use]
-    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
-        self.parallelism = parallelism;
-        self
-    }
-    /// With a mode-selection rule.
-    #[must_use]
-    pub fn with_selection(mut self, selection: SelectionRule) -> Self {
-        self.selection = selection;
-        self
-    }
-}
 
 /// One candidate mode's solver state for a fixed current mode (allocated
 /// once at construction, reused at every step). The problem itself is
@@ -197,7 +96,7 @@ pub struct Controller {
     u_prev: Col<f64>,
     plan: Plan,
     /// The shifted plan being followed after a fallback.
-    shifted: Option<ShiftedPlan>,
+    shifted: Option<shifted::ShiftedPlan>,
     /// The rows of $\mathcal U$ (the rows of $\mathcal Z$ on $u_{k-1}$ alone)
     /// as (unit normal on u, bound), for [`clip_to_input_set`].
     input_rows: Vec<(Col<f64>, f64)>,
@@ -557,82 +456,6 @@ impl Controller {
         }
     }
 
-    /// Measures whether this controller's steps run faster sequentially or
-    /// on rayon's pool, for [`Parallelism::Auto`]: two twins built on the
-    /// same tables with the same options (one sequential, one on rayon),
-    /// primed at `x_hat`, step in lockstep through `steps` steps of a
-    /// nominal closed loop from `x_hat` (the model of eq. 2 with the mode in
-    /// force, no error, no disturbance), each step timed in both, in
-    /// alternating order (so that a burst of machine noise hits both); the
-    /// medians decide ([`Calibration::choice`]). The twins decide the same
-    /// at every step, so they do the same work. The loop is the start of a
-    /// run, where the constraints bind and the solves are longest. This
-    /// controller's state is untouched (it solves nothing), so decisions do
-    /// not depend on whether or what it measured. It allocates the twins.
-    ///
-    /// # Errors
-    /// As [`Controller::new`] (not expected: this controller's options were
-    /// accepted).
-    ///
-    /// # Panics
-    /// If `x_hat` has the wrong length.
-    #[track_caller]
-    pub fn calibrate(&mut self, x_hat: ColRef<'_, f64>, steps: usize) -> Result<Calibration> {
-        let twin = |parallelism| {
-            let options = ControllerOptions {
-                initial_mode: self.current,
-                u_prev: Some(self.u_prev.clone()),
-                parallelism,
-                ..self.options.clone()
-            };
-            let mut t = Self::build(self.tables.clone(), self.fixed, options)?;
-            t.set_solver_limits(self.limits);
-            t.prime(x_hat);
-            Ok::<_, Error>(t)
-        };
-        let mut twins = [twin(Parallelism::Sequential)?, twin(Parallelism::Rayon)?];
-        let steps = steps.max(1);
-        let mut times = [Vec::with_capacity(steps), Vec::with_capacity(steps)];
-        let mut outs = [Step::empty(), Step::empty()];
-        let mut x = x_hat.to_owned();
-        for i in 0..steps {
-            let (mode, u_prev) = (twins[0].current, twins[0].u_prev.clone());
-            // Alternate which goes first, so that neither always runs on a
-            // cache the other warmed.
-            let order = if i % 2 == 0 { [0, 1] } else { [1, 0] };
-            for which in order {
-                let t = Instant::now();
-                twins[which].step_into(x.as_ref(), &mut outs[which]);
-                times[which].push(t.elapsed());
-                twins[which].prepare();
-            }
-            // The nominal plant of eq. (2) in the mode in force.
-            let (Decision::Apply { input, .. }, Some(data)) =
-                (&outs[0].decision, self.tables.mode_data(mode))
-            else {
-                break;
-            };
-            let d = data.delayed();
-            x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
-            if !x.is_all_finite() {
-                break;
-            }
-        }
-        let [mut seq, mut par] = times;
-        let n = seq.len();
-        // With at most one problem per step there is nothing to share out:
-        // rayon runs it on the calling thread, and any difference measured
-        // is noise.
-        let threads = if self.pairs.iter().all(|row| row.len() <= 1) {
-            1
-        } else {
-            rayon::current_num_threads()
-        };
-        let cal = Calibration::new(median(&mut seq), median(&mut par), n, threads);
-        self.calibration = Some(cal);
-        Ok(cal)
-    }
-
     /// Restarts the closed loop in `mode` with previous input `u_prev`, keeping
     /// all offline data.
     ///
@@ -936,51 +759,6 @@ impl Controller {
         }
         out.elapsed = start.elapsed();
     }
-
-    /// Follows the shifted previous plan (eq. 15) for one step: returns the
-    /// mode it belongs to, with `u_prev` set to the applied input. Without
-    /// an estimate, the plan's own prediction stands in for it ($\hat w_k = 0$).
-    fn shifted_plan_input(&mut self, x_hat: Option<ColRef<'_, f64>>) -> Option<usize> {
-        let nu = self.u_prev.nrows();
-        let nx = self.tables.config().plant.nx();
-        let (mode, sol) = match self.shifted.take() {
-            Some(plan) => {
-                let data = self.tables.mode_data(plan.mode)?;
-                let states = simulate(data, plan.z0.as_ref(), &plan.inputs);
-                let sol = MpcSolution {
-                    status: QpStatus::Solved,
-                    first_input: plan.inputs.col(0).to_owned(),
-                    inputs: plan.inputs,
-                    states,
-                    cost: f64::NAN,
-                    elapsed: Default::default(),
-                };
-                (plan.mode, sol)
-            }
-            None => {
-                let sol = self.last_solution()?;
-                (self.pairs[self.plan.current][self.plan.slot].mode, sol)
-            }
-        };
-        let data = self.tables.mode_data(mode)?;
-        // F̂ŵ_k = ẑ_{k+1} − z̄*_{k+1|k}: the input part is zero (u_k is known
-        // exactly), the state part is ŵ_k of eq. (6).
-        let x_hat = Col::from_fn(nx, |i| match x_hat {
-            Some(x) => x[i],
-            None => sol.states[(i, 1)],
-        });
-        let w = Col::from_fn(nx, |i| x_hat[i] - sol.states[(i, 1)]);
-        let zero = Col::<f64>::zeros(nx);
-        let cand =
-            mpc::shifted_candidate(&sol, data, zero.as_ref(), zero.as_ref(), w.as_ref()).ok()?;
-        let z0 = Col::from_fn(nx + nu, |i| if i < nx { x_hat[i] } else { self.u_prev[i - nx] });
-        self.u_prev.copy_from(cand.inputs.col(0));
-        clip_to_input_set(&self.input_rows, self.tol_abs, &mut self.u_prev);
-        self.plan.valid = false;
-        self.shifted = Some(ShiftedPlan { mode, z0, inputs: cand.inputs });
-        self.current = mode;
-        Some(mode)
-    }
 }
 
 /// Row `a` (shared) and row `b` (mutable) of `pairs`, `a != b`.
@@ -992,29 +770,6 @@ fn two_rows(pairs: &mut [Vec<Pair>], a: usize, b: usize) -> (&[Pair], &mut [Pair
         let (lo, hi) = pairs.split_at_mut(a);
         (&hi[0], &mut lo[b])
     }
-}
-
-/// The nominal trajectory of `inputs` from `z0` under mode `data`'s model
-/// (every step in that mode, as for a plan followed after a fallback).
-fn simulate(data: &ModeData, z0: ColRef<'_, f64>, inputs: &Mat<f64>) -> Mat<f64> {
-    let ex = data.expanded();
-    let steps = inputs.ncols();
-    let mut states = Mat::zeros(z0.nrows(), steps + 1);
-    states.col_mut(0).copy_from(z0);
-    for j in 0..steps {
-        let next: Col<f64> = &ex.a_hat * states.col(j) + &ex.b_hat * inputs.col(j);
-        states.col_mut(j + 1).copy_from(&next);
-    }
-    states
-}
-
-/// A plan produced by eq. (15) after a fallback, followed until a solve succeeds.
-struct ShiftedPlan {
-    mode: usize,
-    /// $(\hat x, u_{k-1})$ of the step that produced it.
-    z0: Col<f64>,
-    /// Its inputs, $m \times (N+1)$.
-    inputs: Mat<f64>,
 }
 
 fn set_apply(decision: &mut Decision, mode: usize, u: ColRef<'_, f64>) {

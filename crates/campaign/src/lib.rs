@@ -22,6 +22,7 @@
 
 #![deny(missing_docs)]
 
+pub mod cells;
 pub mod grid;
 #[cfg(feature = "plots")]
 pub mod plot;

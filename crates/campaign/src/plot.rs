@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use crate::run::CellSummary;
+use crate::cells::CellSummary;
 use crate::spec::{Axis, Campaign, CampaignError};
 
 const MODE_COLORS: [RGBColor; 6] = [

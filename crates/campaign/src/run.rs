@@ -11,7 +11,7 @@
 //!   loses at most the runs in flight), rewritten in campaign order at the
 //!   end; `runs.parquet`: the same table;
 //! - `cells.csv`: per grid cell and rule, the paired statistics of
-//!   [`crate::stats`]; figures with the `plots` feature.
+//!   [`crate::stats`] ([`crate::cells`]); figures with the `plots` feature.
 //!
 //! A run is one seed of one grid cell with every controller of the
 //! campaign, all on the same random stream (common random numbers, as in
@@ -37,8 +37,8 @@ use sim::scenario::Scenario;
 use sim::trace::{SkipReason, Slot};
 use sim::{ControllerSpec, InfeasibleStart, RunPlan};
 
+use crate::cells::{CellSummary, summarize, write_cells};
 use crate::spec::{Campaign, CampaignError, CampaignSpec, Cell, join};
-use crate::stats::Paired;
 use crate::table::{self, Row, Status};
 
 /// What a progress report is about.
@@ -195,7 +195,7 @@ impl Manifest {
     }
 }
 
-fn out_err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
+pub(crate) fn out_err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
     CampaignError::Output { path: path.to_path_buf(), what: e.to_string() }
 }
 
@@ -585,261 +585,4 @@ fn finalize(
         cells,
         figures,
     })
-}
-
-/// Per grid cell and rule: the paired comparison with the best fixed mode.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellSummary {
-    /// The cell.
-    pub cell: Cell,
-    /// The rule, `anytime:<rule>`.
-    pub rule: String,
-    /// Runs of the cell in the table.
-    pub runs: usize,
-    /// The best fixed mode (`fixed-mode-<i>`), the one of lowest mean true
-    /// cost over the paired runs (`None`: no fixed mode ran).
-    pub best_fixed: Option<String>,
-    /// Its mean total cost.
-    pub best_mean: f64,
-    /// The rule's mean total cost over the same runs.
-    pub rule_mean: f64,
-    /// Paired differences rule − best fixed (absolute).
-    pub diff: Paired,
-    /// The same relative to the best fixed mode's mean: `diff / best_mean`.
-    pub rel: Paired,
-    /// Mean fraction of steps in each mode under the rule.
-    pub mode_usage: Vec<f64>,
-    /// Mean number of mode switches of the rule.
-    pub switches: f64,
-    /// Closed loops of the cell (every controller) with a feasible first
-    /// step (status `ok`) and a negative (or NaN) margin somewhere.
-    pub violations: usize,
-    /// Infeasible steps over those closed loops.
-    pub infeasible_steps: u64,
-    /// Fallback steps over those closed loops.
-    pub fallbacks: u64,
-}
-
-fn summarize(c: &Campaign, rows: &[Row]) -> Result<Vec<CellSummary>, CampaignError> {
-    let cells = c.cells();
-    let mut by_cell: BTreeMap<u64, Vec<&Row>> = BTreeMap::new();
-    for r in rows {
-        by_cell.entry(r.cell).or_default().push(r);
-    }
-    let fixed: Vec<String> =
-        c.fixed.iter().map(|&i| ControllerId::FixedMode(i).to_string()).collect();
-    let mut out = Vec::new();
-    for cell in &cells {
-        let Some(rs) = by_cell.get(&(cell.index as u64)) else { continue };
-        let mut runs: BTreeMap<u64, BTreeMap<&str, &Row>> = BTreeMap::new();
-        for r in rs {
-            runs.entry(r.run).or_default().insert(r.controller.as_str(), r);
-        }
-        // Under the theorems' assumption (a feasible first step): the rows
-        // with status `ok`.
-        let run_ok: Vec<&&Row> = rs.iter().filter(|r| r.status == Status::Ok).collect();
-        let violations = run_ok
-            .iter()
-            .filter(|r| !(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0))
-            .count();
-        let infeasible_steps = run_ok.iter().map(|r| r.infeasible_steps).sum();
-        let fallbacks = run_ok.iter().map(|r| r.fallbacks).sum();
-        let ok =
-            |m: &BTreeMap<&str, &Row>, l: &str| m.get(l).is_some_and(|r| r.status == Status::Ok);
-        // Contenders: fixed modes that ran in some run of the cell.
-        let contenders: Vec<&String> =
-            fixed.iter().filter(|f| runs.values().any(|m| ok(m, f))).collect();
-        for rule in &c.rules {
-            let label = format!("anytime:{rule}");
-            let paired: Vec<&BTreeMap<&str, &Row>> = runs
-                .values()
-                .filter(|m| ok(m, &label) && contenders.iter().all(|f| ok(m, f)))
-                .collect();
-            let mean_of = |l: &str| {
-                paired.iter().map(|m| m[l].total_cost).sum::<f64>() / paired.len().max(1) as f64
-            };
-            let best = contenders
-                .iter()
-                .map(|f| (f.as_str(), mean_of(f)))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            let (diff, rel, best_mean) = match best {
-                Some((b, bm)) if !paired.is_empty() => {
-                    let d: Vec<f64> = paired
-                        .iter()
-                        .map(|m| m[label.as_str()].total_cost - m[b].total_cost)
-                        .collect();
-                    let dp = Paired::of(&d);
-                    let s = 1.0 / bm;
-                    let rel = Paired {
-                        n: dp.n,
-                        mean: dp.mean * s,
-                        std: dp.std * s,
-                        lo: dp.lo * s,
-                        hi: dp.hi * s,
-                    };
-                    (dp, rel, bm)
-                }
-                _ => (Paired::of(&[]), Paired::of(&[]), f64::NAN),
-            };
-            let mine: Vec<&Row> =
-                runs.values().filter_map(|m| m.get(label.as_str()).copied()).collect();
-            let nm = c.base.modes.len();
-            let mut usage = vec![0.0; nm];
-            for r in &mine {
-                let h = r.mode_histogram();
-                let tot: u64 = h.iter().sum();
-                for (i, v) in h.iter().enumerate().take(nm) {
-                    usage[i] += *v as f64 / tot.max(1) as f64 / mine.len() as f64;
-                }
-            }
-            out.push(CellSummary {
-                cell: cell.clone(),
-                rule: label.clone(),
-                runs: runs.len(),
-                best_fixed: best.map(|(b, _)| b.to_owned()),
-                best_mean,
-                rule_mean: if paired.is_empty() { f64::NAN } else { mean_of(&label) },
-                diff,
-                rel,
-                mode_usage: usage,
-                switches: mine.iter().map(|r| r.switches as f64).sum::<f64>()
-                    / mine.len().max(1) as f64,
-                violations,
-                infeasible_steps,
-                fallbacks,
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// One line of `cells.csv` (the one definition of its schema).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellRow {
-    /// The cell.
-    pub cell: usize,
-    /// α.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub alpha: f64,
-    /// The factor on ε.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub eps_scale: f64,
-    /// Each mode's ε, `a;b;c`.
-    pub eps: String,
-    /// Each mode's δ, `a;b;c`.
-    pub delay: String,
-    /// N.
-    pub horizon: usize,
-    /// The estimator model.
-    pub estimator: String,
-    /// The x0 of the list, or `box`.
-    pub x0: String,
-    /// The initial mode of Algorithm 1 (1-based).
-    pub initial_mode: usize,
-    /// `anytime:<rule>`.
-    pub rule: String,
-    /// Runs of the cell.
-    pub runs: usize,
-    /// Paired runs.
-    pub pairs: usize,
-    /// The best fixed mode, or `none`.
-    pub best_fixed: String,
-    /// Its mean total cost.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub best_fixed_mean: f64,
-    /// The rule's mean total cost.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub rule_mean: f64,
-    /// Mean paired difference.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub diff_mean: f64,
-    /// Its standard deviation.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub diff_std: f64,
-    /// Lower end of its 95 % interval.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub diff_lo: f64,
-    /// Upper end.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub diff_hi: f64,
-    /// Relative mean difference.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub rel_mean: f64,
-    /// Lower end of its interval.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub rel_lo: f64,
-    /// Upper end.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub rel_hi: f64,
-    /// `better`, `worse` or `none`.
-    pub verdict: String,
-    /// Mean fraction of steps per mode, `a/b/c`.
-    pub mode_usage: String,
-    /// Mean number of switches.
-    #[serde(serialize_with = "crate::table::display_f64")]
-    pub switches_mean: f64,
-    /// Closed loops with a violated constraint.
-    pub violations: usize,
-    /// Infeasible steps.
-    pub infeasible_steps: u64,
-    /// Fallback steps.
-    pub fallbacks: u64,
-}
-
-impl CellRow {
-    /// The line of a cell summary.
-    pub fn of(s: &CellSummary) -> Self {
-        use crate::spec::Axis;
-        let usage: Vec<String> = s.mode_usage.iter().map(|u| format!("{u:.4}")).collect();
-        CellRow {
-            cell: s.cell.index,
-            alpha: s.cell.alpha,
-            eps_scale: s.cell.eps_scale,
-            eps: join(&s.cell.eps),
-            delay: join(&s.cell.delay),
-            horizon: s.cell.horizon,
-            estimator: s.cell.estimator.clone(),
-            x0: s.cell.label(Axis::X0),
-            initial_mode: s.cell.initial_mode,
-            rule: s.rule.clone(),
-            runs: s.runs,
-            pairs: s.diff.n,
-            best_fixed: s.best_fixed.clone().unwrap_or_else(|| "none".into()),
-            best_fixed_mean: s.best_mean,
-            rule_mean: s.rule_mean,
-            diff_mean: s.diff.mean,
-            diff_std: s.diff.std,
-            diff_lo: s.diff.lo,
-            diff_hi: s.diff.hi,
-            rel_mean: s.rel.mean,
-            rel_lo: s.rel.lo,
-            rel_hi: s.rel.hi,
-            verdict: s.diff.verdict().to_owned(),
-            mode_usage: usage.join("/"),
-            switches_mean: s.switches,
-            violations: s.violations,
-            infeasible_steps: s.infeasible_steps,
-            fallbacks: s.fallbacks,
-        }
-    }
-}
-
-/// The header of `cells.csv` (the field names of [`CellRow`]).
-pub const CELLS_HEADER: &str = "cell,alpha,eps_scale,eps,delay,horizon,estimator,x0,initial_mode,rule,runs,pairs,best_fixed,best_fixed_mean,rule_mean,diff_mean,diff_std,diff_lo,diff_hi,rel_mean,rel_lo,rel_hi,verdict,mode_usage,switches_mean,violations,infeasible_steps,fallbacks";
-
-fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let res = (|| {
-        if cells.is_empty() {
-            w.write_record(CELLS_HEADER.split(','))?;
-        }
-        for s in cells {
-            w.serialize(CellRow::of(s))?;
-        }
-        w.flush()?;
-        Ok::<(), csv::Error>(())
-    })();
-    res.map_err(|e| out_err(path, e))?;
-    let bytes = w.into_inner().map_err(|e| out_err(path, e.error()))?;
-    sim::output::write_atomic(path, &bytes).map_err(|e| out_err(path, e))
 }
