@@ -29,7 +29,7 @@ impl Default for Backend {
     }
 }
 
-/// Options of a [`Controller`](crate::Controller) built on shared [`Tables`].
+/// Options of a [`Controller`](crate::Controller) built on shared [`Tables`](crate::Tables).
 ///
 /// `#[non_exhaustive]`: start from [`ControllerOptions::default`] and set
 /// fields (or use the `with_*` methods), so that a field added later does

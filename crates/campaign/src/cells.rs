@@ -4,8 +4,8 @@
 //! comparison of Algorithm 1 with the best fixed mode, by seed, from the
 //! rows of the tidy table), its line of `cells.csv` ([`CellRow`], the one
 //! definition of that file's schema, and [`CELLS_HEADER`]) and the writing
-//! of the file. [`crate::run`] computes it when a campaign ends and
-//! [`crate::plot`] draws it.
+//! of the file. [`crate::run`](mod@crate::run) computes it when a campaign ends and
+//! `crate::plot` (feature `plots`) draws it.
 
 use std::collections::BTreeMap;
 use std::path::Path;
