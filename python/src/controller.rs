@@ -114,8 +114,7 @@ impl PyController {
             None => Controller::new(t.tables.clone(), o),
         };
         let mut ctrl = ctrl.map_err(|e| anytime_error(py, &e))?;
-        let limits =
-            SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
+        let limits = SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
         if !limits.is_none() {
             ctrl.set_solver_limits(limits);
         }
@@ -290,8 +289,7 @@ impl PyController {
         max_iter: Option<usize>,
         time_budget: Option<f64>,
     ) -> PyResult<()> {
-        let limits =
-            SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
+        let limits = SolverLimits::new(max_iter, time_budget).map_err(|e| anytime_error(py, &e))?;
         lock(&self.state).ctrl.set_solver_limits(limits);
         Ok(())
     }
