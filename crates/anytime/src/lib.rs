@@ -117,16 +117,20 @@
 pub mod artifact;
 mod controller;
 mod error;
+mod limits;
 mod mode;
+mod options;
 mod parallel;
 pub mod selection;
 mod step;
 mod tables;
 
 pub use artifact::{ArtifactError, problem_fingerprint};
-pub use controller::{Backend, CALIBRATION_STEPS, Controller, ControllerOptions};
+pub use controller::{CALIBRATION_STEPS, Controller};
 pub use error::{Error, Exclusion, Result};
+pub use limits::SolverLimits;
 pub use mode::Mode;
+pub use options::{Backend, ControllerOptions};
 pub use parallel::{Calibration, Parallelism, RAYON_MARGIN};
 pub use selection::SelectionRule;
 pub use step::{Decision, EstimateFault, ModeOutcome, Step};

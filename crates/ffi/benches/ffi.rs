@@ -1,6 +1,6 @@
 //! The cost of the C ABI, in the same run as what it wraps
-//! (`paper-scaled-cost`: 3 modes, N = 50, tables with the Gram matrices,
-//! as `rmpc build` writes them by default).
+//! (`paper-scaled-cost`: 3 modes, N = 50, tables as `rmpc build` writes
+//! them: the factors of every problem, no product of them).
 //!
 //! Groups:
 //! - `ffi/step/{rust,abi}`: one step of Algorithm 1 (α = 100),

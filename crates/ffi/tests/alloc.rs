@@ -3,7 +3,7 @@
 //! watches every `rmpc_controller_step` of two 400-step episodes of the
 //! closed loop of `paper-scaled-cost`, from the first step after
 //! `rmpc_controller_prime` (Algorithm 1 and every fixed mode, on the
-//! tables with and without the Gram matrices, loaded through the ABI), the
+//! tables loaded through the ABI), the
 //! `rmpc_controller_reset` between the episodes, and a step that is the
 //! first call of the ABI on a new thread (the last-error slot needs no
 //! allocation). Steps that follow the shifted plan of eq. (15) (a missing

@@ -7,8 +7,7 @@
 //! operations in the same order as `plant.h`; C compiled with
 //! `-ffp-contract=off`, so no multiply-add is fused). Over 400 steps with
 //! missing and late estimates: Algorithm 1 with α = 100 (the scenario's)
-//! and every fixed mode, on the tables with and without the Gram matrices
-//! (both decide the same), and the C++ example (`closed_loop.cpp`, the RAII
+//! and every fixed mode, on the built tables, and the C++ example (`closed_loop.cpp`, the RAII
 //! wrapper `anytime_rmpc.hpp`) when a C++ compiler is found.
 //!
 //! # Which library is linked

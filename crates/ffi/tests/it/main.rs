@@ -3,8 +3,7 @@
 //! its status and a message, the last-error message follows the calls of
 //! its thread, a step through the ABI reports what `anytime::Controller`
 //! decides, and the handles follow the ownership rules of the docs.
-//! The tables are `paper-scaled-cost`'s without the Gram matrices (smaller
-//! to serialize; the `c_example` test covers both).
+//! The tables are `paper-scaled-cost`'s, built once per test binary.
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -276,11 +275,13 @@ fn wrong_lengths_and_values_are_refused() {
         RmpcStatus::BadArgument,
         "u_prev must have 2 finite entries",
     );
-    fails_with(
-        bad(RmpcControllerOptions { time_budget: 1e300, ..options() }),
-        RmpcStatus::BadArgument,
-        "time_budget",
-    );
+    for budget in [1e300, -1.0, f64::NAN] {
+        fails_with(
+            bad(RmpcControllerOptions { time_budget: budget, ..options() }),
+            RmpcStatus::BadArgument,
+            "time_budget",
+        );
+    }
     // A valid u₋₁ and limits.
     let u0 = [1.0, -1.0];
     let o = RmpcControllerOptions {
