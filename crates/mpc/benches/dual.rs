@@ -11,6 +11,11 @@
 //! - `mpc/dual/setup`: `DualSetup::for_condensed`;
 //! - `mpc/dual/first_solve_shared`: a new workspace on an existing shared
 //!   set-up, and its first solve.
+//! - `mpc/dual/layout/{staged,dense}/N={10,20,50,100}`: the two layouts of
+//!   the rows ([`DualSetup::for_condensed`], [`DualSetup::for_condensed_dense`])
+//!   on the same pair at four horizons, warm solves along the closed loop
+//!   of that horizon; the set-up and workspace bytes of each are printed
+//!   (`layout N=.. staged|dense: setup .. B, workspace .. B`).
 //!
 //! Run with `cargo bench -p mpc --bench dual`.
 
@@ -102,9 +107,55 @@ fn dual_benches(c: &mut Criterion) {
     // END shared set-up
 }
 
+/// The two row layouts on the same problems: memory and warm-solve time.
+fn layout_benches(c: &mut Criterion) {
+    for horizon in [10, 20, 50, 100] {
+        let mut cfg =
+            common::case_study(horizon, TerminalChoice::Given(common::case_study_constraints()));
+        cfg.terminal.verify = false;
+        let modes: Vec<ModeData> = common::PAPER_SCALED
+            .iter()
+            .map(|&(d, e)| {
+                ModeData::build(&cfg, d, e, None, &mut |_| std::ops::ControlFlow::Continue(()))
+                    .unwrap()
+            })
+            .collect();
+        let first = &modes[0];
+        let qp = CondensedQp::build(first, &modes[2], &cfg).unwrap();
+        let params = closed_loop(&qp, first, &cfg);
+        let eps = first.eps();
+        let mut ws = QpWorkspace::new(&qp);
+        let layouts: [(&str, fn(&CondensedQp) -> _); 2] =
+            [("staged", DualSetup::for_condensed), ("dense", DualSetup::for_condensed_dense)];
+        for (name, build) in layouts {
+            let setup = build(&qp).unwrap();
+            let mut s = DualActiveSet::from_setup(setup.clone(), DualSettings::default());
+            for p in &params {
+                let o = qp.solve_into(&mut s, p.0.as_ref(), p.1.as_ref(), eps, &mut ws);
+                assert_eq!(o.status, QpStatus::Solved);
+            }
+            eprintln!(
+                "layout N={horizon} {name}: rows {}, vars {}, setup {} B, workspace {} B",
+                qp.nrows(),
+                qp.nvars(),
+                setup.heap_bytes(),
+                s.workspace_bytes()
+            );
+            let mut k = 0;
+            c.bench_function(&format!("mpc/dual/layout/{name}/N={horizon}"), |b| {
+                b.iter(|| {
+                    k += 1;
+                    let p = &params[k % params.len()];
+                    qp.solve_into(&mut s, black_box(p.0.as_ref()), p.1.as_ref(), eps, &mut ws)
+                })
+            });
+        }
+    }
+}
+
 criterion_group! {
     name = group;
     config = Criterion::default().sample_size(20);
-    targets = dual_benches
+    targets = dual_benches, layout_benches
 }
 criterion_main!(group);

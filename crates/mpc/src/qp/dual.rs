@@ -55,6 +55,23 @@ impl DualSetup {
     /// [`DualSetupError`] (which pivot of $H$, which entry) if `dualqp`
     /// rejects the data.
     pub fn for_condensed(qp: &CondensedQp) -> Result<Arc<Self>, DualSetupError> {
+        Self::build(qp, false)
+    }
+
+    /// The same set-up with the rows held dense: $M$ as an $r \times n$
+    /// matrix ([`dualqp::Problem::new`]) instead of the stage basis and the
+    /// normals. It solves the same QP (the same working sets, solutions
+    /// equal up to round-off) at $O(rn)$ numbers instead of $O(N^2)$; it
+    /// exists to measure one layout against the other (`cargo bench -p
+    /// anytime-rmpc-mpc --bench dual -- layout`, docs/reproduction.md).
+    ///
+    /// # Errors
+    /// As [`DualSetup::for_condensed`].
+    pub fn for_condensed_dense(qp: &CondensedQp) -> Result<Arc<Self>, DualSetupError> {
+        Self::build(qp, true)
+    }
+
+    fn build(qp: &CondensedQp, dense: bool) -> Result<Arc<Self>, DualSetupError> {
         let maps = qp.affine_maps();
         let (nv, m, nz) = (qp.nvars(), qp.nrows(), maps.f_z.ncols());
         let f =
@@ -86,8 +103,13 @@ impl DualSetup {
         let (normals_z, scale) = (qp.row_normals(), qp.row_scale());
         let normals: Vec<f64> =
             (0..m).flat_map(|r| (0..nz).map(move |k| normals_z[(r, k)] / scale[r])).collect();
-        let rows = dualqp::StagedRows::new(basis, &sizes, &row_block, &normals);
-        let problem = Problem::staged(qp.hessian(), rows)?
+        let problem = if dense {
+            Problem::new(qp.hessian(), qp.constraint_matrix().as_ref())?
+        } else {
+            let rows = dualqp::StagedRows::new(basis, &sizes, &row_block, &normals);
+            Problem::staged(qp.hessian(), rows)?
+        };
+        let problem = problem
             .with_parameter(faer::Col::zeros(nv).as_ref(), f.as_ref(), maps.h0, e.as_ref())?
             .with_stage_shift(&shift);
         Ok(Arc::new(DualSetup { problem, nz }))

@@ -357,6 +357,48 @@ fn dual_setup_is_shared_and_holds_factors() {
     assert!(solved >= 20, "only {solved} of 40 solved");
 }
 
+/// The two layouts of the rows solve the same QPs: on random states of the
+/// case study, the staged set-up (stage basis and normals) and the dense
+/// one ($M$ as a matrix) reach the same status, the same final working set
+/// and inputs within 1e-9, and the staged one is the smaller.
+#[test]
+fn staged_and_dense_layouts_solve_the_same_qps() {
+    let (cfg, modes) = case_study_modes(30);
+    let qp = CondensedQp::build(&modes[0], &modes[2], &cfg).unwrap();
+    let (staged, dense) =
+        (DualSetup::for_condensed(&qp).unwrap(), DualSetup::for_condensed_dense(&qp).unwrap());
+    assert!(
+        staged.heap_bytes() < dense.heap_bytes(),
+        "{} {}",
+        staged.heap_bytes(),
+        dense.heap_bytes()
+    );
+    let mut s = DualActiveSet::from_setup(staged, DualSettings::default());
+    let mut d = DualActiveSet::from_setup(dense, DualSettings::default());
+    let (mut ws, mut wd) = (QpWorkspace::new(&qp), QpWorkspace::new(&qp));
+    let mut g = Lcg(29);
+    let mut solved = 0;
+    for k in 0..40 {
+        let x = Col::from_fn(4, |i| [30.0, 30.0, 5.0, 5.0][i] * g.next_f64());
+        let u_prev = Col::from_fn(2, |_| 3.0 * g.next_f64());
+        let os = qp.solve_into(&mut s, x.as_ref(), u_prev.as_ref(), modes[0].eps(), &mut ws);
+        let od = qp.solve_into(&mut d, x.as_ref(), u_prev.as_ref(), modes[0].eps(), &mut wd);
+        assert_eq!(os.status, od.status, "step {k}");
+        if os.status != QpStatus::Solved {
+            continue;
+        }
+        solved += 1;
+        let (mut a, mut b) = (s.working_set().to_vec(), d.working_set().to_vec());
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b, "step {k}: working sets");
+        for i in 0..ws.u.nrows() {
+            assert!((ws.u[i] - wd.u[i]).abs() <= 1e-9, "step {k}, u[{i}]: {} {}", ws.u[i], wd.u[i]);
+        }
+    }
+    assert!(solved >= 20, "only {solved} of 40 solved");
+}
+
 /// An iteration cap or a time budget comes back as its own status from both
 /// backends (not as a numerical failure), and lifting it restores the solve.
 #[test]
