@@ -107,7 +107,8 @@ public:
             rmpc_controller_step_missing(p_.get(), &result, input, nu, costs, n_modes));
     }
     // The preparation phase after a step (outside its delay); returns the
-    // number of problems solved (non-zero only after a mode switch).
+    // number of problems solved (those of the mode in force; 0 when called
+    // twice for one step).
     std::size_t prepare() {
         std::size_t solved = 0;
         check(rmpc_controller_prepare(p_.get(), &solved));

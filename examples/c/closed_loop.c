@@ -158,8 +158,8 @@ int main(int argc, char **argv) {
         print_step(k, mode, next, (int)status, (int)r.estimate_fault, r.fallback ? 1 : 0, u, x,
                    costs, n_modes);
         /* The preparation phase: u_k is applied, the next sample is not
-           due yet. After a mode switch this solves the new mode's problems
-           at the predicted state, so that the next step stays short. */
+           due yet. This solves the problems of the mode in force at the
+           predicted state, so that the next step stays short. */
         if (failed(rmpc_controller_prepare(ctrl, NULL), "preparing")) {
             code = 1;
             break;

@@ -193,10 +193,11 @@ impl PyController {
     }
 
     /// The preparation phase: call it after applying a step's input and
-    /// before the next estimate arrives. After a mode switch it solves the
-    /// new mode's problems at the state the plan predicts, so that the next
-    /// step costs what a steady one does; otherwise it does nothing. Returns
-    /// the number of problems solved. `simulate` calls it after every step.
+    /// before the next estimate arrives. It solves the problems of the mode
+    /// in force (the new mode's after a switch) at the state the plan
+    /// predicts, so that the next step starts from working sets made for
+    /// it; a second call before the next step does nothing. Returns the
+    /// number of problems solved. `simulate` calls it after every step.
     fn prepare(&self, py: Python<'_>) -> usize {
         py.detach(|| lock(&self.state).ctrl.prepare())
     }

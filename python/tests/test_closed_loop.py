@@ -171,7 +171,7 @@ def test_an_auto_controller_says_what_it_measured(tables):
         ar.Controller(tables, parallel=2)
 
 
-def test_prepare_solves_only_after_a_mode_switch(tables, scenario):
+def test_prepare_solves_the_mode_in_force_once_per_step(tables, scenario):
     c = ar.Controller(tables)
     assert c.prepare() == 0  # no plan yet
     c.prime(scenario.x0)
@@ -182,7 +182,7 @@ def test_prepare_solves_only_after_a_mode_switch(tables, scenario):
         _, next_mode, info = c.step(run["x_hat"][k])
         switched = next_mode != info.current_mode
         switches += switched
-        assert c.prepare() == (n_modes if switched else 0), k
+        assert c.prepare() == n_modes, k  # every candidate of the mode in force
         assert c.prepare() == 0  # prepared once
     assert switches >= 1
 

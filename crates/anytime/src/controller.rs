@@ -118,6 +118,9 @@ pub struct Controller {
     /// The current mode of the last step that solved its problems: when the
     /// next one differs, its pairs start from these pairs' working sets.
     last_row: Option<usize>,
+    /// Whether [`Controller::prepare`] has nothing (left) to do: set by it
+    /// and by `prime`, cleared by every step that solved its problems.
+    prepared: bool,
 }
 
 /// Moves `u` onto the violated rows of $\mathcal U$ that it violates by at
@@ -276,6 +279,7 @@ impl Controller {
             predicted: Col::zeros(cfg.plant.nx()),
             options: o,
             last_row: None,
+            prepared: true,
             tables,
         })
     }
@@ -402,6 +406,7 @@ impl Controller {
         }
         // Every pair is now warm near x_hat: nothing to carry over.
         self.last_row = None;
+        self.prepared = true;
         let Controller { tables, pairs, slots, u_prev, current, .. } = self;
         let modes = tables.modes();
         // The problems of the mode in force last, so that their data is the
@@ -612,22 +617,27 @@ impl Controller {
     /// The preparation phase of a real-time loop: call it after the input of
     /// a step is applied and before the next estimate arrives (the time that
     /// does not count towards the delay δ, as in the preparation/feedback
-    /// split of real-time iteration schemes). After a step that switched
-    /// mode, it solves the new mode's problems once at the state the plan
-    /// predicts for the next sample, $\bar x_{k+1|k}$ (eq. 9b), from the
-    /// working sets of the mode just left, so that the next step finds them
-    /// warm: its working sets are near the solution, its slack bounds recent
-    /// and its data in cache, and the switch costs what a steady step costs.
-    /// After any other step (or without a plan) it does nothing.
+    /// split of real-time iteration schemes). It solves the problems of the
+    /// mode in force once at the state the plan predicts for the next
+    /// sample, $\bar x_{k+1|k}$ (eq. 9b), so that the next step starts from
+    /// working sets made for a state within the estimation error and the
+    /// disturbance of its own: the transient's active-set changes happen
+    /// here, outside the timed step, and its data is in cache. After a step
+    /// that switched mode, the new mode's problems start from the working
+    /// sets of the mode just left.
     ///
-    /// The controller's state (mode, $u_{k-1}$, plan) is unchanged; the next
-    /// step's decisions are the same up to the round-off of the QP
-    /// solutions (its solves start from other working sets). It allocates
-    /// nothing and returns the number of problems it solved.
+    /// It solves once per step: a second call, a call before the first step
+    /// that solved its problems, after `prime`, or after a step without an
+    /// estimate (no new plan) does nothing. The controller's state (mode,
+    /// $u_{k-1}$, plan) is unchanged; the next step's decisions are the same
+    /// up to the round-off of the QP solutions (its solves start from other
+    /// working sets). It allocates nothing and returns the number of
+    /// problems it solved.
     pub fn prepare(&mut self) -> usize {
-        if !self.plan.valid || self.last_row.is_none_or(|r| r == self.current) {
+        if self.prepared || !self.plan.valid || self.last_row.is_none() {
             return 0;
         }
+        self.prepared = true;
         let next = self.current;
         // x̄_{k+1|k}: the first prediction step (Â(δ_k), B̂(δ_k)) of the plan.
         let nx = self.predicted.nrows();
@@ -665,6 +675,7 @@ impl Controller {
 
     fn solve_step(&mut self, x_hat: ColRef<'_, f64>, out: &mut Step) {
         let start = Instant::now();
+        self.prepared = false;
         self.seed_row(self.current);
         let parallelism = self.effective_parallelism();
         let modes = self.tables.modes();

@@ -75,42 +75,40 @@
 //! - the **iteration cap** of every solve ([`Controller::set_solver_limits`];
 //!   the backend's default is `dualqp::Settings::max_iter`, 10,000) and an
 //!   optional **wall-time budget** per solve. An iteration costs one scan of
-//!   the rows not proven satisfied (each evaluated slack costs $n + m$
-//!   multiply-adds on its stage's prediction product, formed once per stage
-//!   and iteration) and one update of the $LDL^\top$ factors
-//!   ($O(n\,|\mathcal W|)$ for $n$ inputs over the horizon and working set
-//!   $\mathcal W$).
+//!   the rows not proven satisfied (each evaluated slack costs $n_z$
+//!   multiply-adds on its stage's product with the solver's point, formed
+//!   once per stage and iteration from the stage basis, `dualqp`'s staged
+//!   rows) and one update of the $LDL^\top$ factors ($O(n\,|\mathcal W|)$
+//!   for $n$ inputs over the horizon and working set $\mathcal W$: the new
+//!   row's Gram entries are dots with the cached working-set rows).
 //! - the **fallback of eq. (15)**: a solve that hits a limit counts as
 //!   undecided, and when no mode is decided the step applies the shifted
 //!   plan of the last solved step, which is feasible by Theorem 2. So a
 //!   deadline is kept by the limits, not by the data.
-//! - **mode switches**: the new mode's problems were last solved many
-//!   steps ago. A step that meets them cold loads the working sets of the
-//!   same candidates under the previous mode (one factorization each,
-//!   $O(|\mathcal W|^3)$) and evaluates most slacks once, on data out of
-//!   cache: the slowest steps of a loop. [`Controller::prepare`], called
-//!   after the input is applied and before the next sample (the
-//!   preparation phase, outside the delay δ), does that work for the mode
-//!   just chosen at the state the plan predicts, so the step after a switch
-//!   costs what a steady step costs. `sim`, the C example and the Python
-//!   `simulate` call it after every step; it is free after a step that did
-//!   not switch.
+//! - **the preparation phase**: [`Controller::prepare`], called after the
+//!   input is applied and before the next sample (outside the delay δ),
+//!   solves the problems of the mode in force at the state the plan
+//!   predicts (after a switch: the new mode's, from the working sets of the
+//!   mode just left). The timed step then starts from working sets made for
+//!   a state that differs from its own only by the estimation error and the
+//!   disturbance, with its data in cache: the transient's active-set
+//!   changes happen in the preparation phase. `sim`, the C example and the
+//!   Python `simulate` call it after every step; without it a step takes
+//!   more iterations and decides the same, up to round-off.
 //!
 //! Measured over 100 closed loops per case (`cargo bench -p anytime-rmpc-sim
 //! --bench worst_case`: seeds 1–100, uniform and vertex errors, release,
 //! each step's time the median of 5 runs of the deterministic loop; the
-//! tables are in docs/reproduction.md): per step, the active-set iterations
-//! summed over the three modes are at most 16 for `paper-scaled-cost`
-//! (median 3, 99th percentile 11–12), 18 with N = 100 (median 3, p99 14),
-//! and 38 for the braking cart (median 6–7, p99 33). With switches
-//! prepared, the slowest step of `paper-scaled-cost` is 1.9–3.6× the median
-//! step (17 µs); at N = 100 it is 9–12× (35 µs), and 12–14× for the cart
-//! (8 µs): those are the transient's steps with the most iterations, where
-//! 60 constraints bind (N = 100) or the cart brakes, against a steady state
-//! whose working set is empty. In instructions (callgrind, the same
-//! steps) the slowest step is 1.7× the median at N = 50 and 3.2× at
-//! N = 100: the rest of the N = 100 ratio is memory traffic, the binding
-//! constraints' rows and Gram columns read out of cache.
+//! tables are in docs/reproduction.md, "Store factors, not products"): per
+//! step, the active-set iterations summed over the three modes are at most
+//! 7 for `paper-scaled-cost` (median 3, p99 5), 9 with N = 100 and 15 for
+//! the braking cart (median 3, p99 7–8). The slowest step is 3.3–3.6× the
+//! median step (12.5 µs) at N = 50, 5.9–6.6× (27 µs) at N = 100 and
+//! 3.0–4.1× (5–6 µs) for the cart; the slowest steps are step 0 (a fresh
+//! controller, caches cold: 2.5–3.3× and 3.9–4.4× without it) and the
+//! transient's steps with the most iterations. A step's bound is therefore
+//! the iteration cap and the time budget above, with the eq. (15)
+//! fallback, not a multiple of the median.
 
 #![deny(missing_docs)]
 

@@ -475,10 +475,12 @@ RmpcStatus rmpc_controller_prime(struct RmpcController *controller, const double
 
 /*
  The preparation phase: call it after applying a step's input and before
- the next estimate arrives (it does not count towards the delay). After a
- step that switched mode it solves the new mode's problems at the state
- the plan predicts for the next sample, so that the next step costs what
- a steady step does; after any other step it does nothing. The number of
+ the next estimate arrives (it does not count towards the delay). It
+ solves the problems of the mode in force (the new mode's after a switch)
+ at the state the plan predicts for the next sample, so that the next
+ step starts from working sets made for it; a second call before the
+ next step, or a call after a step without an estimate, does nothing
+ (`Controller::prepare` of `anytime`). The number of
  problems solved goes to `*solved` (null: not written). Decisions are the
  same as without it, up to the round-off of the QP solutions. It
  allocates nothing.

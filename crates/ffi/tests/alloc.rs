@@ -90,14 +90,16 @@ fn allocations(t: &TablesHandle, options: &RmpcControllerOptions) -> usize {
             assert_eq!(s, RmpcStatus::Ok, "episode {episode} step {k}");
             assert!(!r.fallback, "episode {episode} step {k} fell back");
             total += n;
-            // The preparation phase allocates nothing either (and solves the
-            // new mode's problems only after a switch).
-            let mut solved = usize::MAX;
-            // SAFETY: a live handle; `solved` is valid for a write.
-            let (s, n) = counted(|| unsafe { rmpc_controller_prepare(c.0, &mut solved) });
-            assert_eq!(s, RmpcStatus::Ok, "episode {episode} step {k}");
-            assert_eq!(solved > 0, r.next_mode != r.current_mode, "episode {episode} step {k}");
-            total += n;
+            // The preparation phase allocates nothing either (it solves the
+            // problems of the mode in force, once per step).
+            for first in [true, false] {
+                let mut solved = usize::MAX;
+                // SAFETY: a live handle; `solved` is valid for a write.
+                let (s, n) = counted(|| unsafe { rmpc_controller_prepare(c.0, &mut solved) });
+                assert_eq!(s, RmpcStatus::Ok, "episode {episode} step {k}");
+                assert_eq!(solved > 0, first, "episode {episode} step {k}: {solved} solved");
+                total += n;
+            }
             x = plants[mode].step(&x, &u_prev, &u);
             u_prev = u;
             mode = r.next_mode as usize;

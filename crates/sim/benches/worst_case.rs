@@ -12,9 +12,11 @@
 //! machine is the scheduler's (a preempted 20 µs step takes milliseconds),
 //! not the algorithm's. Printed per case: the median, 99th percentile and
 //! maximum of the iterations and of the step time, the ratio of the worst
-//! step to the median step, the median and maximum of the preparation
-//! phase after a switch (`Controller::prepare`, outside the step), and where
-//! the slowest step fell (seed, k, and whether it was a mode switch).
+//! step to the median step, the same ratio without step 0 (the first step
+//! after `prime`, on a controller whose caches are cold), the median and
+//! maximum of the preparation phase (`Controller::prepare`, after every
+//! step, outside it), and where the slowest step fell (seed, k, and
+//! whether it was a mode switch).
 //!
 //! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
 //! `RMPC_WC_CASES=paper20,paper,paper100,paper200,braking` picks cases, `RMPC_WC_ERRORS=vertex`
@@ -84,7 +86,7 @@ fn main() {
     ];
     let store = Arc::new(SetStore::standard(None));
     println!(
-        "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>7} | {:>10} | slowest step",
+        "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>7} {:>7} | {:>10} | slowest step",
         "case (loops)",
         "steps",
         "it50",
@@ -94,6 +96,7 @@ fn main() {
         "p99 µs",
         "max µs",
         "max/p50",
+        "k>0",
         "prepare µs"
     );
     for (id, name, which, horizon) in cases {
@@ -151,19 +154,22 @@ fn main() {
             t.sort_by(f64::total_cmp);
             let worst = samples.iter().max_by(|a, b| a.micros.total_cmp(&b.micros)).expect("steps");
             let p50 = nearest_rank(&t, 50);
-            // The preparation phases that did work: those before a switch step.
-            let mut prep: Vec<f64> = samples
-                .windows(2)
-                .filter(|w| w[1].switch && w[1].seed == w[0].seed)
-                .map(|w| w[0].prepare)
-                .collect();
+            let later = samples
+                .iter()
+                .filter(|s| s.k > 0)
+                .map(|s| s.micros)
+                .max_by(f64::total_cmp)
+                .unwrap_or(0.0);
+            // The preparation phases after the steps (each loop's last one
+            // prepares a step that never comes).
+            let mut prep: Vec<f64> = samples.iter().map(|s| s.prepare).collect();
             prep.sort_by(f64::total_cmp);
             let prep = match prep.last() {
                 None => "-".to_string(),
                 Some(max) => format!("{:.0} / {max:.0}", nearest_rank(&prep, 50)),
             };
             println!(
-                "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7.1} {:>7.1} {:>8.1} {:>6.1}x | {:>10} | seed {} k {}{} ({} iterations)",
+                "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7.1} {:>7.1} {:>8.1} {:>6.1}x {:>6.1}x | {:>10} | seed {} k {}{} ({} iterations)",
                 format!("{name}, {ename} ({loops})"),
                 samples.len(),
                 nearest_rank(&it, 50),
@@ -173,6 +179,7 @@ fn main() {
                 nearest_rank(&t, 99),
                 t[t.len() - 1],
                 t[t.len() - 1] / p50,
+                later / p50,
                 prep,
                 worst.seed,
                 worst.k,

@@ -166,8 +166,8 @@ pub struct StepRecord {
     /// Wall time of the controller's step.
     pub step_time: Duration,
     /// Wall time of the controller's preparation phase after the step
-    /// (`anytime::Controller::prepare`: after a mode switch, the new mode's
-    /// problems solved at the predicted next state; zero work otherwise).
+    /// (`anytime::Controller::prepare`: the problems of the mode in force
+    /// solved at the predicted next state).
     /// Not part of the delay: it runs after $u_k$ is applied.
     pub prepare_time: Duration,
     /// Active-set iterations of the step's QP solves, summed over the modes

@@ -172,7 +172,7 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
 }
 
 #[test]
-fn prepare_after_a_switch_keeps_the_decisions_and_saves_the_iterations() {
+fn prepare_at_every_step_keeps_the_decisions_and_saves_the_iterations() {
     // Two controllers on the same estimates; one runs the preparation phase
     // after every step.
     let mut plain = ctrl(&modes(), 1.0, Parallelism::Sequential);
@@ -201,20 +201,18 @@ fn prepare_after_a_switch_keeps_the_decisions_and_saves_the_iterations() {
         let iters =
             |s: &anytime::Step| s.modes.iter().map(|o| i64::from(o.iterations)).sum::<i64>();
         saved += iters(&a) - iters(&b);
+        // After every step, every candidate of the mode in force (the new
+        // one after a switch) is solved once, and only once.
         let n = prep.prepare();
-        if *mb != before {
-            switches += 1;
-            // After a switch, every candidate of the new mode was solved.
-            assert_eq!(n, prep.modes().len(), "step {k}");
-            prepared += 1;
-        } else {
-            assert_eq!(n, 0, "step {k}: nothing to prepare without a switch");
-        }
+        assert_eq!(n, prep.modes().len(), "step {k}");
+        assert_eq!(prep.prepare(), 0, "step {k}: prepared once");
+        switches += usize::from(*mb != before);
+        prepared += 1;
         let d = mpc::discretize(&double_integrator().plant, 0.1, modes()[before].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * ua;
     }
-    assert!(switches >= 1 && prepared == switches, "{switches} switches");
-    // The prepared steps after the switches took fewer iterations in all.
+    assert!(switches >= 1 && prepared == 60, "{switches} switches, {prepared} prepared");
+    // The prepared steps took fewer iterations in all.
     assert!(saved > 0, "iterations saved: {saved}");
 }
 
