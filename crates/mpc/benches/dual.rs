@@ -107,6 +107,9 @@ fn dual_benches(c: &mut Criterion) {
     // END shared set-up
 }
 
+/// A way to build the set-up of a condensed QP.
+type SetupOf = fn(&CondensedQp) -> Result<std::sync::Arc<DualSetup>, DualSetupError>;
+
 /// The two row layouts on the same problems: memory and warm-solve time.
 fn layout_benches(c: &mut Criterion) {
     for horizon in [10, 20, 50, 100] {
@@ -125,7 +128,7 @@ fn layout_benches(c: &mut Criterion) {
         let params = closed_loop(&qp, first, &cfg);
         let eps = first.eps();
         let mut ws = QpWorkspace::new(&qp);
-        let layouts: [(&str, fn(&CondensedQp) -> _); 2] =
+        let layouts: [(&str, SetupOf); 2] =
             [("staged", DualSetup::for_condensed), ("dense", DualSetup::for_condensed_dense)];
         for (name, build) in layouts {
             let setup = build(&qp).unwrap();
