@@ -15,6 +15,9 @@
 //!   agree, with one exception, the C library of `anytime-rmpc-ffi`
 //!   (`anytime_rmpc`: `libffi` is the system's foreign-function library);
 //!   the design card's library names stay.
+//! - No library file (a `src/` file of a crate, of `xtask` or of the Python
+//!   extension, unit tests included) is over 800 lines: files are cut at
+//!   their seams.
 
 use std::path::{Path, PathBuf};
 
@@ -35,15 +38,17 @@ fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+/// Every `.rs` file below `dir`; the unit-test files (`tests.rs`) only
+/// with `tests`.
+fn rust_files(dir: &Path, tests: bool, out: &mut Vec<PathBuf>) {
     let Ok(rd) = std::fs::read_dir(dir) else { return };
     for e in rd.flatten() {
         let p = e.path();
         if p.is_dir() {
             // Unit-test modules live in `src/<module>/tests.rs`: allowed to print.
-            rust_files(&p, out);
+            rust_files(&p, tests, out);
         } else if p.extension().is_some_and(|x| x == "rs")
-            && p.file_name().is_some_and(|n| n != "tests.rs")
+            && (tests || p.file_name().is_some_and(|n| n != "tests.rs"))
         {
             out.push(p);
         }
@@ -71,7 +76,7 @@ fn lower_crates_do_no_io_and_print_nothing() {
         let src = workspace().join("crates").join(krate).join("src");
         assert!(src.is_dir(), "{} is missing", src.display());
         let mut files = Vec::new();
-        rust_files(&src, &mut files);
+        rust_files(&src, false, &mut files);
         for f in files {
             let text = std::fs::read_to_string(&f).unwrap();
             checked += 1;
@@ -86,6 +91,35 @@ fn lower_crates_do_no_io_and_print_nothing() {
     }
     assert!(checked >= 30, "only {checked} files checked");
     assert!(found.is_empty(), "I/O or printing below `sim`:\n{}", found.join("\n"));
+}
+
+/// The longest a library file may be, in lines.
+const MAX_FILE_LINES: usize = 800;
+
+#[test]
+fn no_library_file_is_over_800_lines() {
+    let root = workspace();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path().join("src"))
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.extend([root.join("xtask/src"), root.join("python/src")]);
+    let (mut checked, mut long) = (0, Vec::new());
+    for dir in dirs {
+        let mut files = Vec::new();
+        rust_files(&dir, true, &mut files);
+        for f in files {
+            let lines = std::fs::read_to_string(&f).unwrap().lines().count();
+            checked += 1;
+            if lines > MAX_FILE_LINES {
+                long.push(format!("{}: {lines} lines", f.display()));
+            }
+        }
+    }
+    assert!(checked >= 100, "only {checked} files checked");
+    assert!(long.is_empty(), "files over {MAX_FILE_LINES} lines:\n{}", long.join("\n"));
 }
 
 #[test]

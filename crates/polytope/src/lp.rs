@@ -10,7 +10,7 @@
 //! # Design
 //! Two engines ([`LpEngine`]):
 //! - [`LpEngine::Simplex`] (the default): the crate's dense simplex core
-//!   (`ops::simplex::Core`): exact power-of-two scaling, a phase 1 that
+//!   (`ops::lp_core::Core`): exact power-of-two scaling, a phase 1 that
 //!   either finds a point or returns a checked Farkas certificate,
 //!   warm starts from the last optimal basis, Harris' ratio test with a
 //!   Bland fallback, and a re-checked certificate for every answer (primal
@@ -27,7 +27,7 @@
 //! row's rounding scale is reported as [`LpStatus::NumericalFailure`] rather
 //! than trusted.
 
-use crate::ops::simplex::{Certified, Core};
+use crate::ops::lp_core::{Certified, Core};
 use crate::tol::Tol;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

@@ -3,11 +3,12 @@
 //! explicit Minkowski sum and 2-D vertex enumeration.
 //!
 //! They are methods of [`crate::Polytope`]; this module holds their
-//! implementations and the crate's LP core, the certified dense simplex
-//! (`simplex`) that [`crate::lp::LpSolver`] and Clarkson's many tiny LPs
-//! run on.
+//! implementations and the crate's LP core: the dense vertex simplex
+//! (`simplex`) that Clarkson's many tiny LPs run on, and the certified LP
+//! solver over it (`lp_core`) that [`crate::lp::LpSolver`] runs on.
 
 mod adjacency;
+pub(crate) mod lp_core;
 mod minkowski;
 mod project;
 mod redundancy;
