@@ -49,16 +49,9 @@ fn lock(m: &Mutex<State>) -> MutexGuard<'_, State> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// The name of a QP status.
+/// The name of a QP status (its home crate's, `QpStatus::as_str`).
 pub fn status_name(s: &QpStatus) -> &'static str {
-    match s {
-        QpStatus::Solved => "solved",
-        QpStatus::Infeasible => "infeasible",
-        QpStatus::MaxIterations => "max-iterations",
-        QpStatus::TimeLimit => "time-limit",
-        QpStatus::NumericalFailure => "numerical-failure",
-        QpStatus::InitialStateRejected { .. } => "initial-state-rejected",
-    }
+    s.as_str()
 }
 
 fn mode_index(mode: usize, k: usize) -> PyResult<usize> {
@@ -166,10 +159,7 @@ impl PyController {
             g.fallback = st.fallback;
             (st, g.ctrl.current_mode())
         });
-        let u = match &st.decision {
-            Decision::Apply { input, .. } => Some(convert::col(py, input.as_ref())),
-            Decision::NoneFeasible => None,
-        };
+        let u = st.decision.input().map(|input| convert::col(py, input.as_ref()));
         Ok((u, next + 1, PyStepInfo { step: st, n_modes: self.n_modes }))
     }
 

@@ -17,9 +17,7 @@
 //! terminal sets are computed once per (N, mode) at start-up (about a
 //! minute).
 
-use anytime::{
-    Controller, ControllerOptions, Decision, Mode, Parallelism, Step, Tables, TablesOptions,
-};
+use anytime::{Controller, ControllerOptions, Mode, Parallelism, Step, Tables, TablesOptions};
 use criterion::Criterion;
 use faer::{Col, Mat};
 use mpc::{ContinuousLti, Feedback, MemoryStore, RmpcConfig, TerminalChoice, TerminalOptions};
@@ -81,10 +79,7 @@ fn record(tables: &Arc<Tables>, steps: usize) -> Vec<Col<f64>> {
         let x_hat = Col::from_fn(4, |i| x[i] + eps * rng.uniform(-1.0, 1.0));
         c.step_into(x_hat.as_ref(), &mut out);
         seen.push(x_hat);
-        let u = match &out.decision {
-            Decision::Apply { input, .. } => input.clone(),
-            Decision::NoneFeasible => u_prev.clone(),
-        };
+        let u = out.decision.input().unwrap_or(&u_prev).clone();
         let d = tables.mode_data(mode).expect("a surviving mode").delayed();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &u;
         u_prev = u;

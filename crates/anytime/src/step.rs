@@ -23,6 +23,7 @@ pub struct ModeOutcome {
 
 /// The controller's decision at a step.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Decision {
     /// Apply `input` at the actuation instant and run the estimator in
     /// `mode` at the next step (Algorithm 1, lines 9–11).
@@ -36,6 +37,31 @@ pub enum Decision {
     /// Theorem 2 this cannot happen after a feasible step unless the
     /// assumptions (error and disturbance bounds) were violated.
     NoneFeasible,
+}
+
+impl Decision {
+    /// The input to apply, $u_k$, if the step decided one.
+    ///
+    /// ```
+    /// use anytime::Decision;
+    /// let d = Decision::Apply { mode: 1, input: faer::col![0.5, -1.0] };
+    /// assert_eq!(d.input().map(|u| u[1]), Some(-1.0));
+    /// assert_eq!(Decision::NoneFeasible.input(), None);
+    /// ```
+    pub fn input(&self) -> Option<&Col<f64>> {
+        match self {
+            Decision::Apply { input, .. } => Some(input),
+            Decision::NoneFeasible => None,
+        }
+    }
+
+    /// The mode chosen for the next step, if the step decided one.
+    pub fn mode(&self) -> Option<usize> {
+        match self {
+            Decision::Apply { mode, .. } => Some(*mode),
+            Decision::NoneFeasible => None,
+        }
+    }
 }
 
 /// Everything one step of Algorithm 1 produced.

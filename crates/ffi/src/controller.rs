@@ -427,6 +427,12 @@ fn report(c: &RmpcController, o: Outputs<'_>) -> Result<(), Fail> {
                 None => "no input: no mode's problem is feasible at this estimate".to_string(),
             },
         )),
+        // A decision of a later `anytime` that this ABI does not know carries
+        // no input it could write.
+        _ => Err(Fail::new(
+            RmpcStatus::NoneFeasible,
+            "no input: the controller's decision is not one this ABI knows".to_string(),
+        )),
     }
 }
 

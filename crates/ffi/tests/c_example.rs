@@ -167,6 +167,7 @@ fn reference(tables: &Arc<Tables>, replay: &[Replay], fixed: Option<usize>) -> V
         let (u, next, status) = match &step.decision {
             Decision::Apply { mode: m, input } => ([input[0], input[1]], *m, 0),
             Decision::NoneFeasible => (u_prev, mode, 9),
+            other => panic!("a decision the C example does not know: {other:?}"),
         };
         let fault = match step.estimate_fault {
             None => 0,

@@ -98,7 +98,9 @@ pub(crate) fn supports_with(
                 LpStatus::Optimal => -s.value,
                 LpStatus::Unbounded => f64::INFINITY,
                 LpStatus::Infeasible => return Err(Error::Lp { status: LpStatus::Infeasible }),
-                LpStatus::NumericalFailure => f64::NAN,
+                // `NumericalFailure` (or a status of a later `polytope`): no
+                // reliable answer, which the callers report.
+                _ => f64::NAN,
             });
         }
         Ok(out)

@@ -128,6 +128,7 @@ impl std::fmt::Display for Method {
 
 /// Why an iteration ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Termination {
     /// The convergence test passed up to [`Options::tol`].
     Converged,

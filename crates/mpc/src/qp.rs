@@ -18,6 +18,7 @@ pub use dualqp::Summary;
 
 /// How the solve of one MPC problem ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum QpStatus {
     /// An optimal solution was found (and passed the feasibility check).
     Solved,
@@ -40,6 +41,33 @@ pub enum QpStatus {
         /// Its margin (negative).
         margin: f64,
     },
+}
+
+impl QpStatus {
+    /// The status's name, as every front spells it (Python's
+    /// `StepInfo.statuses`, messages): `solved`, `infeasible`,
+    /// `max-iterations`, `time-limit`, `numerical-failure`,
+    /// `initial-state-rejected`.
+    ///
+    /// ```
+    /// assert_eq!(mpc::QpStatus::MaxIterations.as_str(), "max-iterations");
+    /// ```
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            QpStatus::Solved => "solved",
+            QpStatus::Infeasible => "infeasible",
+            QpStatus::MaxIterations => "max-iterations",
+            QpStatus::TimeLimit => "time-limit",
+            QpStatus::NumericalFailure => "numerical-failure",
+            QpStatus::InitialStateRejected { .. } => "initial-state-rejected",
+        }
+    }
+}
+
+impl std::fmt::Display for QpStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 impl From<dualqp::Status> for QpStatus {

@@ -43,6 +43,7 @@ pub const FEAS_CHECK: f64 = Tol::LP_CHECK.rel;
 
 /// Final status of an LP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum LpStatus {
     /// An optimal point was found (and passed the independent feasibility check).
     Optimal,

@@ -4,7 +4,7 @@
 use super::{double_integrator, modes};
 use anytime::artifact::{FORMAT_VERSION, HEADER_LEN};
 use anytime::{
-    ArtifactError, Controller, ControllerOptions, Decision, Mode, Step, Tables, TablesOptions,
+    ArtifactError, Controller, ControllerOptions, Mode, Step, Tables, TablesOptions,
     problem_fingerprint,
 };
 use faer::{Col, col};
@@ -37,17 +37,11 @@ fn run(c: &mut Controller, steps: usize) -> Vec<(usize, Vec<u64>, Vec<u64>, bool
             let x_hat = Col::from_fn(2, |i| x[i] + eps * rng.uniform(-1.0, 1.0));
             c.step_into(x_hat.as_ref(), &mut out);
         }
-        let u = match &out.decision {
-            Decision::Apply { input, .. } => input.clone(),
-            Decision::NoneFeasible => u_prev.clone(),
-        };
+        let u = out.decision.input().unwrap_or(&u_prev).clone();
         let d = tables.mode_data(mode).or_else(|| tables.mode_data(0)).unwrap().delayed();
         let next = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &u;
         let costs = out.modes.iter().flat_map(|m| [m.cost.to_bits(), m.total.to_bits()]).collect();
-        let next_mode = match &out.decision {
-            Decision::Apply { mode, .. } => *mode,
-            Decision::NoneFeasible => usize::MAX,
-        };
+        let next_mode = out.decision.mode().unwrap_or(usize::MAX);
         trace.push((next_mode, u.iter().map(|v| v.to_bits()).collect(), costs, out.fallback));
         x = next;
         u_prev = u;

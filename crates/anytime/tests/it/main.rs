@@ -596,7 +596,7 @@ fn controllers_share_tables_across_threads() {
                 let s = c.step(col![2.0 - 0.1 * k as f64, 0.0].as_ref());
                 match s.decision {
                     Decision::Apply { mode, input } => (mode, input[0].to_bits()),
-                    Decision::NoneFeasible => (usize::MAX, 0),
+                    _ => (usize::MAX, 0),
                 }
             })
             .collect::<Vec<_>>()
