@@ -16,11 +16,9 @@ use clap::Parser;
 use cli::{Cli, run};
 use sim::offline::SetStore;
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("e2e-campaign-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh temporary folder for the test `name` (removed when dropped).
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("e2e-campaign-{name}-")).tempdir().unwrap()
 }
 
 const TINY: &str = r#"
@@ -78,7 +76,8 @@ fn cli(args: &[&str]) -> Result<String, String> {
 #[test]
 fn merged_shards_equal_the_unsharded_campaign() {
     let c = Campaign::from_toml_str(TINY, None).unwrap();
-    let d = dir("shards");
+    let tmp = dir("shards");
+    let d = tmp.path();
     let whole = campaign::run(&c, &d.join("whole"), &opts()).unwrap();
     assert_eq!(whole.runs, 2 * 2 * 3);
     assert_eq!(whole.rows.len(), 12 * (3 + 3));
@@ -125,13 +124,13 @@ fn merged_shards_equal_the_unsharded_campaign() {
     campaign::run(&other, &o2, &opts().with_shard(1, 4)).unwrap();
     let e = campaign::merge(&[shards[0].clone(), o2], &d.join("bad"), &opts()).unwrap_err();
     assert!(e.to_string().contains("campaign"), "{e}");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn an_interrupted_campaign_resumes_to_the_same_output() {
     let c = Campaign::from_toml_str(TINY, None).unwrap();
-    let d = dir("resume");
+    let tmp = dir("resume");
+    let d = tmp.path();
     let full = campaign::run(&c, &d.join("full"), &opts()).unwrap();
     assert_eq!((full.skipped, full.done), (0, 12));
     // Keep the header, the rows of the first 5 runs, part of a 6th run and a
@@ -152,7 +151,6 @@ fn an_interrupted_campaign_resumes_to_the_same_output() {
     // Nothing left to do.
     let third = campaign::run(&c, &out, &opts()).unwrap();
     assert_eq!((third.skipped, third.done), (12, 0));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Theorems 1–2 for every rule: with a feasible first step, x ∈ S, u ∈ U and
@@ -173,8 +171,9 @@ seed_start = 11
 rules = ["paper", "interval", "value", "hysteresis:0.05"]
 "#;
     let c = Campaign::from_toml_str(text, None).unwrap();
-    let d = dir("theorem2");
-    let o = campaign::run(&c, &d, &opts()).unwrap();
+    let tmp = dir("theorem2");
+    let d = tmp.path();
+    let o = campaign::run(&c, d, &opts()).unwrap();
     assert_eq!(o.rows.len(), 16 * 7);
     for r in &o.rows {
         assert_eq!(r.status, campaign::Status::Ok, "{}", r.to_csv());
@@ -192,7 +191,6 @@ rules = ["paper", "interval", "value", "hysteresis:0.05"]
     };
     assert_ne!(modes("anytime:paper"), modes("anytime:interval"));
     assert_ne!(modes("anytime:paper"), modes("anytime:value"));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 fn write(d: &Path, name: &str, text: &str) -> PathBuf {
@@ -203,7 +201,8 @@ fn write(d: &Path, name: &str, text: &str) -> PathBuf {
 
 #[test]
 fn bad_campaign_files_name_the_file_the_field_and_the_reason() {
-    let d = dir("errors");
+    let tmp = dir("errors");
+    let d = tmp.path();
     let out = d.join("out");
     let out = out.to_str().unwrap();
     let bad_scenario = sim::Scenario::builtin_toml("paper-scaled-cost").unwrap().replacen(
@@ -211,7 +210,7 @@ fn bad_campaign_files_name_the_file_the_field_and_the_reason() {
         "eps = -1.0",
         1,
     );
-    write(&d, "bad-scenario.toml", &bad_scenario);
+    write(d, "bad-scenario.toml", &bad_scenario);
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
         ("unknown-key.toml", TINY.replace("seeds = 3", "seeds = 3\nseedz = 4"), vec!["unknown-key.toml", "seedz"]),
         (
@@ -267,7 +266,7 @@ fn bad_campaign_files_name_the_file_the_field_and_the_reason() {
         ("malformed.toml", TINY.replace("alpha = [", "alpha = [[[["), vec!["malformed.toml"]),
     ];
     for (name, text, needles) in cases {
-        let p = write(&d, name, &text);
+        let p = write(d, name, &text);
         let msg = cli(&["rmpc", "campaign", p.to_str().unwrap(), "--out", out, "--no-cache"])
             .expect_err(name);
         for n in needles {
@@ -283,7 +282,6 @@ fn bad_campaign_files_name_the_file_the_field_and_the_reason() {
     assert!(e.to_string().contains("1 ≤ K ≤ N"), "{e}");
     // Nothing was written for the bad files.
     assert!(!Path::new(out).join("runs.csv").exists());
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// The same campaign gives the same bytes (every column but `time_s`) with a
@@ -315,7 +313,8 @@ rules = ["paper", "interval"]
         braking.display()
     );
     let c = Campaign::from_toml_str(&text, None).unwrap();
-    let d = dir("determinism");
+    let tmp = dir("determinism");
+    let d = tmp.path();
     let cache = d.join("cache");
     let with_cache =
         || RunOptions::default().with_store(Arc::new(SetStore::standard(Some(&cache))));
@@ -336,7 +335,6 @@ rules = ["paper", "interval"]
         .collect();
     let merged = campaign::merge(&shards, &d.join("merged"), &opts()).unwrap();
     assert_eq!(deterministic(&merged.rows), reference, "shards merged");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// `rmpc simulate` gives the same trace (every column but the step time)
@@ -345,7 +343,8 @@ rules = ["paper", "interval"]
 #[test]
 fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
     let braking = Path::new(env!("CARGO_MANIFEST_DIR")).join("../campaigns/braking.toml");
-    let d = dir("simulate");
+    let tmp = dir("simulate");
+    let d = tmp.path();
     let cache = d.join("cache");
     let run = |name: &str, extra: &[&str]| -> String {
         let out = d.join(name);
@@ -375,7 +374,6 @@ fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
     assert_eq!(none, cold, "--no-cache");
     assert_eq!(auto, cold, "--parallel (auto)");
     assert_eq!(rayon, cold, "--parallel rayon");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// `rmpc build` then `rmpc simulate --tables`: every controller of the
@@ -385,7 +383,8 @@ fn simulate_does_not_depend_on_the_cache_or_the_parallelism() {
 /// problem and a truncated file are errors that name the file.
 #[test]
 fn simulate_on_a_tables_file_equals_simulate_on_built_tables() {
-    let d = dir("tables-file");
+    let tmp = dir("tables-file");
+    let d = tmp.path();
     let trace = |name: &str, extra: &[&str]| -> String {
         let out = d.join(name);
         let mut args = vec!["rmpc", "simulate", "-o", out.to_str().unwrap(), "--no-plots"];
@@ -424,5 +423,4 @@ fn simulate_on_a_tables_file_equals_simulate_on_built_tables() {
         cli(&["rmpc", "simulate", "--tables", lean.to_str().unwrap(), "-o", out.to_str().unwrap()])
             .unwrap_err();
     assert!(e.contains("lean.rmpc") && e.contains("truncated"), "{e}");
-    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -5,12 +5,13 @@ use cli::{Cli, run};
 use sim::Scenario;
 use sim::scenario::{Reason, ScenarioError};
 
-fn write(name: &str, text: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("e2e-errors-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+/// `text` written to the file `name` of a fresh temporary folder (removed
+/// when the returned folder is dropped).
+fn write(name: &str, text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join(name);
     std::fs::write(&p, text).unwrap();
-    p
+    (dir, p)
 }
 
 fn base() -> String {
@@ -72,7 +73,7 @@ fn documented_errors() {
         ),
     ];
     for (file, text, field, ok) in cases {
-        let p = write(file, &text);
+        let (_p_dir, p) = write(file, &text);
         let e = Scenario::from_toml_file(&p).unwrap_err();
         assert!(ok(&e), "{file}: wrong error {e:?}");
         let msg = e.to_string();
@@ -84,13 +85,15 @@ fn documented_errors() {
 
 #[test]
 fn replay_file_with_a_too_large_error() {
-    let csv = write("big.csv", &"0.5,0.5,0.5,1.5\n".repeat(400));
+    let (dir, csv) = write("big.csv", &"0.5,0.5,0.5,1.5\n".repeat(400));
     let text = base().replacen(
         "[estimator]\nkind = \"uniform\"",
         "[estimator]\nkind = \"replay\"\npath = \"big.csv\"",
         1,
     );
-    let p = write("replay.toml", &text);
+    // Beside the replay file: its `path` is relative to the scenario's folder.
+    let p = dir.path().join("replay.toml");
+    std::fs::write(&p, text).unwrap();
     let msg = cli_error(&p);
     assert!(
         msg.contains("big.csv") && msg.contains("estimator.path") && msg.contains("norm 1.5"),
@@ -105,7 +108,8 @@ fn replay_file_with_a_too_large_error() {
 /// `--steps 18446744073709551615` panicked with "capacity overflow").
 #[test]
 fn huge_sizes_are_rejected_before_allocation() {
-    let p = write("huge-horizon.toml", &base().replacen("horizon = 50", "horizon = 100000", 1));
+    let (_p_dir, p) =
+        write("huge-horizon.toml", &base().replacen("horizon = 50", "horizon = 100000", 1));
     let e = Scenario::from_toml_file(&p).unwrap_err();
     assert!(matches!(e.reason(), Some(Reason::TooLarge { .. })), "{e}");
     let msg = e.to_string();
@@ -127,7 +131,7 @@ fn huge_sizes_are_rejected_before_allocation() {
     }
     // A horizon near usize::MAX is rejected, not an overflow (found by the
     // fuzz harness).
-    let p = write(
+    let (_p_dir, p) = write(
         "max-horizon.toml",
         &base().replacen("horizon = 50", "horizon = 18446744073709551615", 1),
     );
@@ -154,7 +158,7 @@ fn unbounded_state_set_is_a_field_error() {
         "",
         1,
     );
-    let p = write("unbounded-s.toml", &text);
+    let (_p_dir, p) = write("unbounded-s.toml", &text);
     let e = Scenario::from_toml_file(&p).unwrap_err();
     assert!(matches!(e.reason(), Some(Reason::Unbounded)), "{e}");
     let msg = e.to_string();
@@ -201,7 +205,8 @@ fn extreme_magnitudes_are_field_errors() {
         let e = Scenario::from_toml_str(&text).unwrap_err();
         assert_eq!(e.field().map(ToString::to_string).as_deref(), Some(field), "{name}: {e}");
         assert!(matches!(e.reason(), Some(Reason::Magnitude { .. })), "{name}: {e}");
-        let msg = cli_error(&write(&format!("magnitude-{name}.toml"), &text));
+        let (_dir, p) = write(&format!("magnitude-{name}.toml"), &text);
+        let msg = cli_error(&p);
         assert!(msg.contains(&format!("field `{field}`")), "{name}: {msg}");
         assert!(msg.contains("overflow"), "{name}: {msg}");
     }

@@ -19,7 +19,8 @@ fn rows(m: faer::MatRef<'_, f64>) -> Vec<Vec<f64>> {
 
 #[test]
 fn sets_json_exports_models_gain_and_terminal_sets() {
-    let dir = std::env::temp_dir().join(format!("e2e-export-{}", std::process::id()));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let path = dir.join("sets.json");
     let cli = Cli::try_parse_from(["rmpc", "sets", "--json", path.to_str().unwrap()]).unwrap();
     let mut out = Vec::new();
@@ -51,5 +52,4 @@ fn sets_json_exports_models_gain_and_terminal_sets() {
         assert_eq!(x.terminal_b, c.b().iter().copied().collect::<Vec<_>>());
         assert_eq!(x.terminal_h.len(), r.terminal.facets);
     }
-    std::fs::remove_dir_all(&dir).ok();
 }

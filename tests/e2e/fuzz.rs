@@ -254,8 +254,8 @@ proptest! {
         sep in prop::sample::select(vec![",", ", ", ";", " "]),
         steps in 1usize..10,
     ) {
-        let dir = std::env::temp_dir().join(format!("e2e-fuzz-replay-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let path = dir.join("errors.csv");
         std::fs::write(&path, render(&lines, sep)).unwrap();
         let spec = EstimatorSpec::Replay { path: path.clone() };

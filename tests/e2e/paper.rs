@@ -91,7 +91,8 @@ fn paper_on_the_command_line() {
     assert!(text.contains("maximal RPI set of the LQR loop is empty"), "{text}");
     assert!(!text.contains("row 0 (row 0)") && !text.contains("by inf"), "{text}");
 
-    let dir = std::env::temp_dir().join(format!("e2e-paper-{}", std::process::id()));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let mut out = Vec::new();
     let cli = Cli::try_parse_from([
         "rmpc",

@@ -14,11 +14,9 @@ use sim::simulate::{build_tables, simulate_with};
 
 use crate::common::{offline, options};
 
-fn dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("e2e-reliability-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh temporary folder for the test `name` (removed when dropped).
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("e2e-reliability-{name}-")).tempdir().unwrap()
 }
 
 /// x0 in S, but moving at 60 towards the wall y = 45 that |u_y| <= 10
@@ -56,8 +54,9 @@ fn anyhow_like(e: &dyn std::error::Error) -> String {
 
 #[test]
 fn infeasible_start_is_an_error_unless_allowed() {
-    let d = dir("infeasible");
-    let sc = infeasible_scenario(&d);
+    let tmp = dir("infeasible");
+    let d = tmp.path();
+    let sc = infeasible_scenario(d);
     let out = d.join("out");
     let base = ["rmpc", "simulate", "-s", sc.to_str().unwrap(), "-o", out.to_str().unwrap()];
     let e = cli(&[&base[..], &["--no-plots"]].concat()).unwrap_err();
@@ -81,8 +80,9 @@ fn infeasible_start_is_an_error_unless_allowed() {
 
 #[test]
 fn infeasible_start_diagnosis_names_the_constraint() {
-    let d = dir("diagnosis");
-    let mut s = Scenario::from_toml_file(infeasible_scenario(&d)).unwrap();
+    let tmp = dir("diagnosis");
+    let d = tmp.path();
+    let mut s = Scenario::from_toml_file(infeasible_scenario(d)).unwrap();
     // No estimation error, so that the first estimate is x0 itself.
     s.estimator = sim::scenario::EstimatorSpec::Zero {};
     let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
@@ -103,7 +103,8 @@ fn infeasible_start_diagnosis_names_the_constraint() {
 
 #[test]
 fn unwritable_outputs_fail_the_run_and_leave_no_summary() {
-    let d = dir("unwritable");
+    let tmp = dir("unwritable");
+    let d = tmp.path();
     let out = d.join("out");
     // A figure's path is taken by a folder: the figure cannot be written.
     std::fs::create_dir_all(out.join("modes.svg").join("x")).unwrap();
@@ -264,7 +265,8 @@ fn bad_fault_tables_name_the_field() {
 /// errors of `disturbance.path` naming the file, found by `scenario check`.
 #[test]
 fn recorded_process_noise_replays_exactly() {
-    let d = dir("w-replay");
+    let tmp = dir("w-replay");
+    let d = tmp.path();
     let steps = 30;
     let mut rows = String::from("w1,w2,w3,w4\n");
     let w = |k: usize, i: usize| ((k * 7 + i * 3) % 11) as f64 * 1e-4 - 5e-4;
@@ -345,7 +347,8 @@ fn faults_at_step_0_are_not_an_infeasible_start() {
         assert!(t.infeasible_start.is_empty() && t.skipped.is_empty(), "fault {k}");
         assert!(t.runs.iter().all(|r| r.records[0].faults.any()));
         // A campaign over the same scenario file: every row `ok`.
-        let d = dir(&format!("step0-{k}"));
+        let tmp = dir(&format!("step0-{k}"));
+        let d = tmp.path();
         let sc = d.join("s.toml");
         std::fs::write(&sc, s.to_toml_string().unwrap()).unwrap();
         let text = format!(

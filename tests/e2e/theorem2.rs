@@ -72,8 +72,8 @@ fn worst_case_vertex_errors() {
 #[test]
 fn replayed_errors_at_the_corner_of_e() {
     // ẽ_k = (1, −1, 1, −1) at every step: a vertex of E(1), always the same.
-    let dir = std::env::temp_dir().join(format!("e2e-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let csv = dir.join("errors.csv");
     let mut text = String::from("e1,e2,e3,e4\n");
     for _ in 0..400 {
@@ -97,7 +97,6 @@ fn replayed_errors_at_the_corner_of_e() {
             assert!(r.feasible && r.state_margin >= -1e-6 && r.input_margin >= -1e-6);
         }
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// `J_i` in the trace (`mode_costs`) means J* + απ(δ_i) with the scenario's α

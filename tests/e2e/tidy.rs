@@ -18,6 +18,8 @@
 //! - No library file (a `src/` file of a crate, of `xtask` or of the Python
 //!   extension, unit tests included) is over 800 lines: files are cut at
 //!   their seams.
+//! - Tests make their temporary folders with `tempfile` (removed when
+//!   dropped, unique per test), not by hand under `std::env::temp_dir()`.
 
 use std::path::{Path, PathBuf};
 
@@ -120,6 +122,30 @@ fn no_library_file_is_over_800_lines() {
     }
     assert!(checked >= 100, "only {checked} files checked");
     assert!(long.is_empty(), "files over {MAX_FILE_LINES} lines:\n{}", long.join("\n"));
+}
+
+#[test]
+fn tests_make_temporary_folders_with_tempfile() {
+    let root = workspace();
+    let mut files = Vec::new();
+    for dir in
+        [root.join("crates"), root.join("tests"), root.join("xtask"), root.join("python/src")]
+    {
+        rust_files(&dir, true, &mut files);
+    }
+    let by_hand = ["std::env::temp_dir", "env::temp_dir()"];
+    let this = Path::new(file!()).file_name().unwrap();
+    let found: Vec<String> = files
+        .iter()
+        .filter(|f| f.file_name() != Some(this))
+        .filter(|f| {
+            let text = std::fs::read_to_string(f).unwrap();
+            by_hand.iter().any(|b| text.contains(b))
+        })
+        .map(|f| f.display().to_string())
+        .collect();
+    assert!(files.len() >= 150, "only {} files checked", files.len());
+    assert!(found.is_empty(), "temporary folders made by hand:\n{}", found.join("\n"));
 }
 
 #[test]

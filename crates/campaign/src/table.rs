@@ -335,8 +335,8 @@ mod tests {
             r.total_cost = f64::NAN;
             r
         }];
-        let dir = std::env::temp_dir().join(format!("campaign-csv-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let p = dir.join("runs.csv");
         write_csv(&p, &rows).unwrap();
         let back = read_csv(&p).unwrap();
@@ -355,7 +355,6 @@ mod tests {
         assert_eq!(read_csv(&p).unwrap().len(), 3);
         std::fs::write(&p, "a,b\n").unwrap();
         assert!(read_csv(&p).is_err());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// The Parquet file read back with the crate's reader has every row and
@@ -363,8 +362,8 @@ mod tests {
     #[test]
     fn parquet_reads_back() {
         let rows: Vec<Row> = (0..5).map(|i| sample(i, "anytime:interval")).collect();
-        let dir = std::env::temp_dir().join(format!("campaign-pq-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let p = dir.join("runs.parquet");
         write_parquet(&p, &rows).unwrap();
         let reader = SerializedFileReader::new(File::open(&p).unwrap()).unwrap();
@@ -381,6 +380,5 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, 5);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -34,8 +34,8 @@ fn scenario_list_and_check() {
 
 #[test]
 fn bad_files_name_file_and_field() {
-    let dir = std::env::temp_dir().join(format!("sim-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let p = dir.join("bad.toml");
     let text = Scenario::builtin_toml("paper-scaled").unwrap().replacen(
         "delay = 0.0025",
@@ -62,7 +62,6 @@ fn bad_files_name_file_and_field() {
     assert!(r.unwrap_err().to_string().contains("missing.toml"));
     let (r, _) = run_args(&["rmpc", "sets", "--scenario", "papr"]);
     assert!(r.unwrap_err().to_string().contains("unknown built-in scenario `papr`"));
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -94,8 +93,8 @@ fn usage_errors_exit_with_two() {
 /// and rejects out-of-range options.
 #[test]
 fn qp_export_is_a_consistent_problem() {
-    let dir = std::env::temp_dir().join(format!("sim-cli-qp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let p = dir.join("qp.json");
     let path = p.to_str().unwrap();
     let (r, out) =
@@ -155,5 +154,4 @@ fn qp_export_is_a_consistent_problem() {
     assert!(r.unwrap_err().to_string().contains("--mode 9"));
     let (r, _) = run_args(&["rmpc", "qp", "--no-cache", "--step", "99999", "--json", path]);
     assert!(r.unwrap_err().to_string().contains("--step 99999"));
-    std::fs::remove_dir_all(&dir).ok();
 }

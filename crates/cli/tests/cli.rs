@@ -33,8 +33,8 @@ fn exit_codes_follow_the_convention() {
 
 #[test]
 fn invalid_field_is_reported_with_its_path() {
-    let dir = std::env::temp_dir().join(format!("sim-it-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let p = dir.join("neg-eps.toml");
     let text = sim::Scenario::builtin_toml("paper").unwrap().replacen("eps = 0.5", "eps = -0.5", 1);
     std::fs::write(&p, text).unwrap();
@@ -49,5 +49,4 @@ fn invalid_field_is_reported_with_its_path() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("neg-eps.toml") && err.contains("modes[1].eps"), "{err}");
     assert!(!dir.join("out").exists(), "nothing is written for an invalid scenario");
-    std::fs::remove_dir_all(&dir).ok();
 }

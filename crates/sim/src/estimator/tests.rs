@@ -106,17 +106,18 @@ fn disturbance_samples_lie_in_w() {
     assert_eq!(none.sample().norm_l2(), 0.0);
 }
 
-fn tmp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sim-estimator-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+/// `text` written to the file `name` of a fresh temporary folder (removed
+/// when the returned folder is dropped).
+fn tmp(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join(name);
     std::fs::write(&p, text).unwrap();
-    p
+    (dir, p)
 }
 
 #[test]
 fn replay_reads_and_checks_rows() {
-    let good = tmp("good.csv", "e1,e2\n0.5,-1.0\n# comment\n\n1.0,1.0\n0,0\n");
+    let (_good_dir, good) = tmp("good.csv", "e1,e2\n0.5,-1.0\n# comment\n\n1.0,1.0\n0,0\n");
     let spec = EstimatorSpec::Replay { path: good.clone() };
     let mut e = Estimator::new(&spec, Norm::Inf, 2, 0, 3).unwrap();
     let r0 = e.next_error(0.1);
@@ -135,18 +136,18 @@ fn replay_reads_and_checks_rows() {
     assert!(matches!(err.reason(), Some(Reason::RowLength { row: 0, expected: 3, found: 2 })));
     // A first data line with a typo is an error, not a header (before, it
     // was skipped as one and every error shifted by a step).
-    let typo = tmp("typo.csv", "0.5,-1.0x\n1.0,1.0\n0,0\n");
+    let (_typo_dir, typo) = tmp("typo.csv", "0.5,-1.0x\n1.0,1.0\n0,0\n");
     let err =
         Estimator::new(&EstimatorSpec::Replay { path: typo }, Norm::Inf, 2, 0, 1).unwrap_err();
     assert!(matches!(err.reason(), Some(Reason::Unparsable { line: 1 })), "{err}");
     // A header after a comment is still a header; a second one is not.
-    let hdr = tmp("hdr.csv", "# made by a logger\ne1,e2\n0.5,0.5\n");
+    let (_hdr_dir, hdr) = tmp("hdr.csv", "# made by a logger\ne1,e2\n0.5,0.5\n");
     assert!(Estimator::new(&EstimatorSpec::Replay { path: hdr }, Norm::Inf, 2, 0, 1).is_ok());
-    let two = tmp("two.csv", "e1,e2\ne1,e2\n0.5,0.5\n");
+    let (_two_dir, two) = tmp("two.csv", "e1,e2\ne1,e2\n0.5,0.5\n");
     let err = Estimator::new(&EstimatorSpec::Replay { path: two }, Norm::Inf, 2, 0, 1).unwrap_err();
     assert!(matches!(err.reason(), Some(Reason::Unparsable { line: 2 })), "{err}");
     // Garbage after the first line.
-    let bad = tmp("bad.csv", "0,0\nx,y\n");
+    let (_bad_dir, bad) = tmp("bad.csv", "0,0\nx,y\n");
     let err = Estimator::new(&EstimatorSpec::Replay { path: bad }, Norm::Inf, 2, 0, 1).unwrap_err();
     assert!(matches!(err.reason(), Some(Reason::Unparsable { line: 2 })));
     let err = Estimator::new(

@@ -80,7 +80,8 @@ fn summary_round_trips_through_json() {
             reason: "infeasible-at-start".into()
         }]
     );
-    let dir = std::env::temp_dir().join(format!("sim-output-test-{}", std::process::id()));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let p = dir.join("nested/summary.json");
     write_json(&s, &p).unwrap();
     let back: Summary = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
@@ -107,14 +108,13 @@ fn summary_round_trips_through_json() {
         assert!(v["controllers"][0].get(key).is_some(), "missing {key}");
     }
     write_csv(&t, dir.join("trace.csv")).unwrap();
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A write that fails leaves the target as it was and no temporary file.
 #[test]
 fn atomic_writes_fail_cleanly() {
-    let dir = std::env::temp_dir().join(format!("sim-atomic-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     // The target is a folder: the rename fails, the folder stays.
     let target = dir.join("summary.json");
     std::fs::create_dir_all(target.join("inside")).unwrap();
@@ -129,13 +129,12 @@ fn atomic_writes_fail_cleanly() {
     // A successful write replaces the old content whole.
     write_atomic(&file, b"new").unwrap();
     assert_eq!(std::fs::read(&file).unwrap(), b"new");
-    let left: Vec<String> = std::fs::read_dir(&dir)
+    let left: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.contains("tmp"))
         .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The typed columns are the CSV's, without a round trip through text: the

@@ -64,10 +64,9 @@ fn every_figure_is_written_in_both_formats() {
     let t = small_trace();
     let s = t.scenario.state_set().unwrap();
     let poly = safe_polygon(&s);
-    let dir = std::env::var_os("SIM_PLOT_TEST_DIR").map_or_else(
-        || std::env::temp_dir().join(format!("sim-plot-test-{}", std::process::id())),
-        Into::into,
-    );
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = std::env::var_os("SIM_PLOT_TEST_DIR")
+        .map_or_else(|| tmp.path().to_path_buf(), std::path::PathBuf::from);
     let out = all(&t, poly.as_deref(), &dir).unwrap();
     assert_eq!(out.len(), 8);
     // The embedded font draws text on any machine, with no system font.
@@ -80,8 +79,5 @@ fn every_figure_is_written_in_both_formats() {
             let text = String::from_utf8(bytes).unwrap();
             assert!(text.contains("<svg") && text.contains("</svg>"), "{}", r.path.display());
         }
-    }
-    if std::env::var_os("SIM_PLOT_TEST_DIR").is_none() {
-        std::fs::remove_dir_all(&dir).ok();
     }
 }

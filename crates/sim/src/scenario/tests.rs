@@ -235,8 +235,8 @@ fn initial_condition_must_be_admissible() {
 
 #[test]
 fn file_errors_name_the_file() {
-    let dir = std::env::temp_dir().join(format!("sim-scenario-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let path = dir.join("bad.toml");
     std::fs::write(&path, edit(&paper_scaled_text(), "eps = 0.005", "eps = -1.0")).unwrap();
     let e = Scenario::from_toml_file(&path).unwrap_err();
@@ -248,7 +248,6 @@ fn file_errors_name_the_file() {
     let missing = dir.join("missing.toml");
     let e = Scenario::from_toml_file(&missing).unwrap_err();
     assert!(matches!(e, ScenarioError::Io { .. }) && e.to_string().contains("missing.toml"));
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The scenario check and `mpc` accept the same weights: R with a smallest
