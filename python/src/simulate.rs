@@ -275,8 +275,9 @@ impl PyTrace {
     }
 
     /// The text of `trace.csv`, as `rmpc simulate` writes it.
-    fn csv(&self) -> String {
+    fn csv(&self) -> PyResult<String> {
         sim::output::csv_string(&self.trace)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("trace.csv: {e}")))
     }
 
     /// The columns of `trace.csv` as numpy arrays, in file order: a dict

@@ -52,7 +52,7 @@ fn trace_without_time(out: &Path) -> String {
 }
 
 fn deterministic(rows: &[Row]) -> Vec<String> {
-    rows.iter().map(|r| r.clone().without_time().to_csv()).collect()
+    rows.iter().map(|r| r.clone().without_time().to_csv().unwrap()).collect()
 }
 
 fn cli(args: &[&str]) -> Result<String, String> {
@@ -176,9 +176,9 @@ rules = ["paper", "interval", "value", "hysteresis:0.05"]
     let o = campaign::run(&c, d, &opts()).unwrap();
     assert_eq!(o.rows.len(), 16 * 7);
     for r in &o.rows {
-        assert_eq!(r.status, campaign::Status::Ok, "{}", r.to_csv());
-        assert_eq!(r.infeasible_steps, 0, "{}", r.to_csv());
-        assert!(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0, "{}", r.to_csv());
+        assert_eq!(r.status, campaign::Status::Ok, "{}", r.to_csv().unwrap());
+        assert_eq!(r.infeasible_steps, 0, "{}", r.to_csv().unwrap());
+        assert!(r.min_state_margin >= 0.0 && r.min_input_margin >= 0.0, "{}", r.to_csv().unwrap());
     }
     // The rules do choose differently: with α = 100 the interval and value
     // rules do not follow the paper's mode sequence on every run.

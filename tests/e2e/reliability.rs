@@ -231,7 +231,7 @@ fn late_capped_and_beyond_eps_faults() {
     let j = serde_json::to_value(&summary).unwrap();
     assert_eq!(j["controllers"][0]["faults"]["late"], 1);
     assert_eq!(j["controllers"][0]["assumption_violations"], 3);
-    let csv = sim::output::csv_string(&t);
+    let csv = sim::output::csv_string(&t).unwrap();
     let line = csv.lines().find(|l| l.starts_with("anytime,3,")).unwrap();
     assert!(line.contains(",true,late,late,"), "{line}");
     let line = csv.lines().find(|l| l.starts_with("anytime,6,")).unwrap();
@@ -364,7 +364,7 @@ fn faults_at_step_0_are_not_an_infeasible_start() {
         .unwrap();
         assert_eq!(o.rows.len(), 2 * 4);
         for r in &o.rows {
-            assert_eq!(r.status, campaign::Status::Ok, "fault {k}: {}", r.to_csv());
+            assert_eq!(r.status, campaign::Status::Ok, "fault {k}: {}", r.to_csv().unwrap());
             assert!(r.total_cost.is_finite());
         }
     }

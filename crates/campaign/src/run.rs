@@ -521,12 +521,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path, opts: &RunOptions) -> Result<Outcome,
                 first.fingerprint
             )));
         }
-        for r in table::read_csv(&d.join("runs.csv"))? {
+        let text = |r: &Row, path: &Path| {
+            r.clone().without_time().to_csv().map_err(|e| CampaignError::Output {
+                path: path.to_path_buf(),
+                what: format!("cannot serialize run {} of {}: {e}", r.run, r.controller),
+            })
+        };
+        let runs = d.join("runs.csv");
+        for r in table::read_csv(&runs)? {
             let key = (r.run, r.controller.clone());
             match rows.get(&key) {
-                Some(old)
-                    if old.clone().without_time().to_csv() != r.clone().without_time().to_csv() =>
-                {
+                Some(old) if text(old, &runs)? != text(&r, &runs)? => {
                     return Err(CampaignError::Mismatch(format!(
                         "run {} of {} differs between folders ({})",
                         r.run,

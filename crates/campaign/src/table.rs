@@ -126,11 +126,15 @@ pub const HEADER: &str = "run,cell,alpha,eps_scale,eps,delay,horizon,estimator,s
 
 impl Row {
     /// The row as one CSV line (without newline), as [`write_csv`] writes it.
-    pub fn to_csv(&self) -> String {
+    ///
+    /// # Errors
+    /// The `csv` crate's serialization error (none is known for a row of
+    /// plain values, but it is not swallowed).
+    pub fn to_csv(&self) -> Result<String, csv::Error> {
         let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-        let _ = w.serialize(self);
-        let bytes = w.into_inner().unwrap_or_default();
-        String::from_utf8_lossy(&bytes).trim_end_matches('\n').to_owned()
+        w.serialize(self)?;
+        let bytes = w.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
+        Ok(String::from_utf8_lossy(&bytes).trim_end_matches('\n').to_owned())
     }
 
     /// The row without its wall time (the deterministic part).

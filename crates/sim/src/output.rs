@@ -55,6 +55,14 @@ pub enum OutputError {
         /// The serializer's error.
         source: serde_json::Error,
     },
+    /// CSV serialization failed.
+    #[error("cannot serialize {}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The serializer's error.
+        source: csv::Error,
+    },
 }
 
 /// A controller that was not run.
@@ -309,20 +317,21 @@ pub fn trace_rows(trace: &Trace) -> Vec<TraceRow> {
 
 /// The CSV text of a trace (see the module docs for the columns), written
 /// by the `csv` crate from [`trace_rows`].
-pub fn csv_string(trace: &Trace) -> String {
+///
+/// # Errors
+/// The `csv` crate's serialization error (none is known for rows of plain
+/// values, but it is not swallowed).
+pub fn csv_string(trace: &Trace) -> Result<String, csv::Error> {
     let s = &trace.scenario;
     let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-    let mut write = || -> Result<(), csv::Error> {
-        w.write_record(trace_header(s.n(), s.m(), s.modes.len()))?;
-        for r in trace_rows(trace) {
-            w.serialize(r)?;
-        }
-        w.flush()?;
-        Ok(())
-    };
-    // Writing to memory cannot fail (the rows are plain values).
-    let _ = write();
-    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+    w.write_record(trace_header(s.n(), s.m(), s.modes.len()))?;
+    for r in trace_rows(trace) {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    let bytes = w.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
+    // The writer wrote UTF-8 text (its input is `str` and numbers).
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
 /// A typed column of `trace.csv`, for fronts that want the table without
@@ -381,9 +390,13 @@ pub fn trace_columns(trace: &Trace) -> Vec<(String, Column)> {
 /// Writes `trace.csv` (creating the folder).
 ///
 /// # Errors
-/// [`OutputError::Io`] naming the path.
+/// [`OutputError::Io`] naming the path, [`OutputError::Csv`] if a row
+/// cannot be serialized.
 pub fn write_csv(trace: &Trace, path: impl AsRef<Path>) -> Result<(), OutputError> {
-    write_atomic(path.as_ref(), csv_string(trace).as_bytes())
+    let path = path.as_ref();
+    let text = csv_string(trace)
+        .map_err(|source| OutputError::Csv { path: path.to_path_buf(), source })?;
+    write_atomic(path, text.as_bytes())
 }
 
 /// Writes any serializable value as pretty JSON with a final newline.

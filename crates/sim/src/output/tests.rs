@@ -50,7 +50,7 @@ fn trace() -> Trace {
 #[test]
 fn csv_has_the_documented_columns() {
     let t = trace();
-    let csv = csv_string(&t);
+    let csv = csv_string(&t).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
@@ -142,7 +142,7 @@ fn atomic_writes_fail_cleanly() {
 #[test]
 fn typed_columns_are_the_csv() {
     let t = trace();
-    let text = csv_string(&t);
+    let text = csv_string(&t).unwrap();
     let mut r = csv::ReaderBuilder::new().from_reader(text.as_bytes());
     let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
     let records: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
