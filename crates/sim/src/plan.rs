@@ -9,10 +9,7 @@
 //! progress callback). It depends on `anytime` and
 //! [`closed_loop::ControllerId`](crate::closed_loop::ControllerId) alone.
 
-use std::sync::Arc;
-
-use anytime::{Parallelism, ProgressFn, SelectionRule, SolverLimits};
-use mpc::TerminalStore;
+use anytime::{Parallelism, SelectionRule, SolverLimits};
 
 use crate::closed_loop::ControllerId;
 
@@ -138,38 +135,8 @@ impl RunPlan {
 
 /// Options of the offline build: the terminal-set cache and the progress
 /// callback of [`Experiment::build_tables`](crate::Experiment::build_tables).
-///
-/// `#[non_exhaustive]`: start from [`OfflineOptions::default`] and use the
-/// `with_*` methods.
-#[derive(Clone, Default)]
-#[non_exhaustive]
-pub struct OfflineOptions {
-    /// Terminal-set cache used to build the tables.
-    pub store: Option<Arc<dyn TerminalStore>>,
-    /// Progress of the offline work (returning `Break` cancels it).
-    pub on_progress: Option<Arc<ProgressFn>>,
-}
-
-impl OfflineOptions {
-    /// With a terminal-set cache.
-    #[must_use]
-    pub fn with_store(mut self, store: Arc<dyn TerminalStore>) -> Self {
-        self.store = Some(store);
-        self
-    }
-    /// With a progress callback for the offline work.
-    #[must_use]
-    pub fn with_progress(mut self, f: Arc<ProgressFn>) -> Self {
-        self.on_progress = Some(f);
-        self
-    }
-}
-
-impl std::fmt::Debug for OfflineOptions {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("OfflineOptions")
-            .field("store", &self.store.is_some())
-            .field("on_progress", &self.on_progress.is_some())
-            .finish()
-    }
-}
+/// They are `anytime`'s [`TablesOptions`](anytime::TablesOptions), which
+/// the build hands on: one definition, under the name the fronts of `sim`
+/// use. Start from [`OfflineOptions::default`] and use the `with_*`
+/// methods.
+pub type OfflineOptions = anytime::TablesOptions;
