@@ -141,6 +141,33 @@ fn factor(h: MatRef<'_, f64>) -> Result<Vec<f64>, SetupError> {
     cholesky_reversed(&lower, n).map_err(|pivot| SetupError::NotPositiveDefinite { pivot })
 }
 
+/// Makes row `i` of $M$ a unit row: `scaled` (its entries, or the normal
+/// that defines it) divided by the row's `norm`, whose inverse goes to
+/// `inv_norm[i]`; a row of norm at most `ZERO_ROW` is zeroed and marked in
+/// `zero_row` (it does not depend on the variables).
+///
+/// # Errors
+/// [`SetupError::NonFinite`] for a non-finite norm.
+fn unit_row(
+    i: usize,
+    norm: f64,
+    scaled: &mut [f64],
+    inv_norm: &mut [f64],
+    zero_row: &mut [bool],
+) -> Result<(), SetupError> {
+    if !norm.is_finite() {
+        return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col: 0 });
+    }
+    if norm <= ZERO_ROW {
+        zero_row[i] = true;
+        scaled.iter_mut().for_each(|v| *v = 0.0);
+    } else {
+        inv_norm[i] = 1.0 / norm;
+        scaled.iter_mut().for_each(|v| *v /= norm);
+    }
+    Ok(())
+}
+
 impl Problem {
     /// The set-up of $\min \tfrac12 x^\top H x + f^\top x$ s.t. $Gx \le h$
     /// for any later $(f, h)$, with the rows of $M = G U^{-\top}$ held as a
@@ -176,17 +203,7 @@ impl Problem {
             if let Some(col) = r.iter().position(|v| !v.is_finite()) {
                 return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col });
             }
-            let norm = dot(r, r).sqrt();
-            if !norm.is_finite() {
-                return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col: 0 });
-            }
-            if norm <= ZERO_ROW {
-                zero_row[i] = true;
-                r.iter_mut().for_each(|v| *v = 0.0);
-            } else {
-                inv_norm[i] = 1.0 / norm;
-                r.iter_mut().for_each(|v| *v /= norm);
-            }
+            unit_row(i, dot(r, r).sqrt(), r, &mut inv_norm, &mut zero_row)?;
         }
         Ok(Self::assemble(n, chol, Rows::Dense(rows), inv_norm, zero_row))
     }
@@ -269,18 +286,8 @@ impl Problem {
         for i in 0..m {
             let len = staged.row_into(i, &mut row);
             let norm = dot(&row[..len], &row[..len]).sqrt();
-            if !norm.is_finite() {
-                return Err(SetupError::NonFinite { matrix: Matrix::M, row: i, col: 0 });
-            }
             let (o, nb) = (staged.normal_at[i], staged.blocks[staged.row_block[i] as usize].nb);
-            let a = &mut staged.normals[o..o + nb];
-            if norm <= ZERO_ROW {
-                zero_row[i] = true;
-                a.iter_mut().for_each(|v| *v = 0.0);
-            } else {
-                inv_norm[i] = 1.0 / norm;
-                a.iter_mut().for_each(|v| *v /= norm);
-            }
+            unit_row(i, norm, &mut staged.normals[o..o + nb], &mut inv_norm, &mut zero_row)?;
         }
         Ok(Self::assemble(n, chol, Rows::Staged(staged), inv_norm, zero_row))
     }
