@@ -222,6 +222,23 @@ fn emptiness_agrees_with_the_lp() {
 
 /// The graph equals the brute-force adjacency of random polytopes, and
 /// stays equal to it after insertions.
+/// The graph's edges between its facets in id order, as pairs of
+/// positions `(a, b)`, `a < b`, sorted (the form of [`brute_adjacency`]).
+fn graph_edges(g: &FacetGraph) -> Vec<(usize, usize)> {
+    let ids: Vec<usize> = g.ids().collect();
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    for (a, &i) in ids.iter().enumerate() {
+        for &j in g.neighbors(i) {
+            let b = ids.binary_search(&(j as usize)).unwrap();
+            if a < b {
+                edges.push((a, b));
+            }
+        }
+    }
+    edges.sort_unstable();
+    edges
+}
+
 #[test]
 fn adjacency_matches_brute_force() {
     for (n, k, seed) in [(3, 12, 1), (3, 25, 2), (4, 14, 3), (4, 20, 4), (3, 40, 5)] {
@@ -230,17 +247,7 @@ fn adjacency_matches_brute_force() {
         let q = g.polytope();
         assert!(q.approx_eq(&p, Tol::DEFAULT.scaled(10.0)).unwrap(), "n={n} k={k}");
         let ids: Vec<usize> = g.ids().collect();
-        let mut edges: Vec<(usize, usize)> = Vec::new();
-        for (a, &i) in ids.iter().enumerate() {
-            for &j in g.neighbors(i) {
-                let b = ids.binary_search(&(j as usize)).unwrap();
-                if a < b {
-                    edges.push((a, b));
-                }
-            }
-        }
-        edges.sort_unstable();
-        assert_eq!(edges, brute_adjacency(&q), "n={n} k={k} seed={seed}");
+        assert_eq!(graph_edges(&g), brute_adjacency(&q), "n={n} k={k} seed={seed}");
         // Symmetric.
         for &i in &ids {
             for &j in g.neighbors(i) {
@@ -267,18 +274,7 @@ fn adjacency_matches_brute_force() {
             let q = g.polytope();
             assert!(q.approx_eq(&all, Tol::DEFAULT.scaled(10.0)).unwrap());
             assert_eq!(q.nrows(), all.nrows());
-            let ids: Vec<usize> = g.ids().collect();
-            let mut edges: Vec<(usize, usize)> = Vec::new();
-            for (a, &i) in ids.iter().enumerate() {
-                for &j in g.neighbors(i) {
-                    let b = ids.binary_search(&(j as usize)).unwrap();
-                    if a < b {
-                        edges.push((a, b));
-                    }
-                }
-            }
-            edges.sort_unstable();
-            assert_eq!(edges, brute_adjacency(&q), "n={n} seed={seed} chunk={chunk}");
+            assert_eq!(graph_edges(&g), brute_adjacency(&q), "n={n} seed={seed} chunk={chunk}");
         }
     }
 }
