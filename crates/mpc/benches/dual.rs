@@ -28,8 +28,11 @@ use std::hint::black_box;
 #[path = "../tests/it/common.rs"]
 mod common;
 
+/// The states (x̂, u_prev) a closed loop visits.
+type States = Vec<(Col<f64>, Col<f64>)>;
+
 /// The states (x̂, u_prev) of a closed loop of the pair's QP with noise.
-fn closed_loop(qp: &CondensedQp, first: &ModeData, cfg: &RmpcConfig) -> Vec<(Col<f64>, Col<f64>)> {
+fn closed_loop(qp: &CondensedQp, first: &ModeData, cfg: &RmpcConfig) -> States {
     let mut s = DualActiveSet::for_condensed(qp, DualSettings::default()).unwrap();
     let mut ws = QpWorkspace::new(qp);
     let d = discretize(&cfg.plant, cfg.period, common::PAPER_SCALED[2].0).unwrap();
@@ -48,18 +51,26 @@ fn closed_loop(qp: &CondensedQp, first: &ModeData, cfg: &RmpcConfig) -> Vec<(Col
     out
 }
 
-fn dual_benches(c: &mut Criterion) {
-    let mut cfg = common::case_study(50, TerminalChoice::Given(common::case_study_constraints()));
+/// The bench's pair (mode 1, mode 3) at horizon `horizon`: the first mode's
+/// data, the condensed QP and the states of its closed loop.
+fn pair(horizon: usize) -> (ModeData, CondensedQp, States) {
+    let mut cfg =
+        common::case_study(horizon, TerminalChoice::Given(common::case_study_constraints()));
     cfg.terminal.verify = false;
-    let modes: Vec<ModeData> = common::PAPER_SCALED
+    let mut modes: Vec<ModeData> = common::PAPER_SCALED
         .iter()
         .map(|&(d, e)| {
             ModeData::build(&cfg, d, e, None, &mut |_| std::ops::ControlFlow::Continue(())).unwrap()
         })
         .collect();
-    let first = &modes[0];
-    let qp = CondensedQp::build(first, &modes[2], &cfg).unwrap();
-    let params = closed_loop(&qp, first, &cfg);
+    let qp = CondensedQp::build(&modes[0], &modes[2], &cfg).unwrap();
+    let params = closed_loop(&qp, &modes[0], &cfg);
+    (modes.swap_remove(0), qp, params)
+}
+
+fn dual_benches(c: &mut Criterion) {
+    let (first, qp, params) = pair(50);
+    let first = &first;
     let eps = first.eps();
     let mut ws = QpWorkspace::new(&qp);
     c.bench_function("mpc/dual/first_solve", |b| {
@@ -113,19 +124,8 @@ type SetupOf = fn(&CondensedQp) -> Result<std::sync::Arc<DualSetup>, DualSetupEr
 /// The two row layouts on the same problems: memory and warm-solve time.
 fn layout_benches(c: &mut Criterion) {
     for horizon in [10, 20, 50, 100] {
-        let mut cfg =
-            common::case_study(horizon, TerminalChoice::Given(common::case_study_constraints()));
-        cfg.terminal.verify = false;
-        let modes: Vec<ModeData> = common::PAPER_SCALED
-            .iter()
-            .map(|&(d, e)| {
-                ModeData::build(&cfg, d, e, None, &mut |_| std::ops::ControlFlow::Continue(()))
-                    .unwrap()
-            })
-            .collect();
-        let first = &modes[0];
-        let qp = CondensedQp::build(first, &modes[2], &cfg).unwrap();
-        let params = closed_loop(&qp, first, &cfg);
+        let (first, qp, params) = pair(horizon);
+        let first = &first;
         let eps = first.eps();
         let mut ws = QpWorkspace::new(&qp);
         let layouts: [(&str, SetupOf); 2] =
