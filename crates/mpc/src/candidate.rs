@@ -10,7 +10,7 @@
 use crate::condensed::MpcSolution;
 use crate::error::{Error, Result};
 use crate::mode::ModeData;
-use crate::terminal::TerminalMethod;
+use crate::terminal::method::TerminalMethod;
 use faer::{Col, ColRef, Mat};
 use polytope::LpStatus;
 use polytope::lp::minimize;

@@ -17,7 +17,6 @@
 //! $n+1$ rows); it is then reduced to an irreducible infeasible subset by a
 //! deletion filter (one small LP per row), and its multipliers recomputed.
 
-use crate::error::{Error, Result};
 use faer::{Col, Mat};
 use polytope::lp::{Certificate, LpSolver};
 use polytope::{LpStatus, Polytope, Tol};
@@ -173,8 +172,8 @@ impl Diagnostics {
 /// "non-empty", as [`Polytope::is_empty`].
 ///
 /// # Errors
-/// [`Error::Lp`] if the LP fails.
-pub fn check_set(p: &Polytope, stage: EmptyStage, tol: Tol) -> Result<SetCheck> {
+/// The LP's status if it fails (the caller's [`crate::Error::Lp`]).
+pub fn check_set(p: &Polytope, stage: EmptyStage, tol: Tol) -> Result<SetCheck, LpStatus> {
     let r = p.nrows();
     let rows: Vec<usize> = (0..r).collect();
     let (sol, multipliers) = chebyshev(p, &rows)?;
@@ -197,7 +196,7 @@ pub fn check_set(p: &Polytope, stage: EmptyStage, tol: Tol) -> Result<SetCheck> 
 
 /// The Chebyshev-type LP on the rows `rows` of `p`: its minimizer $(z, t)$
 /// and, when the simplex core certified it, the multipliers of the rows.
-fn chebyshev(p: &Polytope, rows: &[usize]) -> Result<(Col<f64>, Option<Col<f64>>)> {
+fn chebyshev(p: &Polytope, rows: &[usize]) -> Result<(Col<f64>, Option<Col<f64>>), LpStatus> {
     let n = p.dim();
     let r = rows.len();
     let a = p.a();
@@ -212,7 +211,7 @@ fn chebyshev(p: &Polytope, rows: &[usize]) -> Result<(Col<f64>, Option<Col<f64>>
     let mut lp = LpSolver::new(amat.as_ref(), b.as_ref());
     let sol = lp.minimize(c.as_ref());
     if sol.status != LpStatus::Optimal {
-        return Err(Error::Lp { status: sol.status });
+        return Err(sol.status);
     }
     let mult = match lp.certificate() {
         Some(Certificate::Optimal { multipliers }) => Some(multipliers.subrows(0, r).to_owned()),
@@ -282,24 +281,10 @@ fn conflict(
     Conflict { rows, depth: if irreducible { sub_depth } else { depth }, irreducible }
 }
 
-/// The [`Error::EmptySet`] for the first empty set of `d`, if any.
-pub(crate) fn empty_error(d: &Diagnostics) -> Option<Error> {
-    let c = d.first_empty()?;
-    let conflict = c.conflict.clone().unwrap_or(Conflict {
-        rows: Vec::new(),
-        depth: c.depth,
-        irreducible: false,
-    });
-    Some(Error::EmptySet {
-        stage: c.stage,
-        cause: EmptyCause::Conflict(conflict),
-        diagnostics: Box::new(d.clone()),
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::{Error, empty_error};
     use faer::{col, mat};
 
     /// A box of half-width 0.4 has Chebyshev radius 0.4, so depth −0.4.

@@ -4,7 +4,7 @@
 //! (infeasible or unbounded QPs, a rejected initial state) are not errors:
 //! they come back as [`crate::QpStatus`] values.
 
-use crate::diagnostics::{Diagnostics, EmptyCause, EmptyStage};
+use crate::diagnostics::{Conflict, Diagnostics, EmptyCause, EmptyStage};
 
 /// Errors of the `mpc` crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,7 +116,7 @@ pub enum Error {
         /// The recursion that failed to converge: [`crate::TerminalMethod::MaxRci`]
         /// for the outside-in iteration, [`crate::TerminalMethod::MaxRpiLqr`]
         /// for Gilbert–Tan.
-        method: crate::terminal::TerminalMethod,
+        method: crate::terminal::method::TerminalMethod,
         /// Iterations performed.
         iterations: usize,
     },
@@ -146,6 +146,28 @@ pub enum Error {
     /// Clarabel refused the problem data.
     #[error("clarabel rejected the QP data")]
     Clarabel,
+}
+
+impl From<polytope::LpStatus> for Error {
+    /// A failed LP of this crate ([`Error::Lp`]).
+    fn from(status: polytope::LpStatus) -> Self {
+        Error::Lp { status }
+    }
+}
+
+/// The [`Error::EmptySet`] for the first empty set of `d`, if any.
+pub(crate) fn empty_error(d: &Diagnostics) -> Option<Error> {
+    let c = d.first_empty()?;
+    let conflict = c.conflict.clone().unwrap_or(Conflict {
+        rows: Vec::new(),
+        depth: c.depth,
+        irreducible: false,
+    });
+    Some(Error::EmptySet {
+        stage: c.stage,
+        cause: EmptyCause::Conflict(conflict),
+        diagnostics: Box::new(d.clone()),
+    })
 }
 
 /// Convenience alias.

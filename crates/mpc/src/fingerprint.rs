@@ -1,9 +1,8 @@
 //! Byte-level fingerprints of the data a terminal set depends on.
 //!
 //! This module owns [`Fingerprint`], the stable byte encoding that
-//! [`TerminalKey`](crate::TerminalKey) hashes, and [`DisturbanceSet`], the
-//! disturbance type of [`RmpcConfig`](crate::RmpcConfig): a support-function
-//! set that can also describe itself by its defining data.
+//! [`TerminalKey`](crate::TerminalKey) hashes and that every set of
+//! [`crate::disturbance`] writes its defining data into.
 //!
 //! # Encoding (version 2)
 //! A fingerprint is a sequence of fields. Every field starts with an ASCII
@@ -16,7 +15,7 @@
 //! different bytes.
 
 use faer::{ColRef, MatRef};
-use polytope::{Ball, Hyperrectangle, Norm, Point, Polytope, Support, VPolytope};
+use polytope::{Norm, Polytope};
 
 /// An append-only buffer of fingerprint fields.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -100,164 +99,9 @@ impl Fingerprint {
     }
 }
 
-/// A disturbance set: a support-function set that can describe itself by
-/// its defining data, so that terminal sets built from it can be cached
-/// under a key that depends on that data only.
-///
-/// Implemented for the sets of `polytope` and for
-/// [`SampledDisturbance`](crate::SampledDisturbance). A set of your own
-/// implements [`Support`] and writes its data with the methods of
-/// [`Fingerprint`], starting with a tag that names the type.
-pub trait DisturbanceSet: Support + Send + Sync {
-    /// Appends the set's defining data.
-    fn fingerprint(&self, out: &mut Fingerprint);
-
-    /// The set as serializable data, for artifacts that store a
-    /// configuration (`None`, the default, for a set of your own: saving
-    /// such a configuration is then an error that says so).
-    fn to_data(&self) -> Option<DisturbanceData> {
-        None
-    }
-}
-
-/// A disturbance set as serialized data: the sets of `polytope` and
-/// [`SampledDisturbance`](crate::SampledDisturbance), each rebuilt on load
-/// through its checked constructor.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-#[non_exhaustive]
-pub enum DisturbanceData {
-    /// A [`Point`] (e.g. $\{0\}$).
-    Point(Point),
-    /// A [`Ball`].
-    Ball(Ball),
-    /// A [`Hyperrectangle`].
-    Box(Hyperrectangle),
-    /// A [`VPolytope`].
-    VPolytope(VPolytope),
-    /// A [`Polytope`].
-    Polytope(Polytope),
-    /// A [`SampledDisturbance`](crate::SampledDisturbance).
-    Sampled(Box<crate::SampledDisturbance>),
-}
-
-impl DisturbanceData {
-    /// The set, as the disturbance type of [`RmpcConfig`](crate::RmpcConfig).
-    pub fn into_set(self) -> crate::Disturbance {
-        match self {
-            DisturbanceData::Point(p) => std::sync::Arc::new(p),
-            DisturbanceData::Ball(b) => std::sync::Arc::new(b),
-            DisturbanceData::Box(b) => std::sync::Arc::new(b),
-            DisturbanceData::VPolytope(v) => std::sync::Arc::new(v),
-            DisturbanceData::Polytope(p) => std::sync::Arc::new(p),
-            DisturbanceData::Sampled(s) => std::sync::Arc::new(*s),
-        }
-    }
-}
-
-/// `#[serde(with)]` for a [`Disturbance`](crate::Disturbance) field: the set
-/// as its [`DisturbanceData`].
-pub(crate) mod disturbance_serde {
-    use serde::{Deserialize, Serialize};
-
-    pub(crate) fn serialize<S: serde::Serializer>(
-        w: &crate::Disturbance,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        use serde::ser::Error as _;
-        match w.to_data() {
-            Some(d) => d.serialize(s),
-            None => Err(S::Error::custom(
-                "the disturbance set is of a type of its own, which has no serializable form \
-                 (DisturbanceSet::to_data returns None)",
-            )),
-        }
-    }
-
-    pub(crate) fn deserialize<'de, D: serde::Deserializer<'de>>(
-        d: D,
-    ) -> Result<crate::Disturbance, D::Error> {
-        Ok(super::DisturbanceData::deserialize(d)?.into_set())
-    }
-}
-
-impl DisturbanceSet for Point {
-    fn to_data(&self) -> Option<DisturbanceData> {
-        Some(DisturbanceData::Point(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.col("Point", self.coords());
-    }
-}
-
-impl DisturbanceSet for Ball {
-    fn to_data(&self) -> Option<DisturbanceData> {
-        Some(DisturbanceData::Ball(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.norm("Ball.norm", self.norm());
-        out.col("Ball.center", self.center());
-        out.f64("Ball.radius", self.radius());
-    }
-}
-
-impl DisturbanceSet for Hyperrectangle {
-    fn to_data(&self) -> Option<DisturbanceData> {
-        Some(DisturbanceData::Box(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.col("Box.center", self.center());
-        out.col("Box.radius", self.radius());
-    }
-}
-
-impl DisturbanceSet for VPolytope {
-    fn to_data(&self) -> Option<DisturbanceData> {
-        Some(DisturbanceData::VPolytope(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.mat("VPolytope", self.vertices());
-    }
-}
-
-impl DisturbanceSet for Polytope {
-    fn to_data(&self) -> Option<DisturbanceData> {
-        Some(DisturbanceData::Polytope(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.polytope("Polytope", self);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::col;
-
-    fn fp(w: &dyn DisturbanceSet) -> Vec<u8> {
-        let mut f = Fingerprint::new();
-        w.fingerprint(&mut f);
-        f.0
-    }
-
-    #[test]
-    fn equal_data_equal_bytes_different_data_different_bytes() {
-        let a = Hyperrectangle::from_bounds(col![-1.0, -2.0].as_ref(), col![1.0, 2.0].as_ref())
-            .unwrap();
-        let b = Hyperrectangle::from_bounds(col![-1.0, -2.0].as_ref(), col![1.0, 2.0].as_ref())
-            .unwrap();
-        assert_eq!(fp(&a), fp(&b));
-        // Same support on every axis direction, different set.
-        let c = Ball::centered(Norm::Inf, 2, 1.0).unwrap();
-        let d = Ball::centered(Norm::Two, 2, 1.0).unwrap();
-        assert_ne!(fp(&c), fp(&d));
-        // The box [-1, 1]² and the ∞-ball of radius 1 are the same set but
-        // different data: a cache miss at worst, never a wrong hit.
-        let e = Hyperrectangle::from_bounds(col![-1.0, -1.0].as_ref(), col![1.0, 1.0].as_ref())
-            .unwrap();
-        assert_ne!(fp(&c), fp(&e));
-        // −0.0 and 0.0 are different bits: no silent merge through formatting.
-        assert_ne!(fp(&Point::new(col![0.0]).unwrap()), fp(&Point::new(col![-0.0]).unwrap()));
-    }
 
     #[test]
     fn fields_are_length_prefixed() {

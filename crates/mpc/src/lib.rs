@@ -71,6 +71,7 @@
 pub mod candidate;
 pub mod condensed;
 pub mod diagnostics;
+pub mod disturbance;
 pub mod error;
 pub mod expanded;
 pub mod fingerprint;
@@ -86,22 +87,21 @@ pub use condensed::{AffineMaps, CondensedQp, Infeasibility, MpcSolution, QpOutco
 pub use diagnostics::{
     Conflict, ConflictRow, Diagnostics, EmptyCause, EmptyStage, RowViolation, SetCheck,
 };
+pub use disturbance::{
+    Disturbance, DisturbanceData, DisturbanceSet, SampledDisturbance, discretize_disturbance,
+};
 pub use error::{Error, Result};
 pub use expanded::ExpandedLti;
-pub use fingerprint::{DisturbanceData, DisturbanceSet, Fingerprint};
+pub use fingerprint::Fingerprint;
 /// How independent work is spread over threads (one enum for the whole
 /// workspace; each options struct documents its own default).
 pub use invariant::Parallelism;
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
-pub use model::{
-    ContinuousLti, DelayedLti, SampledDisturbance, discretize, discretize_disturbance,
-};
+pub use model::{ContinuousLti, DelayedLti, discretize};
 pub use qp::clarabel::{ClarabelQp, QpForm};
 pub use qp::dual::{DualActiveSet, DualSettings, DualSetup, DualSetupError, WarmStart};
 pub use qp::{QpSolver, QpStatus, Summary};
-pub use terminal::{
-    MemoryStore, TerminalChoice, TerminalKey, TerminalMethod, TerminalOptions, TerminalRecord,
-    TerminalSet, TerminalStore,
-};
-pub use tighten::{Disturbance, TerminalTightening, Tightening, w_hat};
+pub use terminal::method::{TerminalChoice, TerminalMethod, TerminalOptions};
+pub use terminal::{MemoryStore, TerminalKey, TerminalRecord, TerminalSet, TerminalStore};
+pub use tighten::{TerminalTightening, Tightening, w_hat};

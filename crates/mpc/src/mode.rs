@@ -7,15 +7,15 @@
 //! 14), the terminal set $\mathcal C(\delta, \varepsilon)$ (eq. 13) and the
 //! emptiness diagnostics of all of them.
 
-use crate::diagnostics::{Diagnostics, EmptyStage, check_set, empty_error};
-use crate::error::{Error, Result, check_finite};
+use crate::diagnostics::{Diagnostics, EmptyStage, check_set};
+use crate::disturbance::Disturbance;
+use crate::error::{Error, Result, check_finite, empty_error};
 use crate::expanded::ExpandedLti;
 use crate::lqr::{DareOptions, dlqr, transition_matrices};
 use crate::model::{ContinuousLti, DelayedLti, discretize};
-use crate::terminal::{
-    KeyInputs, TerminalKey, TerminalOptions, TerminalRecord, TerminalSet, TerminalStore,
-};
-use crate::tighten::{Disturbance, Tightening};
+use crate::terminal::method::TerminalOptions;
+use crate::terminal::{KeyInputs, TerminalKey, TerminalRecord, TerminalSet, TerminalStore};
+use crate::tighten::Tightening;
 use faer::{Mat, MatRef};
 use polytope::{Norm, Polytope};
 use std::ops::ControlFlow;
@@ -50,7 +50,7 @@ pub struct RmpcConfig {
     /// $\mathcal Z = \mathcal S \times \mathcal U$ on $z = (x, u_{k-1})$ ($n+m$ dimensions).
     pub constraints: Polytope,
     /// $\mathcal W$ bounding $w_k$ ($n$ dimensions); `Point::origin(n)` for $\{0\}$.
-    #[serde(with = "crate::fingerprint::disturbance_serde")]
+    #[serde(with = "crate::disturbance::disturbance_serde")]
     pub disturbance: Disturbance,
     /// The norm of $\mathcal E(\varepsilon) = \{e : \|e\| \le \varepsilon\}$.
     pub error_norm: Norm,
@@ -182,6 +182,36 @@ pub enum Phase {
     Verifying,
     /// Finished.
     Done,
+}
+
+impl Phase {
+    /// The phase's name, the one every front uses (`"setup"`,
+    /// `"terminal-cached"`, `"terminal"`, `"verifying"`, `"done"`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Phase::Setup => "setup",
+            Phase::TerminalCached => "terminal-cached",
+            Phase::Terminal { .. } => "terminal",
+            Phase::Verifying => "verifying",
+            Phase::Done => "done",
+        }
+    }
+}
+
+/// What the phase is doing, in words (`"terminal set: iteration 3, 42
+/// facets"`), as progress lines print it.
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Phase::Setup => f.write_str("gains and tightening"),
+            Phase::TerminalCached => f.write_str("terminal set from cache"),
+            Phase::Terminal { iteration, facets } => {
+                write!(f, "terminal set: iteration {iteration}, {facets} facets")
+            }
+            Phase::Verifying => f.write_str("verifying the terminal set"),
+            Phase::Done => f.write_str("done"),
+        }
+    }
 }
 
 /// The offline data of one mode (δ, ε).

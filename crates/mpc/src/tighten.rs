@@ -34,14 +34,10 @@
 //! $h_V(h_i)$, exactly, whatever redundancy the H-representation has, so
 //! these vectors reproduce the explicit differences exactly.
 
+use crate::disturbance::Disturbance;
 use crate::error::{Error, Result};
 use faer::{Col, Mat, MatRef};
 use polytope::{Norm, Polytope, Support};
-use std::sync::Arc;
-
-/// The disturbance set type used throughout: any support-function set that
-/// can fingerprint its data ([`DisturbanceSet`](crate::DisturbanceSet)).
-pub type Disturbance = Arc<dyn crate::DisturbanceSet>;
 
 /// The tightening coefficients of one set of rows.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -91,7 +87,7 @@ pub struct Tightening {
     a: Mat<f64>,
     #[serde(with = "polytope::serde_faer::mat")]
     lf_n: Mat<f64>,
-    #[serde(with = "crate::fingerprint::disturbance_serde")]
+    #[serde(with = "crate::disturbance::disturbance_serde")]
     w: Disturbance,
     norm: Norm,
 }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::disturbance::discretize_disturbance;
 use faer::mat;
 
 fn double_integrator() -> ContinuousLti {

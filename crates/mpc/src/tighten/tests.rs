@@ -2,6 +2,7 @@ use super::*;
 use crate::{ContinuousLti, DareOptions, ExpandedLti, discretize, dlqr, lqr::transition_matrices};
 use faer::{col, mat};
 use polytope::{Ball, Hyperrectangle, LinearMap, Polytope, SumOf, Tol, VPolytope};
+use std::sync::Arc;
 
 /// Vertices of the n-dimensional ε-ball of the 1- or ∞-norm.
 fn ball_vertices(norm: Norm, n: usize, eps: f64) -> VPolytope {
