@@ -16,17 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim::ScenarioError;
 
-/// The message of `e` followed by every cause, as `rmpc` prints it (`a: b: c`).
-pub fn chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
-        cur = c.source();
-    }
-    s
-}
+pub use anytime::error_chain as chain;
 
 /// An instance of the exception class `name` of `anytime_rmpc._errors`.
 fn package_error<'py, A>(py: Python<'py>, name: &str, args: A) -> PyErr

@@ -17,6 +17,27 @@ pub struct Exclusion {
     pub diagnostics: Diagnostics,
 }
 
+/// The message of `e` followed by each of its sources, `": "`-separated
+/// (`a: b: c`): how every front (the `rmpc` command line, the C ABI's
+/// `rmpc_last_error`, Python's exceptions) words an error.
+///
+/// # Example
+/// ```
+/// let io = std::io::Error::other("disk full");
+/// let e = anytime::ArtifactError::Io { path: "t.rmpc".into(), source: io };
+/// assert!(anytime::error_chain(&e).ends_with(": disk full"));
+/// ```
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut msg = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        msg.push_str(": ");
+        msg.push_str(&c.to_string());
+        cause = c.source();
+    }
+    msg
+}
+
 /// Errors of the `anytime` crate.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

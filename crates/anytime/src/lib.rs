@@ -125,7 +125,7 @@ mod tables;
 
 pub use artifact::{ArtifactError, problem_fingerprint};
 pub use controller::{CALIBRATION_STEPS, Controller};
-pub use error::{Error, Exclusion, Result};
+pub use error::{Error, Exclusion, Result, error_chain};
 pub use limits::SolverLimits;
 pub use mode::Mode;
 pub use options::{Backend, ControllerOptions};

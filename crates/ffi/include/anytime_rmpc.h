@@ -283,6 +283,25 @@ extern "C" {
 #endif // __cplusplus
 
 /*
+ The name of a status code as a static NUL-terminated string
+ (`"RMPC_STATUS_NONE_FEASIBLE"`); `"RMPC_STATUS_UNKNOWN"` for a value that
+ is not a status of this version.
+ */
+const char *rmpc_status_name(int32_t status);
+
+/*
+ The `RMPC_ABI_VERSION` of the library (not of the header the caller
+ was compiled with).
+ */
+uint32_t rmpc_abi_version(void);
+
+/*
+ The version of the library (the `anytime-rmpc-ffi` crate, e.g.
+ `"0.1.0"`), a static NUL-terminated string.
+ */
+const char *rmpc_version(void);
+
+/*
  Copies the message of the last call on this thread that returned an
  `RmpcStatus` into `buf` (`len` bytes), NUL-terminated and truncated to
  `len − 1` bytes if needed (at a UTF-8 character boundary). The message is
@@ -303,25 +322,6 @@ extern "C" {
  `buf` must be null or valid for writes of `len` bytes.
  */
 size_t rmpc_last_error(char *buf, size_t len);
-
-/*
- The name of a status code as a static NUL-terminated string
- (`"RMPC_STATUS_NONE_FEASIBLE"`); `"RMPC_STATUS_UNKNOWN"` for a value that
- is not a status of this version.
- */
-const char *rmpc_status_name(int32_t status);
-
-/*
- The `RMPC_ABI_VERSION` of the library (not of the header the caller
- was compiled with).
- */
-uint32_t rmpc_abi_version(void);
-
-/*
- The version of the library (the `anytime-rmpc-ffi` crate, e.g.
- `"0.1.0"`), a static NUL-terminated string.
- */
-const char *rmpc_version(void);
 
 /*
  Loads the tables file `path` (written by `rmpc build`). With

@@ -16,9 +16,11 @@ use anytime::{Controller, ControllerOptions, Decision, EstimateFault, SolverLimi
 use faer::{Col, ColRef};
 use mpc::QpStatus;
 
+use crate::last_error::guard;
 use crate::raw;
-use crate::status::{Fail, RmpcStatus, chain, guard};
+use crate::status::{Fail, RmpcStatus};
 use crate::tables::RmpcTables;
+use anytime::error_chain;
 
 /// Opaque handle on a controller. Made by `rmpc_controller_new`, freed by
 /// `rmpc_controller_free`. A controller has mutable state (the mode in
@@ -154,8 +156,8 @@ fn controller_fail(e: &anytime::Error) -> Fail {
         E::BadInitialInput { expected } => {
             bad(format!("u_prev must have {expected} finite entries"))
         }
-        E::Dual { .. } | E::Mpc { .. } => Fail::new(RmpcStatus::SolverSetup, chain(e)),
-        _ => bad(chain(e)),
+        E::Dual { .. } | E::Mpc { .. } => Fail::new(RmpcStatus::SolverSetup, error_chain(e)),
+        _ => bad(error_chain(e)),
     }
 }
 

@@ -89,8 +89,11 @@
 
 #![deny(missing_docs)]
 
-// The header follows the order of the modules: status, tables, controller.
+// The header follows the order of the modules: status, last_error, tables,
+// controller.
 pub mod status;
+
+pub mod last_error;
 
 pub mod tables;
 
@@ -105,9 +108,8 @@ pub use controller::{
     rmpc_controller_prime, rmpc_controller_reset, rmpc_controller_step,
     rmpc_controller_step_missing,
 };
-pub use status::{
-    RMPC_ABI_VERSION, RmpcStatus, rmpc_abi_version, rmpc_last_error, rmpc_status_name, rmpc_version,
-};
+pub use last_error::rmpc_last_error;
+pub use status::{RMPC_ABI_VERSION, RmpcStatus, rmpc_abi_version, rmpc_status_name, rmpc_version};
 pub use tables::{
     RMPC_FINGERPRINT_LEN, RmpcMode, RmpcTables, rmpc_tables_fingerprint, rmpc_tables_free,
     rmpc_tables_horizon, rmpc_tables_load_buffer, rmpc_tables_load_file, rmpc_tables_mode,

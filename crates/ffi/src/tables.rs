@@ -14,8 +14,10 @@ use std::sync::Arc;
 
 use anytime::{ArtifactError, Tables};
 
+use crate::last_error::guard;
 use crate::raw;
-use crate::status::{Fail, RmpcStatus, chain, guard};
+use crate::status::{Fail, RmpcStatus};
+use anytime::error_chain;
 
 /// The length of a fingerprint string with its NUL: 64 lower-case hex
 /// digits (SHA-256) and the terminator.
@@ -34,8 +36,9 @@ pub struct RmpcTables {
 
 impl RmpcTables {
     fn new(tables: Tables) -> Result<Self, Fail> {
-        let fp =
-            tables.fingerprint().map_err(|e| Fail::new(RmpcStatus::InvalidTables, chain(&e)))?;
+        let fp = tables
+            .fingerprint()
+            .map_err(|e| Fail::new(RmpcStatus::InvalidTables, error_chain(&e)))?;
         let mut fingerprint = [0u8; RMPC_FINGERPRINT_LEN];
         if fp.len() != RMPC_FINGERPRINT_LEN - 1 {
             return Err(Fail::new(RmpcStatus::InvalidTables, "unexpected fingerprint length"));
@@ -66,7 +69,7 @@ fn artifact_fail(e: &ArtifactError, prefix: Option<&str>) -> Fail {
         ArtifactError::Fingerprint { .. } => RmpcStatus::WrongProblem,
         _ => RmpcStatus::InvalidTables,
     };
-    let msg = chain(e);
+    let msg = error_chain(e);
     Fail::new(status, prefix.map_or_else(|| msg.clone(), |p| format!("{p}: {msg}")))
 }
 

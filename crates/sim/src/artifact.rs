@@ -66,16 +66,6 @@ mod tests {
     use super::*;
     use crate::Scenario;
 
-    fn chain(e: &dyn std::error::Error) -> String {
-        let mut msg = e.to_string();
-        let mut cause = e.source();
-        while let Some(c) = cause {
-            msg = format!("{msg}: {c}");
-            cause = c.source();
-        }
-        msg
-    }
-
     #[test]
     fn a_file_error_names_the_file_and_the_damage() {
         let exp = Scenario::resolve("paper-scaled", None).unwrap().prepare().unwrap();
@@ -105,13 +95,13 @@ mod tests {
         same.load_tables(&path).unwrap();
         // Another scenario's problem (the paper's ε).
         let other = Scenario::resolve("paper", None).unwrap().prepare().unwrap();
-        let msg = chain(&other.load_tables(&path).unwrap_err());
+        let msg = anytime::error_chain(&other.load_tables(&path).unwrap_err());
         assert!(msg.contains("robot.rmpc") && msg.contains("another problem"), "{msg}");
         // Truncated.
         let mut bytes = std::fs::read(&path).unwrap();
         bytes.truncate(bytes.len() - 3);
         std::fs::write(&path, &bytes).unwrap();
-        let msg = chain(&exp.load_tables(&path).unwrap_err());
+        let msg = anytime::error_chain(&exp.load_tables(&path).unwrap_err());
         assert!(msg.contains("robot.rmpc") && msg.contains("truncated"), "{msg}");
         let e = Tables::load(dir.path().join("missing.rmpc"), None).map(|_| ()).unwrap_err();
         assert!(matches!(e, ArtifactError::Io { .. }) && e.to_string().contains("missing.rmpc"));

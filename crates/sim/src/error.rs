@@ -57,29 +57,17 @@ pub enum Error {
 mod tests {
     use super::*;
 
-    fn chain(e: &dyn std::error::Error) -> Vec<String> {
-        let mut out = vec![e.to_string()];
-        let mut cur = e.source();
-        while let Some(c) = cur {
-            out.push(c.to_string());
-            cur = c.source();
-        }
-        out
-    }
-
     /// Every cause appears once in the printed chain (before, "mode 0: the
     /// constraint set is unbounded" was printed twice, and I/O causes too).
     #[test]
     fn error_chains_print_each_cause_once() {
         let inner = mpc::Error::ZeroHorizon;
         let e = Error::from(anytime::Error::Mpc { mode: 0, source: inner.clone() });
-        let c = chain(&e);
-        assert_eq!(c, ["controller", "mode 1: offline data", &inner.to_string()]);
+        assert_eq!(anytime::error_chain(&e), format!("controller: mode 1: offline data: {inner}"));
         let io = std::io::Error::new(std::io::ErrorKind::AlreadyExists, "File exists");
         let e = Error::from(OutputError::Io { path: "out/x.csv".into(), source: io });
-        let c = chain(&e);
-        assert_eq!(c.len(), 2, "{c:?}");
-        assert_eq!(c.iter().filter(|m| m.contains("File exists")).count(), 1, "{c:?}");
-        assert!(c[0].contains("out/x.csv"), "{c:?}");
+        let c = anytime::error_chain(&e);
+        assert_eq!(c.matches("File exists").count(), 1, "{c}");
+        assert!(c.ends_with(": File exists") && c.contains("out/x.csv"), "{c}");
     }
 }

@@ -32,17 +32,6 @@ fn truncation_keeps_whole_characters() {
 }
 
 #[test]
-fn every_status_has_its_name() {
-    for v in 0..=10 {
-        // SAFETY: a static C string.
-        let name = unsafe { CStr::from_ptr(rmpc_status_name(v)) };
-        assert!(
-            name.to_str().unwrap().starts_with("RMPC_STATUS_") && name != c"RMPC_STATUS_UNKNOWN"
-        );
-    }
-}
-
-#[test]
 fn long_messages_are_cut_at_a_character_boundary() {
     let long = "é".repeat(MESSAGE_CAPACITY); // 2 bytes each
     let _ = guard(|| Err(Fail::new(RmpcStatus::BadArgument, long.clone())));
