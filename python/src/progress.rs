@@ -54,14 +54,11 @@ impl PyProgress {
 }
 
 fn event(mode: usize, modes: usize, p: &Progress) -> PyProgress {
-    let (phase, iteration, facets) = match p.phase {
-        Phase::Setup => ("setup", None, None),
-        Phase::TerminalCached => ("terminal-cached", None, None),
-        Phase::Terminal { iteration, facets } => ("terminal", Some(iteration), Some(facets)),
-        Phase::Verifying => ("verifying", None, None),
-        Phase::Done => ("done", None, None),
-        _ => ("other", None, None),
+    let (iteration, facets) = match p.phase {
+        Phase::Terminal { iteration, facets } => (Some(iteration), Some(facets)),
+        _ => (None, None),
     };
+    let phase = p.phase.as_str();
     PyProgress { mode: mode + 1, modes, delay: p.delay, eps: p.eps, phase, iteration, facets }
 }
 

@@ -20,7 +20,7 @@ use std::sync::Arc;
 use anytime::Parallelism;
 
 use sim::metrics::Metrics;
-use sim::offline::{ModeStatus, OfflineReport, SetStore, offline_report_of};
+use sim::offline::{OfflineReport, SetStore, offline_report_of};
 use sim::output::{Summary, write_csv, write_json};
 use sim::plot;
 use sim::scenario::{BUILTIN_NAMES, EstimatorSpec, Scenario, ScenarioError};
@@ -286,16 +286,7 @@ pub fn offline_progress(log: bool) -> (ProgressBar, Arc<anytime::ProgressFn>) {
     );
     let p2 = pb.clone();
     let f = move |mode: usize, p: &mpc::Progress| {
-        let what = match p.phase {
-            mpc::Phase::Setup => "gains and tightening".to_owned(),
-            mpc::Phase::TerminalCached => "terminal set from cache".to_owned(),
-            mpc::Phase::Terminal { iteration, facets } => {
-                format!("terminal set: iteration {iteration}, {facets} facets")
-            }
-            mpc::Phase::Verifying => "verifying the terminal set".to_owned(),
-            _ => "done".to_owned(),
-        };
-        let msg = format!("mode {} (δ = {}, ε = {}): {what}", mode + 1, p.delay, p.eps);
+        let msg = format!("mode {} (δ = {}, ε = {}): {}", mode + 1, p.delay, p.eps, p.phase);
         if log {
             eprintln!("[{:>8.1} s] {msg}", start.elapsed().as_secs_f64());
         }
@@ -306,126 +297,12 @@ pub fn offline_progress(log: bool) -> (ProgressBar, Arc<anytime::ProgressFn>) {
     (pb, Arc::new(f))
 }
 
-/// Prints the offline report as text.
+/// Prints the offline report as text ([`sim::report::OfflineText`]).
 ///
 /// # Errors
 /// Only write errors.
 pub fn print_offline(s: &Scenario, r: &OfflineReport, out: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(
-        out,
-        "scenario {}: {} modes, horizon N = {}, error norm {:?}",
-        s.name,
-        s.modes.len(),
-        s.horizon,
-        s.error_norm
-    )?;
-    for m in &r.modes {
-        writeln!(out)?;
-        writeln!(
-            out,
-            "mode {} (δ = {} s, ε = {}): {}",
-            m.mode,
-            m.delay,
-            m.eps,
-            match m.status {
-                ModeStatus::Ready => "ready",
-                ModeStatus::Excluded => "EXCLUDED",
-            }
-        )?;
-        if let Some(f) = &m.empty {
-            match (f.conflict.is_empty(), f.violation) {
-                (false, Some(v)) => {
-                    writeln!(
-                        out,
-                        "  empty set: {} — these rows cannot all be met (by {v:.4e}; Farkas certificate):",
-                        f.set
-                    )?;
-                    for c in &f.conflict {
-                        let mult = c.multiplier.map_or("—".to_owned(), |m| format!("{m:.3}"));
-                        writeln!(
-                            out,
-                            "    row {:>3}: {}  (tightened rhs {:.4e}, multiplier {mult})",
-                            c.row, c.meaning, c.rhs
-                        )?;
-                    }
-                }
-                _ => writeln!(out, "  empty set: {} — {}", f.set, f.row_meaning)?,
-            }
-            let last_ok = m.checks.iter().filter(|c| !c.empty).count();
-            writeln!(
-                out,
-                "  {last_ok} sets before it are non-empty; no problem of this mode is feasible with this terminal set, so it is excluded"
-            )?;
-        }
-        if let Some(d) = &m.data {
-            writeln!(
-                out,
-                "  K(δ) (terminal / candidate gain, rows of u, columns of z = (x, u_prev)):"
-            )?;
-            for row in &d.gain {
-                let cells: Vec<String> = row.iter().map(|v| format!("{v:>10.4}")).collect();
-                writeln!(out, "    [{}]", cells.join(" "))?;
-            }
-            let nrows = d.tightening.first().map_or(0, |t| t.c.len());
-            writeln!(
-                out,
-                "  tightening b − c_j − ε d_j − ε_k g_j over the {nrows} rows of Z (max over rows):"
-            )?;
-            let n = d.tightening.len();
-            for j in [0usize, 1, n / 2, n - 1] {
-                if let Some(t) = d.tightening.get(j) {
-                    let mx = |v: &[f64]| v.iter().copied().fold(0.0f64, f64::max);
-                    writeln!(
-                        out,
-                        "    j = {:>3}: max c = {:.4e}, max d = {:.4e}, max g = {:.4e}",
-                        t.stage,
-                        mx(&t.c),
-                        mx(&t.d),
-                        mx(&t.g)
-                    )?;
-                }
-            }
-            let t = &d.terminal;
-            write!(
-                out,
-                "  terminal set C(δ, ε): {}, {} iterations{}, {} facets",
-                t.method,
-                t.iterations,
-                if t.method == "max-rpi-lqr" {
-                    format!(
-                        " (Gilbert–Tan determinedness index t* = {}; {} passes of row tests with the confirming one)",
-                        t.iterations,
-                        t.iterations + 1
-                    )
-                } else {
-                    String::new()
-                },
-                t.facets
-            )?;
-            match t.verified_margin {
-                Some(v) => writeln!(
-                    out,
-                    ", invariance verified (worst margin {v:.3e}; holds when ≥ −{:.0e}, the tolerance)",
-                    polytope::Tol::DEFAULT.abs
-                )?,
-                None => writeln!(out, ", not verified")?,
-            }
-            if let Some(sec) = t.seconds {
-                writeln!(
-                    out,
-                    "  terminal set computed in {sec:.2} s (cached sets keep the time of the original run)"
-                )?;
-            }
-        }
-    }
-    let ready = r.ready_modes();
-    writeln!(out)?;
-    if ready.is_empty() {
-        writeln!(out, "no mode remains: Algorithm 1 cannot run on this scenario")?;
-    } else {
-        writeln!(out, "modes that remain for Algorithm 1: {ready:?}")?;
-    }
-    Ok(())
+    write!(out, "{}", sim::report::OfflineText { scenario: s, report: r })
 }
 
 /// Runs a parsed command line, writing data to `out`.

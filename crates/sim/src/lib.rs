@@ -67,6 +67,7 @@ pub mod plan;
 pub mod plant;
 #[cfg(feature = "plots")]
 pub mod plot;
+pub mod report;
 pub mod scenario;
 pub mod simulate;
 pub mod store;

@@ -1,0 +1,171 @@
+//! Reports as text: what `rmpc sets` prints.
+//!
+//! This module owns [`OfflineText`], the wording of an [`OfflineReport`]:
+//! per mode its status, the empty set that excluded it (with the rows of its
+//! Farkas certificate), or its data (the candidate gain K(δ), the
+//! tightening of eq. 10 at a few stages, the terminal set of eq. 13 with its
+//! method, facets and verified margin). The command line prints it; any
+//! other front that shows the report reuses it.
+
+use crate::Scenario;
+use crate::offline::{EmptyFinding, ModeReport, ModeStatus, OfflineReport, ReadyData};
+use std::fmt::{self, Display, Formatter};
+
+/// The offline report of a scenario as text ([`Display`]).
+///
+/// # Example
+/// ```no_run
+/// let s = sim::Scenario::builtin("paper").unwrap();
+/// let (r, _tables) = sim::offline::offline_report(&s, None, None).unwrap();
+/// println!("{}", sim::report::OfflineText { scenario: &s, report: &r });
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct OfflineText<'a> {
+    /// The scenario the report is of (its name, horizon and error norm).
+    pub scenario: &'a Scenario,
+    /// The report.
+    pub report: &'a OfflineReport,
+}
+
+impl Display for OfflineText<'_> {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        let (s, r) = (self.scenario, self.report);
+        writeln!(
+            f,
+            "scenario {}: {} modes, horizon N = {}, error norm {:?}",
+            s.name,
+            s.modes.len(),
+            s.horizon,
+            s.error_norm
+        )?;
+        for m in &r.modes {
+            mode(f, m)?;
+        }
+        let ready = r.ready_modes();
+        writeln!(f)?;
+        if ready.is_empty() {
+            writeln!(f, "no mode remains: Algorithm 1 cannot run on this scenario")
+        } else {
+            writeln!(f, "modes that remain for Algorithm 1: {ready:?}")
+        }
+    }
+}
+
+/// One mode: its line, then why it was excluded or its data.
+fn mode(f: &mut Formatter<'_>, m: &ModeReport) -> fmt::Result {
+    writeln!(f)?;
+    writeln!(
+        f,
+        "mode {} (δ = {} s, ε = {}): {}",
+        m.mode,
+        m.delay,
+        m.eps,
+        match m.status {
+            ModeStatus::Ready => "ready",
+            ModeStatus::Excluded => "EXCLUDED",
+        }
+    )?;
+    if let Some(e) = &m.empty {
+        empty(f, e)?;
+        let last_ok = m.checks.iter().filter(|c| !c.empty).count();
+        writeln!(
+            f,
+            "  {last_ok} sets before it are non-empty; no problem of this mode is feasible with this terminal set, so it is excluded"
+        )?;
+    }
+    if let Some(d) = &m.data {
+        gain_and_tightening(f, d)?;
+        terminal(f, d)?;
+    }
+    Ok(())
+}
+
+/// The empty set of an excluded mode and the rows that cannot all be met.
+fn empty(f: &mut Formatter<'_>, e: &EmptyFinding) -> fmt::Result {
+    match (e.conflict.is_empty(), e.violation) {
+        (false, Some(v)) => {
+            writeln!(
+                f,
+                "  empty set: {} — these rows cannot all be met (by {v:.4e}; Farkas certificate):",
+                e.set
+            )?;
+            for c in &e.conflict {
+                let mult = c.multiplier.map_or("—".to_owned(), |m| format!("{m:.3}"));
+                writeln!(
+                    f,
+                    "    row {:>3}: {}  (tightened rhs {:.4e}, multiplier {mult})",
+                    c.row, c.meaning, c.rhs
+                )?;
+            }
+            Ok(())
+        }
+        _ => writeln!(f, "  empty set: {} — {}", e.set, e.row_meaning),
+    }
+}
+
+/// The candidate gain K(δ) and the tightening of eq. (10) at stages 0, 1,
+/// N/2 and N.
+fn gain_and_tightening(f: &mut Formatter<'_>, d: &ReadyData) -> fmt::Result {
+    writeln!(f, "  K(δ) (terminal / candidate gain, rows of u, columns of z = (x, u_prev)):")?;
+    for row in &d.gain {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:>10.4}")).collect();
+        writeln!(f, "    [{}]", cells.join(" "))?;
+    }
+    let nrows = d.tightening.first().map_or(0, |t| t.c.len());
+    writeln!(
+        f,
+        "  tightening b − c_j − ε d_j − ε_k g_j over the {nrows} rows of Z (max over rows):"
+    )?;
+    let n = d.tightening.len();
+    for j in [0usize, 1, n / 2, n - 1] {
+        if let Some(t) = d.tightening.get(j) {
+            let mx = |v: &[f64]| v.iter().copied().fold(0.0f64, f64::max);
+            writeln!(
+                f,
+                "    j = {:>3}: max c = {:.4e}, max d = {:.4e}, max g = {:.4e}",
+                t.stage,
+                mx(&t.c),
+                mx(&t.d),
+                mx(&t.g)
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The terminal set of eq. (13): method, iterations, facets, verified
+/// margin and offline time.
+fn terminal(f: &mut Formatter<'_>, d: &ReadyData) -> fmt::Result {
+    let t = &d.terminal;
+    write!(
+        f,
+        "  terminal set C(δ, ε): {}, {} iterations{}, {} facets",
+        t.method,
+        t.iterations,
+        if t.method == "max-rpi-lqr" {
+            format!(
+                " (Gilbert–Tan determinedness index t* = {}; {} passes of row tests with the confirming one)",
+                t.iterations,
+                t.iterations + 1
+            )
+        } else {
+            String::new()
+        },
+        t.facets
+    )?;
+    match t.verified_margin {
+        Some(v) => writeln!(
+            f,
+            ", invariance verified (worst margin {v:.3e}; holds when ≥ −{:.0e}, the tolerance)",
+            polytope::Tol::DEFAULT.abs
+        )?,
+        None => writeln!(f, ", not verified")?,
+    }
+    if let Some(sec) = t.seconds {
+        writeln!(
+            f,
+            "  terminal set computed in {sec:.2} s (cached sets keep the time of the original run)"
+        )?;
+    }
+    Ok(())
+}
