@@ -2,7 +2,7 @@
 //! shared offline tables, stepped from Python.
 //!
 //! This module owns the binding of [`anytime::Controller`]: construction
-//! with the scenario's options ([`sim::simulate::controller_options`], the
+//! with the scenario's options ([`sim::Experiment::controller_options`], the
 //! ones `rmpc simulate` uses) and overrides, `step` (numpy in, numpy out;
 //! the interpreter is detached during the Rust step), `reset`, the solver
 //! limits and the fallback flag of eq. (15). The controller state sits
@@ -90,7 +90,7 @@ impl PyController {
         let s = &t.scenario;
         let (n, m, k) = (s.n(), s.m(), s.modes.len());
         let par = parallel.map_or(Ok(Parallelism::Sequential), crate::convert::parallelism_arg)?;
-        let mut o = sim::simulate::controller_options(s, par);
+        let mut o = t.exp.controller_options(par);
         if let Some(a) = alpha {
             o = o.with_alpha(a);
         }

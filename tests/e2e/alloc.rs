@@ -18,7 +18,7 @@ use sim::Scenario;
 use sim::closed_loop::Stopwatch;
 use sim::faults::{FaultRate, FaultsSpec};
 use sim::offline::SetStore;
-use sim::simulate::{build_tables, controller_options};
+use sim::simulate::build_tables;
 use sim::{ControllerSpec, RunPlan};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
@@ -63,7 +63,9 @@ fn case_study_steps_do_not_allocate() {
     let store = Arc::new(SetStore::standard(None));
     let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
     let tables = Arc::new(build_tables(&s, Some(store), None).unwrap());
-    let mut c = Controller::new(tables, controller_options(&s, Parallelism::Sequential)).unwrap();
+    let mut c =
+        Controller::new(tables, s.prepare().unwrap().controller_options(Parallelism::Sequential))
+            .unwrap();
     let exp = s.prepare().unwrap();
     let plant = exp.plant().clone();
     let mut est = exp.estimator();
@@ -108,7 +110,9 @@ fn soak_of_100k_steps_allocates_nothing_and_does_not_grow() {
     let store = Arc::new(SetStore::standard(None));
     let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
     let tables = Arc::new(build_tables(&s, Some(store), None).unwrap());
-    let mut c = Controller::new(tables, controller_options(&s, Parallelism::Sequential)).unwrap();
+    let mut c =
+        Controller::new(tables, s.prepare().unwrap().controller_options(Parallelism::Sequential))
+            .unwrap();
     let exp = s.prepare().unwrap();
     let plant = exp.plant().clone();
     let eps: Vec<f64> = c.modes().iter().map(|m| m.eps).collect();

@@ -15,7 +15,7 @@ use mpc::{QpForm, QpStatus};
 use sim::Scenario;
 use sim::offline::SetStore;
 use sim::scenario::EstimatorSpec;
-use sim::simulate::{build_tables, controller_options};
+use sim::simulate::build_tables;
 use std::sync::Arc;
 
 /// Clarabel's solution `uc` polished on its active set: solves the KKT system
@@ -61,7 +61,8 @@ fn controllers(s: &Scenario) -> (Controller, Controller) {
     let store: Arc<SetStore> = Arc::new(SetStore::standard(None));
     let tables = Arc::new(build_tables(s, Some(store), None).unwrap());
     let mk = |backend| {
-        let o = controller_options(s, Parallelism::Sequential).with_backend(backend);
+        let o =
+            s.prepare().unwrap().controller_options(Parallelism::Sequential).with_backend(backend);
         Controller::new(tables.clone(), o).unwrap()
     };
     let reference = Backend::Clarabel { form: QpForm::ExplicitState, tol: Some(1e-10) };

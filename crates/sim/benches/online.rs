@@ -31,7 +31,7 @@ use mpc::{
 use sim::Scenario;
 use sim::closed_loop::ControllerId;
 use sim::offline::SetStore;
-use sim::simulate::{build_tables, controller_options};
+use sim::simulate::build_tables;
 use sim::{ControllerSpec, RunPlan};
 use std::hint::black_box;
 use std::sync::Arc;
@@ -62,8 +62,14 @@ fn fixture() -> Fixture {
     Fixture { modes: tables.modes().to_vec(), scenario: s, tables, trace: rec }
 }
 
+/// The controller options of scenario `s`, as every front derives them
+/// ([`sim::Experiment::controller_options`]).
+fn options(s: &Scenario, par: Parallelism) -> anytime::ControllerOptions {
+    s.prepare().expect("scenario").controller_options(par)
+}
+
 fn controller(f: &Fixture, backend: Backend, par: Parallelism) -> Controller {
-    let opts = controller_options(&f.scenario, par).with_backend(backend);
+    let opts = options(&f.scenario, par).with_backend(backend);
     Controller::new(f.tables.clone(), opts).expect("controller")
 }
 
@@ -236,8 +242,7 @@ fn main() {
     {
         let u0 = Col::from_fn(s.u_prev.len(), |i| s.u_prev[i]);
         let mut ctrl =
-            Controller::new(tables.clone(), controller_options(s, Parallelism::Sequential))
-                .unwrap();
+            Controller::new(tables.clone(), options(s, Parallelism::Sequential)).unwrap();
         c.bench_function(&format!("online/closed_loop_prepared/N{n}/400"), |b| {
             b.iter(|| {
                 ctrl.reset(s.initial_mode_index(), u0.as_ref()).unwrap();
@@ -258,7 +263,7 @@ fn main() {
     let mut maxima: Vec<(String, f64, f64, f64, f64)> = Vec::new();
     for (gname, tables, primed) in [("fresh", &pre, false), ("primed", &pre, true)] {
         let fresh = || {
-            let opts = controller_options(&f.scenario, Parallelism::Sequential);
+            let opts = options(&f.scenario, Parallelism::Sequential);
             let mut c = Controller::new(tables.clone(), opts).expect("controller");
             if primed {
                 c.prime(x0.as_ref());

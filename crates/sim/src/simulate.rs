@@ -138,13 +138,3 @@ pub fn simulate_with(
     let exp = s.prepare()?;
     exp.run(tables, &opts.plan(exp.modes().len()))
 }
-
-/// The options of the controllers of `s` (its α, initial mode and
-/// $u_{-1}$), as [`Experiment::controller_options`](crate::Experiment::controller_options) of its experiment.
-pub fn controller_options(s: &Scenario, parallelism: Parallelism) -> anytime::ControllerOptions {
-    anytime::ControllerOptions::default()
-        .with_alpha(s.alpha)
-        .with_initial_mode(s.initial_mode_index())
-        .with_u_prev(crate::scenario::to_col(&s.u_prev))
-        .with_parallelism(parallelism)
-}
