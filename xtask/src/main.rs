@@ -1,7 +1,7 @@
 //! `cargo xtask`: project automation.
 //!
 //! `cargo xtask fixtures` regenerates, deterministically (no timings):
-//! - `crates/sim/data/terminal-sets/*.cset`: the terminal sets of the
+//! - `crates/sim/data/terminal-sets.txt`: the terminal sets of the
 //!   built-in scenarios, computed from scratch (so that `rmpc simulate`
 //!   does not have to);
 //! - `tests/fixtures/<scenario>/offline.json` and `closed-loop.json`.
@@ -45,7 +45,7 @@ fn main() -> ExitCode {
         },
         _ => {
             eprintln!(
-                "usage: cargo xtask fixtures [--check]\n\n  fixtures   regenerate tests/fixtures and crates/sim/data/terminal-sets\n  --check    fail if they are stale"
+                "usage: cargo xtask fixtures [--check]\n\n  fixtures   regenerate tests/fixtures and crates/sim/data/terminal-sets.txt\n  --check    fail if they are stale"
             );
             return ExitCode::from(2);
         }
