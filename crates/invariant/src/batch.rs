@@ -6,7 +6,7 @@
 //! the reference path kept for tests and benchmarks).
 
 use crate::error::{Error, Result};
-use crate::report::{LpEngine, Parallelism};
+use crate::options::{LpEngine, Parallelism};
 use faer::{Col, ColRef, Mat, MatRef};
 use polytope::lp::LpSolver;
 use polytope::{LpStatus, Polytope, Tol};

@@ -1,9 +1,9 @@
 //! How far a certified inner set is from an outer bound of the maximal set.
 //!
-//! This module owns [`Bracket`]: for an inner set $C$ (certified invariant,
-//! so $C \subseteq \mathcal C_\infty$) and an outer set $O$ (an outside-in
-//! iterate, so $\mathcal C_\infty \subseteq O$) it measures the gap that
-//! remains, three ways:
+//! This module owns [`bracket()`], which computes a [`Bracket`]: for an
+//! inner set $C$ (certified invariant, so $C \subseteq \mathcal C_\infty$)
+//! and an outer set $O$ (an outside-in iterate, so $\mathcal C_\infty
+//! \subseteq O$) it measures the gap that remains, three ways:
 //!
 //! - the **shrink factor** $\lambda^\star = \max\{\lambda : c + \lambda(O - c)
 //!   \subseteq C\}$ with $c$ the Chebyshev centre of $C$: for each unit facet
@@ -21,70 +21,11 @@
 //! tolerance: the maximal set is then known exactly.
 
 use crate::error::{Error, Result, Role};
+use crate::report::{Bracket, VolumeRatio};
 use faer::Col;
 use polytope::{Polytope, Tol};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// The measured gap between an inner and an outer set (see the module
-/// documentation).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Bracket {
-    /// $\lambda^\star$: the outer set, shrunk towards the inner set's
-    /// Chebyshev centre by this factor, fits in the inner set.
-    pub shrink: f64,
-    /// Largest $h_O(p) - h_C(p)$ over the outer set's unit facet normals
-    /// $p$ (a distance, $\ge 0$ up to round-off when $C \subseteq O$).
-    pub shortfall: f64,
-    /// The volume ratio $\mathrm{vol}(C)/\mathrm{vol}(O)$ by Monte Carlo.
-    pub volume: VolumeRatio,
-}
-
-/// A Monte Carlo estimate of a volume ratio with its 95 % Wilson interval.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VolumeRatio {
-    /// Points drawn in the outer set.
-    pub samples: usize,
-    /// Of which in the inner set.
-    pub inside: usize,
-    /// `inside / samples`.
-    pub estimate: f64,
-    /// Lower end of the 95 % Wilson score interval.
-    pub lo: f64,
-    /// Upper end of the 95 % Wilson score interval.
-    pub hi: f64,
-}
-
-impl VolumeRatio {
-    /// The estimate and its 95 % Wilson score interval for `inside` of
-    /// `samples` draws.
-    ///
-    /// # Example
-    /// ```
-    /// let v = invariant::VolumeRatio::from_counts(100, 100);
-    /// assert_eq!(v.estimate, 1.0);
-    /// assert!(v.lo > 0.96 && v.hi == 1.0);
-    /// ```
-    pub fn from_counts(inside: usize, samples: usize) -> Self {
-        if samples == 0 {
-            return VolumeRatio { samples, inside, estimate: f64::NAN, lo: 0.0, hi: 1.0 };
-        }
-        // z_{0.975} of the standard normal.
-        const Z: f64 = 1.959_963_984_540_054;
-        let n = samples as f64;
-        let p = inside as f64 / n;
-        let z2 = Z * Z;
-        let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
-        let half = Z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-        VolumeRatio {
-            samples,
-            inside,
-            estimate: p,
-            lo: (centre - half).max(0.0),
-            hi: (centre + half).min(1.0),
-        }
-    }
-}
 
 /// Draws at most this many box points per requested sample before giving up
 /// on rejection sampling (a polytope far thinner than its bounding box).

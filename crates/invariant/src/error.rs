@@ -6,7 +6,7 @@
 //! is not itself invariant, so it only ever travels inside an `Err`, where it
 //! cannot be mistaken for a terminal set.
 
-use crate::report::{Method, Termination};
+use crate::report::{Method, Restart, Termination};
 use polytope::{LpStatus, Polytope, SupportError};
 use std::time::Duration;
 
@@ -63,7 +63,7 @@ pub struct OuterBound {
     /// The restart of [`crate::max_rci`] on the Fourier–Motzkin path, when
     /// the incremental engine gave up (`iterations` and `facets` are then
     /// the restarted run's).
-    pub restart: Option<crate::Restart>,
+    pub restart: Option<Restart>,
 }
 
 /// Errors of the `invariant` crate.

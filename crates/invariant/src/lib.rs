@@ -93,6 +93,7 @@ mod backward;
 mod batch;
 mod bracket;
 pub mod error;
+pub mod options;
 mod pre;
 mod rci;
 pub mod report;
@@ -100,18 +101,17 @@ mod rpi;
 mod system;
 mod verify;
 
-pub use bracket::{Bracket, VolumeRatio, bracket};
+pub use bracket::bracket;
 pub use error::{Error, OuterBound, Result, Role};
+pub use options::{LpEngine, Options, Parallelism, Projection, VerifyOptions};
 pub use pre::{pre, pre_with};
 pub use rci::{grow_rci, max_rci, max_rci_bracket};
 pub use report::{
-    LpEngine, Method, Options, Parallelism, Progress, Projection, Report, Restart, Termination,
+    Bracket, Method, Progress, Report, Restart, Termination, Verdict, VolumeRatio, Witness,
 };
 pub use rpi::max_rpi;
 pub use system::{System, feedback_constraints};
-pub use verify::{
-    Verdict, VerifyOptions, Witness, verify_feedback, verify_rci, verify_rci_sampled, verify_rpi,
-};
+pub use verify::{verify_feedback, verify_rci, verify_rci_sampled, verify_rpi};
 
 // The types that cross threads (mode solves run on rayon) are Send + Sync.
 const _: () = {

@@ -7,7 +7,7 @@
 //! the set for every disturbance).
 
 use crate::error::Result;
-use crate::report::Projection;
+use crate::options::Projection;
 use crate::system::System;
 use faer::{Col, Mat};
 use polytope::{Polytope, Tol};

@@ -9,13 +9,14 @@
 
 use crate::backward::Backward;
 use crate::batch::{self, RowTest};
+use crate::bracket::bracket;
 use crate::error::{Error, OuterBound, Result, Role};
+use crate::options::{LpEngine, Options, Projection, VerifyOptions, over_budget};
 use crate::pre::{is_empty_rep, pre_with};
-use crate::report::{
-    LpEngine, Method, Options, Progress, Projection, Report, Restart, Termination, over_budget,
-};
+use crate::report::{Method, Progress, Report, Restart, Termination};
 use crate::rpi::prepare_constraints;
 use crate::system::System;
+use crate::verify::verify_rci;
 use faer::Col;
 use polytope::{LpStatus, Polytope};
 use std::ops::ControlFlow;
@@ -186,8 +187,8 @@ pub fn max_rci(
         None => max_rci_fm(sys, omega, input, opts, start, None, &mut on_progress)?,
         Some(r) => r?,
     };
-    let vopts = crate::VerifyOptions { tol: opts.tol, ..Default::default() };
-    report.verdict = Some(crate::verify_rci(sys, &report.set, input, &vopts)?);
+    let vopts = VerifyOptions { tol: opts.tol, ..Default::default() };
+    report.verdict = Some(verify_rci(sys, &report.set, input, &vopts)?);
     report.elapsed = start.elapsed();
     Ok(report)
 }
@@ -230,7 +231,7 @@ pub fn max_rci_bracket(
         Err(Error::NotConverged(o)) => o.outer_bound,
         Err(e) => return Err(e),
     };
-    inner.bracket = Some(crate::bracket(&inner.set, &outer, samples, seed, opts.tol)?);
+    inner.bracket = Some(bracket(&inner.set, &outer, samples, seed, opts.tol)?);
     inner.elapsed = start.elapsed();
     Ok(inner)
 }

@@ -1,106 +1,17 @@
-//! Options, progress and reports of the invariant-set iterations.
+//! Progress, reports and verdicts: what comes out of the computations.
 //!
-//! This module owns the data that goes in and out of [`crate::max_rpi`],
-//! [`crate::max_rci`] and [`crate::grow_rci`]: [`Options`] (tolerance,
-//! iteration cap, time budget, parallelism), the [`Progress`] handed to the
-//! progress callback after every iteration, and the [`Report`] with its typed
-//! [`Termination`] reason and the [`Method`] that produced the set.
+//! This module owns the results of [`crate::max_rpi`], [`crate::max_rci`]
+//! and [`crate::grow_rci`]: the [`Progress`] handed to the progress callback
+//! after every iteration, the [`Report`] with its typed [`Termination`]
+//! reason, the [`Method`] that produced the set and the [`Restart`] of the
+//! incremental engine; the [`Verdict`] (with its [`Witness`]) of the
+//! verifiers ([`crate::verify_rpi`], [`crate::verify_rci`], ...); and the
+//! [`Bracket`] (with its [`VolumeRatio`]) of [`crate::bracket()`]. What goes
+//! in is in [`crate::options`]. It depends on no other module of the crate.
 
-use crate::bracket::Bracket;
-use crate::verify::Verdict;
-use polytope::{Polytope, Tol};
+use faer::Col;
+use polytope::Polytope;
 use std::time::Duration;
-
-/// How independent LPs (redundancy and containment tests, verifier points)
-/// are run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Parallelism {
-    /// On the calling thread.
-    Sequential,
-    /// On rayon's global pool, in chunks (each chunk reuses one LP solver).
-    #[default]
-    Rayon,
-}
-
-/// Which LP engine decides the row tests of the iterations (support values
-/// of one polytope in many directions).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum LpEngine {
-    /// The certified warm-started dense simplex of
-    /// [`polytope::Polytope::support_points`], with clarabel as fallback.
-    #[default]
-    Simplex,
-    /// One clarabel interior-point LP per test (the previous path, kept as
-    /// a reference for tests and benchmarks).
-    Clarabel,
-}
-
-/// Which projection computes $\mathrm{Pre}$.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Projection {
-    /// [`polytope::Polytope::project`]: an LP walk over the polygon's edges
-    /// for two-dimensional outputs, the shadow (facet-graph) projection for
-    /// more (both cost in proportion to the output's facets),
-    /// Fourier–Motzkin as the fallback; and for [`crate::max_rci`] the
-    /// incremental engine, which carries the lifted set and its facet graph
-    /// from one iteration to the next.
-    #[default]
-    Auto,
-    /// Fourier–Motzkin for every output dimension (the previous path, kept
-    /// as a reference for tests and benchmarks).
-    FourierMotzkin,
-}
-
-/// Options shared by the iterations.
-///
-/// # Example
-/// ```
-/// use invariant::Options;
-/// let opts = Options { max_iter: 50, ..Default::default() };
-/// assert_eq!(opts.max_iter, 50);
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Options {
-    /// Tolerance of every decision (redundancy, containment, emptiness,
-    /// convergence).
-    pub tol: Tol,
-    /// Largest number of iterations (Gilbert–Tan steps, or applications of
-    /// $\mathrm{Pre}$).
-    pub max_iter: usize,
-    /// Wall-clock budget, checked between iterations: a computation stops
-    /// when the budget is spent or when the next iteration, predicted to last
-    /// as long as the previous one, would overrun it. One iteration (one
-    /// projection) is never interrupted, so a single long iteration can still
-    /// overrun.
-    pub time_budget: Option<Duration>,
-    /// How independent LPs are run.
-    pub parallelism: Parallelism,
-    /// Which LP engine runs the row tests.
-    pub lp: LpEngine,
-    /// Which projection computes $\mathrm{Pre}$.
-    pub projection: Projection,
-    /// Margin $\rho \ge 0$ of the outside-in recursion (a distance):
-    /// $\Omega_{k+1} = \mathcal X \cap \mathrm{Pre}(\Omega_k \ominus \rho
-    /// \mathbb B)$ (Rungger & Tabuada 2017). With $\rho > 0$ the recursion
-    /// stops at a set that is RCI for $\mathcal W \oplus \rho\mathbb B$,
-    /// hence certified RCI for $\mathcal W$ with room to spare, inside the
-    /// maximal RCI set. `0` computes the maximal RCI set itself.
-    pub margin: f64,
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Options {
-            tol: Tol::DEFAULT,
-            max_iter: 1000,
-            time_budget: None,
-            parallelism: Parallelism::default(),
-            lp: LpEngine::default(),
-            projection: Projection::default(),
-            margin: 0.0,
-        }
-    }
-}
 
 /// The algorithm that produced a set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -130,11 +41,11 @@ impl std::fmt::Display for Method {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Termination {
-    /// The convergence test passed up to [`Options::tol`].
+    /// The convergence test passed up to [`crate::Options::tol`].
     Converged,
-    /// [`Options::max_iter`] iterations were performed.
+    /// [`crate::Options::max_iter`] iterations were performed.
     MaxIterations,
-    /// [`Options::time_budget`] was exhausted.
+    /// [`crate::Options::time_budget`] was exhausted.
     TimeBudget,
     /// The progress callback returned [`std::ops::ControlFlow::Break`].
     Stopped,
@@ -149,12 +60,6 @@ impl std::fmt::Display for Termination {
             Termination::Stopped => "stopped by the caller",
         })
     }
-}
-
-/// Whether the budget is spent, or would be by an iteration as long as the
-/// previous one (`last`).
-pub(crate) fn over_budget(budget: Option<Duration>, elapsed: Duration, last: Duration) -> bool {
-    budget.is_some_and(|b| elapsed >= b || elapsed + last > b)
 }
 
 /// What the progress callback sees after every iteration.
@@ -183,8 +88,8 @@ pub struct Progress {
 
 /// A restart of [`crate::max_rci`]: the incremental engine could not
 /// certify a step, and the iteration ran again from $\Omega_0 = \mathcal X$
-/// on the path of [`Projection::FourierMotzkin`] (each iteration projects the
-/// whole lifted set, by [`Options::projection`], and tests the rows of
+/// on the path of [`crate::Projection::FourierMotzkin`] (each iteration
+/// projects the whole lifted set, by [`crate::Options::projection`], and tests the rows of
 /// $\mathrm{Pre}$ against the iterate by LP).
 ///
 /// The abandoned iterates are outer bounds like any other, but they are not
@@ -283,5 +188,108 @@ impl Report {
     /// `None` otherwise.
     pub fn passes(&self) -> Option<usize> {
         self.determinedness_index.map(|t| t + 1)
+    }
+}
+
+/// Where the worst margin of a verification was found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Witness {
+    /// A row of the candidate set (or, for [`crate::verify_feedback`], of the input
+    /// polytope when `input_row` is true).
+    Row {
+        /// Row index.
+        row: usize,
+        /// Whether the row belongs to the input polytope rather than the set.
+        input_row: bool,
+    },
+    /// The facet of $\mathrm{Pre}(C)$ with the smallest margin
+    /// (from [`crate::verify_rci`] when the property holds).
+    PreFacet {
+        /// Its unit normal $p$.
+        normal: Col<f64>,
+        /// Its right-hand side $q$.
+        rhs: f64,
+        /// A maximizer of $p^\top z$ over $C$.
+        point: Col<f64>,
+    },
+    /// A point of the candidate set.
+    Point {
+        /// The point $z$.
+        point: Col<f64>,
+        /// The best input found for it (`None` for systems without inputs).
+        input: Option<Col<f64>>,
+    },
+}
+
+/// The outcome of a verification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// Whether the property holds (up to the tolerance).
+    pub holds: bool,
+    /// The smallest slack over everything checked: a distance, positive when
+    /// strictly satisfied, negative when violated.
+    pub worst_margin: f64,
+    /// Where the worst margin occurs.
+    pub witness: Witness,
+}
+
+/// The measured gap between a certified inner set $C$ and an outer bound $O$
+/// of the maximal set, as computed by [`crate::bracket()`]: $\lambda^\star
+/// \ge 1$ and a zero shortfall say that $C = O$ up to the tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bracket {
+    /// $\lambda^\star$: the outer set, shrunk towards the inner set's
+    /// Chebyshev centre by this factor, fits in the inner set.
+    pub shrink: f64,
+    /// Largest $h_O(p) - h_C(p)$ over the outer set's unit facet normals
+    /// $p$ (a distance, $\ge 0$ up to round-off when $C \subseteq O$).
+    pub shortfall: f64,
+    /// The volume ratio $\mathrm{vol}(C)/\mathrm{vol}(O)$ by Monte Carlo.
+    pub volume: VolumeRatio,
+}
+
+/// A Monte Carlo estimate of a volume ratio with its 95 % Wilson interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumeRatio {
+    /// Points drawn in the outer set.
+    pub samples: usize,
+    /// Of which in the inner set.
+    pub inside: usize,
+    /// `inside / samples`.
+    pub estimate: f64,
+    /// Lower end of the 95 % Wilson score interval.
+    pub lo: f64,
+    /// Upper end of the 95 % Wilson score interval.
+    pub hi: f64,
+}
+
+impl VolumeRatio {
+    /// The estimate and its 95 % Wilson score interval for `inside` of
+    /// `samples` draws.
+    ///
+    /// # Example
+    /// ```
+    /// let v = invariant::VolumeRatio::from_counts(100, 100);
+    /// assert_eq!(v.estimate, 1.0);
+    /// assert!(v.lo > 0.96 && v.hi == 1.0);
+    /// ```
+    pub fn from_counts(inside: usize, samples: usize) -> Self {
+        if samples == 0 {
+            return VolumeRatio { samples, inside, estimate: f64::NAN, lo: 0.0, hi: 1.0 };
+        }
+        // z_{0.975} of the standard normal.
+        const Z: f64 = 1.959_963_984_540_054;
+        let n = samples as f64;
+        let p = inside as f64 / n;
+        let z2 = Z * Z;
+        let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+        let half = Z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+        VolumeRatio {
+            samples,
+            inside,
+            estimate: p,
+            lo: (centre - half).max(0.0),
+            hi: (centre + half).min(1.0),
+        }
     }
 }

@@ -7,9 +7,9 @@
 
 use crate::batch::{self, BoxBound, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
+use crate::options::{LpEngine, Options, over_budget};
 use crate::pre::is_empty_rep;
-use crate::report::LpEngine;
-use crate::report::{Method, Options, Progress, Report, Termination, over_budget};
+use crate::report::{Method, Progress, Report, Termination};
 use crate::system::System;
 use crate::verify::verify_rpi;
 use faer::{Col, Mat};

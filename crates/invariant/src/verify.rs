@@ -3,8 +3,9 @@
 //! This module owns [`verify_rpi`] and [`verify_feedback`] (exact, by support
 //! functions, for a closed loop), [`verify_rci`] (exact, by LPs on an exactly
 //! computed $\mathrm{Pre}(C)$), [`verify_rci_sampled`] (the previous
-//! sampling check, kept as an independent necessary condition) and their
-//! [`Verdict`]. The property checked is eq. 13a of the paper:
+//! sampling check, kept as an independent necessary condition); their
+//! [`Verdict`] is in [`crate::report`], their [`VerifyOptions`] in
+//! [`crate::options`]. The property checked is eq. 13a of the paper:
 //! $C \subseteq \mathrm{Pre}(C) = \{z : \exists u \in \mathcal U,\
 //! A z + B u + w \in C\ \forall w \in \mathcal W\}$.
 //!
@@ -27,85 +28,14 @@
 
 use crate::batch;
 use crate::error::{Error, Result, Role};
+use crate::options::{Parallelism, VerifyOptions};
 use crate::pre::{is_empty_rep, pre};
-use crate::report::Parallelism;
+use crate::report::{Verdict, Witness};
 use crate::system::System;
 use faer::{Col, Mat, MatRef};
 use polytope::lp::LpSolver;
 use polytope::{LpStatus, Polytope, Support, Tol};
 use rayon::prelude::*;
-
-/// Where the worst margin of a verification was found.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Witness {
-    /// A row of the candidate set (or, for [`verify_feedback`], of the input
-    /// polytope when `input_row` is true).
-    Row {
-        /// Row index.
-        row: usize,
-        /// Whether the row belongs to the input polytope rather than the set.
-        input_row: bool,
-    },
-    /// The facet of $\mathrm{Pre}(C)$ with the smallest margin
-    /// (from [`verify_rci`] when the property holds).
-    PreFacet {
-        /// Its unit normal $p$.
-        normal: Col<f64>,
-        /// Its right-hand side $q$.
-        rhs: f64,
-        /// A maximizer of $p^\top z$ over $C$.
-        point: Col<f64>,
-    },
-    /// A point of the candidate set.
-    Point {
-        /// The point $z$.
-        point: Col<f64>,
-        /// The best input found for it (`None` for systems without inputs).
-        input: Option<Col<f64>>,
-    },
-}
-
-/// The outcome of a verification.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Verdict {
-    /// Whether the property holds (up to the tolerance).
-    pub holds: bool,
-    /// The smallest slack over everything checked: a distance, positive when
-    /// strictly satisfied, negative when violated.
-    pub worst_margin: f64,
-    /// Where the worst margin occurs.
-    pub witness: Witness,
-}
-
-/// Options of [`verify_rci`] and [`verify_rci_sampled`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VerifyOptions {
-    /// Accepted violation.
-    pub tol: Tol,
-    /// [`verify_rci_sampled`] only: random directions maximized over the set
-    /// (on top of its facet normals and the coordinate directions).
-    pub directions: usize,
-    /// [`verify_rci_sampled`] only: random convex combinations of the
-    /// extreme points found.
-    pub combinations: usize,
-    /// [`verify_rci_sampled`] only: seed of the deterministic direction
-    /// generator.
-    pub seed: u64,
-    /// How the per-point LPs of [`verify_rci_sampled`] are run.
-    pub parallelism: Parallelism,
-}
-
-impl Default for VerifyOptions {
-    fn default() -> Self {
-        VerifyOptions {
-            tol: Tol::DEFAULT,
-            directions: 256,
-            combinations: 64,
-            seed: 1,
-            parallelism: Parallelism::default(),
-        }
-    }
-}
 
 fn margin_ok(tol: Tol, margin: f64, scale: f64) -> bool {
     margin >= -tol.slack(scale)
