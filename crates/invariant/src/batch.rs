@@ -6,9 +6,9 @@
 //! the reference path kept for tests and benchmarks).
 
 use crate::error::{Error, Result};
-use crate::options::{LpEngine, Parallelism};
+use crate::options::Parallelism;
 use faer::{Col, ColRef, Mat, MatRef};
-use polytope::lp::LpSolver;
+use polytope::lp::{LpEngine, LpSolver};
 use polytope::{LpStatus, Polytope, Tol};
 use rayon::prelude::*;
 

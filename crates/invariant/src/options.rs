@@ -3,12 +3,14 @@
 //! This module owns what goes into the computations of the crate:
 //! [`Options`] of [`crate::max_rpi`], [`crate::max_rci`] and
 //! [`crate::grow_rci`] (tolerance, iteration cap, time budget, parallelism,
-//! LP engine, projection, margin), with its [`Parallelism`], [`LpEngine`]
-//! and [`Projection`] choices, and the [`VerifyOptions`] of
-//! [`crate::verify_rci`] and [`crate::verify_rci_sampled`]. What comes out
-//! is in [`crate::report`]. It depends on no other module of the crate.
+//! LP engine, projection, margin), with its [`Parallelism`] and
+//! [`Projection`] choices and the [`LpEngine`] of `polytope` (re-exported),
+//! and the [`VerifyOptions`] of [`crate::verify_rci`] and
+//! [`crate::verify_rci_sampled`]. What comes out is in [`crate::report`].
+//! It depends on no other module of the crate.
 
 use polytope::Tol;
+pub use polytope::lp::LpEngine;
 use std::time::Duration;
 
 /// How independent LPs (redundancy and containment tests, verifier points)
@@ -20,19 +22,6 @@ pub enum Parallelism {
     /// On rayon's global pool, in chunks (each chunk reuses one LP solver).
     #[default]
     Rayon,
-}
-
-/// Which LP engine decides the row tests of the iterations (support values
-/// of one polytope in many directions).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum LpEngine {
-    /// The certified warm-started dense simplex of
-    /// [`polytope::Polytope::support_points`], with clarabel as fallback.
-    #[default]
-    Simplex,
-    /// One clarabel interior-point LP per test (the previous path, kept as
-    /// a reference for tests and benchmarks).
-    Clarabel,
 }
 
 /// Which projection computes $\mathrm{Pre}$.
@@ -75,7 +64,12 @@ pub struct Options {
     pub time_budget: Option<Duration>,
     /// How independent LPs are run.
     pub parallelism: Parallelism,
-    /// Which LP engine runs the row tests.
+    /// Which LP engine runs the row tests (support values of one polytope in
+    /// many directions): [`LpEngine::Simplex`] (the default), the certified
+    /// warm-started dense simplex of [`polytope::Polytope::support_points`]
+    /// with clarabel as fallback; [`LpEngine::Clarabel`], one clarabel
+    /// interior-point LP per test (the previous path, kept as a reference for
+    /// tests and benchmarks).
     pub lp: LpEngine,
     /// Which projection computes $\mathrm{Pre}$.
     pub projection: Projection,

@@ -7,13 +7,14 @@
 
 use crate::batch::{self, BoxBound, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
-use crate::options::{LpEngine, Options, over_budget};
+use crate::options::{Options, over_budget};
 use crate::pre::is_empty_rep;
 use crate::report::{Method, Progress, Report, Termination};
 use crate::system::System;
 use crate::verify::verify_rpi;
 use faer::{Col, Mat};
 use polytope::Polytope;
+use polytope::lp::LpEngine;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
