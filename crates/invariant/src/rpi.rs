@@ -107,7 +107,7 @@ pub fn max_rpi(
     assert_eq!(sys.ninputs(), 0, "max_rpi needs a closed loop: use System::closed_loop");
     assert_eq!(x.dim(), sys.dim(), "max_rpi: the constraint set's dimension differs");
     let start = Instant::now();
-    let (tol, n, method) = (opts.tol, sys.dim(), Method::GilbertTan);
+    let (tol, method) = (opts.tol, Method::GilbertTan);
     let x = prepare_constraints(sys, x, opts)?;
     let k = x.nrows();
     // mt = H A^t (rows, unnormalized); acc[i] = Σ_{s<t} h_W((A^s)ᵀ H_iᵀ).
@@ -120,37 +120,12 @@ pub fn max_rpi(
     let mut t = 0usize;
     let mut last = Instant::now();
     loop {
-        // Rows of step t + 1.
-        let h = sys.w().support_many(mt.transpose())?;
-        for i in 0..k {
-            acc[i] += h[i];
-        }
-        mt = &mt * sys.a();
-        let mut cand = Mat::<f64>::zeros(n, k);
-        let mut rhs = vec![0.0; k];
-        let mut live = Vec::with_capacity(k);
-        for i in 0..k {
-            let d = x.b()[i] - acc[i];
-            let norm = mt.row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm <= polytope::tol::ZERO_ROW {
-                // 0·z ≤ d: redundant or infeasible.
-                if !tol.le(0.0, d) {
-                    return Err(Error::EmptySet { method, iteration: t + 1 });
-                }
-                continue;
-            }
-            for j in 0..n {
-                cand[(j, live.len())] = mt[(i, j)] / norm;
-            }
-            rhs[live.len()] = d / norm;
-            live.push(i);
-        }
-        let cand = cand.subcols(0, live.len());
+        let (cand, rhs) = next_rows(sys, &x, &mut mt, &mut acc, opts, t)?;
         let tests = match batch::test_rows_with(
             &set,
             Some(&bound),
-            cand,
-            &rhs[..live.len()],
+            cand.as_ref(),
+            &rhs,
             tol,
             opts.parallelism,
             opts.lp,
@@ -162,37 +137,11 @@ pub fn max_rpi(
         };
         residual = tests.iter().map(|r| r.violation()).fold(f64::NEG_INFINITY, f64::max);
         let new: Vec<usize> =
-            (0..live.len()).filter(|&j| matches!(tests[j], RowTest::Violated(_))).collect();
+            (0..rhs.len()).filter(|&j| matches!(tests[j], RowTest::Violated(_))).collect();
         if new.is_empty() {
-            if set.is_empty(tol)? {
-                return Err(Error::EmptySet { method, iteration: t });
-            }
-            let set = set.remove_redundant(tol)?;
-            if let Some(last) = facets.last_mut() {
-                *last = set.nrows();
-            }
-            let verdict = verify_rpi(sys.a(), sys.w(), &set, tol)?;
-            return Ok(Report {
-                set,
-                termination: Termination::Converged,
-                method,
-                iterations: t,
-                determinedness_index: Some(t),
-                verdict: Some(verdict),
-                facets,
-                residual,
-                elapsed: start.elapsed(),
-                bracket: None,
-                restart: None,
-            });
+            return converged(sys, set, facets, t, residual, start, opts);
         }
-        let m1 = set.nrows();
-        let a = Mat::from_fn(m1 + new.len(), n, |r, j| {
-            if r < m1 { set.a()[(r, j)] } else { cand[(j, new[r - m1])] }
-        });
-        let b =
-            Col::from_fn(m1 + new.len(), |r| if r < m1 { set.b()[r] } else { rhs[new[r - m1]] });
-        set = Polytope::new(a, b)?;
+        set = append_candidates(&set, &cand, &rhs, &new)?;
         t += 1;
         facets.push(set.nrows());
         if t.is_multiple_of(BOX_REFRESH) {
@@ -237,4 +186,109 @@ pub fn max_rpi(
             })));
         }
     }
+}
+
+/// The candidate rows of Gilbert–Tan step $t + 1$: with $\mathcal X = \{z :
+/// H z \le h\}$, the rows $H_i A^{t+1} z \le h_i - \sum_{s \le t}
+/// h_{\mathcal W}((A^s)^\top H_i^\top)$, normalized to unit normals, as
+/// columns of a matrix with their right-hand sides. Advances `mt` from
+/// $H A^t$ to $H A^{t+1}$ and adds $h_{\mathcal W}((A^t)^\top H^\top)$ to the
+/// support sums `acc`. A row whose normal vanishes is dropped when it holds
+/// ($0 \le$ its right-hand side up to `opts.tol`).
+///
+/// # Errors
+/// [`Error::EmptySet`] (at iteration $t + 1$) when a vanished row is
+/// infeasible; support failures.
+fn next_rows(
+    sys: &System,
+    x: &Polytope,
+    mt: &mut Mat<f64>,
+    acc: &mut [f64],
+    opts: &Options,
+    t: usize,
+) -> Result<(Mat<f64>, Vec<f64>)> {
+    let (tol, n, k) = (opts.tol, sys.dim(), x.nrows());
+    let h = sys.w().support_many(mt.transpose())?;
+    for i in 0..k {
+        acc[i] += h[i];
+    }
+    *mt = &*mt * sys.a();
+    let mut cand = Mat::<f64>::zeros(n, k);
+    let mut rhs = vec![0.0; k];
+    let mut live = 0usize;
+    for i in 0..k {
+        let d = x.b()[i] - acc[i];
+        let norm = mt.row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm <= polytope::tol::ZERO_ROW {
+            // 0·z ≤ d: redundant or infeasible.
+            if !tol.le(0.0, d) {
+                return Err(Error::EmptySet { method: Method::GilbertTan, iteration: t + 1 });
+            }
+            continue;
+        }
+        for j in 0..n {
+            cand[(j, live)] = mt[(i, j)] / norm;
+        }
+        rhs[live] = d / norm;
+        live += 1;
+    }
+    rhs.truncate(live);
+    Ok((cand.subcols(0, live).to_owned(), rhs))
+}
+
+/// `set` with the candidate rows `new` (columns of `cand`, entries of `rhs`)
+/// appended below its rows: $O_{t+1} = O_t \cap \{\text{the violated rows of
+/// step } t + 1\}$.
+fn append_candidates(
+    set: &Polytope,
+    cand: &Mat<f64>,
+    rhs: &[f64],
+    new: &[usize],
+) -> Result<Polytope> {
+    let (m1, n) = (set.nrows(), set.dim());
+    let a = Mat::from_fn(m1 + new.len(), n, |r, j| {
+        if r < m1 { set.a()[(r, j)] } else { cand[(j, new[r - m1])] }
+    });
+    let b = Col::from_fn(m1 + new.len(), |r| if r < m1 { set.b()[r] } else { rhs[new[r - m1]] });
+    Ok(Polytope::new(a, b)?)
+}
+
+/// The report of a converged Gilbert–Tan recursion, $O_\infty = O_t$ with
+/// its redundant rows removed (the last entry of `facets` becomes its row
+/// count), its determinedness index $t$ and the exact [`verify_rpi`]
+/// verdict.
+///
+/// # Errors
+/// [`Error::EmptySet`] (at iteration `t`) when $O_t$ is empty; LP failures.
+fn converged(
+    sys: &System,
+    set: Polytope,
+    mut facets: Vec<usize>,
+    t: usize,
+    residual: f64,
+    start: Instant,
+    opts: &Options,
+) -> Result<Report> {
+    let (tol, method) = (opts.tol, Method::GilbertTan);
+    if set.is_empty(tol)? {
+        return Err(Error::EmptySet { method, iteration: t });
+    }
+    let set = set.remove_redundant(tol)?;
+    if let Some(last) = facets.last_mut() {
+        *last = set.nrows();
+    }
+    let verdict = verify_rpi(sys.a(), sys.w(), &set, tol)?;
+    Ok(Report {
+        set,
+        termination: Termination::Converged,
+        method,
+        iterations: t,
+        determinedness_index: Some(t),
+        verdict: Some(verdict),
+        facets,
+        residual,
+        elapsed: start.elapsed(),
+        bracket: None,
+        restart: None,
+    })
 }
