@@ -7,18 +7,20 @@
 //! 14), the terminal set $\mathcal C(\delta, \varepsilon)$ (eq. 13) and the
 //! emptiness diagnostics of all of them.
 
-use crate::diagnostics::{Diagnostics, EmptyStage, check_set, empty_error};
+use crate::diagnostics::{Diagnostics, EmptyCause, EmptyStage, check_set, empty_error};
 use crate::error::{Error, Result, check_finite};
 use crate::expanded::ExpandedLti;
 use crate::lqr::{DareOptions, dlqr, transition_matrices};
 use crate::model::{ContinuousLti, DelayedLti, discretize};
 use crate::terminal::{
-    KeyInputs, TerminalKey, TerminalOptions, TerminalRecord, TerminalSet, TerminalStore,
+    KeyInputs, TerminalKey, TerminalOptions, TerminalProblem, TerminalRecord, TerminalSet,
+    TerminalStore,
 };
 use crate::tighten::{Disturbance, Tightening};
 use faer::{Mat, MatRef};
-use polytope::{Norm, Polytope};
+use polytope::{LinearMap, Norm, Polytope};
 use std::ops::ControlFlow;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// How the candidate feedback gains $K_j(\delta)$ ($j = 0..N-1$) are chosen.
@@ -152,6 +154,182 @@ fn check_gain(k: &Mat<f64>, nz: usize, m: usize) -> Result<()> {
     check_finite("feedback gain", k.as_ref())
 }
 
+/// The candidate gains $K_0, …, K_{N-1}$ of eq. (11) chosen by `feedback` for
+/// the expanded model $(\hat A(\delta), \hat B(\delta))$, and the
+/// time-invariant gain of the LQR RPI terminal set (the LQR gain, the given
+/// gain, or the last of the sequence).
+///
+/// # Errors
+/// Those of [`dlqr`] for [`Feedback::Lqr`].
+fn candidate_gains(
+    feedback: &Feedback,
+    expanded: &ExpandedLti,
+    n_h: usize,
+) -> Result<(Vec<Mat<f64>>, Mat<f64>)> {
+    Ok(match feedback {
+        Feedback::Lqr { q, r } => {
+            let k = dlqr(
+                expanded.a_hat.as_ref(),
+                expanded.b_hat.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                &DareOptions::default(),
+            )?
+            .k;
+            (vec![k.clone(); n_h], k)
+        }
+        Feedback::Gain(k) => (vec![k.clone(); n_h], k.clone()),
+        Feedback::Sequence(ks) => (ks.clone(), ks[ks.len() - 1].clone()),
+    })
+}
+
+/// The emptiness checks of the tightened stage sets
+/// $\mathcal Z_j(\varepsilon, \varepsilon)$, $j = 0..N$ (eq. 10, 14), in
+/// stage order.
+///
+/// # Errors
+/// [`Error::BadEps`] when a tightening $\varepsilon d_j$ (eq. 14) overflows
+/// (an error, not a set with an infinite right-hand side);
+/// [`Error::EmptySet`] for the first empty stage set.
+fn stage_diagnostics(
+    tightening: &Tightening,
+    n_h: usize,
+    eps: f64,
+    tol: polytope::Tol,
+) -> Result<Diagnostics> {
+    if (0..=n_h).any(|j| !tightening.stage_rhs(j, eps, eps).is_all_finite()) {
+        return Err(Error::BadEps { eps });
+    }
+    let mut diagnostics = Diagnostics::default();
+    for j in 0..=n_h {
+        diagnostics.checks.push(check_set(
+            &tightening.stage_set(j, eps, eps),
+            EmptyStage::Stage(j),
+            tol,
+        )?);
+    }
+    if let Some(e) = empty_error(&diagnostics) {
+        return Err(e);
+    }
+    Ok(diagnostics)
+}
+
+/// The terminal set of eq. (13) stored under `key`, if any. A record that is
+/// not a polytope of dimension `dim` (a corrupted cache entry) is a miss.
+fn cached_terminal(
+    store: Option<&dyn TerminalStore>,
+    key: &TerminalKey,
+    dim: usize,
+) -> Option<TerminalSet> {
+    store
+        .and_then(|s| s.load(key))
+        .filter(|r| r.a.ncols() == dim)
+        .and_then(|r| r.to_terminal_set().ok())
+}
+
+/// The terminal set $\mathcal C(\delta, \varepsilon)$ of eq. (13) computed by
+/// `opts.choice` (each iteration and the verification reported as a
+/// [`Phase`]), normalized through its [`TerminalRecord`] and stored back in
+/// the `cache` (key and store): the set used is the one any store hands back.
+///
+/// # Errors
+/// Those of the recursion; [`Error::EmptySet`] with `diagnostics` (and the
+/// check of the recursion's first step, see [`recursion_emptied`]) when the
+/// invariant recursion finds no set.
+fn computed_terminal(
+    problem: &TerminalProblem<'_>,
+    opts: &TerminalOptions,
+    tol: polytope::Tol,
+    cache: (&TerminalKey, Option<&dyn TerminalStore>),
+    diagnostics: &mut Diagnostics,
+    report: &mut dyn FnMut(Phase) -> Result<()>,
+) -> Result<TerminalSet> {
+    let mut cb = |iteration: usize, facets: usize| match report(if facets == usize::MAX {
+        Phase::Verifying
+    } else {
+        Phase::Terminal { iteration, facets }
+    }) {
+        Ok(()) => ControlFlow::Continue(()),
+        Err(_) => ControlFlow::Break(()),
+    };
+    let t = match crate::terminal::compute(problem, opts, tol, &mut cb) {
+        Ok(t) => t,
+        Err(Error::EmptySet { stage, cause, .. }) => {
+            return Err(recursion_emptied(problem, stage, cause, tol, diagnostics)?);
+        }
+        Err(e) => return Err(e),
+    };
+    // The one normalization of every path (see `TerminalRecord`): the set
+    // used is the one any store hands back.
+    let record = TerminalRecord::of(&t);
+    let (key, store) = cache;
+    if let Some(s) = store {
+        s.store(key, &record);
+    }
+    Ok(record.to_terminal_set()?)
+}
+
+/// The tightening with the terminal set attached (eq. 12), after the
+/// emptiness checks of the invariant set $\mathcal C$ and of the terminal
+/// set $\mathcal Z_f(\varepsilon, \varepsilon)$, appended to `diagnostics`.
+///
+/// # Errors
+/// [`Error::EmptySet`] when a set of `diagnostics` is empty; those of the
+/// checks and of [`Tightening::with_terminal`].
+fn with_terminal_checked(
+    tightening: Tightening,
+    terminal: &TerminalSet,
+    eps: f64,
+    tol: polytope::Tol,
+    diagnostics: &mut Diagnostics,
+) -> Result<Tightening> {
+    diagnostics.checks.push(check_set(&terminal.set, EmptyStage::Invariant, tol)?);
+    let tightening = tightening.with_terminal(&terminal.set)?;
+    diagnostics.checks.push(check_set(
+        &tightening.terminal_set(eps, eps),
+        EmptyStage::Terminal,
+        tol,
+    )?);
+    if let Some(e) = empty_error(diagnostics) {
+        return Err(e);
+    }
+    Ok(tightening)
+}
+
+/// The [`Error::EmptySet`] of an invariant recursion that found no terminal
+/// set, with `diagnostics` and the check of its first step
+/// $\mathcal Z_N \ominus L_N \hat F \widehat{\mathcal W}(\varepsilon,
+/// \varepsilon)$: a row is named when that step is already empty; a set
+/// emptied by a later iteration has no single row to blame (and no LP depth
+/// of its own), and keeps the recursion's `cause`.
+///
+/// # Errors
+/// Those of the Pontryagin difference and of the check of the first step.
+fn recursion_emptied(
+    problem: &TerminalProblem<'_>,
+    stage: EmptyStage,
+    cause: EmptyCause,
+    tol: polytope::Tol,
+    diagnostics: &mut Diagnostics,
+) -> Result<Error> {
+    let first_step = problem.z_n.pontryagin_difference(&*problem.w)?;
+    let mut check = check_set(&first_step, stage, tol)?;
+    let cause = match &check.conflict {
+        Some(c) if check.empty => EmptyCause::Conflict(c.clone()),
+        // Emptied by a later iteration: no single row to blame, and no LP
+        // depth of the set itself.
+        _ => {
+            check.empty = true;
+            check.depth = f64::INFINITY;
+            check.worst_rows.clear();
+            check.conflict = None;
+            cause
+        }
+    };
+    diagnostics.checks.push(check);
+    Ok(Error::EmptySet { stage, cause, diagnostics: Box::new(std::mem::take(diagnostics)) })
+}
+
 /// What [`ModeData::build`] is doing, for progress displays.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Progress {
@@ -240,7 +418,7 @@ impl ModeData {
             return Err(Error::BadEps { eps });
         }
         let progress = |phase| Progress { delay, eps, phase };
-        let mut report = |phase| match on_progress(&progress(phase)) {
+        let mut report = |phase: Phase| match on_progress(&progress(phase)) {
             ControlFlow::Continue(()) => Ok(()),
             ControlFlow::Break(()) => Err(Error::Cancelled),
         };
@@ -248,21 +426,7 @@ impl ModeData {
         let delayed = discretize(&cfg.plant, cfg.period, delay)?;
         let expanded = ExpandedLti::new(&delayed);
         let n_h = cfg.horizon;
-        let (gains, terminal_gain) = match &cfg.feedback {
-            Feedback::Lqr { q, r } => {
-                let k = dlqr(
-                    expanded.a_hat.as_ref(),
-                    expanded.b_hat.as_ref(),
-                    q.as_ref(),
-                    r.as_ref(),
-                    &DareOptions::default(),
-                )?
-                .k;
-                (vec![k.clone(); n_h], k)
-            }
-            Feedback::Gain(k) => (vec![k.clone(); n_h], k.clone()),
-            Feedback::Sequence(ks) => (ks.clone(), ks[ks.len() - 1].clone()),
-        };
+        let (gains, terminal_gain) = candidate_gains(&cfg.feedback, &expanded, n_h)?;
         let ls = transition_matrices(expanded.a_hat.as_ref(), expanded.b_hat.as_ref(), &gains);
         let tightening = Tightening::new(
             &cfg.constraints,
@@ -273,22 +437,7 @@ impl ModeData {
             cfg.error_norm,
         )?;
         let tol = cfg.tol;
-        // ε d_j (eq. 14) must not overflow: an error, not a set with an
-        // infinite right-hand side.
-        if (0..=n_h).any(|j| !tightening.stage_rhs(j, eps, eps).is_all_finite()) {
-            return Err(Error::BadEps { eps });
-        }
-        let mut diagnostics = Diagnostics::default();
-        for j in 0..=n_h {
-            diagnostics.checks.push(check_set(
-                &tightening.stage_set(j, eps, eps),
-                EmptyStage::Stage(j),
-                tol,
-            )?);
-        }
-        if let Some(e) = empty_error(&diagnostics) {
-            return Err(e);
-        }
+        let mut diagnostics = stage_diagnostics(&tightening, n_h, eps, tol)?;
         let z_n = tightening.stage_set(n_h, eps, eps);
         let w_hat = tightening.w_hat(eps, eps)?;
         let key = KeyInputs {
@@ -305,84 +454,22 @@ impl ModeData {
             tol,
         }
         .key();
-        // A record that is not a polytope of the right dimension (a corrupted
-        // cache entry) is a miss.
-        let cached = store
-            .and_then(|s| s.load(&key))
-            .filter(|r| r.a.ncols() == z_n.dim())
-            .and_then(|r| r.to_terminal_set().ok());
-        let terminal = match cached {
+        let terminal = match cached_terminal(store, &key, z_n.dim()) {
             Some(t) => {
                 report(Phase::TerminalCached)?;
                 t
             }
             None => {
-                let problem = crate::terminal::TerminalProblem {
-                    a_hat: expanded.a_hat.as_ref(),
-                    b_hat: expanded.b_hat.as_ref(),
-                    w: std::sync::Arc::new(polytope::LinearMap::new(
-                        tightening.lf_n().to_owned(),
-                        w_hat,
-                    )),
-                    z_n: &z_n,
-                    gain: terminal_gain.as_ref(),
-                };
-                let mut cb =
-                    |iteration: usize, facets: usize| match report(if facets == usize::MAX {
-                        Phase::Verifying
-                    } else {
-                        Phase::Terminal { iteration, facets }
-                    }) {
-                        Ok(()) => ControlFlow::Continue(()),
-                        Err(_) => ControlFlow::Break(()),
-                    };
-                let t = match crate::terminal::compute(&problem, &cfg.terminal, tol, &mut cb) {
-                    Ok(t) => t,
-                    Err(Error::EmptySet { stage, cause, .. }) => {
-                        // The invariant recursion found no set. Name a row when
-                        // the first step already fails: Z_N ⊖ L_N F̂ Ŵ(ε, ε) empty.
-                        let first_step = z_n.pontryagin_difference(&*problem.w)?;
-                        let mut check = check_set(&first_step, stage, tol)?;
-                        let cause = match &check.conflict {
-                            Some(c) if check.empty => crate::EmptyCause::Conflict(c.clone()),
-                            // Emptied by a later iteration: no single row to
-                            // blame, and no LP depth of the set itself.
-                            _ => {
-                                check.empty = true;
-                                check.depth = f64::INFINITY;
-                                check.worst_rows.clear();
-                                check.conflict = None;
-                                cause
-                            }
-                        };
-                        diagnostics.checks.push(check);
-                        return Err(Error::EmptySet {
-                            stage,
-                            cause,
-                            diagnostics: Box::new(diagnostics),
-                        });
-                    }
-                    Err(e) => return Err(e),
-                };
-                // The one normalization of every path (see `TerminalRecord`):
-                // the set used is the one any store hands back.
-                let record = TerminalRecord::of(&t);
-                if let Some(s) = store {
-                    s.store(&key, &record);
-                }
-                record.to_terminal_set()?
+                let w = Arc::new(LinearMap::new(tightening.lf_n().to_owned(), w_hat));
+                let (a_hat, b_hat) = (expanded.a_hat.as_ref(), expanded.b_hat.as_ref());
+                let gain = terminal_gain.as_ref();
+                let problem = TerminalProblem { a_hat, b_hat, w, z_n: &z_n, gain };
+                let cache = (&key, store);
+                let opts = &cfg.terminal;
+                computed_terminal(&problem, opts, tol, cache, &mut diagnostics, &mut report)?
             }
         };
-        diagnostics.checks.push(check_set(&terminal.set, EmptyStage::Invariant, tol)?);
-        let tightening = tightening.with_terminal(&terminal.set)?;
-        diagnostics.checks.push(check_set(
-            &tightening.terminal_set(eps, eps),
-            EmptyStage::Terminal,
-            tol,
-        )?);
-        if let Some(e) = empty_error(&diagnostics) {
-            return Err(e);
-        }
+        let tightening = with_terminal_checked(tightening, &terminal, eps, tol, &mut diagnostics)?;
         report(Phase::Done)?;
         Ok(ModeData {
             delay,
