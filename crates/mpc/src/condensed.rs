@@ -20,13 +20,10 @@ use faer::{Col, ColMut, ColRef, Mat, MatRef};
 use std::time::Duration;
 
 mod infeasibility;
+mod offline;
 mod online;
 pub use infeasibility::Infeasibility;
 pub use online::{AffineMaps, QpOutcome, QpWorkspace};
-
-/// Rows whose coefficients on $U$ have a norm below this are not normalized
-/// (they do not depend on $U$ at all).
-const ZERO_ROW: f64 = 1e-13;
 
 /// Problem (9) for one pair $(\delta_k, \delta)$ in condensed form.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -160,98 +157,19 @@ impl CondensedQp {
             return Err(Error::Shape { what: "cost weights", expected: nx, found: cfg.q.nrows() });
         }
         let n_h = mode.horizon();
-        let nv = nu * (n_h + 1);
         // Φ_j, Γ_j stacked for j = 0..N+1.
-        let mut phi = Mat::<f64>::zeros(nz * (n_h + 2), nz);
-        let mut gamma = Mat::<f64>::zeros(nz * (n_h + 2), nv);
-        for i in 0..nz {
-            phi[(i, i)] = 1.0;
-        }
-        for j in 0..=n_h {
-            let (a, b) = if j == 0 { (&ek.a_hat, &ek.b_hat) } else { (&ex.a_hat, &ex.b_hat) };
-            let pj = phi.as_ref().subrows(j * nz, nz).to_owned();
-            let gj = gamma.as_ref().subrows(j * nz, nz).to_owned();
-            let p_next = a * &pj;
-            let mut g_next = a * &gj;
-            for r in 0..nz {
-                for c in 0..nu {
-                    g_next[(r, j * nu + c)] += b[(r, c)];
-                }
-            }
-            phi.as_mut().subrows_mut((j + 1) * nz, nz).copy_from(&p_next);
-            gamma.as_mut().subrows_mut((j + 1) * nz, nz).copy_from(&g_next);
-        }
+        let (phi, gamma) = offline::prediction_maps(ek, ex, n_h);
         let f_hat = &ex.f_hat;
         let q_tilde = f_hat * &cfg.q * f_hat.transpose();
-        let mut hessian = Mat::<f64>::zeros(nv, nv);
-        let mut f_z = Mat::<f64>::zeros(nv, nz);
-        let mut c_z = Mat::<f64>::zeros(nz, nz);
-        for j in 0..=n_h {
-            let pj = phi.as_ref().subrows(j * nz, nz);
-            let gj = gamma.as_ref().subrows(j * nz, nz);
-            let qg = &q_tilde * gj;
-            hessian += gj.transpose() * &qg * 2.0;
-            f_z += qg.transpose() * pj * 2.0;
-            c_z += pj.transpose() * &q_tilde * pj;
-        }
-        for j in 0..=n_h {
-            for a in 0..nu {
-                for b in 0..nu {
-                    hessian[(j * nu + a, j * nu + b)] += 2.0 * cfg.r[(a, b)];
-                }
-            }
-        }
-        // Symmetrize.
-        let hessian = Mat::from_fn(nv, nv, |i, j| 0.5 * (hessian[(i, j)] + hessian[(j, i)]));
+        let (hessian, f_z, c_z) =
+            offline::condensed_cost(&phi, &gamma, &q_tilde, &cfg.r, nz, nu, n_h);
         // Constraint rows.
         let t = mode.tightening();
         let eps = mode.eps();
         let z = t.constraints();
-        let term =
-            t.terminal().ok_or(Error::Shape { what: "terminal set", expected: 1, found: 0 })?;
-        let cset = term.invariant_set();
-        let rz = z.nrows();
-        let rc = cset.nrows();
-        let nrows = rz * n_h + rc;
-        let mut row_normal = Mat::<f64>::zeros(nrows, nz);
-        let mut row_stage = Vec::with_capacity(nrows);
-        let mut h0 = Col::<f64>::zeros(nrows);
-        let mut hg = Col::<f64>::zeros(nrows);
-        let mut row = 0;
-        for j in 1..=n_h {
-            let rhs = t.stage_rhs(j, 0.0, eps);
-            for i in 0..rz {
-                row_normal.as_mut().row_mut(row).copy_from(z.a().row(i));
-                row_stage.push(j);
-                h0[row] = rhs[i];
-                hg[row] = t.g(j)[i];
-                row += 1;
-            }
-        }
-        let rhs_f = t.terminal_rhs(0.0, eps);
-        for i in 0..rc {
-            row_normal.as_mut().row_mut(row).copy_from(cset.a().row(i));
-            row_stage.push(n_h + 1);
-            h0[row] = rhs_f[i];
-            hg[row] = term.g()[i];
-            row += 1;
-        }
-        let mut g_z = Mat::<f64>::zeros(nrows, nz);
-        let mut row_scale = Col::<f64>::zeros(nrows);
-        for r in 0..nrows {
-            let s = row_stage[r];
-            let nrm = row_normal.as_ref().row(r);
-            let gr = nrm * gamma.as_ref().subrows(s * nz, nz);
-            let gzr = nrm * phi.as_ref().subrows(s * nz, nz);
-            let norm = gr.norm_l2();
-            let scale = if norm > ZERO_ROW { norm } else { 1.0 };
-            row_scale[r] = scale;
-            for c in 0..nz {
-                g_z[(r, c)] = gzr[c] / scale;
-            }
-            h0[r] /= scale;
-            hg[r] /= scale;
-        }
+        let mut rows = offline::constraint_rows(t, nz, n_h, eps)?;
+        let (g_z, row_scale) = offline::scale_rows(&mut rows, &phi, &gamma, nz);
+        let offline::ConstraintRows { row_normal, row_stage, h0, hg } = rows;
         Ok(CondensedQp {
             nx,
             nu,
@@ -268,7 +186,7 @@ impl CondensedQp {
             row_scale,
             row_stage,
             row_normal,
-            n_stage_rows: rz * n_h,
+            n_stage_rows: z.nrows() * n_h,
             phi,
             gamma,
             z_rows: z.a().to_owned(),
