@@ -16,8 +16,10 @@
 
 use crate::{DisturbanceSet, Fingerprint};
 use faer::{Col, Mat, MatRef};
+use invariant::{Options, System, Termination};
 use polytope::{Norm, Polytope, Support, Tol};
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -340,99 +342,20 @@ pub(crate) fn compute(
     p: &TerminalProblem<'_>,
     opts: &TerminalOptions,
     tol: Tol,
-    progress: &mut dyn FnMut(usize, usize) -> std::ops::ControlFlow<()>,
+    progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
 ) -> crate::Result<TerminalSet> {
-    use invariant::{Options, System, Termination};
-    use std::ops::ControlFlow;
     let start = std::time::Instant::now();
     let sys = System::new(p.a_hat.to_owned(), p.b_hat.to_owned(), p.w.clone())?;
-    let inv =
-        |max_iter| Options { tol, max_iter, time_budget: opts.time_budget, ..Default::default() };
-    let mut offset = 0usize;
-    let mut cb =
-        |pr: &invariant::Progress, offset: usize| progress(offset + pr.iterations, pr.facets);
-    let rpi_then_grow = |cb: &mut dyn FnMut(&invariant::Progress, usize) -> ControlFlow<()>,
-                         offset: usize,
-                         grow: bool|
-     -> crate::Result<(Polytope, TerminalMethod, usize)> {
-        let cl = sys.closed_loop(p.gain);
-        let rpi = invariant::max_rpi(&cl, p.z_n, &inv(opts.rpi_max_iter), |pr| cb(pr, offset))
-            .map_err(|e| match e {
-                invariant::Error::NotConverged(b) if b.termination != Termination::Stopped => {
-                    crate::Error::TerminalNotConverged {
-                        method: TerminalMethod::MaxRpiLqr,
-                        iterations: b.iterations,
-                    }
-                }
-                other => map_err(other, TerminalMethod::MaxRpiLqr),
-            })?;
-        if !grow || opts.growth_iter == 0 {
-            return Ok((rpi.set, TerminalMethod::MaxRpiLqr, rpi.iterations));
-        }
-        let off2 = offset + rpi.iterations;
-        let g = invariant::grow_rci(&sys, p.z_n, None, &rpi.set, &inv(opts.growth_iter), |pr| {
-            cb(pr, off2)
-        })
-        .map_err(|e| map_err(e, TerminalMethod::InsideOutGrowth { converged: false }))?;
-        if g.termination == Termination::Stopped {
-            return Err(crate::Error::Cancelled);
-        }
-        let converged = g.termination == Termination::Converged;
-        Ok((g.set, TerminalMethod::InsideOutGrowth { converged }, rpi.iterations + g.iterations))
-    };
     let (set, method, iterations) = match &opts.choice {
         TerminalChoice::Given(c) => (c.clone(), TerminalMethod::Given, 0),
-        TerminalChoice::MaxRpiLqr => rpi_then_grow(&mut cb, 0, false)?,
-        TerminalChoice::InsideOutGrowth => rpi_then_grow(&mut cb, 0, true)?,
+        TerminalChoice::MaxRpiLqr => rpi_then_grow(&sys, p, opts, tol, progress, 0, false)?,
+        TerminalChoice::InsideOutGrowth => rpi_then_grow(&sys, p, opts, tol, progress, 0, true)?,
         TerminalChoice::MaxRci { fallback } => {
-            match invariant::max_rci(&sys, p.z_n, None, &inv(opts.max_iter), |pr| cb(pr, 0)) {
-                Ok(r) if r.termination == Termination::Converged => {
-                    (r.set, TerminalMethod::MaxRci, r.iterations)
-                }
-                Ok(r) if r.termination == Termination::Stopped => {
-                    return Err(crate::Error::Cancelled);
-                }
-                Ok(r) => {
-                    // Defensive: an outside-in report that is not converged is never used.
-                    if !*fallback {
-                        return Err(crate::Error::TerminalNotConverged {
-                            method: TerminalMethod::MaxRci,
-                            iterations: r.iterations,
-                        });
-                    }
-                    offset += r.iterations;
-                    let (s, m, it) = rpi_then_grow(&mut cb, offset, true)?;
-                    (s, m, it + offset)
-                }
-                Err(invariant::Error::NotConverged(b)) if b.termination != Termination::Stopped => {
-                    if !*fallback {
-                        return Err(crate::Error::TerminalNotConverged {
-                            method: TerminalMethod::MaxRci,
-                            iterations: b.iterations,
-                        });
-                    }
-                    offset += b.iterations;
-                    let (s, m, it) = rpi_then_grow(&mut cb, offset, true)?;
-                    (s, m, it + offset)
-                }
-                Err(e) => return Err(map_err(e, TerminalMethod::MaxRci)),
-            }
+            max_rci_or_fallback(&sys, p, opts, tol, progress, *fallback)?
         }
     };
     let verified = if opts.verify {
-        if progress(iterations, usize::MAX).is_break() {
-            return Err(crate::Error::Cancelled);
-        }
-        let v = match method {
-            TerminalMethod::MaxRpiLqr => invariant::verify_feedback(&sys, p.gain, &set, None, tol)?,
-            _ => invariant::verify_rci(
-                &sys,
-                &set,
-                None,
-                &invariant::VerifyOptions { tol, ..Default::default() },
-            )?,
-        };
-        Some(v.worst_margin)
+        Some(verified_margin(&sys, p, &set, method, tol, iterations, progress)?)
     } else {
         None
     };
@@ -444,4 +367,145 @@ pub(crate) fn compute(
         elapsed: start.elapsed(),
         verified,
     })
+}
+
+/// The options of one invariant-set recursion of the terminal set: the MPC's
+/// tolerance `tol`, the iteration cap `max_iter` and the time budget of
+/// `opts`.
+fn recursion_options(tol: Tol, max_iter: usize, opts: &TerminalOptions) -> Options {
+    Options { tol, max_iter, time_budget: opts.time_budget, ..Default::default() }
+}
+
+/// The maximal RPI set of the closed loop $z^+ = (\hat A + \hat B K) z +
+/// L_N\hat F\hat w$ (Gilbert–Tan) and, when `grow` is set and
+/// `opts.growth_iter > 0`, its inside-out growth
+/// $K \leftarrow \mathcal Z_N \cap \mathrm{Pre}(K)$: `(set, method,
+/// iterations)`. Iterations are reported to `progress` counted from
+/// `offset`.
+///
+/// # Errors
+/// [`crate::Error::TerminalNotConverged`] when the RPI recursion stops
+/// unconverged, [`crate::Error::Cancelled`] when `progress` stops a
+/// recursion; the other errors of the recursions (see [`map_err`]).
+fn rpi_then_grow(
+    sys: &System,
+    p: &TerminalProblem<'_>,
+    opts: &TerminalOptions,
+    tol: Tol,
+    progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
+    offset: usize,
+    grow: bool,
+) -> crate::Result<(Polytope, TerminalMethod, usize)> {
+    let cl = sys.closed_loop(p.gain);
+    let rpi_opts = recursion_options(tol, opts.rpi_max_iter, opts);
+    let rpi =
+        invariant::max_rpi(&cl, p.z_n, &rpi_opts, |pr| progress(offset + pr.iterations, pr.facets))
+            .map_err(|e| match e {
+                invariant::Error::NotConverged(b) if b.termination != Termination::Stopped => {
+                    crate::Error::TerminalNotConverged {
+                        method: TerminalMethod::MaxRpiLqr,
+                        iterations: b.iterations,
+                    }
+                }
+                other => map_err(other, TerminalMethod::MaxRpiLqr),
+            })?;
+    if !grow || opts.growth_iter == 0 {
+        return Ok((rpi.set, TerminalMethod::MaxRpiLqr, rpi.iterations));
+    }
+    let off2 = offset + rpi.iterations;
+    let grow_opts = recursion_options(tol, opts.growth_iter, opts);
+    let g = invariant::grow_rci(sys, p.z_n, None, &rpi.set, &grow_opts, |pr| {
+        progress(off2 + pr.iterations, pr.facets)
+    })
+    .map_err(|e| map_err(e, TerminalMethod::InsideOutGrowth { converged: false }))?;
+    if g.termination == Termination::Stopped {
+        return Err(crate::Error::Cancelled);
+    }
+    let converged = g.termination == Termination::Converged;
+    Ok((g.set, TerminalMethod::InsideOutGrowth { converged }, rpi.iterations + g.iterations))
+}
+
+/// The maximal RCI set by the outside-in recursion $\Omega \leftarrow \Omega
+/// \cap \mathrm{Pre}(\Omega)$ when it converges within `opts.max_iter`;
+/// otherwise, with `fallback`, the LQR RPI set grown inside-out
+/// ([`rpi_then_grow`], its iterations counted after the outside-in ones):
+/// `(set, method, iterations)`. A non-converged outside-in iterate is never
+/// used.
+///
+/// # Errors
+/// [`crate::Error::TerminalNotConverged`] without `fallback` when the
+/// recursion does not converge, [`crate::Error::Cancelled`] when `progress`
+/// stops it; the errors of [`rpi_then_grow`] and of the recursion (see
+/// [`map_err`]).
+fn max_rci_or_fallback(
+    sys: &System,
+    p: &TerminalProblem<'_>,
+    opts: &TerminalOptions,
+    tol: Tol,
+    progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
+    fallback: bool,
+) -> crate::Result<(Polytope, TerminalMethod, usize)> {
+    let rci_opts = recursion_options(tol, opts.max_iter, opts);
+    let mut offset = 0usize;
+    match invariant::max_rci(sys, p.z_n, None, &rci_opts, |pr| progress(pr.iterations, pr.facets)) {
+        Ok(r) if r.termination == Termination::Converged => {
+            Ok((r.set, TerminalMethod::MaxRci, r.iterations))
+        }
+        Ok(r) if r.termination == Termination::Stopped => Err(crate::Error::Cancelled),
+        Ok(r) => {
+            // Defensive: an outside-in report that is not converged is never used.
+            if !fallback {
+                return Err(crate::Error::TerminalNotConverged {
+                    method: TerminalMethod::MaxRci,
+                    iterations: r.iterations,
+                });
+            }
+            offset += r.iterations;
+            let (s, m, it) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
+            Ok((s, m, it + offset))
+        }
+        Err(invariant::Error::NotConverged(b)) if b.termination != Termination::Stopped => {
+            if !fallback {
+                return Err(crate::Error::TerminalNotConverged {
+                    method: TerminalMethod::MaxRci,
+                    iterations: b.iterations,
+                });
+            }
+            offset += b.iterations;
+            let (s, m, it) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
+            Ok((s, m, it + offset))
+        }
+        Err(e) => Err(map_err(e, TerminalMethod::MaxRci)),
+    }
+}
+
+/// The verifier's worst margin of the terminal set `set` (announced to
+/// `progress` as `(iterations, usize::MAX)`): exact RPI verification of the
+/// LQR closed loop for [`TerminalMethod::MaxRpiLqr`], exact RCI
+/// verification otherwise (paper eq. 13a).
+///
+/// # Errors
+/// [`crate::Error::Cancelled`] when `progress` stops; the verifier's errors.
+fn verified_margin(
+    sys: &System,
+    p: &TerminalProblem<'_>,
+    set: &Polytope,
+    method: TerminalMethod,
+    tol: Tol,
+    iterations: usize,
+    progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
+) -> crate::Result<f64> {
+    if progress(iterations, usize::MAX).is_break() {
+        return Err(crate::Error::Cancelled);
+    }
+    let v = match method {
+        TerminalMethod::MaxRpiLqr => invariant::verify_feedback(sys, p.gain, set, None, tol)?,
+        _ => invariant::verify_rci(
+            sys,
+            set,
+            None,
+            &invariant::VerifyOptions { tol, ..Default::default() },
+        )?,
+    };
+    Ok(v.worst_margin)
 }
