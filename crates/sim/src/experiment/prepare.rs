@@ -256,6 +256,25 @@ impl Scenario {
     /// Every field, in the order of the file (the replay files are read by
     /// `prepare`); returns $\mathcal S$ and $\mathcal U$.
     fn check(&self) -> R<(Polytope, Polytope)> {
+        let (n, m) = self.check_plant()?;
+        self.check_modes()?;
+        self.check_disturbance(n)?;
+        let (s, u) = self.check_constraints_and_weights(n, m)?;
+        self.check_initial_condition(&s, &u, n, m)?;
+        if self.terminal.max_iter == 0 {
+            return Err(invalid(FieldPath::key("terminal").then("max_iter"), Reason::Zero));
+        }
+        if self.terminal.growth_iter == 0 {
+            return Err(invalid(FieldPath::key("terminal").then("growth_iter"), Reason::Zero));
+        }
+        self.validate_faults()?;
+        Ok((s, u))
+    }
+
+    /// The plant: $A_c$ ($n \times n$, $n \ge 1$) and $B_c$ ($n \times m$,
+    /// $m \ge 1$) finite and below [`MAGNITUDE_LIMIT`], and a positive
+    /// finite period T; returns $(n, m)$.
+    fn check_plant(&self) -> R<(usize, usize)> {
         let plant = FieldPath::key("plant");
         let n = self.plant.a.len();
         if n == 0 {
@@ -282,7 +301,15 @@ impl Scenario {
                 Reason::OutOfRange { value: t, lo: f64::MIN_POSITIVE, hi: f64::INFINITY },
             ));
         }
+        Ok((n, m))
+    }
 
+    /// The modes (δ in [0, T], ε and the penalty π non-negative, ε below
+    /// [`MAGNITUDE_LIMIT`]), α and the estimation cost of the run, the
+    /// initial mode, the horizon N, the number of steps and the memory
+    /// estimates of both.
+    fn check_modes(&self) -> R<()> {
+        let t = self.plant.period;
         let modes = FieldPath::key("modes");
         if self.modes.is_empty() {
             return Err(invalid(modes, Reason::Empty));
@@ -321,7 +348,13 @@ impl Scenario {
             return Err(invalid(FieldPath::key("steps"), Reason::Zero));
         }
         self.check_sizes()?;
+        Ok(())
+    }
 
+    /// The disturbance set $\mathcal W$ of the `n` states: bounds of length
+    /// `n`, ordered, below [`MAGNITUDE_LIMIT`] and around the origin, or a
+    /// non-negative radius.
+    fn check_disturbance(&self, n: usize) -> R<()> {
         let d = FieldPath::key("disturbance");
         match &self.disturbance {
             DisturbanceSpec::None {} => {}
@@ -347,7 +380,16 @@ impl Scenario {
                 check_magnitudes(&d.then("radius"), [radius], "the tightening by W")?;
             }
         }
+        Ok(())
+    }
 
+    /// The constraint sets $\mathcal S$ ($n$ states) and $\mathcal U$ ($m$
+    /// inputs), non-empty and bounded, and the weights whose products with
+    /// them must stay finite: the stage cost $x^\top Q x$ on $\mathcal S$,
+    /// $u^\top R u$ on $\mathcal U$, and the LQR weights on $\mathcal Z =
+    /// \mathcal S \times \mathcal U$ (or the given gain $K$); returns
+    /// $\mathcal S$ and $\mathcal U$.
+    fn check_constraints_and_weights(&self, n: usize, m: usize) -> R<(Polytope, Polytope)> {
         let c = FieldPath::key("constraints");
         let s = set_polytope(&c.then("state"), &self.constraints.state, n)?;
         let u = set_polytope(&c.then("input"), &self.constraints.input, m)?;
@@ -377,22 +419,20 @@ impl Scenario {
                 check_magnitudes(&fb.then("k"), k.iter().flatten(), "the feedback K z")?;
             }
         }
+        Ok((s, u))
+    }
 
+    /// The initial condition: $x_0$ ($n$ entries) in $\mathcal S$ and
+    /// $u_{-1}$ ($m$ entries) in $\mathcal U$, both below
+    /// [`MAGNITUDE_LIMIT`].
+    fn check_initial_condition(&self, s: &Polytope, u: &Polytope, n: usize, m: usize) -> R<()> {
         check_vec(&FieldPath::key("x0"), &self.x0, n)?;
         check_vec(&FieldPath::key("u_prev"), &self.u_prev, m)?;
         check_magnitudes(&FieldPath::key("x0"), &self.x0, "the stage cost")?;
         check_magnitudes(&FieldPath::key("u_prev"), &self.u_prev, "the stage cost")?;
-        check_member(&FieldPath::key("x0"), &s, &self.x0, "S")?;
-        check_member(&FieldPath::key("u_prev"), &u, &self.u_prev, "U")?;
-
-        if self.terminal.max_iter == 0 {
-            return Err(invalid(FieldPath::key("terminal").then("max_iter"), Reason::Zero));
-        }
-        if self.terminal.growth_iter == 0 {
-            return Err(invalid(FieldPath::key("terminal").then("growth_iter"), Reason::Zero));
-        }
-        self.validate_faults()?;
-        Ok((s, u))
+        check_member(&FieldPath::key("x0"), s, &self.x0, "S")?;
+        check_member(&FieldPath::key("u_prev"), u, &self.u_prev, "U")?;
+        Ok(())
     }
 
     fn validate_faults(&self) -> R<()> {
