@@ -17,11 +17,12 @@ use crate::error::{Error, Exclusion, Result};
 use crate::limits::SolverLimits;
 use crate::mode::Mode;
 use crate::options::{Backend, ControllerOptions};
-use crate::parallel::{Calibration, Parallelism};
+use crate::parallel::Calibration;
 use crate::selection::Scorer;
 use crate::step::{Decision, EstimateFault, ModeOutcome, Step};
 use crate::tables::Tables;
 use faer::{Col, ColRef, Mat};
+use mpc::Parallelism;
 use mpc::{
     ClarabelQp, DualActiveSet, ModeData, MpcSolution, QpOutcome, QpSolver, QpStatus, QpWorkspace,
 };

@@ -128,8 +128,11 @@ pub use controller::{CALIBRATION_STEPS, Controller};
 pub use error::{Error, Exclusion, Result, error_chain};
 pub use limits::SolverLimits;
 pub use mode::Mode;
+/// How the per-mode solves of a step are spread over threads (the one
+/// enum of the workspace; [`ControllerOptions`] defaults to sequential).
+pub use mpc::Parallelism;
 pub use options::{Backend, ControllerOptions};
-pub use parallel::{Calibration, Parallelism, RAYON_MARGIN};
+pub use parallel::{Calibration, RAYON_MARGIN};
 pub use selection::SelectionRule;
 pub use step::{Decision, EstimateFault, ModeOutcome, Step};
 pub use tables::{ProgressFn, Tables, TablesOptions};

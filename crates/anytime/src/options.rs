@@ -4,8 +4,8 @@
 use faer::Col;
 use mpc::{DualSettings, QpForm};
 
-use crate::parallel::Parallelism;
 use crate::selection::SelectionRule;
+use mpc::Parallelism;
 
 /// Which QP solver a [`Controller`](crate::Controller) uses for every mode pair.
 #[derive(Debug, Clone, Copy, PartialEq)]

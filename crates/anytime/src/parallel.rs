@@ -1,7 +1,8 @@
 //! How a step solves its per-mode problems: one after the other, on rayon's
 //! pool, or whichever of the two a measurement on these tables found faster.
 //!
-//! This module owns [`Parallelism`] and [`Calibration`]. The mode solves of
+//! This module owns [`Calibration`], what resolves [`Parallelism::Auto`]
+//! (the one `Parallelism` of the workspace, `invariant`'s, re-exported). The mode solves of
 //! one step (Algorithm 1, lines 4–8) are independent, and each writes only
 //! its own pair's workspace, so every choice gives the same decisions bit
 //! for bit: the choice is one of wall time only. Rayon pays when a solve
@@ -9,25 +10,8 @@
 //! for a few small QPs the hand-off costs more than it saves, which is why
 //! [`Parallelism::Auto`] measures instead of guessing.
 
+use mpc::Parallelism;
 use std::time::Duration;
-
-/// How a step solves its per-mode problems.
-///
-/// Every variant gives the same decisions bit for bit (the solves are
-/// independent and ties go to the lowest index); they differ in wall time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Parallelism {
-    /// On the calling thread, in mode order.
-    #[default]
-    Sequential,
-    /// On rayon's global pool (the calling thread takes part).
-    Rayon,
-    /// Sequential or rayon, whichever steps faster on these tables and this
-    /// machine: measured by [`Controller::calibrate`](crate::Controller::calibrate)
-    /// (which [`Controller::prime`](crate::Controller::prime) calls). Until
-    /// then, sequential.
-    Auto,
-}
 
 /// What [`Controller::calibrate`](crate::Controller::calibrate) measured:
 /// median wall times of the same step solved sequentially and on rayon, in

@@ -13,15 +13,27 @@ use polytope::Tol;
 pub use polytope::lp::LpEngine;
 use std::time::Duration;
 
-/// How independent LPs (redundancy and containment tests, verifier points)
-/// are run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+/// How independent work is spread over threads: the LPs of the set
+/// iterations (redundancy and containment tests, verifier points) and,
+/// above this crate, the per-mode QP solves of an online step
+/// (`anytime::Controller`). One enum for the whole workspace; each options
+/// struct states its own default.
+///
+/// Every variant gives the same results bit for bit (the pieces of work
+/// are independent and are combined in a fixed order); they differ in wall
+/// time only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Parallelism {
-    /// On the calling thread.
+    /// On the calling thread, in order.
     Sequential,
-    /// On rayon's global pool, in chunks (each chunk reuses one LP solver).
-    #[default]
+    /// On rayon's global pool (the calling thread takes part); the set
+    /// iterations hand out chunks, each reusing one LP solver.
     Rayon,
+    /// Whichever of the two is faster where it is used. The set iterations
+    /// read it as [`Parallelism::Rayon`] (their LP batches always outweigh
+    /// the hand-off); an online controller measures both on its own tables
+    /// (`anytime::Controller::calibrate`) and runs sequentially until then.
+    Auto,
 }
 
 /// Which projection computes $\mathrm{Pre}$.
@@ -88,7 +100,7 @@ impl Default for Options {
             tol: Tol::DEFAULT,
             max_iter: 1000,
             time_budget: None,
-            parallelism: Parallelism::default(),
+            parallelism: Parallelism::Rayon,
             lp: LpEngine::default(),
             projection: Projection::default(),
             margin: 0.0,
@@ -127,7 +139,7 @@ impl Default for VerifyOptions {
             directions: 256,
             combinations: 64,
             seed: 1,
-            parallelism: Parallelism::default(),
+            parallelism: Parallelism::Rayon,
         }
     }
 }

@@ -300,7 +300,9 @@ pub fn verify_rci_sampled(
         Parallelism::Sequential => {
             pts.iter().map(|z| point_margin(sys, &tight, input, z)).collect()
         }
-        Parallelism::Rayon => pts.par_iter().map(|z| point_margin(sys, &tight, input, z)).collect(),
+        Parallelism::Rayon | Parallelism::Auto => {
+            pts.par_iter().map(|z| point_margin(sys, &tight, input, z)).collect()
+        }
     };
     let mut worst: Option<(f64, usize, Option<Col<f64>>)> = None;
     for (i, r) in margins.into_iter().enumerate() {

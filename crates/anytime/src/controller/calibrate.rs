@@ -7,8 +7,9 @@ use faer::ColRef;
 use super::Controller;
 use crate::error::{Error, Result};
 use crate::options::ControllerOptions;
-use crate::parallel::{Calibration, Parallelism, median};
+use crate::parallel::{Calibration, median};
 use crate::step::{Decision, Step};
+use mpc::Parallelism;
 
 impl Controller {
     /// Measures whether this controller's steps run faster sequentially or
