@@ -35,6 +35,8 @@ use crate::system::System;
 use faer::{Col, Mat, MatRef};
 use polytope::lp::LpSolver;
 use polytope::{LpStatus, Polytope, Support, Tol};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 fn margin_ok(tol: Tol, margin: f64, scale: f64) -> bool {
@@ -150,16 +152,16 @@ pub fn verify_feedback(
     Ok(v)
 }
 
-/// SplitMix64: a tiny deterministic generator for the sampled directions.
-struct SplitMix(u64);
+/// The sampler's draws from a seeded ChaCha8 stream (the workspace's one
+/// generator family): raw words, uniform numbers and Box–Muller normals.
+struct Draws(ChaCha8Rng);
 
-impl SplitMix {
+impl Draws {
+    fn new(seed: u64) -> Self {
+        Draws(ChaCha8Rng::seed_from_u64(seed))
+    }
     fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in [0, 1).
     fn unit(&mut self) -> f64 {
@@ -178,7 +180,7 @@ impl SplitMix {
 /// plus random convex combinations of them.
 fn sample_points(c: &Polytope, opts: &VerifyOptions) -> Result<Vec<Col<f64>>> {
     let n = c.dim();
-    let mut rng = SplitMix(opts.seed);
+    let mut rng = Draws::new(opts.seed);
     let mut dirs: Vec<Col<f64>> = Vec::new();
     for i in 0..c.nrows() {
         // A small random tilt makes the maximizer a vertex of facet i rather

@@ -24,8 +24,8 @@ fn samples_hit_the_vertices() {
 }
 
 #[test]
-fn splitmix_is_uniform_enough() {
-    let mut r = SplitMix(7);
+fn draws_are_uniform_and_normal_enough() {
+    let mut r = Draws::new(7);
     let n = 20_000;
     let mean = (0..n).map(|_| r.unit()).sum::<f64>() / n as f64;
     assert!((mean - 0.5).abs() < 0.01);
