@@ -39,9 +39,10 @@
 //! disagree by rounding, the edge is kept (a superfluous edge costs a test,
 //! a missing one could hide a facet of a projection).
 
-use super::redundancy::{Engine, Interior, Irredundant};
+use super::redundancy::{Interior, Irredundant};
 use super::simplex::{self, Outcome, Rows};
 use crate::error::{Error, Result};
+use crate::lp::LpEngine;
 use crate::polytope::Polytope;
 use crate::tol::Tol;
 use faer::{Col, Mat};
@@ -373,7 +374,7 @@ impl FacetGraph {
         );
         let hint = hint.map(|f| Interior { center: f.center.clone(), radius: 0.0 });
         let (kept, interior) =
-            match sub.irredundant_rows_from(self.tol, Engine::Simplex, hint.as_ref()) {
+            match sub.irredundant_rows_from(self.tol, LpEngine::Simplex, hint.as_ref()) {
                 Ok(r) => r,
                 Err(Error::Unbounded) => return Err(Error::Unbounded),
                 Err(e) => return Err(e),

@@ -4,8 +4,9 @@
 //! $h_{P \oplus Q} = h_P + h_Q$ (the lazy [`crate::MinkowskiSum`] uses only
 //! that); here the sum is turned into an H-representation.
 
-use super::redundancy::{Engine, Irredundant};
+use super::redundancy::Irredundant;
 use crate::error::Result;
+use crate::lp::LpEngine;
 use crate::polytope::Polytope;
 use crate::support::Support;
 use crate::tol::Tol;
@@ -38,8 +39,8 @@ impl Polytope {
         let n = self.dim();
         assert_eq!(n, q.dim(), "minkowski_sum: dimensions differ");
         let (pi, qi) = match (
-            self.irredundant_rows(tol, Engine::Simplex)?,
-            q.irredundant_rows(tol, Engine::Simplex)?,
+            self.irredundant_rows(tol, LpEngine::Simplex)?,
+            q.irredundant_rows(tol, LpEngine::Simplex)?,
         ) {
             (Irredundant::Rows(a), Irredundant::Rows(b)) => (a, b),
             _ => return Ok(Polytope::empty(n)),

@@ -12,10 +12,10 @@
 //! the rows of a projection against a set (the containment step of
 //! $\Omega \subseteq \mathrm{Pre}(\Omega)$).
 
-use super::redundancy::{Engine, Interior, Irredundant};
+use super::redundancy::{Interior, Irredundant};
 use super::simplex::{self, Outcome, Rows};
 use crate::error::{Error, Result};
-use crate::lp::{LpSolver, LpStatus};
+use crate::lp::{LpEngine, LpSolver, LpStatus};
 use crate::polytope::Polytope;
 use crate::tol::Tol;
 use faer::{Col, Mat, MatRef};
@@ -161,7 +161,7 @@ impl Polytope {
             seen[d] = true;
         }
         let kd = dims.len();
-        let (rows, interior) = match self.irredundant_rows_from(tol, Engine::Simplex, None)? {
+        let (rows, interior) = match self.irredundant_rows_from(tol, LpEngine::Simplex, None)? {
             (Irredundant::Empty, _) => return Ok(Polytope::empty(kd)),
             (Irredundant::Rows(r), i) => (r, i),
         };
@@ -221,7 +221,7 @@ impl Polytope {
                 let hint = hint_for(&cols);
                 match sys.polytope(&cols).irredundant_rows_from(
                     tol,
-                    Engine::Simplex,
+                    LpEngine::Simplex,
                     hint.as_ref(),
                 )? {
                     (Irredundant::Empty, _) => return Ok(Polytope::empty(kd)),
@@ -235,7 +235,7 @@ impl Polytope {
         }
         let out = sys.polytope(dims);
         let hint = hint_for(dims);
-        match out.irredundant_rows_from(tol, Engine::Simplex, hint.as_ref())? {
+        match out.irredundant_rows_from(tol, LpEngine::Simplex, hint.as_ref())? {
             (Irredundant::Empty, _) => Ok(Polytope::empty(kd)),
             (Irredundant::Rows(r), _) => Ok(out.select_rows(&r)),
         }

@@ -46,15 +46,6 @@ pub(crate) struct Interior {
     pub radius: f64,
 }
 
-/// Which LP engine Clarkson's tests use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Engine {
-    /// The certified warm-started dense simplex, with clarabel as fallback.
-    Simplex,
-    /// Clarabel for every test (the reference; slower).
-    Clarabel,
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum St {
     Unknown,
@@ -135,7 +126,7 @@ impl Polytope {
     /// # Errors
     /// [`crate::Error::Lp`] if the LP for the interior point fails.
     pub fn remove_redundant(&self, tol: Tol) -> Result<Polytope> {
-        match self.irredundant_rows(tol, Engine::Simplex)? {
+        match self.irredundant_rows(tol, LpEngine::Simplex)? {
             Irredundant::Empty => Ok(Polytope::empty(self.dim())),
             Irredundant::Rows(r) => Ok(self.select_rows(&r)),
         }
@@ -148,7 +139,7 @@ impl Polytope {
     /// As [`Polytope::remove_redundant`].
     #[doc(hidden)]
     pub fn remove_redundant_clarabel(&self, tol: Tol) -> Result<Polytope> {
-        match self.irredundant_rows(tol, Engine::Clarabel)? {
+        match self.irredundant_rows(tol, LpEngine::Clarabel)? {
             Irredundant::Empty => Ok(Polytope::empty(self.dim())),
             Irredundant::Rows(r) => Ok(self.select_rows(&r)),
         }
@@ -169,7 +160,7 @@ impl Polytope {
     }
 
     /// The irredundant rows of `self` (see [`Polytope::remove_redundant`]).
-    pub(crate) fn irredundant_rows(&self, tol: Tol, engine: Engine) -> Result<Irredundant> {
+    pub(crate) fn irredundant_rows(&self, tol: Tol, engine: LpEngine) -> Result<Irredundant> {
         Ok(self.irredundant_rows_from(tol, engine, None)?.0)
     }
 
@@ -179,7 +170,7 @@ impl Polytope {
     pub(crate) fn irredundant_rows_from(
         &self,
         tol: Tol,
-        engine: Engine,
+        engine: LpEngine,
         hint: Option<&Interior>,
     ) -> Result<(Irredundant, Option<Interior>)> {
         let (m, n) = (self.nrows(), self.dim());
@@ -436,16 +427,16 @@ impl Facets {
         None
     }
 
-    fn test(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol, engine: Engine) -> Test {
+    fn test(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol, engine: LpEngine) -> Test {
         let ak = p.row(k);
         let bk = p.b[k];
-        if engine == Engine::Simplex
+        if engine == LpEngine::Simplex
             && self.rows.len() > WS_MIN * p.n
             && let Some(t) = self.test_working_set(p, k, c, tol)
         {
             return t;
         }
-        if engine == Engine::Simplex {
+        if engine == LpEngine::Simplex {
             let near = self
                 .cache
                 .iter()
@@ -488,12 +479,7 @@ impl Facets {
         let a = Mat::from_fn(mf + 1, n, |i, j| if i < mf { self.rows.row(i)[j] } else { ak[j] });
         let b = Col::from_fn(mf + 1, |i| if i < mf { self.rows.b[i] } else { bk + 1.0 });
         let cc = Col::from_fn(n, |j| -ak[j]);
-        let lp_engine = match engine {
-            Engine::Simplex => LpEngine::Simplex,
-            Engine::Clarabel => LpEngine::Clarabel,
-        };
-        let s =
-            LpSolver::with_engine(a.as_ref(), b.as_ref(), None, lp_engine).minimize(cc.as_ref());
+        let s = LpSolver::with_engine(a.as_ref(), b.as_ref(), None, engine).minimize(cc.as_ref());
         match s.status {
             LpStatus::Optimal if tol.le_dist(-s.value, bk) => Test::Implied,
             LpStatus::Optimal => Test::Violated(s.x.iter().copied().collect()),
@@ -504,7 +490,7 @@ impl Facets {
 
 /// Clarkson's algorithm from the interior point `c`; returns the kept rows
 /// (indices into `p`).
-fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: Engine) -> Vec<usize> {
+fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> Vec<usize> {
     let (m, n) = (p.nrows(), p.dim());
     let mut rows = Rows::new(n);
     for i in 0..m {
@@ -572,7 +558,7 @@ fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: Engine) -> Vec<usize> {
     }
 
     // Filter: rows implied by the bounding box of the facets found so far.
-    if facets.rows.len() >= n && engine == Engine::Simplex {
+    if facets.rows.len() >= n && engine == LpEngine::Simplex {
         let mut lo = vec![f64::NEG_INFINITY; n];
         let mut hi = vec![f64::INFINITY; n];
         let mut warm: Option<Vec<usize>> = None;
@@ -754,8 +740,8 @@ mod tests {
     fn engines_agree() {
         for (n, seed) in [(2, 1), (3, 2), (4, 3), (5, 4), (6, 5)] {
             let p = sample(n, 12 * n, 20 * n, seed);
-            let fast = p.irredundant_rows(Tol::DEFAULT, Engine::Simplex).unwrap();
-            let slow = p.irredundant_rows(Tol::DEFAULT, Engine::Clarabel).unwrap();
+            let fast = p.irredundant_rows(Tol::DEFAULT, LpEngine::Simplex).unwrap();
+            let slow = p.irredundant_rows(Tol::DEFAULT, LpEngine::Clarabel).unwrap();
             assert_eq!(fast, slow, "n = {n}");
             let base = p.remove_redundant_per_row_lp(Tol::DEFAULT).unwrap();
             let Irredundant::Rows(r) = fast else { panic!("non-empty") };
