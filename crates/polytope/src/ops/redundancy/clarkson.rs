@@ -1,0 +1,445 @@
+//! Clarkson's output-sensitive algorithm behind
+//! [`Polytope::remove_redundant`]: facets certified without LPs by rays
+//! from an interior point (seeded directions, walks within a row's
+//! hyperplane), the bounding-box filter, and one LP per remaining row over
+//! the facets found so far.
+
+use crate::lp::{LpEngine, LpSolver, LpStatus};
+use crate::ops::simplex::{self, Outcome, Rows};
+use crate::polytope::Polytope;
+use crate::tol::{ROUNDING, Tol};
+use faer::{Col, Mat};
+
+/// Clarkson's LPs over more than `WS_MIN · n` facets go through a working
+/// set first.
+const WS_MIN: usize = 24;
+
+/// Relative gap between the first and second hit of a ray for the first hit
+/// to certify a facet.
+const RAY_GAP: f64 = 1e-9;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum St {
+    Unknown,
+    Facet,
+    Kept,
+    Redundant,
+}
+
+/// Deterministic splitmix64 (seeded directions only; no global state).
+pub(super) struct Mix(pub(super) u64);
+impl Mix {
+    pub(super) fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// First row hit by the ray `c + t d` (`t > 0`) among rows with `live[k]`,
+/// if it is hit strictly first. `s` holds the slacks `b − A c`.
+pub(super) fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
+    let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+    let dn = simplex::dot(d, d).sqrt();
+    let mut ads = vec![0.0; rows.len()];
+    rows.mul(d, &mut ads);
+    let thr = 1e-12 * dn;
+    for k in 0..rows.len() {
+        let ad = ads[k];
+        if ad <= thr || !live[k] || s[k] >= t2 * ad {
+            continue;
+        }
+        let t = s[k] / ad;
+        if t < t1 {
+            t2 = t1;
+            t1 = t;
+            k1 = k;
+        } else {
+            t2 = t;
+        }
+    }
+    (k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) + 1e-300).then_some(k1)
+}
+
+/// Facet certificates for row `k` without LP: rays from `c` toward points of
+/// the hyperplane of row `k`, starting at its foot point `c + s_k a_k` and
+/// moving within the hyperplane past each row that blocks the ray (at most
+/// `steps` rays). Returns every row a ray hit strictly first.
+fn walk(rows: &Rows, s: &[f64], live: &[bool], c: &[f64], k: usize, steps: usize) -> Vec<usize> {
+    let ak = rows.row(k);
+    let mut z: Vec<f64> = c.iter().zip(ak).map(|(ci, ai)| ci + s[k] * ai).collect();
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let d: Vec<f64> = z.iter().zip(c).map(|(zi, ci)| zi - ci).collect();
+        let Some(j) = shoot(rows, s, live, &d) else { break };
+        out.push(j);
+        if j == k {
+            break;
+        }
+        // Move z within a_k·x = b_k onto a_j·x = b_j − 0.01 s_j.
+        let aj = rows.row(j);
+        let g = simplex::dot(aj, ak);
+        let denom = 1.0 - g * g;
+        if denom < 1e-9 {
+            break;
+        }
+        let viol = simplex::dot(aj, &z) - rows.b[j] + 0.01 * s[j];
+        let f = viol / denom;
+        for t in 0..z.len() {
+            z[t] -= f * (aj[t] - g * ak[t]);
+        }
+    }
+    out
+}
+
+/// Verdict of one Clarkson test.
+enum Test {
+    /// The facets found so far imply the row.
+    Implied,
+    /// This point satisfies the facets found so far and violates the row.
+    Violated(Vec<f64>),
+    /// No reliable answer.
+    Unsure,
+}
+
+struct Facets {
+    rows: Rows,
+    /// The last basis, and a cache of (objective, optimal basis) pairs: a
+    /// test starts from the basis whose objective is closest to its own.
+    last: Option<Vec<usize>>,
+    cache: Vec<(Vec<f64>, Vec<usize>)>,
+}
+
+impl Facets {
+    fn remember(&mut self, d: &[f64], basis: &[usize]) {
+        const CACHE: usize = 2048;
+        if self.cache.len() < CACHE {
+            self.cache.push((d.to_vec(), basis.to_vec()));
+        } else {
+            let slot = self.rows.len().wrapping_mul(7919).wrapping_add(basis[0]) % CACHE;
+            self.cache[slot] = (d.to_vec(), basis.to_vec());
+        }
+        self.last = Some(basis.to_vec());
+    }
+
+    fn push(&mut self, p: &Rows, k: usize) {
+        self.rows.push(p.row(k), p.b[k]);
+    }
+
+    /// The LP over the facets by constraint generation: solve it over a
+    /// small working set `W ⊆ F` (the rows most aligned with `a_k`), add the
+    /// rows of `F` its answer violates, repeat. `W ⊆ F`, so "implied by `W`"
+    /// already proves "implied by `F`", and a point of `W` that satisfies all
+    /// of `F` is a point of `F`. `None` when it does not settle quickly.
+    fn test_working_set(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol) -> Option<Test> {
+        let n = p.n;
+        let ak = p.row(k);
+        let bk = p.b[k];
+        let mf = self.rows.len();
+        let mut vals = vec![0.0; mf];
+        self.rows.mul(ak, &mut vals);
+        let mut idx: Vec<usize> = (0..mf).collect();
+        let first = (4 * n).min(mf);
+        idx.select_nth_unstable_by(first - 1, |&i, &j| vals[j].total_cmp(&vals[i]));
+        let mut in_w = vec![false; mf];
+        let mut w: Vec<usize> = idx[..first].to_vec();
+        for &i in &w {
+            in_w[i] = true;
+        }
+        let stop = bk + 2.0 * tol.abs + 2.0 * ROUNDING * bk.abs();
+        for _ in 0..10 {
+            let mut sub = Rows::new(n);
+            for &i in &w {
+                sub.push(self.rows.row(i), self.rows.b[i]);
+            }
+            // Rows of F to rank for addition: most violated at `x`, or most
+            // aligned with the ray `d`.
+            let score: Vec<f64> = match simplex::maximize(&sub, ak, c, &[], stop) {
+                Outcome::Optimal { value, .. } if tol.le_dist(value, bk) => {
+                    return Some(Test::Implied);
+                }
+                Outcome::Optimal { x, .. } | Outcome::Reached { x, .. } => {
+                    let xn = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    self.rows.mul(&x, &mut vals);
+                    let viol: Vec<f64> = (0..mf)
+                        .map(|i| {
+                            let b = self.rows.b[i];
+                            let v = vals[i] - b;
+                            if v > 1e-9 * (1.0 + b.abs() + xn) { v } else { f64::NEG_INFINITY }
+                        })
+                        .collect();
+                    if viol.iter().all(|v| *v == f64::NEG_INFINITY) {
+                        return Some(Test::Violated(x));
+                    }
+                    viol
+                }
+                Outcome::Unbounded { d, .. } => {
+                    let dn = simplex::dot(&d, &d).sqrt();
+                    self.rows.mul(&d, &mut vals);
+                    (0..mf)
+                        .map(|i| if vals[i] > 1e-9 * dn { vals[i] } else { f64::NEG_INFINITY })
+                        .collect()
+                }
+                Outcome::Failed => return None,
+            };
+            let mut cand: Vec<usize> =
+                (0..mf).filter(|&i| !in_w[i] && score[i] > f64::NEG_INFINITY).collect();
+            if cand.is_empty() {
+                return None;
+            }
+            let add = (2 * n).min(cand.len());
+            cand.select_nth_unstable_by(add - 1, |&i, &j| score[j].total_cmp(&score[i]));
+            for &i in &cand[..add] {
+                in_w[i] = true;
+                w.push(i);
+            }
+        }
+        None
+    }
+
+    fn test(&mut self, p: &Rows, k: usize, c: &[f64], tol: Tol, engine: LpEngine) -> Test {
+        let ak = p.row(k);
+        let bk = p.b[k];
+        if engine == LpEngine::Simplex
+            && self.rows.len() > WS_MIN * p.n
+            && let Some(t) = self.test_working_set(p, k, c, tol)
+        {
+            return t;
+        }
+        if engine == LpEngine::Simplex {
+            let near = self
+                .cache
+                .iter()
+                .map(|(d, b)| (simplex::dot(d, ak), b))
+                .max_by(|x, y| x.0.total_cmp(&y.0))
+                .map(|(_, b)| b.as_slice());
+            let mut warm: Vec<&[usize]> = Vec::with_capacity(2);
+            warm.extend(near);
+            warm.extend(self.last.as_deref());
+            let stop = bk + 2.0 * tol.abs + 2.0 * ROUNDING * bk.abs();
+            match simplex::maximize(&self.rows, ak, c, &warm, stop) {
+                Outcome::Optimal { x, basis, value, .. } => {
+                    self.remember(ak, &basis);
+                    if tol.le_dist(value, bk) {
+                        return Test::Implied;
+                    }
+                    return Test::Violated(x);
+                }
+                Outcome::Reached { x, basis } => {
+                    self.remember(ak, &basis);
+                    return Test::Violated(x);
+                }
+                Outcome::Unbounded { x, d } => {
+                    let ad = simplex::dot(ak, &d);
+                    let dn = simplex::dot(&d, &d).sqrt();
+                    let ok = ad > 1e-9 * dn
+                        && (0..self.rows.len()).all(|r| self.rows.dot_row(r, &d) <= 1e-9 * dn);
+                    if ok {
+                        let t = ((bk + 1.0 - simplex::dot(ak, &x)) / ad).max(0.0);
+                        let y: Vec<f64> = x.iter().zip(&d).map(|(xi, di)| xi + t * di).collect();
+                        return Test::Violated(y);
+                    }
+                }
+                Outcome::Failed => {}
+            }
+        }
+        // Clarabel over the facets plus a_k x ≤ b_k + 1 (which bounds the LP).
+        let n = p.n;
+        let mf = self.rows.len();
+        let a = Mat::from_fn(mf + 1, n, |i, j| if i < mf { self.rows.row(i)[j] } else { ak[j] });
+        let b = Col::from_fn(mf + 1, |i| if i < mf { self.rows.b[i] } else { bk + 1.0 });
+        let cc = Col::from_fn(n, |j| -ak[j]);
+        let s = LpSolver::with_engine(a.as_ref(), b.as_ref(), None, engine).minimize(cc.as_ref());
+        match s.status {
+            LpStatus::Optimal if tol.le_dist(-s.value, bk) => Test::Implied,
+            LpStatus::Optimal => Test::Violated(s.x.iter().copied().collect()),
+            _ => Test::Unsure,
+        }
+    }
+}
+
+/// Clarkson's algorithm from the interior point `c`; returns the kept rows
+/// (indices into `p`).
+pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> Vec<usize> {
+    let (m, n) = (p.nrows(), p.dim());
+    let mut rows = Rows::new(n);
+    for i in 0..m {
+        let r: Vec<f64> = (0..n).map(|j| p.a()[(i, j)]).collect();
+        rows.push(&r, p.b()[i]);
+    }
+    let s: Vec<f64> = (0..m).map(|k| p.b()[k] - rows.dot_row(k, c)).collect();
+    let mut st = vec![St::Unknown; m];
+    let mut facets = Facets { rows: Rows::new(n), last: None, cache: Vec::new() };
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| s[i].total_cmp(&s[j]));
+
+    // Seeding: rays along row normals (closest rows first), ±axes and
+    // pseudo-random directions; O(m·n) each, no LP.
+    let mut dirs: Vec<f64> = Vec::new();
+    let stride = m.div_ceil(4096);
+    for k in (0..m).step_by(stride) {
+        dirs.extend_from_slice(rows.row(k));
+    }
+    for j in 0..n {
+        for sgn in [1.0, -1.0] {
+            let mut e = vec![0.0; n];
+            e[j] = sgn;
+            dirs.extend_from_slice(&e);
+        }
+    }
+    let mut mix = Mix(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64);
+    for _ in 0..(4 * n).max(32) {
+        for _ in 0..n {
+            dirs.push(mix.next_f64());
+        }
+    }
+    let ndirs = dirs.len() / n;
+    // Batched A·D (faer matmul), then the first and second hit per column.
+    let amat = Mat::from_fn(m, n, |i, j| rows.row(i)[j]);
+    let block = 128;
+    let mut start = 0;
+    while start < ndirs {
+        let cols = block.min(ndirs - start);
+        let dm = Mat::from_fn(n, cols, |i, j| dirs[(start + j) * n + i]);
+        let ad = &amat * &dm;
+        for j in 0..cols {
+            let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+            let dn = dm.col(j).norm_l2();
+            for k in 0..m {
+                let v = ad[(k, j)];
+                // `s_k / v < t2` without dividing for the many rows hit late.
+                if v > 1e-12 * dn && s[k] < t2 * v {
+                    let t = s[k] / v;
+                    if t < t1 {
+                        t2 = t1;
+                        t1 = t;
+                        k1 = k;
+                    } else {
+                        t2 = t;
+                    }
+                }
+            }
+            if k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) && st[k1] == St::Unknown {
+                st[k1] = St::Facet;
+                facets.push(&rows, k1);
+            }
+        }
+        start += cols;
+    }
+
+    // Filter: rows implied by the bounding box of the facets found so far.
+    if facets.rows.len() >= n && engine == LpEngine::Simplex {
+        let mut lo = vec![f64::NEG_INFINITY; n];
+        let mut hi = vec![f64::INFINITY; n];
+        let mut warm: Option<Vec<usize>> = None;
+        for j in 0..n {
+            for sgn in [1.0, -1.0] {
+                let mut e = vec![0.0; n];
+                e[j] = sgn;
+                let w: Vec<&[usize]> = warm.iter().map(|b| b.as_slice()).collect();
+                if let Outcome::Optimal { value, basis, .. } =
+                    simplex::maximize(&facets.rows, &e, c, &w, f64::INFINITY)
+                {
+                    let v = value + 1e-9 * (1.0 + value.abs());
+                    if sgn > 0.0 {
+                        hi[j] = v;
+                    } else {
+                        lo[j] = -v;
+                    }
+                    warm = Some(basis);
+                }
+            }
+        }
+        for k in 0..m {
+            if st[k] != St::Unknown {
+                continue;
+            }
+            let r = rows.row(k);
+            let mut h = 0.0;
+            for j in 0..n {
+                let v = r[j];
+                if v > 0.0 {
+                    h += v * hi[j];
+                } else if v < 0.0 {
+                    h += v * lo[j];
+                }
+            }
+            if h.is_finite() && tol.le_dist(h, rows.b[k]) {
+                st[k] = St::Redundant;
+            }
+        }
+    }
+
+    // Clarkson's loop.
+    let mut live: Vec<bool> = st.iter().map(|&x| x != St::Redundant).collect();
+    let (mut walks, mut walk_hits) = (0usize, 0usize);
+    for &k in &order {
+        if st[k] != St::Unknown {
+            continue;
+        }
+        // Cheap certificates first, while they pay off (at least one walk in
+        // five certifies its own row).
+        if walks < 32 || 5 * walk_hits >= walks {
+            walks += 1;
+            for j in walk(&rows, &s, &live, c, k, 4) {
+                if st[j] == St::Unknown {
+                    st[j] = St::Facet;
+                    facets.push(&rows, j);
+                    if j == k {
+                        walk_hits += 1;
+                    }
+                }
+            }
+            if st[k] != St::Unknown {
+                continue;
+            }
+        }
+        let mut perturb = 0;
+        loop {
+            match facets.test(&rows, k, c, tol, engine) {
+                Test::Implied => {
+                    st[k] = St::Redundant;
+                    live[k] = false;
+                    break;
+                }
+                Test::Unsure => {
+                    st[k] = St::Kept;
+                    facets.push(&rows, k);
+                    break;
+                }
+                Test::Violated(x) => {
+                    let mut d: Vec<f64> = x.iter().zip(c).map(|(xi, ci)| xi - ci).collect();
+                    if perturb > 0 {
+                        let dn = simplex::dot(&d, &d).sqrt();
+                        for v in d.iter_mut() {
+                            *v += 1e-3 * dn * mix.next_f64();
+                        }
+                    }
+                    match shoot(&rows, &s, &live, &d) {
+                        Some(j) if j == k => {
+                            st[k] = St::Facet;
+                            facets.push(&rows, k);
+                            break;
+                        }
+                        Some(j) if st[j] == St::Unknown => {
+                            st[j] = St::Facet;
+                            facets.push(&rows, j);
+                        }
+                        _ => {
+                            perturb += 1;
+                            if perturb > 4 {
+                                st[k] = St::Kept;
+                                facets.push(&rows, k);
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (0..m).filter(|&k| matches!(st[k], St::Facet | St::Kept)).collect()
+}
