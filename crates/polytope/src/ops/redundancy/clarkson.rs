@@ -265,73 +265,147 @@ impl Facets {
 /// (indices into `p`).
 pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> Vec<usize> {
     let (m, n) = (p.nrows(), p.dim());
-    let mut rows = Rows::new(n);
-    for i in 0..m {
-        let r: Vec<f64> = (0..n).map(|j| p.a()[(i, j)]).collect();
-        rows.push(&r, p.b()[i]);
-    }
-    let s: Vec<f64> = (0..m).map(|k| p.b()[k] - rows.dot_row(k, c)).collect();
-    let mut st = vec![St::Unknown; m];
-    let mut facets = Facets { rows: Rows::new(n), last: None, cache: Vec::new() };
+    let mut run = Clarkson::new(p, c, tol, engine);
     let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&i, &j| s[i].total_cmp(&s[j]));
+    order.sort_by(|&i, &j| run.s[i].total_cmp(&run.s[j]));
 
     // Seeding: rays along row normals (closest rows first), ±axes and
     // pseudo-random directions; O(m·n) each, no LP.
-    let mut dirs: Vec<f64> = Vec::new();
-    let stride = m.div_ceil(4096);
-    for k in (0..m).step_by(stride) {
-        dirs.extend_from_slice(rows.row(k));
-    }
-    for j in 0..n {
-        for sgn in [1.0, -1.0] {
-            let mut e = vec![0.0; n];
-            e[j] = sgn;
-            dirs.extend_from_slice(&e);
-        }
-    }
-    let mut mix = Mix(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64);
-    for _ in 0..(4 * n).max(32) {
-        for _ in 0..n {
-            dirs.push(mix.next_f64());
-        }
-    }
-    let ndirs = dirs.len() / n;
-    // Batched A·D (faer matmul), then the first and second hit per column.
-    let amat = Mat::from_fn(m, n, |i, j| rows.row(i)[j]);
-    let block = 128;
-    let mut start = 0;
-    while start < ndirs {
-        let cols = block.min(ndirs - start);
-        let dm = Mat::from_fn(n, cols, |i, j| dirs[(start + j) * n + i]);
-        let ad = &amat * &dm;
-        for j in 0..cols {
-            let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
-            let dn = dm.col(j).norm_l2();
-            for k in 0..m {
-                let v = ad[(k, j)];
-                // `s_k / v < t2` without dividing for the many rows hit late.
-                if v > 1e-12 * dn && s[k] < t2 * v {
-                    let t = s[k] / v;
-                    if t < t1 {
-                        t2 = t1;
-                        t1 = t;
-                        k1 = k;
-                    } else {
-                        t2 = t;
-                    }
-                }
-            }
-            if k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) && st[k1] == St::Unknown {
-                st[k1] = St::Facet;
-                facets.push(&rows, k1);
-            }
-        }
-        start += cols;
-    }
+    let dirs = run.seed_directions();
+    run.shoot_seeds(&dirs);
 
     // Filter: rows implied by the bounding box of the facets found so far.
-    if facets.rows.len() >= n && engine == LpEngine::Simplex {
+    if run.facets.rows.len() >= n && engine == LpEngine::Simplex {
+        run.drop_box_implied();
+    }
+
+    // Clarkson's loop.
+    run.search(&order);
+    (0..m).filter(|&k| matches!(run.st[k], St::Facet | St::Kept)).collect()
+}
+
+/// Clarkson's algorithm in progress over the rows of one polytope.
+struct Clarkson<'a> {
+    /// The polytope's rows.
+    rows: Rows,
+    /// Their slacks `b − A c` at the interior point `c`.
+    s: Vec<f64>,
+    /// The interior point all rays start from.
+    c: &'a [f64],
+    tol: Tol,
+    engine: LpEngine,
+    /// What is known of each row.
+    st: Vec<St>,
+    /// The rows not known to be redundant (those a ray can hit), set when
+    /// Clarkson's loop starts.
+    live: Vec<bool>,
+    /// The facets found so far: the rows of every LP test.
+    facets: Facets,
+    /// The seeded pseudo-random directions.
+    mix: Mix,
+}
+
+impl<'a> Clarkson<'a> {
+    /// The rows of `p` and their slacks at `c`, every row unknown, no facet.
+    fn new(p: &Polytope, c: &'a [f64], tol: Tol, engine: LpEngine) -> Self {
+        let (m, n) = (p.nrows(), p.dim());
+        let mut rows = Rows::new(n);
+        for i in 0..m {
+            let r: Vec<f64> = (0..n).map(|j| p.a()[(i, j)]).collect();
+            rows.push(&r, p.b()[i]);
+        }
+        let s: Vec<f64> = (0..m).map(|k| p.b()[k] - rows.dot_row(k, c)).collect();
+        Clarkson {
+            rows,
+            s,
+            c,
+            tol,
+            engine,
+            st: vec![St::Unknown; m],
+            live: Vec::new(),
+            facets: Facets { rows: Rows::new(n), last: None, cache: Vec::new() },
+            mix: Mix(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64),
+        }
+    }
+
+    /// Row `k` is a facet (or is kept as one) with status `st`: the LP
+    /// tests now include it.
+    fn add_facet(&mut self, k: usize, st: St) {
+        self.st[k] = st;
+        self.facets.push(&self.rows, k);
+    }
+
+    /// The seeding directions, `n` entries each: the row normals (at most
+    /// 4096 of them, evenly strided), the ±axes and `max(4n, 32)` seeded
+    /// pseudo-random directions.
+    fn seed_directions(&mut self) -> Vec<f64> {
+        let (m, n) = (self.rows.len(), self.rows.n);
+        let mut dirs: Vec<f64> = Vec::new();
+        let stride = m.div_ceil(4096);
+        for k in (0..m).step_by(stride) {
+            dirs.extend_from_slice(self.rows.row(k));
+        }
+        for j in 0..n {
+            for sgn in [1.0, -1.0] {
+                let mut e = vec![0.0; n];
+                e[j] = sgn;
+                dirs.extend_from_slice(&e);
+            }
+        }
+        for _ in 0..(4 * n).max(32) {
+            for _ in 0..n {
+                dirs.push(self.mix.next_f64());
+            }
+        }
+        dirs
+    }
+
+    /// Shoots a ray from `c` along every direction of `dirs`: a row hit
+    /// strictly first (by the relative gap [`RAY_GAP`]) is a facet. Batched
+    /// `A·D` (faer matmul), then the first and second hit per column.
+    fn shoot_seeds(&mut self, dirs: &[f64]) {
+        let (m, n) = (self.rows.len(), self.rows.n);
+        let s = &self.s;
+        let ndirs = dirs.len() / n;
+        let amat = Mat::from_fn(m, n, |i, j| self.rows.row(i)[j]);
+        let block = 128;
+        let mut start = 0;
+        while start < ndirs {
+            let cols = block.min(ndirs - start);
+            let dm = Mat::from_fn(n, cols, |i, j| dirs[(start + j) * n + i]);
+            let ad = &amat * &dm;
+            for j in 0..cols {
+                let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+                let dn = dm.col(j).norm_l2();
+                for k in 0..m {
+                    let v = ad[(k, j)];
+                    // `s_k / v < t2` without dividing for the many rows hit late.
+                    if v > 1e-12 * dn && s[k] < t2 * v {
+                        let t = s[k] / v;
+                        if t < t1 {
+                            t2 = t1;
+                            t1 = t;
+                            k1 = k;
+                        } else {
+                            t2 = t;
+                        }
+                    }
+                }
+                if k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) && self.st[k1] == St::Unknown {
+                    self.st[k1] = St::Facet;
+                    self.facets.push(&self.rows, k1);
+                }
+            }
+            start += cols;
+        }
+    }
+
+    /// The bounding-box filter: marks redundant every unknown row whose
+    /// support over the bounding box of the facets found so far (2n
+    /// warm-started LPs) is at most its right-hand side.
+    fn drop_box_implied(&mut self) {
+        let (m, n) = (self.rows.len(), self.rows.n);
+        let (c, tol) = (self.c, self.tol);
         let mut lo = vec![f64::NEG_INFINITY; n];
         let mut hi = vec![f64::INFINITY; n];
         let mut warm: Option<Vec<usize>> = None;
@@ -341,7 +415,7 @@ pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> V
                 e[j] = sgn;
                 let w: Vec<&[usize]> = warm.iter().map(|b| b.as_slice()).collect();
                 if let Outcome::Optimal { value, basis, .. } =
-                    simplex::maximize(&facets.rows, &e, c, &w, f64::INFINITY)
+                    simplex::maximize(&self.facets.rows, &e, c, &w, f64::INFINITY)
                 {
                     let v = value + 1e-9 * (1.0 + value.abs());
                     if sgn > 0.0 {
@@ -354,10 +428,10 @@ pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> V
             }
         }
         for k in 0..m {
-            if st[k] != St::Unknown {
+            if self.st[k] != St::Unknown {
                 continue;
             }
-            let r = rows.row(k);
+            let r = self.rows.row(k);
             let mut h = 0.0;
             for j in 0..n {
                 let v = r[j];
@@ -367,47 +441,68 @@ pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> V
                     h += v * lo[j];
                 }
             }
-            if h.is_finite() && tol.le_dist(h, rows.b[k]) {
-                st[k] = St::Redundant;
+            if h.is_finite() && tol.le_dist(h, self.rows.b[k]) {
+                self.st[k] = St::Redundant;
             }
         }
     }
 
-    // Clarkson's loop.
-    let mut live: Vec<bool> = st.iter().map(|&x| x != St::Redundant).collect();
-    let (mut walks, mut walk_hits) = (0usize, 0usize);
-    for &k in &order {
-        if st[k] != St::Unknown {
-            continue;
-        }
-        // Cheap certificates first, while they pay off (at least one walk in
-        // five certifies its own row).
-        if walks < 32 || 5 * walk_hits >= walks {
-            walks += 1;
-            for j in walk(&rows, &s, &live, c, k, 4) {
-                if st[j] == St::Unknown {
-                    st[j] = St::Facet;
-                    facets.push(&rows, j);
-                    if j == k {
-                        walk_hits += 1;
-                    }
-                }
-            }
-            if st[k] != St::Unknown {
+    /// Clarkson's loop: decides every row still unknown, in `order`, by
+    /// cheap walks while they pay off (at least one walk in five certifies
+    /// its own row) and otherwise by LP tests.
+    fn search(&mut self, order: &[usize]) {
+        self.live = self.st.iter().map(|&x| x != St::Redundant).collect();
+        let (mut walks, mut walk_hits) = (0usize, 0usize);
+        for &k in order {
+            if self.st[k] != St::Unknown {
                 continue;
             }
+            // Cheap certificates first, while they pay off (at least one walk in
+            // five certifies its own row).
+            if walks < 32 || 5 * walk_hits >= walks {
+                walks += 1;
+                if self.walk_certifies(k) {
+                    walk_hits += 1;
+                    continue;
+                }
+            }
+            self.decide(k);
         }
+    }
+
+    /// Walks toward the hyperplane of row `k` ([`walk`], at most 4 rays):
+    /// every unknown row a ray hits strictly first is a facet. Whether row
+    /// `k` itself was.
+    fn walk_certifies(&mut self, k: usize) -> bool {
+        let mut hit = false;
+        for j in walk(&self.rows, &self.s, &self.live, self.c, k, 4) {
+            if self.st[j] == St::Unknown {
+                self.add_facet(j, St::Facet);
+                if j == k {
+                    hit = true;
+                }
+            }
+        }
+        hit
+    }
+
+    /// Decides row `k` by Clarkson's test: an LP over the facets found so
+    /// far; when they do not imply the row, the ray from `c` to the LP's
+    /// maximizer certifies a new facet (row `k` or another, then tested
+    /// again), retried with perturbed directions up to four times before
+    /// the row is kept undecided.
+    fn decide(&mut self, k: usize) {
+        let c = self.c;
         let mut perturb = 0;
         loop {
-            match facets.test(&rows, k, c, tol, engine) {
+            match self.facets.test(&self.rows, k, c, self.tol, self.engine) {
                 Test::Implied => {
-                    st[k] = St::Redundant;
-                    live[k] = false;
+                    self.st[k] = St::Redundant;
+                    self.live[k] = false;
                     break;
                 }
                 Test::Unsure => {
-                    st[k] = St::Kept;
-                    facets.push(&rows, k);
+                    self.add_facet(k, St::Kept);
                     break;
                 }
                 Test::Violated(x) => {
@@ -415,24 +510,21 @@ pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> V
                     if perturb > 0 {
                         let dn = simplex::dot(&d, &d).sqrt();
                         for v in d.iter_mut() {
-                            *v += 1e-3 * dn * mix.next_f64();
+                            *v += 1e-3 * dn * self.mix.next_f64();
                         }
                     }
-                    match shoot(&rows, &s, &live, &d) {
+                    match shoot(&self.rows, &self.s, &self.live, &d) {
                         Some(j) if j == k => {
-                            st[k] = St::Facet;
-                            facets.push(&rows, k);
+                            self.add_facet(k, St::Facet);
                             break;
                         }
-                        Some(j) if st[j] == St::Unknown => {
-                            st[j] = St::Facet;
-                            facets.push(&rows, j);
+                        Some(j) if self.st[j] == St::Unknown => {
+                            self.add_facet(j, St::Facet);
                         }
                         _ => {
                             perturb += 1;
                             if perturb > 4 {
-                                st[k] = St::Kept;
-                                facets.push(&rows, k);
+                                self.add_facet(k, St::Kept);
                                 break;
                             }
                         }
@@ -441,5 +533,4 @@ pub(super) fn clarkson(p: &Polytope, c: &[f64], tol: Tol, engine: LpEngine) -> V
             }
         }
     }
-    (0..m).filter(|&k| matches!(st[k], St::Facet | St::Kept)).collect()
 }
