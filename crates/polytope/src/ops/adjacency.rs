@@ -114,6 +114,10 @@ impl Facet {
     }
 }
 
+/// Per neighbour of a facet, a point of their common ridge when one is
+/// known (the `rw` of a [`Facet`]).
+type RidgePoints = Vec<Option<Vec<f64>>>;
+
 /// What one [`FacetGraph::insert`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Insertion {
@@ -426,42 +430,11 @@ impl FacetGraph {
         new: &[u32],
         at_risk: &[u32],
     ) -> Result<Option<Facet>> {
-        let n = self.n;
-        let mut rows = f.rows.clone();
-        let mut ids = f.nbr.clone();
-        let mut rw = f.rw.clone();
-        for &r in new {
-            let (v, rhs) = self.restrict(q, &f.frame, r as usize);
-            let norm = simplex::dot(&v, &v).sqrt();
-            if norm <= PARALLEL {
-                if rhs < -self.tol.abs {
-                    return Ok(None);
-                }
-                continue;
-            }
-            let vn: Vec<f64> = v.iter().map(|x| x / norm).collect();
-            rows.push(&vn, rhs / norm);
-            ids.push(r);
-            rw.push(None);
-        }
-        let m = rows.len();
-        let old = f.nbr.len();
-        let min_slack = |x: &[f64]| {
-            (0..m).map(|i| rows.b[i] - rows.dot_row(i, x)).fold(f64::INFINITY, f64::min)
-        };
+        let Some((mut rows, ids, mut rw)) = self.cut_rows(q, f, new) else { return Ok(None) };
         let thin = 100.0 * self.tol.abs;
-        let center = if min_slack(&f.center) > thin {
-            f.center.clone()
-        } else {
-            match simplex::chebyshev_point(&rows) {
-                Some(c) if min_slack(&c) > thin => c,
-                // Empty, thin or uncertified: the full computation decides.
-                _ => {
-                    let mut cand = f.nbr.clone();
-                    cand.extend_from_slice(new);
-                    return self.facet_of(q, &cand, Some(f));
-                }
-            }
+        let Some(center) = inner_point(f, &rows, thin) else {
+            // Empty, thin or uncertified: the full computation decides.
+            return self.recompute_facet(q, f, new);
         };
         // Candidates to test: at-risk old neighbours and the new rows.
         let mut test: Vec<usize> = Vec::new();
@@ -470,11 +443,67 @@ impl FacetGraph {
                 test.push(k);
             }
         }
-        // Each test relaxes its own row (and a dropped row stays relaxed):
-        // the row set, hence every warm basis, stays the same.
+        let old = f.nbr.len();
+        let Some(keep) = self.test_ridges(&mut rows, &mut rw, &center, &test, old, thin) else {
+            // No certified answer: the full computation decides.
+            return self.recompute_facet(q, f, new);
+        };
+        Ok(Some(self.updated_facet(f, &rows, &ids, rw, &keep, center)))
+    }
+
+    /// The rows of facet `q` (data `f`: its neighbours' rows, ids and ridge
+    /// points) followed by the new rows `new` restricted to its frame (unit
+    /// normals; a row parallel to the facet is skipped). `None` when a
+    /// parallel new row leaves nothing of the facet.
+    fn cut_rows(&self, q: usize, f: &Facet, new: &[u32]) -> Option<(Rows, Vec<u32>, RidgePoints)> {
+        let mut rows = f.rows.clone();
+        let mut ids = f.nbr.clone();
+        let mut rw = f.rw.clone();
+        for &r in new {
+            let (v, rhs) = self.restrict(q, &f.frame, r as usize);
+            let norm = simplex::dot(&v, &v).sqrt();
+            if norm <= PARALLEL {
+                if rhs < -self.tol.abs {
+                    return None;
+                }
+                continue;
+            }
+            let vn: Vec<f64> = v.iter().map(|x| x / norm).collect();
+            rows.push(&vn, rhs / norm);
+            ids.push(r);
+            rw.push(None);
+        }
+        Some((rows, ids, rw))
+    }
+
+    /// Facet `q` (data `f`) computed in full from its old neighbours and the
+    /// new rows `new`: the fallback of [`FacetGraph::update_facet`] when a
+    /// cheap step gives no certified answer.
+    fn recompute_facet(&self, q: usize, f: &Facet, new: &[u32]) -> Result<Option<Facet>> {
+        let mut cand = f.nbr.clone();
+        cand.extend_from_slice(new);
+        self.facet_of(q, &cand, Some(f))
+    }
+
+    /// Tests the rows `test` of a cut facet (`rows`, the first `old` of them
+    /// its old neighbours; relative-interior point `center`) by one LP each
+    /// over the other rows, the tested row relaxed (and a dropped row stays
+    /// relaxed, so the row set, hence every warm basis, stays the same).
+    /// Records ridge points in `rw`; returns which rows are kept, `None` when
+    /// an LP gives no certified answer.
+    fn test_ridges(
+        &self,
+        rows: &mut Rows,
+        rw: &mut [Option<Vec<f64>>],
+        center: &[f64],
+        test: &[usize],
+        old: usize,
+        thin: f64,
+    ) -> Option<Vec<bool>> {
+        let m = rows.len();
         let mut keep = vec![true; m];
         let mut warm: Option<Vec<usize>> = None;
-        for &k in &test {
+        for &k in test {
             if k < old
                 && let Some(w) = &rw[k]
                 && (old..m).all(|j| !keep[j] || rows.b[j] - rows.dot_row(j, w) > thin)
@@ -488,12 +517,12 @@ impl FacetGraph {
             let stop = bk + 2.0 * self.tol.abs;
             let ak = rows.row(k);
             let on_ridge = |x: &[f64]| -> Option<Vec<f64>> {
-                let (ac, ax) = (simplex::dot(ak, &center), simplex::dot(ak, x));
+                let (ac, ax) = (simplex::dot(ak, center), simplex::dot(ak, x));
                 let t = (bk - ac) / (ax - ac);
                 (t > 0.0 && t < 1.0)
                     .then(|| center.iter().zip(x).map(|(c, xi)| c + t * (xi - c)).collect())
             };
-            match simplex::maximize(&rows, ak, &center, &w, stop) {
+            match simplex::maximize(rows, ak, center, &w, stop) {
                 Outcome::Optimal { value, basis, x, .. } => {
                     warm = Some(basis);
                     if self.tol.le_dist(value, bk) {
@@ -507,17 +536,29 @@ impl FacetGraph {
                     rw[k] = on_ridge(&x);
                 }
                 Outcome::Unbounded { .. } => {}
-                Outcome::Failed => {
-                    // No certified answer: the full computation decides.
-                    let mut cand = f.nbr.clone();
-                    cand.extend_from_slice(new);
-                    return self.facet_of(q, &cand, Some(f));
-                }
+                Outcome::Failed => return None,
             }
             if keep[k] {
                 rows.b[k] = bk;
             }
         }
+        Some(keep)
+    }
+
+    /// The facet `f` after its update: the `keep` rows of `rows` (ids `ids`,
+    /// ridge points `rw`) in neighbour-id order, relative-interior point
+    /// `center`, `f`'s frame and box (refreshed lazily when the neighbours
+    /// changed) and its witnesses (kept when they did not).
+    fn updated_facet(
+        &self,
+        f: &Facet,
+        rows: &Rows,
+        ids: &[u32],
+        mut rw: RidgePoints,
+        keep: &[bool],
+        center: Vec<f64>,
+    ) -> Facet {
+        let (n, m) = (self.n, rows.len());
         let mut order: Vec<usize> = (0..m).filter(|&i| keep[i]).collect();
         order.sort_by_key(|&i| ids[i]);
         let mut srows = Rows::new(n - 1);
@@ -547,7 +588,7 @@ impl FacetGraph {
         } else {
             nf.witness = f.witness.clone();
         }
-        Ok(Some(nf))
+        nf
     }
 
     /// The facet's bounding box in its frame by 2(n−1) warm-started LPs
@@ -623,6 +664,24 @@ impl FacetGraph {
             // No certified answer: say touched (the facet is recomputed,
             // which is always correct).
             Outcome::Unbounded { .. } | Outcome::Failed => true,
+        }
+    }
+}
+
+/// A point of a cut facet (rows `rows`, frame coordinates) with slack
+/// above `thin` in every row: the facet's old relative-interior point while
+/// it has that slack, else the simplex's Chebyshev point; `None` when
+/// neither has it (the facet is empty, thin or the LP uncertified).
+fn inner_point(f: &Facet, rows: &Rows, thin: f64) -> Option<Vec<f64>> {
+    let m = rows.len();
+    let min_slack =
+        |x: &[f64]| (0..m).map(|i| rows.b[i] - rows.dot_row(i, x)).fold(f64::INFINITY, f64::min);
+    if min_slack(&f.center) > thin {
+        Some(f.center.clone())
+    } else {
+        match simplex::chebyshev_point(rows) {
+            Some(c) if min_slack(&c) > thin => Some(c),
+            _ => None,
         }
     }
 }
