@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::lp::{LpSolver, LpStatus};
 use crate::ops::simplex::{self, Outcome, Rows};
 use faer::{Col, Mat, MatRef};
+use std::collections::BTreeMap;
 
 impl FacetGraph {
     /// $\max_{x \in P} a^\top x$ with the rows active at the maximizer:
@@ -106,91 +107,13 @@ impl FacetGraph {
         if k == 0 {
             return Ok(out);
         }
-        // Normalized input rows.
-        let mut rows_in: Vec<(Vec<f64>, f64)> = Vec::with_capacity(k);
-        for i in 0..k {
-            let r: Vec<f64> = (0..n).map(|j| a[(i, j)]).collect();
-            if !r.iter().all(|v| v.is_finite()) || !b[i].is_finite() {
-                return Err(Error::NonFinite { what: "inserted row", row: i, col: 0 });
-            }
-            let s = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if s == 0.0 {
-                return Err(Error::ZeroRow { row: i });
-            }
-            let scale = simplex::pow2_near(s);
-            let r: Vec<f64> = r.iter().map(|v| v / scale).collect();
-            let nrm = simplex::dot(&r, &r).sqrt();
-            rows_in.push((r.iter().map(|v| v / nrm).collect(), b[i] / scale / nrm));
-        }
+        let rows_in = normalized_rows(a, b)?;
         // 1. Cut LPs over the current set.
         let old_ids: Vec<usize> = self.ids().collect();
-        let rows = self.rows_of(&old_ids);
-        let mut cutting: Vec<(usize, Vec<usize>)> = Vec::new(); // (input index, active ids)
-        for (i, (r, rb)) in rows_in.iter().enumerate() {
-            let (v, act) = self.cut_lp(&rows, &old_ids, r)?;
-            out.depth[i] = v - rb;
-            if !self.tol.le_dist(v, *rb) && v - rb > min_depth {
-                cutting.push((i, act));
-            }
-        }
-        // Parallel duplicates within the batch: keep the tightest.
-        cutting.sort_by(|x, y| {
-            let (ra, ba) = &rows_in[x.0];
-            let (rb_, bb) = &rows_in[y.0];
-            for j in 0..n {
-                let o = ra[j].total_cmp(&rb_[j]);
-                if o != std::cmp::Ordering::Equal && (ra[j] - rb_[j]).abs() > 1e-12 {
-                    return o;
-                }
-            }
-            ba.total_cmp(bb)
-        });
-        cutting.dedup_by(|y, x| {
-            let (ra, _) = &rows_in[x.0];
-            let (rb_, _) = &rows_in[y.0];
-            (0..n).all(|j| (ra[j] - rb_[j]).abs() <= 1e-12)
-        });
-        cutting.sort_by_key(|c| c.0);
+        let mut cutting = self.cutting_rows(&rows_in, &old_ids, min_depth, &mut out.depth)?;
+        keep_tightest_parallel(&mut cutting, &rows_in, n);
         if min_depth > 0.0 && cutting.len() > 1 {
-            // Rows implied within `min_depth` by the set and the other rows of
-            // the batch are not inserted either (one LP each, sequentially,
-            // so that two rows never excuse each other).
-            let mut all = self.rows_of(&old_ids);
-            let base = all.len();
-            for (i, _) in &cutting {
-                all.push(&rows_in[*i].0, rows_in[*i].1);
-            }
-            let mut keep = vec![true; cutting.len()];
-            let mut warm: Option<Vec<usize>> = None;
-            for t in 0..cutting.len() {
-                let k = base + t;
-                let bk = all.b[k];
-                all.b[k] = f64::INFINITY;
-                let (a_k, _) = &rows_in[cutting[t].0];
-                let stop = bk + min_depth;
-                let w: Vec<&[usize]> = warm.as_deref().into_iter().collect();
-                let implied = match simplex::maximize(&all, a_k, &self.interior, &w, stop) {
-                    Outcome::Optimal { value, basis, .. } => {
-                        warm = Some(basis);
-                        value <= stop
-                    }
-                    Outcome::Reached { basis, .. } => {
-                        warm = Some(basis);
-                        false
-                    }
-                    _ => false,
-                };
-                if implied {
-                    keep[t] = false;
-                } else {
-                    all.b[k] = bk;
-                }
-            }
-            let mut t = 0;
-            cutting.retain(|_| {
-                t += 1;
-                keep[t - 1]
-            });
+            self.drop_implied_within(&mut cutting, &rows_in, &old_ids, min_depth);
         }
         if cutting.is_empty() {
             return Ok(out);
@@ -200,16 +123,123 @@ impl FacetGraph {
         // small (the randomized incremental construction), while a whole
         // batch cut into the old set at once touches every facet its caps
         // cross.
-        let mut order: Vec<usize> = (0..cutting.len()).collect();
-        let mut state = 0x9E37_79B9_7F4A_7C15u64 ^ (cutting.len() as u64);
-        for i in (1..order.len()).rev() {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            order.swap(i, (state % (i as u64 + 1)) as usize);
-        }
+        let order = insertion_order(cutting.len());
         let first_new = self.facets.len();
-        let mut snapshot: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        let mut snapshot: BTreeMap<usize, Vec<u32>> = Default::default();
+        let created = self.insert_in_chunks(
+            &rows_in,
+            &cutting,
+            &order,
+            min_depth,
+            &mut out.ids,
+            &mut snapshot,
+        )?;
+        // 3. Report against the state before the call.
+        self.report_insertion(&mut out, &snapshot, &created, first_new);
+        Ok(out)
+    }
+
+    /// The cut LP of the input row `(r, rb)` over the rows `ids` of the set
+    /// (`rows`): the row's depth $\max_{x \in P} r^\top x - b_r$, and the ids
+    /// active at the maximizer when the row cuts the set by more than the
+    /// tolerance and more than `min_depth`.
+    fn cut(
+        &mut self,
+        rows: &Rows,
+        ids: &[usize],
+        (r, rb): &(Vec<f64>, f64),
+        min_depth: f64,
+    ) -> Result<(f64, Option<Vec<usize>>)> {
+        let (v, act) = self.cut_lp(rows, ids, r)?;
+        let depth = v - rb;
+        let cuts = !self.tol.le_dist(v, *rb) && depth > min_depth;
+        Ok((depth, cuts.then_some(act)))
+    }
+
+    /// Step 1 of an insertion: the cut LP of every input row over the set
+    /// of facets `ids`, each row's depth written to `depth`. Returns the
+    /// rows that cut (input index, ids active at the maximizer).
+    fn cutting_rows(
+        &mut self,
+        rows_in: &[(Vec<f64>, f64)],
+        ids: &[usize],
+        min_depth: f64,
+        depth: &mut [f64],
+    ) -> Result<Vec<(usize, Vec<usize>)>> {
+        let rows = self.rows_of(ids);
+        let mut cutting: Vec<(usize, Vec<usize>)> = Vec::new(); // (input index, active ids)
+        for (i, row) in rows_in.iter().enumerate() {
+            let (d, act) = self.cut(&rows, ids, row, min_depth)?;
+            depth[i] = d;
+            if let Some(act) = act {
+                cutting.push((i, act));
+            }
+        }
+        Ok(cutting)
+    }
+
+    /// Drops the cutting rows implied within `min_depth` by the set (facets
+    /// `old_ids`) and the other cutting rows of the batch: one LP each,
+    /// sequentially, so that two rows never excuse each other.
+    fn drop_implied_within(
+        &self,
+        cutting: &mut Vec<(usize, Vec<usize>)>,
+        rows_in: &[(Vec<f64>, f64)],
+        old_ids: &[usize],
+        min_depth: f64,
+    ) {
+        let mut all = self.rows_of(old_ids);
+        let base = all.len();
+        for (i, _) in cutting.iter() {
+            all.push(&rows_in[*i].0, rows_in[*i].1);
+        }
+        let mut keep = vec![true; cutting.len()];
+        let mut warm: Option<Vec<usize>> = None;
+        for t in 0..cutting.len() {
+            let k = base + t;
+            let bk = all.b[k];
+            all.b[k] = f64::INFINITY;
+            let (a_k, _) = &rows_in[cutting[t].0];
+            let stop = bk + min_depth;
+            let w: Vec<&[usize]> = warm.as_deref().into_iter().collect();
+            let implied = match simplex::maximize(&all, a_k, &self.interior, &w, stop) {
+                Outcome::Optimal { value, basis, .. } => {
+                    warm = Some(basis);
+                    value <= stop
+                }
+                Outcome::Reached { basis, .. } => {
+                    warm = Some(basis);
+                    false
+                }
+                _ => false,
+            };
+            if implied {
+                keep[t] = false;
+            } else {
+                all.b[k] = bk;
+            }
+        }
+        let mut t = 0;
+        cutting.retain(|_| {
+            t += 1;
+            keep[t - 1]
+        });
+    }
+
+    /// Step 2 of an insertion: inserts the cutting rows in `order`, in
+    /// chunks of 1, 2, 4, … up to [`CHUNK`] rows, each row re-tested
+    /// against the current set first. Writes to `ids` (by input index) the
+    /// ids of the rows that became facets and records in `snapshot` the
+    /// first-seen neighbour lists; returns the ids created.
+    fn insert_in_chunks(
+        &mut self,
+        rows_in: &[(Vec<f64>, f64)],
+        cutting: &[(usize, Vec<usize>)],
+        order: &[usize],
+        min_depth: f64,
+        ids: &mut [Option<usize>],
+        snapshot: &mut BTreeMap<usize, Vec<u32>>,
+    ) -> Result<Vec<usize>> {
         let mut created: Vec<usize> = Vec::new();
         let mut pos = 0;
         let mut chunk_len = 1usize;
@@ -225,31 +255,43 @@ impl FacetGraph {
             let mut part: Vec<(usize, Vec<usize>)> = Vec::with_capacity(chunk.len());
             for &c in &chunk {
                 let i = cutting[c].0;
-                let (r, rb) = &rows_in[i];
-                let (v, act) = self.cut_lp(&rows_now, &ids_now, r)?;
-                if !self.tol.le_dist(v, *rb) && v - rb > min_depth {
+                if let (_, Some(act)) = self.cut(&rows_now, &ids_now, &rows_in[i], min_depth)? {
                     part.push((i, act));
                 }
             }
             if part.is_empty() {
                 continue;
             }
-            let ids = self.insert_chunk(&rows_in, &part, &mut snapshot)?;
-            for (t, id) in ids.into_iter().enumerate() {
+            let new = self.insert_chunk(rows_in, &part, snapshot)?;
+            for (t, id) in new.into_iter().enumerate() {
                 if let Some(id) = id {
-                    out.ids[part[t].0] = Some(id);
+                    ids[part[t].0] = Some(id);
                     created.push(id);
                 }
             }
         }
-        // 3. Report against the state before the call.
+        Ok(created)
+    }
+
+    /// Step 3 of an insertion: the report against the state before the
+    /// call, from the first-seen neighbour lists `snapshot` and the ids
+    /// `created` (ids from `first_new` on are new): drops the ids that are
+    /// no longer facets and fills the removed and changed facets and the
+    /// new edges.
+    fn report_insertion(
+        &self,
+        out: &mut Insertion,
+        snapshot: &BTreeMap<usize, Vec<u32>>,
+        created: &[usize],
+        first_new: usize,
+    ) {
         for slot in out.ids.iter_mut() {
             if slot.is_some_and(|id| !self.is_facet(id)) {
                 *slot = None;
             }
         }
         let mut edges: Vec<(usize, usize)> = Vec::new();
-        for (&q, old) in &snapshot {
+        for (&q, old) in snapshot {
             if q >= first_new {
                 continue;
             }
@@ -268,7 +310,7 @@ impl FacetGraph {
                 }
             }
         }
-        for &r in &created {
+        for &r in created {
             if let Some(f) = &self.facets[r] {
                 for &p in &f.nbr {
                     let p = p as usize;
@@ -281,7 +323,6 @@ impl FacetGraph {
         out.new_edges = edges;
         out.removed.sort_unstable();
         out.changed.sort_unstable();
-        Ok(out)
     }
 
     /// Whether the interior point of facet `f` of row `r` is beyond one of
@@ -584,4 +625,71 @@ impl FacetGraph {
         self.cut_basis = None;
         Ok(())
     }
+}
+
+/// The input rows $a_r^\top x \le b_r$ of an insertion, each scaled by a
+/// power of two near its largest entry and then to a unit normal:
+/// `(normal, right-hand side)`.
+///
+/// # Errors
+/// [`Error::NonFinite`] / [`Error::ZeroRow`] for the first bad row.
+fn normalized_rows(a: MatRef<'_, f64>, b: faer::ColRef<'_, f64>) -> Result<Vec<(Vec<f64>, f64)>> {
+    let (k, n) = (a.nrows(), a.ncols());
+    let mut rows_in: Vec<(Vec<f64>, f64)> = Vec::with_capacity(k);
+    for i in 0..k {
+        let r: Vec<f64> = (0..n).map(|j| a[(i, j)]).collect();
+        if !r.iter().all(|v| v.is_finite()) || !b[i].is_finite() {
+            return Err(Error::NonFinite { what: "inserted row", row: i, col: 0 });
+        }
+        let s = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if s == 0.0 {
+            return Err(Error::ZeroRow { row: i });
+        }
+        let scale = simplex::pow2_near(s);
+        let r: Vec<f64> = r.iter().map(|v| v / scale).collect();
+        let nrm = simplex::dot(&r, &r).sqrt();
+        rows_in.push((r.iter().map(|v| v / nrm).collect(), b[i] / scale / nrm));
+    }
+    Ok(rows_in)
+}
+
+/// Parallel duplicates within the batch of cutting rows (unit normals equal
+/// within `1e-12` in every entry): keeps the tightest of each group; the
+/// rows stay in input order.
+fn keep_tightest_parallel(
+    cutting: &mut Vec<(usize, Vec<usize>)>,
+    rows_in: &[(Vec<f64>, f64)],
+    n: usize,
+) {
+    cutting.sort_by(|x, y| {
+        let (ra, ba) = &rows_in[x.0];
+        let (rb_, bb) = &rows_in[y.0];
+        for j in 0..n {
+            let o = ra[j].total_cmp(&rb_[j]);
+            if o != std::cmp::Ordering::Equal && (ra[j] - rb_[j]).abs() > 1e-12 {
+                return o;
+            }
+        }
+        ba.total_cmp(bb)
+    });
+    cutting.dedup_by(|y, x| {
+        let (ra, _) = &rows_in[x.0];
+        let (rb_, _) = &rows_in[y.0];
+        (0..n).all(|j| (ra[j] - rb_[j]).abs() <= 1e-12)
+    });
+    cutting.sort_by_key(|c| c.0);
+}
+
+/// The order in which `len` cutting rows are inserted: a Fisher–Yates
+/// shuffle by a xorshift generator seeded by `len` (deterministic).
+fn insertion_order(len: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..len).collect();
+    let mut state = 0x9E37_79B9_7F4A_7C15u64 ^ (len as u64);
+    for i in (1..order.len()).rev() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        order.swap(i, (state % (i as u64 + 1)) as usize);
+    }
+    order
 }
