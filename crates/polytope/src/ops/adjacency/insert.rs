@@ -374,57 +374,18 @@ impl FacetGraph {
         &mut self,
         rows_in: &[(Vec<f64>, f64)],
         cutting: &[(usize, Vec<usize>)],
-        snapshot: &mut std::collections::BTreeMap<usize, Vec<u32>>,
+        snapshot: &mut BTreeMap<usize, Vec<u32>>,
     ) -> Result<Vec<Option<usize>>> {
-        let n = self.n;
         let mut result: Vec<Option<usize>> = vec![None; cutting.len()];
-        // New ids (not facets yet).
+        // 1. New ids (not facets yet).
         let first_new = self.facets.len();
-        let mut new_ids = Vec::with_capacity(cutting.len());
-        for (i, _) in cutting {
-            let (r, rb) = &rows_in[*i];
-            self.a.extend_from_slice(r);
-            self.b.push(*rb);
-            self.facets.push(None);
-            new_ids.push(self.facets.len() - 1);
-        }
-        self.stamp.resize(self.facets.len(), 0);
+        let new_ids = self.push_rows(rows_in, cutting);
         // 2. Touched facets of each new row, by breadth-first search.
         let mut touched_by: Vec<Vec<usize>> = Vec::with_capacity(cutting.len());
-        let mut touching: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        let mut touching: BTreeMap<usize, Vec<u32>> = Default::default();
         for (t, (_, seeds)) in cutting.iter().enumerate() {
             let r = new_ids[t];
-            let (ar, br) = (self.a[r * n..(r + 1) * n].to_vec(), self.b[r]);
-            self.epoch = self.epoch.wrapping_add(1);
-            if self.epoch == 0 {
-                self.stamp.iter_mut().for_each(|s| *s = 0);
-                self.epoch = 1;
-            }
-            let ep = self.epoch;
-            let mut queue: Vec<usize> = Vec::new();
-            let mut found: Vec<usize> = Vec::new();
-            for &s in seeds {
-                if self.stamp[s] != ep {
-                    self.stamp[s] = ep;
-                    queue.push(s);
-                }
-            }
-            while let Some(q) = queue.pop() {
-                // Seeds are active at the maximizer: touched without a test.
-                if !(seeds.contains(&q) || self.touches(q, &ar, br)) {
-                    continue;
-                }
-                found.push(q);
-                let nb: Vec<u32> = self.neighbors(q).to_vec();
-                for p in nb {
-                    let p = p as usize;
-                    if self.stamp[p] != ep && self.is_facet(p) {
-                        self.stamp[p] = ep;
-                        queue.push(p);
-                    }
-                }
-            }
-            found.sort_unstable();
+            let found = self.touched_facets(r, seeds);
             for &q in &found {
                 touching.entry(q).or_default().push(r as u32);
             }
@@ -436,9 +397,129 @@ impl FacetGraph {
         // and the rows are changed, so that a failure can be undone.
         let alive_before = self.alive;
         let mut taken: Vec<(usize, Facet)> = Vec::with_capacity(touching.len());
-        let mut old_nbr: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        let mut old_nbr: BTreeMap<usize, Vec<u32>> = Default::default();
         let mut died: Vec<usize> = Vec::new();
-        for (&q, rs) in &touching {
+        if let Err(e) = self.update_touched(
+            &touching,
+            &touched_by,
+            first_new,
+            &mut taken,
+            &mut old_nbr,
+            &mut died,
+        ) {
+            return Err(self.roll_back(first_new, taken, alive_before, e));
+        }
+        // 4. New facets, from the facets each new row touches that are left
+        // and the new rows that touch one of those (see `new_facet`).
+        for (t, found) in touched_by.iter().enumerate() {
+            let r = new_ids[t];
+            match self.new_facet(r, found, &touching) {
+                Ok(Some(f)) => {
+                    self.facets[r] = Some(f);
+                    self.alive += 1;
+                }
+                Ok(None) => {}
+                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
+            }
+        }
+        if self.alive == 0 {
+            let e = self.emptied(&taken, &new_ids);
+            return Err(self.roll_back(first_new, taken, alive_before, e));
+        }
+        // 5. Drop dead ids from neighbour lists and symmetrize by union.
+        let affected = self.affected(&touching, &new_ids, &died, &old_nbr);
+        self.prune_and_symmetrize(&affected, &mut old_nbr);
+        // 6. Report: first-seen neighbour lists of existing facets, ids.
+        for (q, old) in old_nbr {
+            snapshot.entry(q).or_insert(old);
+        }
+        for &q in &died {
+            snapshot.entry(q).or_default();
+        }
+        for (t, _) in cutting.iter().enumerate() {
+            let r = new_ids[t];
+            if self.facets[r].is_some() {
+                result[t] = Some(r);
+            }
+        }
+        debug_assert!(new_ids.iter().all(|&r| r >= first_new));
+        self.refresh_interior()?;
+        Ok(result)
+    }
+
+    /// Step 1 of a chunk: appends the rows of `cutting` (input indices into
+    /// `rows_in`) as new ids, not facets yet; returns those ids.
+    fn push_rows(
+        &mut self,
+        rows_in: &[(Vec<f64>, f64)],
+        cutting: &[(usize, Vec<usize>)],
+    ) -> Vec<usize> {
+        let mut new_ids = Vec::with_capacity(cutting.len());
+        for (i, _) in cutting {
+            let (r, rb) = &rows_in[*i];
+            self.a.extend_from_slice(r);
+            self.b.push(*rb);
+            self.facets.push(None);
+            new_ids.push(self.facets.len() - 1);
+        }
+        self.stamp.resize(self.facets.len(), 0);
+        new_ids
+    }
+
+    /// Step 2 of a chunk: the facets that new row `r` touches (increasing),
+    /// by a breadth-first search of the facet graph from `seeds`, the rows
+    /// active at its maximizer (touched without a test).
+    fn touched_facets(&mut self, r: usize, seeds: &[usize]) -> Vec<usize> {
+        let n = self.n;
+        let (ar, br) = (self.a[r * n..(r + 1) * n].to_vec(), self.b[r]);
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.epoch = 1;
+        }
+        let ep = self.epoch;
+        let mut queue: Vec<usize> = Vec::new();
+        let mut found: Vec<usize> = Vec::new();
+        for &s in seeds {
+            if self.stamp[s] != ep {
+                self.stamp[s] = ep;
+                queue.push(s);
+            }
+        }
+        while let Some(q) = queue.pop() {
+            // Seeds are active at the maximizer: touched without a test.
+            if !(seeds.contains(&q) || self.touches(q, &ar, br)) {
+                continue;
+            }
+            found.push(q);
+            let nb: Vec<u32> = self.neighbors(q).to_vec();
+            for p in nb {
+                let p = p as usize;
+                if self.stamp[p] != ep && self.is_facet(p) {
+                    self.stamp[p] = ep;
+                    queue.push(p);
+                }
+            }
+        }
+        found.sort_unstable();
+        found
+    }
+
+    /// Step 3 of a chunk: every touched facet `q` cut by the new rows
+    /// `touching[q]` (its old neighbours at risk being those that one of
+    /// these rows also touches, by `touched_by`). Moves the old facets to
+    /// `taken` (for [`FacetGraph::roll_back`]), their neighbour lists to
+    /// `old_nbr`, and the facets left empty to `died`.
+    fn update_touched(
+        &mut self,
+        touching: &BTreeMap<usize, Vec<u32>>,
+        touched_by: &[Vec<usize>],
+        first_new: usize,
+        taken: &mut Vec<(usize, Facet)>,
+        old_nbr: &mut BTreeMap<usize, Vec<u32>>,
+        died: &mut Vec<usize>,
+    ) -> Result<()> {
+        for (&q, rs) in touching {
             taken.push((q, self.facets[q].take().expect("touched facets are facets")));
             let f = &taken.last().expect("just pushed").1;
             // Old neighbours whose ridge with q a new row may cut: those the
@@ -454,10 +535,7 @@ impl FacetGraph {
                     })
                 })
                 .collect();
-            let nf = match self.update_facet(q, f, rs, &at_risk) {
-                Ok(nf) => nf,
-                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
-            };
+            let nf = self.update_facet(q, f, rs, &at_risk)?;
             old_nbr.insert(q, f.nbr.clone());
             match nf {
                 Some(nf) => self.facets[q] = Some(nf),
@@ -467,77 +545,101 @@ impl FacetGraph {
                 }
             }
         }
-        // 4. New facets, from the facets each new row touches that are left
-        // and the new rows that touch one of those. Within the row's
-        // hyperplane the old set is bounded by the rows of all the facets it
-        // touches, dead ones included: without them a row made redundant by
-        // the others of its chunk can bound a piece of its hyperplane outside
-        // the old set and pass for a facet (and a row that empties the set
-        // has no candidate at all). So when the facet found has its interior
-        // point beyond a dead row, or none was found for want of rows, it is
-        // computed again with the dead rows (which, not meeting the new set,
-        // are no neighbours of a facet that is left).
-        for (t, found) in touched_by.iter().enumerate() {
-            let r = new_ids[t];
-            let mut cand: Vec<u32> = Vec::new();
-            let mut dead: Vec<u32> = Vec::new();
-            for &q in found {
-                if self.facets[q].is_some() {
-                    cand.push(q as u32);
-                } else {
-                    dead.push(q as u32);
-                }
-                if let Some(rs) = touching.get(&q) {
-                    cand.extend(rs.iter().copied().filter(|&x| x as usize != r));
-                }
+        Ok(())
+    }
+
+    /// Step 4 of a chunk: the facet of new row `r` (`None` when the row is
+    /// redundant), bounded by the facets it touches (`found`) that are left
+    /// and the new rows (`touching`) that touch one of those.
+    ///
+    /// Within the row's hyperplane the old set is bounded by the rows of
+    /// all the facets it touches, dead ones included: without them a row
+    /// made redundant by the others of its chunk can bound a piece of its
+    /// hyperplane outside the old set and pass for a facet (and a row that
+    /// empties the set has no candidate at all). So when the facet found
+    /// has its interior point beyond a dead row, or none was found for want
+    /// of rows, it is computed again with the dead rows (which, not meeting
+    /// the new set, are no neighbours of a facet that is left).
+    fn new_facet(
+        &self,
+        r: usize,
+        found: &[usize],
+        touching: &BTreeMap<usize, Vec<u32>>,
+    ) -> Result<Option<Facet>> {
+        let mut cand: Vec<u32> = Vec::new();
+        let mut dead: Vec<u32> = Vec::new();
+        for &q in found {
+            if self.facets[q].is_some() {
+                cand.push(q as u32);
+            } else {
+                dead.push(q as u32);
             }
+            if let Some(rs) = touching.get(&q) {
+                cand.extend(rs.iter().copied().filter(|&x| x as usize != r));
+            }
+        }
+        cand.sort_unstable();
+        cand.dedup();
+        let first = match self.facet_of(r, &cand, None) {
+            Ok(Some(f)) if !dead.is_empty() && self.beyond(r, &f, &dead) => None,
+            Err(_) if !dead.is_empty() => None,
+            other => Some(other),
+        };
+        first.unwrap_or_else(|| {
+            cand.extend_from_slice(&dead);
             cand.sort_unstable();
-            cand.dedup();
-            let first = match self.facet_of(r, &cand, None) {
-                Ok(Some(f)) if !dead.is_empty() && self.beyond(r, &f, &dead) => None,
-                Err(_) if !dead.is_empty() => None,
-                other => Some(other),
-            };
-            let facet = first.unwrap_or_else(|| {
-                cand.extend_from_slice(&dead);
-                cand.sort_unstable();
-                self.facet_of(r, &cand, None)
-            });
-            match facet {
-                Ok(Some(f)) => {
-                    self.facets[r] = Some(f);
-                    self.alive += 1;
-                }
-                Ok(None) => {}
-                Err(e) => return Err(self.roll_back(first_new, taken, alive_before, e)),
-            }
+            self.facet_of(r, &cand, None)
+        })
+    }
+
+    /// The error of a chunk after which every facet died and no new one was
+    /// born: the rows emptied the set ([`Error::Empty`]) when a certified LP
+    /// over the old facets `taken` and the new rows `new_ids` confirms it
+    /// (an interior point there is a failure of the graph).
+    fn emptied(&self, taken: &[(usize, Facet)], new_ids: &[usize]) -> Error {
+        let mut ids: Vec<usize> = taken.iter().map(|(q, _)| *q).collect();
+        ids.extend_from_slice(new_ids);
+        match self.rows_polytope(&ids).chebyshev_lp() {
+            Ok(c) if c.is_empty(self.tol) || c.radius <= self.tol.abs => Error::Empty,
+            Ok(_) => Error::Lp { status: LpStatus::NumericalFailure },
+            Err(e) => e,
         }
-        if self.alive == 0 {
-            // Every facet died and no new one was born: the rows emptied the
-            // set, which a certified LP over the old facets and the new rows
-            // confirms (an interior point there is a failure of the graph).
-            let mut ids: Vec<usize> = taken.iter().map(|(q, _)| *q).collect();
-            ids.extend_from_slice(&new_ids);
-            let e = match self.rows_polytope(&ids).chebyshev_lp() {
-                Ok(c) if c.is_empty(self.tol) || c.radius <= self.tol.abs => Error::Empty,
-                Ok(_) => Error::Lp { status: LpStatus::NumericalFailure },
-                Err(e) => e,
-            };
-            return Err(self.roll_back(first_new, taken, alive_before, e));
-        }
-        // 5. Drop dead ids from neighbour lists and symmetrize by union.
+    }
+
+    /// The facets whose neighbour lists step 5 of a chunk revisits: the
+    /// touched facets and the new rows that are facets, and the live old
+    /// neighbours (by `old_nbr`) of the facets that `died`; increasing.
+    fn affected(
+        &self,
+        touching: &BTreeMap<usize, Vec<u32>>,
+        new_ids: &[usize],
+        died: &[usize],
+        old_nbr: &BTreeMap<usize, Vec<u32>>,
+    ) -> Vec<usize> {
         let mut affected: Vec<usize> = touching.keys().copied().collect();
-        affected.extend_from_slice(&new_ids);
+        affected.extend_from_slice(new_ids);
         affected.retain(|&q| self.facets[q].is_some());
-        for &q in &died {
+        for &q in died {
             if let Some(nb) = old_nbr.get(&q) {
                 affected.extend(nb.iter().map(|&p| p as usize).filter(|&p| self.is_facet(p)));
             }
         }
         affected.sort_unstable();
         affected.dedup();
+        affected
+    }
+
+    /// Step 5 of a chunk: drops the dead ids from the neighbour lists of the
+    /// `affected` facets and symmetrizes adjacency by union (a facet listed
+    /// by `q` lists `q`), recording in `old_nbr` the first-seen list of
+    /// every facet it changes.
+    fn prune_and_symmetrize(
+        &mut self,
+        affected: &[usize],
+        old_nbr: &mut BTreeMap<usize, Vec<u32>>,
+    ) {
         let mut add: Vec<(usize, usize)> = Vec::new();
-        for &q in &affected {
+        for &q in affected {
             let Some(f) = self.facets[q].as_ref() else { continue };
             let live: Vec<usize> =
                 (0..f.nbr.len()).filter(|&k| self.is_facet(f.nbr[k] as usize)).collect();
@@ -566,22 +668,6 @@ impl FacetGraph {
             let f = self.facets[p].as_mut().expect("checked");
             f.add_neighbor(q as u32, &rn, rhs / norm);
         }
-        // 6. Report: first-seen neighbour lists of existing facets, ids.
-        for (q, old) in old_nbr {
-            snapshot.entry(q).or_insert(old);
-        }
-        for &q in &died {
-            snapshot.entry(q).or_default();
-        }
-        for (t, _) in cutting.iter().enumerate() {
-            let r = new_ids[t];
-            if self.facets[r].is_some() {
-                result[t] = Some(r);
-            }
-        }
-        debug_assert!(new_ids.iter().all(|&r| r >= first_new));
-        self.refresh_interior()?;
-        Ok(result)
     }
 
     /// A Chebyshev centre of the current facets (the simplex from a trivially
