@@ -38,6 +38,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+mod kernel;
 pub mod lazy;
 pub mod lp;
 pub mod ops;

@@ -14,8 +14,9 @@
 //! `abs` is a distance. No row is zero and no entry is non-finite.
 
 use crate::error::{Error, Result, SupportError};
+use crate::kernel::dot;
 use crate::lp::{Certificate, LpSolver, LpStatus};
-use crate::support::{Hyperrectangle, Support, check_dir, check_finite_col, check_finite_mat, dot};
+use crate::support::{Hyperrectangle, Support, check_dir, check_finite_col, check_finite_mat};
 use crate::tol::{ROUNDING, Tol};
 use faer::{Col, ColRef, Mat, MatRef};
 
@@ -336,7 +337,7 @@ impl Polytope {
         }
         let mut worst = f64::NEG_INFINITY;
         for i in 0..self.nrows() {
-            let v = dot(self.a.row(i).transpose(), x) - self.b[i];
+            let v = dot(self.a.row(i).iter(), x.iter()) - self.b[i];
             if v.is_nan() {
                 return f64::NAN;
             }
@@ -356,7 +357,7 @@ impl Polytope {
     #[track_caller]
     pub fn contains(&self, x: ColRef<'_, f64>, tol: Tol) -> bool {
         assert_eq!(x.nrows(), self.dim(), "point has the wrong dimension");
-        (0..self.nrows()).all(|i| tol.le(dot(self.a.row(i).transpose(), x), self.b[i]))
+        (0..self.nrows()).all(|i| tol.le(dot(self.a.row(i).iter(), x.iter()), self.b[i]))
     }
 
     /// The Chebyshev LP $\max_{x, r} r$ s.t. $A x + r\mathbf 1 \le b$,

@@ -13,6 +13,7 @@
 //! H-polytopes implement the trait by LP.
 
 use crate::error::{Error, Result, SupportError};
+use crate::kernel::dot;
 use faer::{Col, ColRef, Mat, MatRef};
 
 /// A closed convex set given by its support function.
@@ -115,10 +116,6 @@ pub(crate) fn check_finite_mat(what: &'static str, m: MatRef<'_, f64>) -> Result
     Ok(())
 }
 
-pub(crate) fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
-    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
-}
-
 /// A vector norm: the `p` of an $\ell_p$ ball.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Norm {
@@ -208,7 +205,7 @@ impl Support for Ball {
     }
     fn support(&self, d: ColRef<'_, f64>) -> Result<f64, SupportError> {
         check_dir(d, self.dim())?;
-        Ok(dot(self.center.as_ref(), d) + self.radius * self.norm.dual().of(d))
+        Ok(dot(self.center.iter(), d.iter()) + self.radius * self.norm.dual().of(d))
     }
 }
 
@@ -292,7 +289,7 @@ impl Support for Hyperrectangle {
     }
     fn support(&self, d: ColRef<'_, f64>) -> Result<f64, SupportError> {
         check_dir(d, self.dim())?;
-        Ok(dot(self.center.as_ref(), d)
+        Ok(dot(self.center.iter(), d.iter())
             + self.radius.iter().zip(d.iter()).map(|(r, v)| r * v.abs()).sum::<f64>())
     }
 }
@@ -336,7 +333,7 @@ impl Support for Point {
     }
     fn support(&self, d: ColRef<'_, f64>) -> Result<f64, SupportError> {
         check_dir(d, self.dim())?;
-        Ok(dot(self.p.as_ref(), d))
+        Ok(dot(self.p.iter(), d.iter()))
     }
 }
 
@@ -371,7 +368,9 @@ impl Support for VPolytope {
     }
     fn support(&self, d: ColRef<'_, f64>) -> Result<f64, SupportError> {
         check_dir(d, self.dim())?;
-        Ok((0..self.v.ncols()).map(|j| dot(self.v.col(j), d)).fold(f64::NEG_INFINITY, f64::max))
+        Ok((0..self.v.ncols())
+            .map(|j| dot(self.v.col(j).iter(), d.iter()))
+            .fold(f64::NEG_INFINITY, f64::max))
     }
 }
 

@@ -42,6 +42,7 @@
 use super::redundancy::{Interior, Irredundant};
 use super::simplex::{self, Outcome, Rows};
 use crate::error::{Error, Result};
+use crate::kernel::dot;
 use crate::lp::LpEngine;
 use crate::polytope::Polytope;
 use crate::tol::Tol;
@@ -333,7 +334,7 @@ impl FacetGraph {
                 }
             }
         }
-        (r, bc - bq * simplex::dot(ac, aq))
+        (r, bc - bq * dot(ac, aq))
     }
 
     /// The facet of row `q` bounded by the candidate rows `cand`: `None`
@@ -355,7 +356,7 @@ impl FacetGraph {
                 continue;
             }
             let (r, rhs) = self.restrict(q, &frame, c);
-            let norm = simplex::dot(&r, &r).sqrt();
+            let norm = dot(&r, &r).sqrt();
             if norm <= PARALLEL {
                 // Parallel to the facet: no constraint within it, or none of
                 // it is left.
@@ -461,7 +462,7 @@ impl FacetGraph {
         let mut rw = f.rw.clone();
         for &r in new {
             let (v, rhs) = self.restrict(q, &f.frame, r as usize);
-            let norm = simplex::dot(&v, &v).sqrt();
+            let norm = dot(&v, &v).sqrt();
             if norm <= PARALLEL {
                 if rhs < -self.tol.abs {
                     return None;
@@ -517,7 +518,7 @@ impl FacetGraph {
             let stop = bk + 2.0 * self.tol.abs;
             let ak = rows.row(k);
             let on_ridge = |x: &[f64]| -> Option<Vec<f64>> {
-                let (ac, ax) = (simplex::dot(ak, center), simplex::dot(ak, x));
+                let (ac, ax) = (dot(ak, center), dot(ak, x));
                 let t = (bk - ac) / (ax - ac);
                 (t > 0.0 && t < 1.0)
                     .then(|| center.iter().zip(x).map(|(c, xi)| c + t * (xi - c)).collect())
@@ -635,7 +636,7 @@ impl FacetGraph {
                 *dj += a[i] * f.frame[i * (n - 1) + j];
             }
         }
-        if c0 + simplex::dot(&d, &f.center) >= thr {
+        if c0 + dot(&d, &f.center) >= thr {
             return true;
         }
         if !f.boxed {
@@ -648,7 +649,7 @@ impl FacetGraph {
         if ub < thr {
             return false;
         }
-        if f.witness.iter().any(|w| c0 + simplex::dot(&d, w) >= thr) {
+        if f.witness.iter().any(|w| c0 + dot(&d, w) >= thr) {
             return true;
         }
         let warm: Vec<&[usize]> = f.basis.as_deref().into_iter().collect();
@@ -695,7 +696,7 @@ fn householder_frame(a: &[f64]) -> Vec<f64> {
     let s = if a[k] >= 0.0 { 1.0 } else { -1.0 };
     let mut v = a.to_vec();
     v[k] += s;
-    let vv = simplex::dot(&v, &v);
+    let vv = dot(&v, &v);
     let mut u = vec![0.0; n * (n - 1)];
     for i in 0..n {
         let mut col = 0;

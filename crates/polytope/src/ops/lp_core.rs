@@ -7,7 +7,8 @@
 //! the crate through it and uses clarabel only when no certificate could be
 //! produced ([`Certified::Failed`]).
 
-use super::simplex::{Outcome, Rows, dot, feasible_rel, maximize, pow2_near};
+use super::simplex::{Outcome, Rows, feasible_rel, maximize, pow2_near};
+use crate::kernel::dot;
 
 /// Largest relative error accepted by [`Core`]'s certificate checks, per
 /// unit of the size of the numbers each check combines (e.g.

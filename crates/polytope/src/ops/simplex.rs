@@ -31,6 +31,8 @@
 //! [`Outcome::Failed`] and callers fall back to clarabel through
 //! [`crate::lp::LpSolver`].
 
+use crate::kernel::dot;
+
 /// Result of one simplex run.
 #[derive(Debug, Clone)]
 pub(crate) enum Outcome {
@@ -99,11 +101,6 @@ impl Rows {
     pub fn max_violation(&self, x: &[f64]) -> f64 {
         (0..self.len()).map(|i| self.dot_row(i, x) - self.b[i]).fold(f64::NEG_INFINITY, f64::max)
     }
-}
-
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Largest accepted violation of a row by a point called feasible, relative
@@ -259,7 +256,7 @@ fn crash(rows: &Rows, c: &[f64], x0: &[f64]) -> Result<(Vec<f64>, Vec<usize>), O
     let project = |v: &mut Vec<f64>, q: &[Vec<f64>]| {
         for _ in 0..2 {
             for qk in q {
-                let s = dot(v, qk);
+                let s = dot(v.iter(), qk);
                 for (vi, qi) in v.iter_mut().zip(qk) {
                     *vi -= s * qi;
                 }

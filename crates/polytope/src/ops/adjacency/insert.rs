@@ -5,6 +5,7 @@
 
 use super::{CHUNK, Facet, FacetGraph, Insertion, PARALLEL};
 use crate::error::{Error, Result};
+use crate::kernel::dot;
 use crate::lp::{LpSolver, LpStatus};
 use crate::ops::simplex::{self, Outcome, Rows};
 use faer::{Col, Mat, MatRef};
@@ -334,12 +335,12 @@ impl FacetGraph {
         let x: Vec<f64> = (0..n)
             .map(|i| {
                 let u = &f.frame[i * (n - 1)..(i + 1) * (n - 1)];
-                br * ar[i] + simplex::dot(u, &f.center)
+                br * ar[i] + dot(u, &f.center)
             })
             .collect();
         ids.iter().any(|&q| {
             let (aq, bq) = self.row(q as usize);
-            simplex::dot(aq, &x) > bq
+            dot(aq, &x) > bq
         })
     }
 
@@ -659,7 +660,7 @@ impl FacetGraph {
                 continue;
             }
             let (r, rhs) = self.restrict(p, &f.frame, q);
-            let norm = simplex::dot(&r, &r).sqrt();
+            let norm = dot(&r, &r).sqrt();
             if norm <= PARALLEL {
                 continue;
             }
@@ -733,7 +734,7 @@ fn normalized_rows(a: MatRef<'_, f64>, b: faer::ColRef<'_, f64>) -> Result<Vec<(
         }
         let scale = simplex::pow2_near(s);
         let r: Vec<f64> = r.iter().map(|v| v / scale).collect();
-        let nrm = simplex::dot(&r, &r).sqrt();
+        let nrm = dot(&r, &r).sqrt();
         rows_in.push((r.iter().map(|v| v / nrm).collect(), b[i] / scale / nrm));
     }
     Ok(rows_in)

@@ -4,6 +4,7 @@
 //! hyperplane), the bounding-box filter, and one LP per remaining row over
 //! the facets found so far.
 
+use crate::kernel::dot;
 use crate::lp::{LpEngine, LpSolver, LpStatus};
 use crate::ops::simplex::{self, Outcome, Rows};
 use crate::polytope::Polytope;
@@ -43,7 +44,7 @@ impl Mix {
 /// if it is hit strictly first. `s` holds the slacks `b − A c`.
 pub(super) fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
     let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
-    let dn = simplex::dot(d, d).sqrt();
+    let dn = dot(d, d).sqrt();
     let mut ads = vec![0.0; rows.len()];
     rows.mul(d, &mut ads);
     let thr = 1e-12 * dn;
@@ -81,12 +82,12 @@ fn walk(rows: &Rows, s: &[f64], live: &[bool], c: &[f64], k: usize, steps: usize
         }
         // Move z within a_k·x = b_k onto a_j·x = b_j − 0.01 s_j.
         let aj = rows.row(j);
-        let g = simplex::dot(aj, ak);
+        let g = dot(aj, ak);
         let denom = 1.0 - g * g;
         if denom < 1e-9 {
             break;
         }
-        let viol = simplex::dot(aj, &z) - rows.b[j] + 0.01 * s[j];
+        let viol = dot(aj, &z) - rows.b[j] + 0.01 * s[j];
         let f = viol / denom;
         for t in 0..z.len() {
             z[t] -= f * (aj[t] - g * ak[t]);
@@ -177,7 +178,7 @@ impl Facets {
                     viol
                 }
                 Outcome::Unbounded { d, .. } => {
-                    let dn = simplex::dot(&d, &d).sqrt();
+                    let dn = dot(&d, &d).sqrt();
                     self.rows.mul(&d, &mut vals);
                     (0..mf)
                         .map(|i| if vals[i] > 1e-9 * dn { vals[i] } else { f64::NEG_INFINITY })
@@ -213,7 +214,7 @@ impl Facets {
             let near = self
                 .cache
                 .iter()
-                .map(|(d, b)| (simplex::dot(d, ak), b))
+                .map(|(d, b)| (dot(d, ak), b))
                 .max_by(|x, y| x.0.total_cmp(&y.0))
                 .map(|(_, b)| b.as_slice());
             let mut warm: Vec<&[usize]> = Vec::with_capacity(2);
@@ -233,12 +234,12 @@ impl Facets {
                     return Test::Violated(x);
                 }
                 Outcome::Unbounded { x, d } => {
-                    let ad = simplex::dot(ak, &d);
-                    let dn = simplex::dot(&d, &d).sqrt();
+                    let ad = dot(ak, &d);
+                    let dn = dot(&d, &d).sqrt();
                     let ok = ad > 1e-9 * dn
                         && (0..self.rows.len()).all(|r| self.rows.dot_row(r, &d) <= 1e-9 * dn);
                     if ok {
-                        let t = ((bk + 1.0 - simplex::dot(ak, &x)) / ad).max(0.0);
+                        let t = ((bk + 1.0 - dot(ak, &x)) / ad).max(0.0);
                         let y: Vec<f64> = x.iter().zip(&d).map(|(xi, di)| xi + t * di).collect();
                         return Test::Violated(y);
                     }
@@ -508,7 +509,7 @@ impl<'a> Clarkson<'a> {
                 Test::Violated(x) => {
                     let mut d: Vec<f64> = x.iter().zip(c).map(|(xi, ci)| xi - ci).collect();
                     if perturb > 0 {
-                        let dn = simplex::dot(&d, &d).sqrt();
+                        let dn = dot(&d, &d).sqrt();
                         for v in d.iter_mut() {
                             *v += 1e-3 * dn * self.mix.next_f64();
                         }

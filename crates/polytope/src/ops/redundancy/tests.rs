@@ -1,6 +1,7 @@
 use super::clarkson::{Mix, shoot};
 use super::*;
-use crate::ops::simplex::{self, Rows};
+use crate::kernel::dot;
+use crate::ops::simplex::Rows;
 use faer::{col, mat};
 
 /// Random tangent rows to the unit ball plus implied combinations.
@@ -18,7 +19,7 @@ fn sample(n: usize, facets: usize, extra: usize, seed: u64) -> Polytope {
     }
     for _ in 0..facets {
         let v: Vec<f64> = (0..n).map(|_| g.next_f64()).collect();
-        let s = simplex::dot(&v, &v).sqrt().max(1e-3);
+        let s = dot(&v, &v).sqrt().max(1e-3);
         a.push(v.iter().map(|x| x / s).collect());
         b.push(1.0);
     }
