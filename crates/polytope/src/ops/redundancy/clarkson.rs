@@ -10,6 +10,8 @@ use crate::ops::simplex::{self, Outcome, Rows};
 use crate::polytope::Polytope;
 use crate::tol::{ROUNDING, Tol};
 use faer::{Col, Mat};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// Clarkson's LPs over more than `WS_MIN · n` facets go through a working
 /// set first.
@@ -27,17 +29,10 @@ enum St {
     Redundant,
 }
 
-/// Deterministic splitmix64 (seeded directions only; no global state).
-pub(super) struct Mix(pub(super) u64);
-impl Mix {
-    pub(super) fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
+/// An entry of a seeded pseudo-random direction: uniform in $[-1, 1)$,
+/// drawn from a generator seeded per polytope (no global state).
+pub(super) fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    rng.random::<f64>() * 2.0 - 1.0
 }
 
 /// First row hit by the ray `c + t d` (`t > 0`) among rows with `live[k]`,
@@ -302,8 +297,8 @@ struct Clarkson<'a> {
     live: Vec<bool>,
     /// The facets found so far: the rows of every LP test.
     facets: Facets,
-    /// The seeded pseudo-random directions.
-    mix: Mix,
+    /// The generator of the seeded pseudo-random directions.
+    rng: ChaCha8Rng,
 }
 
 impl<'a> Clarkson<'a> {
@@ -325,7 +320,7 @@ impl<'a> Clarkson<'a> {
             st: vec![St::Unknown; m],
             live: Vec::new(),
             facets: Facets { rows: Rows::new(n), last: None, cache: Vec::new() },
-            mix: Mix(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64),
+            rng: ChaCha8Rng::seed_from_u64(0x5EED_0000 ^ (m as u64) << 8 ^ n as u64),
         }
     }
 
@@ -355,7 +350,7 @@ impl<'a> Clarkson<'a> {
         }
         for _ in 0..(4 * n).max(32) {
             for _ in 0..n {
-                dirs.push(self.mix.next_f64());
+                dirs.push(uniform(&mut self.rng));
             }
         }
         dirs
@@ -511,7 +506,7 @@ impl<'a> Clarkson<'a> {
                     if perturb > 0 {
                         let dn = dot(&d, &d).sqrt();
                         for v in d.iter_mut() {
-                            *v += 1e-3 * dn * self.mix.next_f64();
+                            *v += 1e-3 * dn * uniform(&mut self.rng);
                         }
                     }
                     match shoot(&self.rows, &self.s, &self.live, &d) {

@@ -1,12 +1,14 @@
-use super::clarkson::{Mix, shoot};
+use super::clarkson::{shoot, uniform};
 use super::*;
 use crate::kernel::dot;
 use crate::ops::simplex::Rows;
 use faer::{col, mat};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 /// Random tangent rows to the unit ball plus implied combinations.
 fn sample(n: usize, facets: usize, extra: usize, seed: u64) -> Polytope {
-    let mut g = Mix(seed);
+    let mut g = ChaCha8Rng::seed_from_u64(seed);
     let mut a: Vec<Vec<f64>> = Vec::new();
     let mut b = Vec::new();
     for j in 0..n {
@@ -18,16 +20,16 @@ fn sample(n: usize, facets: usize, extra: usize, seed: u64) -> Polytope {
         }
     }
     for _ in 0..facets {
-        let v: Vec<f64> = (0..n).map(|_| g.next_f64()).collect();
+        let v: Vec<f64> = (0..n).map(|_| uniform(&mut g)).collect();
         let s = dot(&v, &v).sqrt().max(1e-3);
         a.push(v.iter().map(|x| x / s).collect());
         b.push(1.0);
     }
     let nf = a.len();
     for k in 0..extra {
-        let i = (g.next_f64().abs() * nf as f64) as usize % nf;
-        let j = (g.next_f64().abs() * nf as f64) as usize % nf;
-        let w = g.next_f64().abs() + 0.1;
+        let i = (uniform(&mut g).abs() * nf as f64) as usize % nf;
+        let j = (uniform(&mut g).abs() * nf as f64) as usize % nf;
+        let w = uniform(&mut g).abs() + 0.1;
         let v: Vec<f64> = (0..n).map(|t| a[i][t] + w * a[j][t]).collect();
         a.push(v);
         b.push(b[i] + w * b[j] + if k % 2 == 0 { 0.0 } else { 0.3 });
