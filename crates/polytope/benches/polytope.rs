@@ -1,24 +1,27 @@
 //! Criterion benchmarks of the `polytope` hot paths.
 //!
-//! Inputs are built deterministically (splitmix64 directions), so every run
+//! Inputs are built deterministically (seeded ChaCha8 draws), so every run
 //! measures the same sets.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use faer::{Col, Mat};
 use polytope::lp::{LpEngine, LpSolver};
 use polytope::{Ball, LinearMap, Norm, Polytope, Support, Tol};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
-struct Mix(u64);
-impl Mix {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+/// Seeded uniform draws (ChaCha8, the workspace's generator).
+struct Draws(ChaCha8Rng);
+impl Draws {
+    fn new(seed: u64) -> Self {
+        Draws(ChaCha8Rng::seed_from_u64(seed))
     }
+    /// Uniform in [-1, 1).
+    fn f(&mut self) -> f64 {
+        self.0.random::<f64>() * 2.0 - 1.0
+    }
+    /// A unit vector: a draw of the cube whose norm is in (0.1, 1], normalized.
     fn unit(&mut self, n: usize) -> Vec<f64> {
         loop {
             let v: Vec<f64> = (0..n).map(|_| self.f()).collect();
@@ -34,7 +37,7 @@ impl Mix {
 /// then `extra` implied rows: positive combinations of two facet rows,
 /// half touching (exact right-hand side), half pushed outward.
 fn tangent_polytope(n: usize, facets: usize, extra: usize, seed: u64) -> Polytope {
-    let mut g = Mix(seed);
+    let mut g = Draws::new(seed);
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
     for j in 0..n {
         for s in [1.0, -1.0] {
@@ -70,7 +73,7 @@ fn tangent_polytope(n: usize, facets: usize, extra: usize, seed: u64) -> Polytop
 /// |z|∞ ≤ 5}`, with Ω a 6-D tangent polytope: 8-D, `omega + 16` rows.
 fn pre_lift(omega: usize, seed: u64) -> Polytope {
     let om = tangent_polytope(6, omega, 0, seed);
-    let mut g = Mix(seed + 1);
+    let mut g = Draws::new(seed + 1);
     let am = Mat::from_fn(6, 6, |i, j| if i == j { 0.9 } else { 0.0 } + 0.2 * g.f());
     let bm = Mat::from_fn(6, 2, |_, _| g.f());
     let m = om.nrows() + 4 + 12;
@@ -105,7 +108,7 @@ fn pre_lift(omega: usize, seed: u64) -> Polytope {
 /// directions on one warm-started LP (`support_many`; divide by 64).
 fn support(c: &mut Criterion) {
     let p = tangent_polytope(6, 200, 0, 1);
-    let mut g = Mix(2);
+    let mut g = Draws::new(2);
     let dirs = Mat::from_fn(6, 64, |_, _| g.f());
     let d = dirs.col(0).to_owned();
     let neg = Mat::from_fn(6, 64, |i, j| -dirs[(i, j)]);
@@ -147,7 +150,7 @@ fn redundancy(c: &mut Criterion) {
 
 fn pontryagin(c: &mut Criterion) {
     let p = tangent_polytope(6, 100, 900, 7);
-    let mut g = Mix(3);
+    let mut g = Draws::new(3);
     let m = Mat::from_fn(6, 6, |i, j| if i == j { 1.0 } else { 0.0 } + 0.3 * g.f());
     let e = LinearMap::new(m, Ball::centered(Norm::Inf, 6, 0.05).expect("valid ball"));
     c.bench_function("polytope/pontryagin_difference/rows=1000", |b| {
