@@ -27,6 +27,7 @@
 //! row's rounding scale is reported as [`LpStatus::NumericalFailure`] rather
 //! than trusted.
 
+use crate::kernel::dot;
 use crate::ops::lp_core::{Certified, Core};
 use crate::tol::Tol;
 use clarabel::algebra::CscMatrix;
@@ -380,7 +381,7 @@ impl LpSolver {
         let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         (0..self.m).all(|i| {
             let row = &self.a[i * n..(i + 1) * n];
-            let ax: f64 = row.iter().zip(x.iter()).map(|(a, x)| a * x).sum();
+            let ax = dot(row, x.iter());
             let scale = self.b[i].abs() + row.iter().map(|v| v.abs()).sum::<f64>() * xmax;
             let viol = if i < self.n_eq { (ax - self.b[i]).abs() } else { ax - self.b[i] };
             viol <= Tol::LP_CHECK.slack(scale)
@@ -417,7 +418,7 @@ impl LpSolver {
                 if x.iter().any(|v| !v.is_finite()) || !self.feasible(x.as_ref()) {
                     return failure(n);
                 }
-                let value: f64 = self.q.iter().zip(x.iter()).map(|(c, x)| c * x).sum();
+                let value = dot(&self.q, x.iter());
                 LpSolution { status: LpStatus::Optimal, x, value }
             }
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
