@@ -768,15 +768,13 @@ fn keep_tightest_parallel(
 }
 
 /// The order in which `len` cutting rows are inserted: a Fisher–Yates
-/// shuffle by a xorshift generator seeded by `len` (deterministic).
+/// shuffle by a ChaCha8 stream seeded by `len` (deterministic).
 fn insertion_order(len: usize) -> Vec<usize> {
+    use rand::{Rng, SeedableRng};
     let mut order: Vec<usize> = (0..len).collect();
-    let mut state = 0x9E37_79B9_7F4A_7C15u64 ^ (len as u64);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x9E37_79B9_7F4A_7C15u64 ^ (len as u64));
     for i in (1..order.len()).rev() {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        order.swap(i, (state % (i as u64 + 1)) as usize);
+        order.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
     }
     order
 }
