@@ -15,17 +15,17 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use dualqp::{Problem, Settings, Status, WarmStart, Workspace};
 use faer::{Col, Mat};
+use rand::{Rng as _, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
-struct Rng(u64);
+/// Uniform draws in [−1, 1) from a seeded ChaCha8 stream (the workspace's
+/// generator family).
+struct Rng(ChaCha8Rng);
 
 impl Rng {
     fn next(&mut self) -> f64 {
-        let s = &mut self.0;
-        *s ^= *s << 13;
-        *s ^= *s >> 7;
-        *s ^= *s << 17;
-        (*s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     }
 }
 
@@ -35,7 +35,7 @@ const R: usize = 1300;
 /// H = AᵀA/n + I, r random rows around a strictly feasible point, and a
 /// pull f far outside so that tens of rows are active at the optimum.
 fn qp() -> (Mat<f64>, Mat<f64>, Col<f64>, Vec<Col<f64>>) {
-    let mut g = Rng(0x2545_f491_4f6c_dd1d);
+    let mut g = Rng(ChaCha8Rng::seed_from_u64(0x2545_f491_4f6c_dd1d));
     let a = Mat::from_fn(N, N, |_, _| g.next());
     let h = a.transpose() * &a * (1.0 / N as f64) + Mat::<f64>::identity(N, N);
     let h = Mat::from_fn(N, N, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
