@@ -4,8 +4,8 @@
 //! comparison of Algorithm 1 with the best fixed mode, by seed, from the
 //! rows of the tidy table), its line of `cells.csv` ([`CellRow`], the one
 //! definition of that file's schema, and [`CELLS_HEADER`]) and the writing
-//! of the file. [`crate::run`](mod@crate::run) computes it when a campaign ends and
-//! `crate::plot` (feature `plots`) draws it.
+//! of the file. The runner (module `run`) computes it when a campaign ends
+//! and the module `plot` (feature `plots`) draws it.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -13,8 +13,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use sim::closed_loop::ControllerId;
 
-use crate::run::out_err;
-use crate::spec::{Campaign, CampaignError, Cell, join};
+use crate::error::{CampaignError, out_err};
+use crate::grid::{Axis, Cell, join};
+use crate::spec::Campaign;
 use crate::stats::Paired;
 use crate::table::{Row, Status};
 
@@ -220,7 +221,6 @@ pub struct CellRow {
 impl CellRow {
     /// The line of a cell summary.
     pub fn of(s: &CellSummary) -> Self {
-        use crate::spec::Axis;
         let usage: Vec<String> = s.mode_usage.iter().map(|u| format!("{u:.4}")).collect();
         CellRow {
             cell: s.cell.index,
@@ -229,7 +229,7 @@ impl CellRow {
             eps: join(&s.cell.eps),
             delay: join(&s.cell.delay),
             horizon: s.cell.horizon,
-            estimator: s.cell.estimator.clone(),
+            estimator: s.cell.estimator.name().to_owned(),
             x0: s.cell.label(Axis::X0),
             initial_mode: s.cell.initial_mode,
             rule: s.rule.clone(),

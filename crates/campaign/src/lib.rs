@@ -14,8 +14,14 @@
 //! [`table`] writes the tidy table, one row per (run, controller), as CSV
 //! and Parquet; [`stats`] gives, per grid cell and rule, the paired (by
 //! seed) difference Algorithm 1 − best fixed mode with a Student-t 95 %
-//! interval; [`plot`] (feature `plots`) draws the phase diagram and the
-//! mode usage.
+//! interval, which [`cells`] writes per cell and rule; [`plot`] (feature
+//! `plots`) draws the phase diagram and the mode usage. Every error is a
+//! [`CampaignError`] ([`error`]).
+//!
+//! Modules build on each other without a circle: [`error`] and [`stats`]
+//! are leaves; [`grid`] ← [`spec`] (the validated [`Campaign`]);
+//! [`table`]; [`cells`] (on `spec`, `stats`, `table`) ← [`plot`] ←
+//! [`run`](mod@run).
 //!
 //! Costs are the true closed-loop costs of `sim` (paper Section III-C):
 //! $J = \sum_k \ell(x_k, u_k) + \alpha\sum_k \pi(\delta_k)$ on the true states.
@@ -23,6 +29,7 @@
 #![deny(missing_docs)]
 
 pub mod cells;
+pub mod error;
 pub mod grid;
 #[cfg(feature = "plots")]
 pub mod plot;
@@ -31,6 +38,7 @@ pub mod spec;
 pub mod stats;
 pub mod table;
 
+pub use error::CampaignError;
 pub use run::{Progress, RunOptions, merge, run};
-pub use spec::{Campaign, CampaignError, CampaignSpec};
+pub use spec::{Campaign, CampaignSpec};
 pub use table::{Row, Status};

@@ -20,7 +20,9 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use crate::cells::CellSummary;
-use crate::spec::{Axis, Campaign, CampaignError};
+use crate::error::CampaignError;
+use crate::grid::Axis;
+use crate::spec::Campaign;
 
 const MODE_COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),

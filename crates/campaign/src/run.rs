@@ -38,7 +38,9 @@ use sim::trace::{SkipReason, Slot};
 use sim::{ControllerSpec, InfeasibleStart, RunPlan};
 
 use crate::cells::{CellSummary, summarize, write_cells};
-use crate::spec::{Campaign, CampaignError, CampaignSpec, Cell, join};
+use crate::error::{CampaignError, out_err};
+use crate::grid::{Cell, join};
+use crate::spec::{Campaign, CampaignSpec};
 use crate::table::{self, Row, Status};
 
 /// What a progress report is about.
@@ -195,10 +197,6 @@ impl Manifest {
     }
 }
 
-pub(crate) fn out_err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
-    CampaignError::Output { path: path.to_path_buf(), what: e.to_string() }
-}
-
 /// The controller labels of a campaign, in table order.
 pub fn controller_labels(c: &Campaign) -> Vec<String> {
     c.rules
@@ -237,7 +235,7 @@ pub fn run_one(
         eps: join(&cell.eps),
         delay: join(&cell.delay),
         horizon: cell.horizon as u64,
-        estimator: cell.estimator.clone(),
+        estimator: cell.estimator.name().to_owned(),
         seed,
         x0: join(&s.x0),
         initial_mode: s.initial_mode as u64,

@@ -1,10 +1,12 @@
 //! Campaign files: the grid of a campaign and the controllers it compares, in TOML.
 //!
-//! This module owns the campaign format and its validation into a typed
-//! [`CampaignError`] that names the file, the field path and the reason
-//! (as the scenario format does, see [`sim::scenario`]); the expansion of
-//! the grid into cells and their scenarios is [`crate::grid`]. Unknown keys
-//! are rejected.
+//! This module owns the campaign format ([`CampaignSpec`]: the base
+//! scenario, the controllers, the figures; the `[grid]` table is
+//! [`crate::grid`]'s, [`GridSpec`]) and its validation into a [`Campaign`],
+//! with errors ([`CampaignError`]) that name the file, the field path and
+//! the reason (as the scenario format does, see [`sim::scenario`]). Unknown
+//! keys are rejected. The expansion of the grid into cells and their
+//! scenarios is [`crate::grid`]'s; [`Campaign`]'s methods give it.
 //!
 //! ```toml
 //! name = "alpha-eps"
@@ -36,15 +38,16 @@
 //! y = "eps_scale"
 //! ```
 
-use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anytime::SelectionRule;
 use serde::{Deserialize, Serialize};
 use sim::Experiment;
-use sim::scenario::{EstimatorSpec, Scenario, ScenarioError};
+use sim::scenario::{EstimatorSpec, Scenario};
 
-pub use crate::grid::{Axis, Cell, fmt_f, join, sample_box};
+use crate::error::{CampaignError, R, invalid};
+use crate::grid::Expansion;
+pub use crate::grid::{Axis, Cell, GridSpec, X0Box, fmt_f, join, sample_box};
 
 /// A campaign as written in its file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,63 +73,6 @@ pub struct CampaignSpec {
     /// The figures.
     #[serde(default)]
     pub figures: FiguresSpec,
-}
-
-/// The grid axes; an absent axis has the base scenario's one value.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GridSpec {
-    /// Values of α.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub alpha: Option<Vec<f64>>,
-    /// Factors on every mode's ε (exclusive with `eps`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eps_scale: Option<Vec<f64>>,
-    /// Per value, each mode's ε (exclusive with `eps_scale`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eps: Option<Vec<Vec<f64>>>,
-    /// Per value, each mode's δ.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delay: Option<Vec<Vec<f64>>>,
-    /// Values of the horizon N.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub horizon: Option<Vec<usize>>,
-    /// Estimator models: `uniform`, `vertex`, `zero`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<Vec<String>>,
-    /// Number of seeds per cell (default 1).
-    #[serde(default = "one")]
-    pub seeds: usize,
-    /// First seed (default: the scenario's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed_start: Option<u64>,
-    /// Initial modes of Algorithm 1 (1-based; default: the scenario's).
-    /// A fixed-mode baseline always starts in its own mode.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub initial_mode: Option<Vec<usize>>,
-    /// Initial states (exclusive with `x0_box`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub x0: Option<Vec<Vec<f64>>>,
-    /// One initial state per seed, uniform in a box.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub x0_box: Option<X0Box>,
-}
-
-fn one() -> usize {
-    1
-}
-
-/// A box of initial states, sampled once per seed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct X0Box {
-    /// Lower corner.
-    pub lo: Vec<f64>,
-    /// Upper corner.
-    pub hi: Vec<f64>,
-    /// Seed of the draws (the run's seed is mixed in).
-    #[serde(default)]
-    pub seed: u64,
 }
 
 /// The controllers compared in every run.
@@ -164,70 +110,69 @@ pub struct FiguresSpec {
     pub y: Option<String>,
 }
 
-/// An invalid campaign, or a failure to run it.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CampaignError {
-    /// A file could not be read.
-    #[error("{}: cannot read", file.display())]
-    Io {
-        /// The file.
-        file: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The TOML is malformed, has an unknown key, a missing key or a value
-    /// of the wrong type (the parser's message names the key and the line).
-    #[error("{}: {error}", file.as_deref().map_or_else(|| "<campaign>".into(), |f| f.display().to_string()))]
-    Parse {
-        /// The file, if any.
-        file: Option<PathBuf>,
-        /// The parser's error.
-        error: Box<toml::de::Error>,
-    },
-    /// A field has an invalid value.
-    #[error("{}: field `{field}`: {reason}", file.as_deref().map_or_else(|| "<campaign>".into(), |f| f.display().to_string()))]
-    Invalid {
-        /// The file, if any.
-        file: Option<PathBuf>,
-        /// Where in the campaign, e.g. `grid.eps_scale[2]`.
-        field: String,
-        /// Why.
-        reason: String,
-    },
-    /// The base scenario is invalid (the error names its file and field).
-    #[error("base scenario")]
-    Scenario(#[source] ScenarioError),
-    /// The offline tables or a run failed.
-    #[error("grid cell {cell}")]
-    Sim {
-        /// The cell (0-based).
-        cell: usize,
-        /// The failure.
-        #[source]
-        source: sim::Error,
-    },
-    /// An output file could not be read or written.
-    #[error("{}: {what}", path.display())]
-    Output {
-        /// The file.
-        path: PathBuf,
-        /// What failed.
-        what: String,
-    },
-    /// Shards that cannot be merged, or an output folder of another campaign.
-    #[error("{0}")]
-    Mismatch(String),
-    /// The progress callback asked to stop (the runs done so far are in the
-    /// output folder: running again resumes).
-    #[error("cancelled")]
-    Cancelled,
+impl ControllersSpec {
+    /// The selection rules, parsed, none twice.
+    fn parse_rules(&self) -> R<Vec<SelectionRule>> {
+        if self.rules.is_empty() {
+            return Err(invalid("controllers.rules", "must not be empty"));
+        }
+        let mut rules = Vec::new();
+        for (i, r) in self.rules.iter().enumerate() {
+            let rule: SelectionRule =
+                r.parse().map_err(|e| invalid(format!("controllers.rules[{i}]"), e))?;
+            if rules.contains(&rule) {
+                return Err(invalid(
+                    format!("controllers.rules[{i}]"),
+                    format!("`{r}` is listed twice"),
+                ));
+            }
+            rules.push(rule);
+        }
+        Ok(rules)
+    }
+
+    /// The fixed modes (0-based) of `modes` modes, none twice (default:
+    /// every mode).
+    fn parse_fixed(&self, modes: usize) -> R<Vec<usize>> {
+        let Some(v) = &self.fixed else { return Ok((0..modes).collect()) };
+        let mut out = Vec::new();
+        for (i, &m) in v.iter().enumerate() {
+            if m < 1 || m > modes {
+                return Err(invalid(
+                    format!("controllers.fixed[{i}]"),
+                    format!("{m} is outside 1..={modes}"),
+                ));
+            }
+            if out.contains(&(m - 1)) {
+                return Err(invalid(
+                    format!("controllers.fixed[{i}]"),
+                    format!("mode {m} is listed twice"),
+                ));
+            }
+            out.push(m - 1);
+        }
+        Ok(out)
+    }
 }
 
-pub(crate) type R<T> = Result<T, CampaignError>;
-
-pub(crate) fn invalid(field: impl fmt::Display, reason: impl fmt::Display) -> CampaignError {
-    CampaignError::Invalid { file: None, field: field.to_string(), reason: reason.to_string() }
+impl FiguresSpec {
+    /// The axes of the phase diagram: those given, else the first two of
+    /// `varying` (the axes with several values, in grid order).
+    fn axes(&self, varying: &[Axis]) -> R<(Option<Axis>, Option<Axis>)> {
+        let pick = |field: &str, v: &Option<String>| -> R<Option<Axis>> {
+            let Some(s) = v else { return Ok(None) };
+            Axis::parse(s).map(Some).ok_or_else(|| {
+                let known: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
+                invalid(
+                    format!("figures.{field}"),
+                    format!("unknown axis `{s}` (known: {})", known.join(", ")),
+                )
+            })
+        };
+        let fx = pick("x", &self.x)?.or_else(|| varying.first().copied());
+        let fy = pick("y", &self.y)?.or_else(|| varying.iter().copied().find(|a| Some(*a) != fx));
+        Ok((fx, fy))
+    }
 }
 
 /// A validated campaign: its spec, the base scenario and the parsed rules.
@@ -241,6 +186,9 @@ pub struct Campaign {
     pub rules: Vec<SelectionRule>,
     /// The fixed-mode baselines (0-based).
     pub fixed: Vec<usize>,
+    /// The values of the estimator axis, parsed once from `grid.estimator`
+    /// (the base scenario's model when the grid has no estimator axis).
+    pub estimators: Vec<EstimatorSpec>,
     /// The grid axes with several values, in grid order, and the figure axes.
     pub figure_axes: (Option<Axis>, Option<Axis>),
     /// Per cell, its scenario prepared (validated once).
@@ -308,7 +256,9 @@ impl Campaign {
     }
 
     /// Validates a spec against a base scenario given directly (as read back
-    /// from an output folder's `campaign.json`).
+    /// from an output folder's `campaign.json`): the base scenario, the grid
+    /// ([`GridSpec`]), the controllers, every cell's scenario (the error
+    /// names the grid field) and the figure axes.
     ///
     /// # Errors
     /// As [`Campaign::from_toml_str`].
@@ -317,158 +267,79 @@ impl Campaign {
             return Err(invalid("name", "must not be empty"));
         }
         base.prepare().map_err(CampaignError::Scenario)?;
-        let modes = base.modes.len();
-        let g = &spec.grid;
         if let Some(0) = spec.steps {
             return Err(invalid("steps", "must be at least 1"));
         }
-        let nonempty = |name: &str, len: Option<usize>| match len {
-            Some(0) => Err(invalid(format!("grid.{name}"), "must not be empty")),
-            _ => Ok(()),
-        };
-        nonempty("alpha", g.alpha.as_ref().map(Vec::len))?;
-        nonempty("eps_scale", g.eps_scale.as_ref().map(Vec::len))?;
-        nonempty("eps", g.eps.as_ref().map(Vec::len))?;
-        nonempty("delay", g.delay.as_ref().map(Vec::len))?;
-        nonempty("horizon", g.horizon.as_ref().map(Vec::len))?;
-        nonempty("estimator", g.estimator.as_ref().map(Vec::len))?;
-        nonempty("x0", g.x0.as_ref().map(Vec::len))?;
-        nonempty("initial_mode", g.initial_mode.as_ref().map(Vec::len))?;
-        for (i, a) in g.alpha.iter().flatten().enumerate() {
-            if !(a.is_finite() && *a >= 0.0) {
-                return Err(invalid(
-                    format!("grid.alpha[{i}]"),
-                    format!("{a} must be finite and ≥ 0"),
-                ));
-            }
-        }
-        if g.eps_scale.is_some() && g.eps.is_some() {
-            return Err(invalid("grid.eps", "give `eps_scale` or `eps`, not both"));
-        }
-        for (i, a) in g.eps_scale.iter().flatten().enumerate() {
-            if !(a.is_finite() && *a >= 0.0) {
-                return Err(invalid(
-                    format!("grid.eps_scale[{i}]"),
-                    format!("{a} must be finite and ≥ 0"),
-                ));
-            }
-        }
-        for (name, lists) in [("eps", &g.eps), ("delay", &g.delay)] {
-            for (i, v) in lists.iter().flatten().enumerate() {
-                if v.len() != modes {
-                    return Err(invalid(
-                        format!("grid.{name}[{i}]"),
-                        format!("expected {modes} entries (one per mode), found {}", v.len()),
-                    ));
-                }
-            }
-        }
-        for (i, e) in g.estimator.iter().flatten().enumerate() {
-            if EstimatorSpec::from_name(e).is_none() {
-                return Err(invalid(
-                    format!("grid.estimator[{i}]"),
-                    format!("unknown estimator `{e}` (known: {})", EstimatorSpec::NAMED.join(", ")),
-                ));
-            }
-        }
-        if g.seeds == 0 {
-            return Err(invalid("grid.seeds", "must be at least 1"));
-        }
-        if g.x0.is_some() && g.x0_box.is_some() {
-            return Err(invalid("grid.x0_box", "give `x0` or `x0_box`, not both"));
-        }
-        let n = base.n();
-        if let Some(b) = &g.x0_box {
-            for (name, v) in [("lo", &b.lo), ("hi", &b.hi)] {
-                if v.len() != n {
-                    return Err(invalid(
-                        format!("grid.x0_box.{name}"),
-                        format!("expected {n} entries, found {}", v.len()),
-                    ));
-                }
-                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                    return Err(invalid(
-                        format!("grid.x0_box.{name}"),
-                        format!("entry {i} is not finite"),
-                    ));
-                }
-            }
-            if let Some(i) = (0..n).find(|&i| b.lo[i] > b.hi[i]) {
-                return Err(invalid(
-                    "grid.x0_box.lo",
-                    format!("lower bound {} exceeds upper bound {} at index {i}", b.lo[i], b.hi[i]),
-                ));
-            }
-        }
-        let mut rules = Vec::new();
-        if spec.controllers.rules.is_empty() {
-            return Err(invalid("controllers.rules", "must not be empty"));
-        }
-        for (i, r) in spec.controllers.rules.iter().enumerate() {
-            let rule: SelectionRule =
-                r.parse().map_err(|e| invalid(format!("controllers.rules[{i}]"), e))?;
-            if rules.contains(&rule) {
-                return Err(invalid(
-                    format!("controllers.rules[{i}]"),
-                    format!("`{r}` is listed twice"),
-                ));
-            }
-            rules.push(rule);
-        }
-        let fixed = match &spec.controllers.fixed {
-            None => (0..modes).collect(),
-            Some(v) => {
-                let mut out = Vec::new();
-                for (i, &m) in v.iter().enumerate() {
-                    if m < 1 || m > modes {
-                        return Err(invalid(
-                            format!("controllers.fixed[{i}]"),
-                            format!("{m} is outside 1..={modes}"),
-                        ));
-                    }
-                    if out.contains(&(m - 1)) {
-                        return Err(invalid(
-                            format!("controllers.fixed[{i}]"),
-                            format!("mode {m} is listed twice"),
-                        ));
-                    }
-                    out.push(m - 1);
-                }
-                out
-            }
-        };
+        let estimators = spec.grid.validate(&base)?;
+        let rules = spec.controllers.parse_rules()?;
+        let fixed = spec.controllers.parse_fixed(base.modes.len())?;
         let mut c = Campaign {
             spec,
             base,
             rules,
             fixed,
+            estimators,
             figure_axes: (None, None),
             experiments: Vec::new(),
         };
         // Every cell's scenario must validate; the error names the grid field.
-        c.experiments = c.prepare_cells()?;
-        let cells = c.cells();
+        c.experiments = c.expansion().prepare_cells()?;
         let varying: Vec<Axis> = Axis::ALL.iter().copied().filter(|&a| c.axis_len(a) > 1).collect();
-        let pick = |field: &str, v: &Option<String>| -> R<Option<Axis>> {
-            match v {
-                None => Ok(None),
-                Some(s) => Axis::parse(s).map(Some).ok_or_else(|| {
-                    invalid(
-                        format!("figures.{field}"),
-                        format!(
-                            "unknown axis `{s}` (known: alpha, eps_scale, delay, horizon, estimator, x0, initial_mode)"
-                        ),
-                    )
-                }),
-            }
-        };
-        let fx = pick("x", &c.spec.figures.x)?.or_else(|| varying.first().copied());
-        let fy = pick("y", &c.spec.figures.y)?
-            .or_else(|| varying.iter().copied().find(|a| Some(*a) != fx));
-        c.figure_axes = (fx, fy);
-        if cells.is_empty() {
+        c.figure_axes = c.spec.figures.axes(&varying)?;
+        if c.experiments.is_empty() {
             return Err(invalid("grid", "has no cell"));
         }
         Ok(c)
     }
+
+    /// The grid as its expansion reads it.
+    fn expansion(&self) -> Expansion<'_> {
+        Expansion {
+            grid: &self.spec.grid,
+            base: &self.base,
+            steps: self.spec.steps,
+            estimators: &self.estimators,
+        }
+    }
+
+    /// Number of values of an axis.
+    pub fn axis_len(&self, a: Axis) -> usize {
+        self.spec.grid.axis_len(a)
+    }
+
+    /// The seeds of every cell.
+    pub fn seeds(&self) -> Vec<u64> {
+        let start = self.spec.grid.seed_start.unwrap_or(self.base.seed);
+        (0..self.spec.grid.seeds as u64).map(|i| start.wrapping_add(i)).collect()
+    }
+
+    /// Every grid cell, in grid order (α slowest, x0 fastest). Their
+    /// scenarios were validated when the campaign was ([`Campaign::experiment`]).
+    pub fn cells(&self) -> Vec<Cell> {
+        self.expansion().cells()
+    }
+
+    /// The prepared scenario of a cell and seed, with x0 drawn from the box
+    /// for that seed when the grid has `x0_box` (a point of the box, which
+    /// lies in S: only its membership is checked).
+    ///
+    /// # Errors
+    /// [`CampaignError::Invalid`] on `grid.x0_box` (never for a validated
+    /// campaign), or on `grid` for a cell that is not the campaign's.
+    pub fn experiment(&self, cell: &Cell, seed: u64) -> R<Experiment> {
+        let exp = self
+            .experiments
+            .get(cell.index)
+            .ok_or_else(|| invalid("grid", format!("has no cell {}", cell.index)))?;
+        self.expansion().experiment(exp, cell, seed)
+    }
+
+    /// The scenario of a cell and seed (`None`: the base seed), with x0 drawn
+    /// from the box for that seed when the grid has `x0_box`.
+    pub fn scenario(&self, cell: &Cell, seed: Option<u64>) -> Scenario {
+        self.expansion().scenario(cell, seed)
+    }
 }
+
+#[cfg(test)]
+mod tests;

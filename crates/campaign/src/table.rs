@@ -21,7 +21,7 @@ use parquet::schema::parser::parse_message_type;
 
 use serde::{Deserialize, Serialize};
 
-use crate::spec::CampaignError;
+use crate::error::{CampaignError, out_err};
 
 /// How a controller's run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -148,10 +148,6 @@ impl Row {
     pub fn mode_histogram(&self) -> Vec<u64> {
         self.mode_steps.split('/').filter_map(|v| v.parse().ok()).collect()
     }
-}
-
-fn out_err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
-    CampaignError::Output { path: path.to_path_buf(), what: e.to_string() }
 }
 
 /// Reads the rows of a CSV table. A last line without its newline (a run
