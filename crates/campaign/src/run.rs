@@ -167,15 +167,43 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    fn of(c: &Campaign, shard: Option<(usize, usize)>) -> Manifest {
-        let text = serde_json::to_string(&(&c.spec, &c.base)).unwrap_or_default();
+    /// The manifest of a campaign (or of one shard of it) in the folder `dir`.
+    fn of(
+        c: &Campaign,
+        shard: Option<(usize, usize)>,
+        dir: &Path,
+    ) -> Result<Manifest, CampaignError> {
+        let text = serde_json::to_string(&(&c.spec, &c.base))
+            .map_err(|e| out_err(&dir.join("campaign.json"), e))?;
         let mut f = mpc::Fingerprint::new();
         f.bytes("anytime-rmpc/campaign/manifest/v1", text.as_bytes());
-        Manifest {
+        Ok(Manifest {
             fingerprint: f.sha256(),
             shard: shard.map(|(k, n)| format!("{k}/{n}")),
             spec: c.spec.clone(),
             base: c.base.clone(),
+        })
+    }
+
+    /// Creates the folder `dir` and writes the manifest there, or checks
+    /// that the manifest already there is this one (same campaign, same
+    /// shard), so that a resume only ever adds runs of the same campaign.
+    fn open(&self, dir: &Path) -> Result<(), CampaignError> {
+        std::fs::create_dir_all(dir).map_err(|e| out_err(dir, e))?;
+        match Manifest::read(dir)? {
+            Some(m) if m.fingerprint != self.fingerprint => Err(CampaignError::Mismatch(format!(
+                "{} holds another campaign (`{}`, fingerprint {}); use another --out",
+                dir.display(),
+                m.spec.name,
+                m.fingerprint
+            ))),
+            Some(m) if m.shard != self.shard => Err(CampaignError::Mismatch(format!(
+                "{} holds shard {} of this campaign, not {}",
+                dir.display(),
+                m.shard.as_deref().unwrap_or("(all)"),
+                self.shard.as_deref().unwrap_or("(all)")
+            ))),
+            _ => self.write(dir),
         }
     }
 
@@ -317,6 +345,37 @@ fn in_pool<T: Send>(jobs: Option<usize>, f: impl FnOnce() -> T + Send) -> Result
     }
 }
 
+/// One run: its index in campaign order, its cell and its seed.
+type RunKey<'c> = (u64, &'c Cell, u64);
+
+/// The progress reports of a campaign and its cancellation flag, shared by
+/// every worker: the flag is set when the callback returns `Break`.
+#[derive(Clone)]
+struct Reporter {
+    on_progress: Option<Arc<ProgressFn>>,
+    cancelled: Arc<AtomicBool>,
+}
+
+impl Reporter {
+    fn new(on_progress: Option<Arc<ProgressFn>>) -> Self {
+        Reporter { on_progress, cancelled: Arc::new(AtomicBool::new(false)) }
+    }
+
+    /// Reports `done` of `total` in `phase` (and notes a cancellation).
+    fn report(&self, phase: Phase, done: usize, total: usize) {
+        if let Some(f) = &self.on_progress
+            && f(Progress { phase, done, total }).is_break()
+        {
+            self.cancelled.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Whether the callback asked to stop.
+    fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}
+
 /// Runs a campaign (or one shard of it) into `out`, skipping the runs
 /// already complete there, then writes the tables, the summary and the
 /// figures of everything in `out`.
@@ -331,33 +390,43 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
     {
         return Err(CampaignError::Mismatch(format!("shard {k}/{n}: need 1 ≤ K ≤ N")));
     }
-    std::fs::create_dir_all(out).map_err(|e| out_err(out, e))?;
-    let manifest = Manifest::of(c, opts.shard);
-    match Manifest::read(out)? {
-        Some(m) if m.fingerprint != manifest.fingerprint => {
-            return Err(CampaignError::Mismatch(format!(
-                "{} holds another campaign (`{}`, fingerprint {}); use another --out",
-                out.display(),
-                m.spec.name,
-                m.fingerprint
-            )));
-        }
-        Some(m) if m.shard != manifest.shard => {
-            return Err(CampaignError::Mismatch(format!(
-                "{} holds shard {} of this campaign, not {}",
-                out.display(),
-                m.shard.as_deref().unwrap_or("(all)"),
-                manifest.shard.as_deref().unwrap_or("(all)")
-            )));
-        }
-        _ => manifest.write(out)?,
-    }
+    Manifest::of(c, opts.shard, out)?.open(out)?;
     let cells = c.cells();
+    let csv = out.join("runs.csv");
+    let (total, pending) = resume(c, &cells, &csv, opts.shard)?;
+    let reporter = Reporter::new(opts.on_progress.clone());
+    let t_tables = Instant::now();
+    let tables = build_tables(c, &cells, &pending, opts, &reporter)?;
+    let tables_time = t_tables.elapsed();
+    let t_runs = Instant::now();
+    run_pending(c, &pending, &tables, &csv, opts.jobs, &reporter)?;
+    let runs_time = t_runs.elapsed();
+    let rows = table::read_csv(&csv)?;
+    let mut o = finalize(c, out, rows, opts)?;
+    o.runs = total;
+    o.skipped = total - pending.len();
+    o.done = pending.len();
+    o.loops = pending.len() * controller_labels(c).len();
+    o.tables_time = tables_time;
+    o.runs_time = runs_time;
+    Ok(o)
+}
+
+/// The runs of a shard (or of the campaign) that are still to do: the
+/// shard's runs and those of them not complete in the table `csv` (a run is
+/// complete when it has one row per controller). The table is rewritten with
+/// the complete runs of the shard only, so that the pending ones are then
+/// appended. Returns the number of runs of the shard and the pending ones.
+fn resume<'c>(
+    c: &Campaign,
+    cells: &'c [Cell],
+    csv: &Path,
+    shard: Option<(usize, usize)>,
+) -> Result<(usize, Vec<RunKey<'c>>), CampaignError> {
     let seeds = c.seeds();
     let ns = seeds.len();
     let labels = controller_labels(c);
-    let csv = out.join("runs.csv");
-    let existing = if csv.exists() { table::read_csv(&csv)? } else { Vec::new() };
+    let existing = if csv.exists() { table::read_csv(csv)? } else { Vec::new() };
     let mut per_run: BTreeMap<u64, Vec<Row>> = BTreeMap::new();
     for r in existing {
         per_run.entry(r.run).or_default().push(r);
@@ -367,7 +436,7 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
         labels.iter().all(|l| have.contains(l.as_str())) && rows.len() == labels.len()
     };
     per_run.retain(|_, v| complete(v));
-    let mine: Vec<(u64, &Cell, u64)> = cells
+    let mine: Vec<RunKey<'c>> = cells
         .iter()
         .flat_map(|cell| {
             seeds
@@ -375,56 +444,52 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
                 .enumerate()
                 .map(move |(j, &seed)| ((cell.index * ns + j) as u64, cell, seed))
         })
-        .filter(|(i, _, _)| opts.shard.is_none_or(|(k, n)| *i as usize % n == k - 1))
+        .filter(|(i, _, _)| shard.is_none_or(|(k, n)| *i as usize % n == k - 1))
         .collect();
-    let total = mine.len();
     per_run.retain(|i, _| mine.iter().any(|(j, _, _)| j == i));
-    let pending: Vec<&(u64, &Cell, u64)> =
-        mine.iter().filter(|(i, _, _)| !per_run.contains_key(i)).collect();
-    let skipped = total - pending.len();
+    let total = mine.len();
+    let pending: Vec<RunKey<'c>> =
+        mine.into_iter().filter(|(i, _, _)| !per_run.contains_key(i)).collect();
     // Rewrite the table with the complete runs only, then append.
     let kept: Vec<Row> = per_run.values().flatten().cloned().collect();
-    table::write_csv(&csv, &kept)?;
+    table::write_csv(csv, &kept)?;
+    Ok((total, pending))
+}
 
+/// Builds, in parallel, the offline tables of every table set the pending
+/// runs use (each from the first cell that uses it), by their index
+/// ([`Cell::tables`]). The offline work reports (and may be cancelled) at
+/// every progress event of a mode, so that a cancellation does not wait for
+/// a table set.
+fn build_tables(
+    c: &Campaign,
+    cells: &[Cell],
+    pending: &[RunKey<'_>],
+    opts: &RunOptions,
+    reporter: &Reporter,
+) -> Result<BTreeMap<usize, Arc<Tables>>, CampaignError> {
     let needed: BTreeSet<usize> = pending.iter().map(|(_, cell, _)| cell.tables).collect();
-    let first_cell: BTreeMap<usize, &Cell> =
-        cells.iter().rev().map(|cell| (cell.tables, cell)).collect();
-    // One cancellation flag for every worker: set when the callback breaks.
-    let cancelled = Arc::new(AtomicBool::new(false));
-    let on_progress = opts.on_progress.clone();
-    let report = {
-        let cancelled = cancelled.clone();
-        move |phase, done, total| {
-            if let Some(f) = &on_progress
-                && f(Progress { phase, done, total }).is_break()
-            {
-                cancelled.store(true, Ordering::Relaxed);
-            }
-        }
-    };
-    let t_tables = Instant::now();
+    // Each table set from the first cell, in grid order, that uses it.
+    let mut first_cell: BTreeMap<usize, &Cell> = BTreeMap::new();
+    for cell in cells.iter().filter(|cell| needed.contains(&cell.tables)) {
+        first_cell.entry(cell.tables).or_insert(cell);
+    }
+    let first_cell: Vec<(usize, &Cell)> = first_cell.into_iter().collect();
     let built = Arc::new(AtomicUsize::new(0));
     let n_tables = needed.len();
-    report(Phase::Tables, 0, n_tables);
-    // The offline work reports (and may be cancelled) at every progress
-    // event of a mode, so that a cancellation does not wait for a table set.
+    reporter.report(Phase::Tables, 0, n_tables);
     let stop: Arc<anytime::ProgressFn> = {
-        let (cancelled, built, report) = (cancelled.clone(), built.clone(), report.clone());
+        let (built, reporter) = (built.clone(), reporter.clone());
         Arc::new(move |_, _: &mpc::Progress| {
-            report(Phase::Tables, built.load(Ordering::Relaxed), n_tables);
-            if cancelled.load(Ordering::Relaxed) {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
+            reporter.report(Phase::Tables, built.load(Ordering::Relaxed), n_tables);
+            if reporter.cancelled() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
         })
     };
     let tables: Vec<(usize, Result<Arc<Tables>, CampaignError>)> = in_pool(opts.jobs, || {
-        needed
+        first_cell
             .par_iter()
-            .map(|&t| {
-                let cell = first_cell[&t];
-                if cancelled.load(Ordering::Relaxed) {
+            .map(|&(t, cell)| {
+                if reporter.cancelled() {
                     return (t, Err(CampaignError::Cancelled));
                 }
                 let res = c.experiments[cell.index]
@@ -434,7 +499,7 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
                         sim::Error::Anytime(anytime::Error::Cancelled) => CampaignError::Cancelled,
                         source => CampaignError::Sim { cell: cell.index, source },
                     });
-                report(Phase::Tables, built.fetch_add(1, Ordering::Relaxed) + 1, n_tables);
+                reporter.report(Phase::Tables, built.fetch_add(1, Ordering::Relaxed) + 1, n_tables);
                 (t, res)
             })
             .collect()
@@ -443,26 +508,45 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
     for (t, res) in tables {
         by_index.insert(t, res?);
     }
-    let tables_time = t_tables.elapsed();
+    Ok(by_index)
+}
 
-    let t_runs = Instant::now();
-    let file = OpenOptions::new().append(true).open(&csv).map_err(|e| out_err(&csv, e))?;
+/// Runs the pending runs in parallel on their cells' tables, appending each
+/// run's rows to the table `csv` as it ends. Cancelled: the rows done are
+/// in the table (a rerun resumes) and [`CampaignError::Cancelled`] is
+/// returned.
+fn run_pending(
+    c: &Campaign,
+    pending: &[RunKey<'_>],
+    tables: &BTreeMap<usize, Arc<Tables>>,
+    csv: &Path,
+    jobs: Option<usize>,
+    reporter: &Reporter,
+) -> Result<(), CampaignError> {
+    let file = OpenOptions::new().append(true).open(csv).map_err(|e| out_err(csv, e))?;
     let writer = Mutex::new(std::io::BufWriter::new(file));
     let done = AtomicUsize::new(0);
-    report(Phase::Runs, 0, pending.len());
-    let results: Vec<Result<(), CampaignError>> = in_pool(opts.jobs, || {
+    reporter.report(Phase::Runs, 0, pending.len());
+    let results: Vec<Result<(), CampaignError>> = in_pool(jobs, || {
         pending
             .par_iter()
-            .map(|&&(i, cell, seed)| {
-                if cancelled.load(Ordering::Relaxed) {
+            .map(|&(i, cell, seed)| {
+                if reporter.cancelled() {
                     return Err(CampaignError::Cancelled);
                 }
-                let rows = run_one(c, cell, seed, i, &by_index[&cell.tables])?;
+                let tables = tables.get(&cell.tables).ok_or_else(|| {
+                    CampaignError::Mismatch(format!("no tables for cell {}", cell.index))
+                })?;
+                let rows = run_one(c, cell, seed, i, tables)?;
                 {
-                    let mut w = writer.lock().map_err(|_| out_err(&csv, "writer poisoned"))?;
-                    table::append_rows(&mut *w, &rows).map_err(|e| out_err(&csv, e))?;
+                    let mut w = writer.lock().map_err(|_| out_err(csv, "writer poisoned"))?;
+                    table::append_rows(&mut *w, &rows).map_err(|e| out_err(csv, e))?;
                 }
-                report(Phase::Runs, done.fetch_add(1, Ordering::Relaxed) + 1, pending.len());
+                reporter.report(
+                    Phase::Runs,
+                    done.fetch_add(1, Ordering::Relaxed) + 1,
+                    pending.len(),
+                );
                 Ok(())
             })
             .collect()
@@ -470,20 +554,10 @@ pub fn run(c: &Campaign, out: &Path, opts: &RunOptions) -> Result<Outcome, Campa
     drop(writer);
     // Cancelled: the rows done are in the table (a rerun resumes); nothing
     // else is written.
-    if cancelled.load(Ordering::Relaxed) {
+    if reporter.cancelled() {
         return Err(CampaignError::Cancelled);
     }
-    results.into_iter().collect::<Result<Vec<()>, _>>()?;
-    let runs_time = t_runs.elapsed();
-    let rows = table::read_csv(&csv)?;
-    let mut o = finalize(c, out, rows, opts)?;
-    o.runs = total;
-    o.skipped = skipped;
-    o.done = pending.len();
-    o.loops = pending.len() * labels.len();
-    o.tables_time = tables_time;
-    o.runs_time = runs_time;
-    Ok(o)
+    results.into_iter().collect()
 }
 
 /// Merges the output folders of shards (or of any runs of one campaign) into
@@ -548,7 +622,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, opts: &RunOptions) -> Result<Outcome,
     let m = manifest.ok_or_else(|| CampaignError::Mismatch("nothing to merge".into()))?;
     let c = Campaign::with_base(m.spec.clone(), m.base.clone())?;
     std::fs::create_dir_all(out).map_err(|e| out_err(out, e))?;
-    Manifest::of(&c, None).write(out)?;
+    Manifest::of(&c, None, out)?.write(out)?;
     let rows: Vec<Row> = rows.into_values().collect();
     let mut o = finalize(&c, out, rows, opts)?;
     o.runs = c.cells().len() * c.seeds().len();
