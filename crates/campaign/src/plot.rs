@@ -13,10 +13,13 @@
 //!   bar per cell.
 //!
 //! With several values of another axis than the two figure axes, each value
-//! gets its own pair of figures, named after it.
+//! gets its own pair of figures, named after it. Each figure is drawn by
+//! one function generic over the plotters backend, for both formats.
 
 use std::path::{Path, PathBuf};
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::cells::CellSummary;
@@ -35,10 +38,6 @@ const MODE_COLORS: [RGBColor; 6] = [
 
 fn err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
     CampaignError::Output { path: path.to_path_buf(), what: format!("cannot draw: {e}") }
-}
-
-fn axis_index(a: Axis) -> usize {
-    Axis::ALL.iter().position(|&b| b == a).unwrap_or(0)
 }
 
 /// Diverging colour of `v` in [−1, 1]: blue (−1), white (0), red (+1).
@@ -68,7 +67,7 @@ fn drawn<'a>(
 
 /// The value indices of the axes other than the figure axes.
 fn others(s: &CellSummary, fx: Option<Axis>, fy: Option<Axis>) -> Vec<usize> {
-    let keep: Vec<usize> = [fx, fy].iter().flatten().map(|&a| axis_index(a)).collect();
+    let keep: Vec<usize> = [fx, fy].iter().flatten().map(|&a| a.index()).collect();
     (0..Axis::ALL.len()).map(|i| if keep.contains(&i) { 0 } else { s.cell.at[i] }).collect()
 }
 
@@ -99,12 +98,14 @@ pub fn all(c: &Campaign, cells: &[CellSummary], out: &Path) -> Result<Vec<PathBu
                 }
             }
             let title = format!("{label}{sub}");
+            let phase = PhaseDiagram::new(c, &sel, &title, text);
+            let modes = ModeUsage::new(c, &sel, &title, text);
             for ext in ["png", "svg"] {
                 let p = out.join(format!("phase-{name}.{ext}"));
-                phase(c, &sel, &title, &p, text)?;
+                save(&phase, &p)?;
                 files.push(p);
                 let p = out.join(format!("modes-{name}.{ext}"));
-                modes(c, &sel, &title, &p, text)?;
+                save(&modes, &p)?;
                 files.push(p);
             }
         }
@@ -112,208 +113,258 @@ pub fn all(c: &Campaign, cells: &[CellSummary], out: &Path) -> Result<Vec<PathBu
     Ok(files)
 }
 
-fn phase(
-    c: &Campaign,
-    sel: &[&CellSummary],
-    label: &str,
-    path: &Path,
-    text: bool,
-) -> Result<(), CampaignError> {
-    let (fx, fy) = c.figure_axes;
-    let ix = |s: &CellSummary| fx.map_or(0, |a| s.cell.at[axis_index(a)]);
-    let iy = |s: &CellSummary| fy.map_or(0, |a| s.cell.at[axis_index(a)]);
-    let nx = fx.map_or(1, |a| c.axis_len(a));
-    let ny = fy.map_or(1, |a| c.axis_len(a));
-    let scale = sel.iter().map(|s| s.rel.mean.abs()).filter(|v| v.is_finite()).fold(0.0, f64::max);
-    let scale = if scale > 0.0 { scale } else { 1.0 };
-    let xl: Vec<String> = (0..nx)
-        .map(|i| {
-            sel.iter()
-                .find(|s| ix(s) == i)
-                .map_or(String::new(), |s| fx.map_or(String::new(), |a| s.cell.label(a)))
-        })
-        .collect();
-    let yl: Vec<String> = (0..ny)
-        .map(|i| {
-            sel.iter()
-                .find(|s| iy(s) == i)
-                .map_or(String::new(), |s| fy.map_or(String::new(), |a| s.cell.label(a)))
-        })
-        .collect();
-    let title =
-        format!("{label}: (Alg. 1 − best fixed) / best fixed (colour ±{:.3}%)", 100.0 * scale);
-    macro_rules! body {
-        ($root:expr) => {{
-            (|| -> Result<(), String> {
-                let root = $root;
-                root.fill(&WHITE).map_err(|e| e.to_string())?;
-                let mut b = ChartBuilder::on(&root);
-                b.margin(16);
-                if text {
-                    b.caption(&title, ("sans-serif", 16))
-                        .x_label_area_size(44)
-                        .y_label_area_size(70);
-                }
-                let mut ctx = b
-                    .build_cartesian_2d(-0.5..(nx as f64 - 0.5), -0.5..(ny as f64 - 0.5))
-                    .map_err(|e| e.to_string())?;
-                if text {
-                    ctx.configure_mesh()
-                        .disable_mesh()
-                        .x_labels(nx)
-                        .y_labels(ny)
-                        .x_label_formatter(&|v| {
-                            let i = v.round();
-                            if (v - i).abs() < 1e-6 && i >= 0.0 {
-                                xl.get(i as usize).cloned().unwrap_or_default()
-                            } else {
-                                String::new()
-                            }
-                        })
-                        .y_label_formatter(&|v| {
-                            let i = v.round();
-                            if (v - i).abs() < 1e-6 && i >= 0.0 {
-                                yl.get(i as usize).cloned().unwrap_or_default()
-                            } else {
-                                String::new()
-                            }
-                        })
-                        .x_desc(fx.map_or("", Axis::name))
-                        .y_desc(fy.map_or("", Axis::name))
-                        .draw()
-                        .map_err(|e| e.to_string())?;
-                }
-                for s in sel {
-                    let (x, y) = (ix(s) as f64, iy(s) as f64);
-                    let col = diverging(s.rel.mean / scale);
-                    ctx.draw_series(std::iter::once(Rectangle::new(
-                        [(x - 0.48, y - 0.48), (x + 0.48, y + 0.48)],
-                        col.filled(),
-                    )))
-                    .map_err(|e| e.to_string())?;
-                    if s.diff.verdict() != "none" {
-                        ctx.draw_series(std::iter::once(Rectangle::new(
-                            [(x - 0.46, y - 0.46), (x + 0.46, y + 0.46)],
-                            BLACK.stroke_width(3),
-                        )))
-                        .map_err(|e| e.to_string())?;
-                    }
-                    if text {
-                        let t = if s.rel.mean.is_finite() {
-                            format!("{:+.3}%", 100.0 * s.rel.mean)
-                        } else {
-                            "n/a".to_owned()
-                        };
-                        ctx.draw_series(std::iter::once(Text::new(
-                            t,
-                            (x - 0.3, y + 0.05),
-                            ("sans-serif", 13).into_font().color(&BLACK),
-                        )))
-                        .map_err(|e| e.to_string())?;
-                    }
-                }
-                root.present().map_err(|e| e.to_string())?;
-                Ok(())
-            })()
-        }};
-    }
-    let size = (160 + 110 * nx as u32, 120 + 70 * ny as u32);
-    let size = (size.0.max(720), size.1.max(300));
+/// The result of drawing on a backend of error type `E`.
+type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
+
+/// A figure, drawn by one function for every plotters backend.
+trait Figure {
+    /// Its size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws it on `root` and presents it.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB::ErrorType>;
+}
+
+/// Draws `fig` into `path`: SVG for a `.svg` file, PNG otherwise.
+fn save(fig: &impl Figure, path: &Path) -> Result<(), CampaignError> {
     let svg = path.extension().is_some_and(|e| e == "svg");
     let r = if svg {
-        body!(SVGBackend::new(path, size).into_drawing_area())
+        fig.draw(&SVGBackend::new(path, fig.size()).into_drawing_area()).map_err(|e| e.to_string())
     } else {
-        body!(BitMapBackend::new(path, size).into_drawing_area())
+        fig.draw(&BitMapBackend::new(path, fig.size()).into_drawing_area())
+            .map_err(|e| e.to_string())
     };
     r.map_err(|e| err(path, e))
 }
 
-fn modes(
-    c: &Campaign,
+/// The label of the value at `i` of an axis, `index` giving the value
+/// index of a cell on it (empty where no drawn cell has that value).
+fn tick_labels(
     sel: &[&CellSummary],
-    label: &str,
-    path: &Path,
-    text: bool,
-) -> Result<(), CampaignError> {
-    let (fx, fy) = c.figure_axes;
-    let name = |s: &CellSummary| {
-        [fx, fy].iter().flatten().map(|&a| s.cell.label(a)).collect::<Vec<_>>().join("/")
-    };
-    let n = sel.len();
-    let nm = c.base.modes.len();
-    let title = format!(
-        "{label}: mean fraction of steps per mode (cells: {})",
-        [fx, fy].iter().flatten().map(|a| a.name()).collect::<Vec<_>>().join("/")
-    );
-    let names: Vec<String> = sel.iter().map(|s| name(s)).collect();
-    macro_rules! body {
-        ($root:expr) => {{
-            (|| -> Result<(), String> {
-                let root = $root;
-                root.fill(&WHITE).map_err(|e| e.to_string())?;
-                let mut b = ChartBuilder::on(&root);
-                b.margin(16);
-                if text {
-                    b.caption(&title, ("sans-serif", 16))
-                        .x_label_area_size(90)
-                        .y_label_area_size(50);
-                }
-                let mut ctx = b
-                    .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.0)
-                    .map_err(|e| e.to_string())?;
-                if text {
-                    ctx.configure_mesh()
-                        .disable_x_mesh()
-                        .x_labels(n.min(60))
-                        .x_label_formatter(&|v| {
-                            let i = v.round();
-                            if (v - i).abs() < 1e-6 && i >= 0.0 {
-                                names.get(i as usize).cloned().unwrap_or_default()
-                            } else {
-                                String::new()
-                            }
-                        })
-                        .x_label_style(("sans-serif", 10).into_font())
-                        .y_desc("fraction of steps")
-                        .draw()
-                        .map_err(|e| e.to_string())?;
-                }
-                for m in 0..nm {
-                    let color = MODE_COLORS[m % MODE_COLORS.len()];
-                    let a = ctx
-                        .draw_series(sel.iter().enumerate().map(|(i, s)| {
-                            let below: f64 = s.mode_usage[..m].iter().sum();
-                            let x = i as f64;
-                            Rectangle::new(
-                                [(x - 0.4, below), (x + 0.4, below + s.mode_usage[m])],
-                                color.filled(),
-                            )
-                        }))
-                        .map_err(|e| e.to_string())?;
-                    if text {
-                        a.label(format!("mode {}", m + 1)).legend(move |(x, y)| {
-                            Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
-                        });
-                    }
-                }
-                if text {
-                    ctx.configure_series_labels()
-                        .background_style(WHITE.mix(0.85))
-                        .border_style(BLACK)
-                        .draw()
-                        .map_err(|e| e.to_string())?;
-                }
-                root.present().map_err(|e| e.to_string())?;
-                Ok(())
-            })()
-        }};
-    }
-    let size = ((200 + 56 * n as u32).max(720), 420);
-    let svg = path.extension().is_some_and(|e| e == "svg");
-    let r = if svg {
-        body!(SVGBackend::new(path, size).into_drawing_area())
+    axis: Option<Axis>,
+    n: usize,
+    index: impl Fn(&CellSummary) -> usize,
+) -> Vec<String> {
+    (0..n)
+        .map(|i| {
+            sel.iter()
+                .find(|s| index(s) == i)
+                .map_or(String::new(), |s| axis.map_or(String::new(), |a| s.cell.label(a)))
+        })
+        .collect()
+}
+
+/// The text of the tick at `v` from `labels` (empty off the integers).
+fn tick(labels: &[String], v: f64) -> String {
+    let i = v.round();
+    if (v - i).abs() < 1e-6 && i >= 0.0 {
+        labels.get(i as usize).cloned().unwrap_or_default()
     } else {
-        body!(BitMapBackend::new(path, size).into_drawing_area())
-    };
-    r.map_err(|e| err(path, e))
+        String::new()
+    }
+}
+
+/// The phase diagram of one rule (see the module docs).
+struct PhaseDiagram<'a> {
+    sel: &'a [&'a CellSummary],
+    fx: Option<Axis>,
+    fy: Option<Axis>,
+    /// Values of each figure axis.
+    nx: usize,
+    ny: usize,
+    /// Their tick labels.
+    xl: Vec<String>,
+    yl: Vec<String>,
+    /// The |relative difference| at which the colour saturates.
+    scale: f64,
+    title: String,
+    text: bool,
+}
+
+impl<'a> PhaseDiagram<'a> {
+    fn new(c: &Campaign, sel: &'a [&'a CellSummary], label: &str, text: bool) -> Self {
+        let (fx, fy) = c.figure_axes;
+        let nx = fx.map_or(1, |a| c.axis_len(a));
+        let ny = fy.map_or(1, |a| c.axis_len(a));
+        let scale =
+            sel.iter().map(|s| s.rel.mean.abs()).filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let at = |a: Option<Axis>| move |s: &CellSummary| a.map_or(0, |a| s.cell.at[a.index()]);
+        PhaseDiagram {
+            sel,
+            fx,
+            fy,
+            nx,
+            ny,
+            xl: tick_labels(sel, fx, nx, at(fx)),
+            yl: tick_labels(sel, fy, ny, at(fy)),
+            scale,
+            title: format!(
+                "{label}: (Alg. 1 − best fixed) / best fixed (colour ±{:.3}%)",
+                100.0 * scale
+            ),
+            text,
+        }
+    }
+
+    /// The position of a cell: its value indices on the figure axes.
+    fn at(&self, s: &CellSummary) -> (f64, f64) {
+        let i = |a: Option<Axis>| a.map_or(0, |a| s.cell.at[a.index()]);
+        (i(self.fx) as f64, i(self.fy) as f64)
+    }
+
+    /// The ticks, their labels and the axis names.
+    fn mesh<DB: DrawingBackend>(
+        &self,
+        ctx: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ) -> DrawResult<DB::ErrorType> {
+        ctx.configure_mesh()
+            .disable_mesh()
+            .x_labels(self.nx)
+            .y_labels(self.ny)
+            .x_label_formatter(&|v| tick(&self.xl, *v))
+            .y_label_formatter(&|v| tick(&self.yl, *v))
+            .x_desc(self.fx.map_or("", Axis::name))
+            .y_desc(self.fy.map_or("", Axis::name))
+            .draw()
+    }
+
+    /// One cell: its coloured square, a black frame where the interval
+    /// excludes zero, and the mean in % (with text).
+    fn square<DB: DrawingBackend>(
+        &self,
+        ctx: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        s: &CellSummary,
+    ) -> DrawResult<DB::ErrorType> {
+        let (x, y) = self.at(s);
+        let col = diverging(s.rel.mean / self.scale);
+        ctx.draw_series(std::iter::once(Rectangle::new(
+            [(x - 0.48, y - 0.48), (x + 0.48, y + 0.48)],
+            col.filled(),
+        )))?;
+        if s.diff.verdict() != "none" {
+            ctx.draw_series(std::iter::once(Rectangle::new(
+                [(x - 0.46, y - 0.46), (x + 0.46, y + 0.46)],
+                BLACK.stroke_width(3),
+            )))?;
+        }
+        if self.text {
+            let t = if s.rel.mean.is_finite() {
+                format!("{:+.3}%", 100.0 * s.rel.mean)
+            } else {
+                "n/a".to_owned()
+            };
+            ctx.draw_series(std::iter::once(Text::new(
+                t,
+                (x - 0.3, y + 0.05),
+                ("sans-serif", 13).into_font().color(&BLACK),
+            )))?;
+        }
+        Ok(())
+    }
+}
+
+impl Figure for PhaseDiagram<'_> {
+    fn size(&self) -> (u32, u32) {
+        let size = (160 + 110 * self.nx as u32, 120 + 70 * self.ny as u32);
+        (size.0.max(720), size.1.max(300))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB::ErrorType> {
+        root.fill(&WHITE)?;
+        let mut b = ChartBuilder::on(root);
+        b.margin(16);
+        if self.text {
+            b.caption(&self.title, ("sans-serif", 16)).x_label_area_size(44).y_label_area_size(70);
+        }
+        let mut ctx =
+            b.build_cartesian_2d(-0.5..(self.nx as f64 - 0.5), -0.5..(self.ny as f64 - 0.5))?;
+        if self.text {
+            self.mesh(&mut ctx)?;
+        }
+        for s in self.sel {
+            self.square(&mut ctx, s)?;
+        }
+        root.present()
+    }
+}
+
+/// The mean fraction of steps in each mode of one rule, one stacked bar
+/// per cell.
+struct ModeUsage<'a> {
+    sel: &'a [&'a CellSummary],
+    /// Modes of the campaign.
+    modes: usize,
+    /// The bars' labels: the cell's values on the figure axes.
+    names: Vec<String>,
+    title: String,
+    text: bool,
+}
+
+impl<'a> ModeUsage<'a> {
+    fn new(c: &Campaign, sel: &'a [&'a CellSummary], label: &str, text: bool) -> Self {
+        let (fx, fy) = c.figure_axes;
+        let name = |s: &CellSummary| {
+            [fx, fy].iter().flatten().map(|&a| s.cell.label(a)).collect::<Vec<_>>().join("/")
+        };
+        let title = format!(
+            "{label}: mean fraction of steps per mode (cells: {})",
+            [fx, fy].iter().flatten().map(|a| a.name()).collect::<Vec<_>>().join("/")
+        );
+        ModeUsage {
+            sel,
+            modes: c.base.modes.len(),
+            names: sel.iter().map(|s| name(s)).collect(),
+            title,
+            text,
+        }
+    }
+}
+
+impl Figure for ModeUsage<'_> {
+    fn size(&self) -> (u32, u32) {
+        ((200 + 56 * self.sel.len() as u32).max(720), 420)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB::ErrorType> {
+        let (n, text) = (self.sel.len(), self.text);
+        root.fill(&WHITE)?;
+        let mut b = ChartBuilder::on(root);
+        b.margin(16);
+        if text {
+            b.caption(&self.title, ("sans-serif", 16)).x_label_area_size(90).y_label_area_size(50);
+        }
+        let mut ctx = b.build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.0)?;
+        if text {
+            ctx.configure_mesh()
+                .disable_x_mesh()
+                .x_labels(n.min(60))
+                .x_label_formatter(&|v| tick(&self.names, *v))
+                .x_label_style(("sans-serif", 10).into_font())
+                .y_desc("fraction of steps")
+                .draw()?;
+        }
+        for m in 0..self.modes {
+            let color = MODE_COLORS[m % MODE_COLORS.len()];
+            let a = ctx.draw_series(self.sel.iter().enumerate().map(|(i, s)| {
+                let below: f64 = s.mode_usage[..m].iter().sum();
+                let x = i as f64;
+                Rectangle::new(
+                    [(x - 0.4, below), (x + 0.4, below + s.mode_usage[m])],
+                    color.filled(),
+                )
+            }))?;
+            if text {
+                a.label(format!("mode {}", m + 1)).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
+                });
+            }
+        }
+        if text {
+            ctx.configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()
+    }
 }
