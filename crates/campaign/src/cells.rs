@@ -2,17 +2,19 @@
 //!
 //! This module owns [`CellSummary`] (per grid cell and rule, the paired
 //! comparison of Algorithm 1 with the best fixed mode, by seed, from the
-//! rows of the tidy table), its line of `cells.csv` ([`CellRow`], the one
-//! definition of that file's schema, and [`CELLS_HEADER`]) and the writing
+//! rows of the tidy table), its line of `cells.csv` ([`CellRow`]), the
+//! columns of that file ([`COLUMNS`], the one declaration of its schema,
+//! from which [`CELLS_HEADER`] and the lines are derived) and the writing
 //! of the file. The runner (module `run`) computes it when a campaign ends
 //! and the module `plot` (feature `plots`) draws it.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use sim::closed_loop::ControllerId;
 
+use crate::columns::{self, Column, Get};
 use crate::error::{CampaignError, out_err};
 use crate::grid::{Axis, Cell, join};
 use crate::spec::Campaign;
@@ -145,16 +147,15 @@ pub(crate) fn summarize(c: &Campaign, rows: &[Row]) -> Result<Vec<CellSummary>, 
     Ok(out)
 }
 
-/// One line of `cells.csv` (the one definition of its schema).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One line of `cells.csv`: a field per column of [`COLUMNS`], of the same
+/// name (read back by serde through them).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct CellRow {
     /// The cell.
     pub cell: usize,
     /// α.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub alpha: f64,
     /// The factor on ε.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub eps_scale: f64,
     /// Each mode's ε, `a;b;c`.
     pub eps: String,
@@ -177,38 +178,28 @@ pub struct CellRow {
     /// The best fixed mode, or `none`.
     pub best_fixed: String,
     /// Its mean total cost.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub best_fixed_mean: f64,
     /// The rule's mean total cost.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub rule_mean: f64,
     /// Mean paired difference.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub diff_mean: f64,
     /// Its standard deviation.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub diff_std: f64,
     /// Lower end of its 95 % interval.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub diff_lo: f64,
     /// Upper end.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub diff_hi: f64,
     /// Relative mean difference.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub rel_mean: f64,
     /// Lower end of its interval.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub rel_lo: f64,
     /// Upper end.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub rel_hi: f64,
     /// `better`, `worse` or `none`.
     pub verdict: String,
     /// Mean fraction of steps per mode, `a/b/c`.
     pub mode_usage: String,
     /// Mean number of switches.
-    #[serde(serialize_with = "crate::table::display_f64")]
     pub switches_mean: f64,
     /// Closed loops with a violated constraint.
     pub violations: usize,
@@ -255,22 +246,53 @@ impl CellRow {
     }
 }
 
-/// The header of `cells.csv` (the field names of [`CellRow`]).
-pub const CELLS_HEADER: &str = "cell,alpha,eps_scale,eps,delay,horizon,estimator,x0,initial_mode,rule,runs,pairs,best_fixed,best_fixed_mean,rule_mean,diff_mean,diff_std,diff_lo,diff_hi,rel_mean,rel_lo,rel_hi,verdict,mode_usage,switches_mean,violations,infeasible_steps,fallbacks";
+/// The columns of `cells.csv`, in file order: the one declaration of its
+/// schema.
+pub const COLUMNS: [Column<CellRow>; 28] = [
+    Column { name: "cell", get: Get::Int(|r| r.cell as u64) },
+    Column { name: "alpha", get: Get::Float(|r| r.alpha) },
+    Column { name: "eps_scale", get: Get::Float(|r| r.eps_scale) },
+    Column { name: "eps", get: Get::Text(|r| &r.eps) },
+    Column { name: "delay", get: Get::Text(|r| &r.delay) },
+    Column { name: "horizon", get: Get::Int(|r| r.horizon as u64) },
+    Column { name: "estimator", get: Get::Text(|r| &r.estimator) },
+    Column { name: "x0", get: Get::Text(|r| &r.x0) },
+    Column { name: "initial_mode", get: Get::Int(|r| r.initial_mode as u64) },
+    Column { name: "rule", get: Get::Text(|r| &r.rule) },
+    Column { name: "runs", get: Get::Int(|r| r.runs as u64) },
+    Column { name: "pairs", get: Get::Int(|r| r.pairs as u64) },
+    Column { name: "best_fixed", get: Get::Text(|r| &r.best_fixed) },
+    Column { name: "best_fixed_mean", get: Get::Float(|r| r.best_fixed_mean) },
+    Column { name: "rule_mean", get: Get::Float(|r| r.rule_mean) },
+    Column { name: "diff_mean", get: Get::Float(|r| r.diff_mean) },
+    Column { name: "diff_std", get: Get::Float(|r| r.diff_std) },
+    Column { name: "diff_lo", get: Get::Float(|r| r.diff_lo) },
+    Column { name: "diff_hi", get: Get::Float(|r| r.diff_hi) },
+    Column { name: "rel_mean", get: Get::Float(|r| r.rel_mean) },
+    Column { name: "rel_lo", get: Get::Float(|r| r.rel_lo) },
+    Column { name: "rel_hi", get: Get::Float(|r| r.rel_hi) },
+    Column { name: "verdict", get: Get::Text(|r| &r.verdict) },
+    Column { name: "mode_usage", get: Get::Text(|r| &r.mode_usage) },
+    Column { name: "switches_mean", get: Get::Float(|r| r.switches_mean) },
+    Column { name: "violations", get: Get::Int(|r| r.violations as u64) },
+    Column { name: "infeasible_steps", get: Get::Int(|r| r.infeasible_steps) },
+    Column { name: "fallbacks", get: Get::Int(|r| r.fallbacks) },
+];
 
+const HEADER_BYTES: [u8; columns::header_len(&COLUMNS)] = columns::header_bytes(&COLUMNS);
+
+/// The header of `cells.csv`: the names of [`COLUMNS`], in order.
+pub const CELLS_HEADER: &str = match std::str::from_utf8(&HEADER_BYTES) {
+    Ok(h) => h,
+    Err(_) => panic!("the column names are not UTF-8"),
+};
+
+/// Writes `cells.csv` (atomically), one line per cell summary.
 pub(crate) fn write_cells(path: &Path, cells: &[CellSummary]) -> Result<(), CampaignError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let res = (|| {
-        if cells.is_empty() {
-            w.write_record(CELLS_HEADER.split(','))?;
-        }
-        for s in cells {
-            w.serialize(CellRow::of(s))?;
-        }
-        w.flush()?;
-        Ok::<(), csv::Error>(())
-    })();
-    res.map_err(|e| out_err(path, e))?;
-    let bytes = w.into_inner().map_err(|e| out_err(path, e.error()))?;
+    let lines: Vec<CellRow> = cells.iter().map(CellRow::of).collect();
+    let bytes = columns::csv_bytes(&COLUMNS, &lines, true).map_err(|e| out_err(path, e))?;
     sim::output::write_atomic(path, &bytes).map_err(|e| out_err(path, e))
 }
+
+#[cfg(test)]
+mod tests;

@@ -15,13 +15,14 @@
 //! and Parquet; [`stats`] gives, per grid cell and rule, the paired (by
 //! seed) difference Algorithm 1 − best fixed mode with a Student-t 95 %
 //! interval, which [`cells`] writes per cell and rule; [`plot`] (feature
-//! `plots`) draws the phase diagram and the mode usage. Every error is a
+//! `plots`) draws the phase diagram and the mode usage. Each table's
+//! columns are declared once ([`columns`]); every error is a
 //! [`CampaignError`] ([`error`]).
 //!
-//! Modules build on each other without a circle: [`error`] and [`stats`]
-//! are leaves; [`grid`] ← [`spec`] (the validated [`Campaign`]);
-//! [`table`]; [`cells`] (on `spec`, `stats`, `table`) ← [`plot`] ←
-//! [`run`](mod@run).
+//! Modules build on each other without a circle: [`error`], [`columns`]
+//! and [`stats`] are leaves; [`grid`] ← [`spec`] (the validated
+//! [`Campaign`]); [`table`]; [`cells`] (on `spec`, `stats`, `table`) ←
+//! [`plot`] ← [`run`](mod@run).
 //!
 //! Costs are the true closed-loop costs of `sim` (paper Section III-C):
 //! $J = \sum_k \ell(x_k, u_k) + \alpha\sum_k \pi(\delta_k)$ on the true states.
@@ -29,6 +30,7 @@
 #![deny(missing_docs)]
 
 pub mod cells;
+pub mod columns;
 pub mod error;
 pub mod grid;
 #[cfg(feature = "plots")]

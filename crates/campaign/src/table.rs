@@ -1,13 +1,15 @@
 //! The tidy table of a campaign: one [`Row`] per (run, controller), as CSV
 //! and Parquet.
 //!
-//! This module owns the columns: [`Row`] is the one definition of the
-//! schema, written and read by the `csv` crate through serde (floats as
-//! Rust's shortest round-trip text, so that a table read back is
-//! bit-identical; the status as the [`Status`] enum), the per-cell summary
-//! table and the Parquet file (written with the `parquet` crate's low-level
-//! writer: no arrow, no compression codec, no C library). Whole files are
-//! written atomically ([`sim::output::replace_atomically`]).
+//! This module owns the table: [`COLUMNS`] declares its columns once, in
+//! file order, and the CSV header ([`HEADER`]), the CSV lines and the
+//! Parquet schema and columns are derived from it; [`Row`] is a row in
+//! memory, read back from CSV by serde through its field names, which are
+//! the columns' (floats as Rust's shortest round-trip text, so that a table
+//! read back is bit-identical; the status as the [`Status`] enum). The
+//! Parquet file is written with the `parquet` crate's low-level writer (no
+//! arrow, no compression codec, no C library). Whole files are written
+//! atomically ([`sim::output::replace_atomically`]).
 
 use std::fs::File;
 use std::path::Path;
@@ -21,6 +23,7 @@ use parquet::schema::parser::parse_message_type;
 
 use serde::{Deserialize, Serialize};
 
+use crate::columns::{self, Column, Get};
 use crate::error::{CampaignError, out_err};
 
 /// How a controller's run ended.
@@ -53,24 +56,18 @@ impl std::fmt::Display for Status {
     }
 }
 
-/// Floats as Rust's `Display` text (shortest round trip: `100`, `0.5`,
-/// `NaN`), as every table of the campaign has always written them.
-pub(crate) fn display_f64<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(v)
-}
-
-/// One controller's closed loop in one run of the campaign.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One controller's closed loop in one run of the campaign: a row of the
+/// table, whose columns are [`COLUMNS`] (a field per column, of the same
+/// name).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct Row {
     /// The run's index in campaign order (cell-major, then seed).
     pub run: u64,
     /// The grid cell's index.
     pub cell: u64,
     /// α.
-    #[serde(serialize_with = "display_f64")]
     pub alpha: f64,
     /// The factor on ε (1 when the grid lists ε per mode).
-    #[serde(serialize_with = "display_f64")]
     pub eps_scale: f64,
     /// Each mode's ε, `a;b;c`.
     pub eps: String,
@@ -93,19 +90,14 @@ pub struct Row {
     /// Steps of the run.
     pub steps: u64,
     /// Control + estimation cost on the true states.
-    #[serde(serialize_with = "display_f64")]
     pub total_cost: f64,
     /// $\sum_k \ell(x_k, u_k)$.
-    #[serde(serialize_with = "display_f64")]
     pub control_cost: f64,
     /// $\alpha\sum_k \pi(\delta_k)$.
-    #[serde(serialize_with = "display_f64")]
     pub estimation_cost: f64,
     /// Smallest signed margin of $x_k$ in $\mathcal S$ (negative: violated).
-    #[serde(serialize_with = "display_f64")]
     pub min_state_margin: f64,
     /// Smallest signed margin of $u_k$ in $\mathcal U$.
-    #[serde(serialize_with = "display_f64")]
     pub min_input_margin: f64,
     /// Steps without a feasible mode.
     pub infeasible_steps: u64,
@@ -117,12 +109,45 @@ pub struct Row {
     pub mode_steps: String,
     /// Wall time of the closed loop (s); the only column that is not
     /// deterministic.
-    #[serde(serialize_with = "display_f64")]
     pub time_s: f64,
 }
 
-/// The CSV header of [`Row`] (its field names, in order).
-pub const HEADER: &str = "run,cell,alpha,eps_scale,eps,delay,horizon,estimator,seed,x0,initial_mode,controller,status,steps,total_cost,control_cost,estimation_cost,min_state_margin,min_input_margin,infeasible_steps,fallbacks,switches,mode_steps,time_s";
+/// The columns of the table (`runs.csv`, `runs.parquet`), in file order:
+/// the one declaration of its schema.
+pub const COLUMNS: [Column<Row>; 24] = [
+    Column { name: "run", get: Get::Int(|r| r.run) },
+    Column { name: "cell", get: Get::Int(|r| r.cell) },
+    Column { name: "alpha", get: Get::Float(|r| r.alpha) },
+    Column { name: "eps_scale", get: Get::Float(|r| r.eps_scale) },
+    Column { name: "eps", get: Get::Text(|r| &r.eps) },
+    Column { name: "delay", get: Get::Text(|r| &r.delay) },
+    Column { name: "horizon", get: Get::Int(|r| r.horizon) },
+    Column { name: "estimator", get: Get::Text(|r| &r.estimator) },
+    Column { name: "seed", get: Get::Int(|r| r.seed) },
+    Column { name: "x0", get: Get::Text(|r| &r.x0) },
+    Column { name: "initial_mode", get: Get::Int(|r| r.initial_mode) },
+    Column { name: "controller", get: Get::Text(|r| &r.controller) },
+    Column { name: "status", get: Get::Text(|r| r.status.as_str()) },
+    Column { name: "steps", get: Get::Int(|r| r.steps) },
+    Column { name: "total_cost", get: Get::Float(|r| r.total_cost) },
+    Column { name: "control_cost", get: Get::Float(|r| r.control_cost) },
+    Column { name: "estimation_cost", get: Get::Float(|r| r.estimation_cost) },
+    Column { name: "min_state_margin", get: Get::Float(|r| r.min_state_margin) },
+    Column { name: "min_input_margin", get: Get::Float(|r| r.min_input_margin) },
+    Column { name: "infeasible_steps", get: Get::Int(|r| r.infeasible_steps) },
+    Column { name: "fallbacks", get: Get::Int(|r| r.fallbacks) },
+    Column { name: "switches", get: Get::Int(|r| r.switches) },
+    Column { name: "mode_steps", get: Get::Text(|r| &r.mode_steps) },
+    Column { name: "time_s", get: Get::Float(|r| r.time_s) },
+];
+
+const HEADER_BYTES: [u8; columns::header_len(&COLUMNS)] = columns::header_bytes(&COLUMNS);
+
+/// The CSV header of the table: the names of [`COLUMNS`], in order.
+pub const HEADER: &str = match std::str::from_utf8(&HEADER_BYTES) {
+    Ok(h) => h,
+    Err(_) => panic!("the column names are not UTF-8"),
+};
 
 impl Row {
     /// The row as one CSV line (without newline), as [`write_csv`] writes it.
@@ -131,9 +156,7 @@ impl Row {
     /// The `csv` crate's serialization error (none is known for a row of
     /// plain values, but it is not swallowed).
     pub fn to_csv(&self) -> Result<String, csv::Error> {
-        let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-        w.serialize(self)?;
-        let bytes = w.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
+        let bytes = columns::csv_bytes(&COLUMNS, std::slice::from_ref(self), false)?;
         Ok(String::from_utf8_lossy(&bytes).trim_end_matches('\n').to_owned())
     }
 
@@ -175,11 +198,7 @@ pub fn read_csv(path: &Path) -> Result<Vec<Row>, CampaignError> {
 /// # Errors
 /// The CSV or I/O error.
 pub fn append_rows(w: &mut impl std::io::Write, rows: &[Row]) -> Result<(), csv::Error> {
-    let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-    for r in rows {
-        cw.serialize(r)?;
-    }
-    let bytes = cw.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
+    let bytes = columns::csv_bytes(&COLUMNS, rows, false)?;
     w.write_all(&bytes)?;
     w.flush()?;
     Ok(())
@@ -190,57 +209,8 @@ pub fn append_rows(w: &mut impl std::io::Write, rows: &[Row]) -> Result<(), csv:
 /// # Errors
 /// [`CampaignError::Output`].
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<(), CampaignError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let res = (|| {
-        if rows.is_empty() {
-            w.write_record(HEADER.split(','))?;
-        }
-        for r in rows {
-            w.serialize(r)?;
-        }
-        w.flush()?;
-        Ok::<(), csv::Error>(())
-    })();
-    res.map_err(|e| out_err(path, e))?;
-    let bytes = w.into_inner().map_err(|e| out_err(path, e.error()))?;
+    let bytes = columns::csv_bytes(&COLUMNS, rows, true).map_err(|e| out_err(path, e))?;
     sim::output::write_atomic(path, &bytes).map_err(|e| out_err(path, e))
-}
-
-enum Col<'a> {
-    I(&'static str, Box<dyn Fn(&Row) -> i64 + 'a>),
-    F(&'static str, Box<dyn Fn(&Row) -> f64 + 'a>),
-    S(&'static str, Box<dyn Fn(&Row) -> &str + 'a>),
-}
-
-fn columns<'a>() -> Vec<Col<'a>> {
-    use Col::{F, I, S};
-    let i = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
-    vec![
-        I("run", Box::new(move |r| i(r.run))),
-        I("cell", Box::new(move |r| i(r.cell))),
-        F("alpha", Box::new(|r| r.alpha)),
-        F("eps_scale", Box::new(|r| r.eps_scale)),
-        S("eps", Box::new(|r| &r.eps)),
-        S("delay", Box::new(|r| &r.delay)),
-        I("horizon", Box::new(move |r| i(r.horizon))),
-        S("estimator", Box::new(|r| &r.estimator)),
-        I("seed", Box::new(move |r| i(r.seed))),
-        S("x0", Box::new(|r| &r.x0)),
-        I("initial_mode", Box::new(move |r| i(r.initial_mode))),
-        S("controller", Box::new(|r| &r.controller)),
-        S("status", Box::new(|r| r.status.as_str())),
-        I("steps", Box::new(move |r| i(r.steps))),
-        F("total_cost", Box::new(|r| r.total_cost)),
-        F("control_cost", Box::new(|r| r.control_cost)),
-        F("estimation_cost", Box::new(|r| r.estimation_cost)),
-        F("min_state_margin", Box::new(|r| r.min_state_margin)),
-        F("min_input_margin", Box::new(|r| r.min_input_margin)),
-        I("infeasible_steps", Box::new(move |r| i(r.infeasible_steps))),
-        I("fallbacks", Box::new(move |r| i(r.fallbacks))),
-        I("switches", Box::new(move |r| i(r.switches))),
-        S("mode_steps", Box::new(|r| &r.mode_steps)),
-        F("time_s", Box::new(|r| r.time_s)),
-    ]
 }
 
 /// Writes `rows` as a Parquet file (one row group, uncompressed, every
@@ -249,13 +219,12 @@ fn columns<'a>() -> Vec<Col<'a>> {
 /// # Errors
 /// [`CampaignError::Output`].
 pub fn write_parquet(path: &Path, rows: &[Row]) -> Result<(), CampaignError> {
-    let cols = columns();
-    let fields: Vec<String> = cols
+    let fields: Vec<String> = COLUMNS
         .iter()
-        .map(|c| match c {
-            Col::I(n, _) => format!("REQUIRED INT64 {n};"),
-            Col::F(n, _) => format!("REQUIRED DOUBLE {n};"),
-            Col::S(n, _) => format!("REQUIRED BYTE_ARRAY {n} (UTF8);"),
+        .map(|c| match c.get {
+            Get::Int(_) => format!("REQUIRED INT64 {};", c.name),
+            Get::Float(_) => format!("REQUIRED DOUBLE {};", c.name),
+            Get::Text(_) => format!("REQUIRED BYTE_ARRAY {} (UTF8);", c.name),
         })
         .collect();
     let schema = format!("message campaign {{ {} }}", fields.join(" "));
@@ -267,18 +236,19 @@ pub fn write_parquet(path: &Path, rows: &[Row]) -> Result<(), CampaignError> {
         let file = File::create(tmp)?;
         let mut w = SerializedFileWriter::new(file, schema, props)?;
         let mut rg = w.next_row_group()?;
-        for c in &cols {
+        for c in &COLUMNS {
             let Some(mut cw) = rg.next_column()? else { break };
-            match c {
-                Col::I(_, f) => {
-                    let v: Vec<i64> = rows.iter().map(f).collect();
+            match c.get {
+                Get::Int(f) => {
+                    let v: Vec<i64> =
+                        rows.iter().map(|r| i64::try_from(f(r)).unwrap_or(i64::MAX)).collect();
                     cw.typed::<Int64Type>().write_batch(&v, None, None)?;
                 }
-                Col::F(_, f) => {
+                Get::Float(f) => {
                     let v: Vec<f64> = rows.iter().map(f).collect();
                     cw.typed::<DoubleType>().write_batch(&v, None, None)?;
                 }
-                Col::S(_, f) => {
+                Get::Text(f) => {
                     let v: Vec<ByteArray> = rows.iter().map(|r| ByteArray::from(f(r))).collect();
                     cw.typed::<ByteArrayType>().write_batch(&v, None, None)?;
                 }
@@ -294,91 +264,4 @@ pub fn write_parquet(path: &Path, rows: &[Row]) -> Result<(), CampaignError> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use parquet::file::reader::{FileReader, SerializedFileReader};
-
-    pub(crate) fn sample(run: u64, controller: &str) -> Row {
-        Row {
-            run,
-            cell: run / 2,
-            alpha: 100.0,
-            eps_scale: 0.1,
-            eps: "0.001;0.005".into(),
-            delay: "0.01;0.0025".into(),
-            horizon: 50,
-            estimator: "vertex".into(),
-            seed: 7 + run,
-            x0: "30;30;0;0".into(),
-            initial_mode: 1,
-            controller: controller.into(),
-            status: Status::Ok,
-            steps: 400,
-            total_cost: 149_480.012_345_678_9,
-            control_cost: 1.0 / 3.0,
-            estimation_cost: 5462.5,
-            min_state_margin: 1e-13,
-            min_input_margin: -0.0,
-            infeasible_steps: 0,
-            fallbacks: 1,
-            switches: 2,
-            mode_steps: "12/388".into(),
-            time_s: 0.012,
-        }
-    }
-
-    #[test]
-    fn csv_round_trips_bit_for_bit() {
-        let rows = vec![sample(0, "anytime:paper"), sample(1, "fixed-mode-2"), {
-            let mut r = sample(2, "fixed-mode-1");
-            r.status = Status::InfeasibleAtStart;
-            r.total_cost = f64::NAN;
-            r
-        }];
-        let tmp = tempfile::tempdir().unwrap();
-        let dir = tmp.path();
-        let p = dir.join("runs.csv");
-        write_csv(&p, &rows).unwrap();
-        let back = read_csv(&p).unwrap();
-        assert_eq!(back.len(), 3);
-        assert_eq!(back[..2], rows[..2]);
-        assert!(back[2].total_cost.is_nan() && back[2].status == Status::InfeasibleAtStart);
-        // The header is the struct's field names, and floats keep their text.
-        let text = std::fs::read_to_string(&p).unwrap();
-        assert!(text.starts_with(&format!("{HEADER}\n")));
-        assert!(text.contains(",100,0.1,0.001;0.005,"), "{text}");
-        assert!(text.contains(",NaN,"), "{text}");
-        // A line cut short (no newline) is dropped.
-        let mut text = std::fs::read_to_string(&p).unwrap();
-        text.push_str("3,1,100");
-        std::fs::write(&p, text).unwrap();
-        assert_eq!(read_csv(&p).unwrap().len(), 3);
-        std::fs::write(&p, "a,b\n").unwrap();
-        assert!(read_csv(&p).is_err());
-    }
-
-    /// The Parquet file read back with the crate's reader has every row and
-    /// the same values.
-    #[test]
-    fn parquet_reads_back() {
-        let rows: Vec<Row> = (0..5).map(|i| sample(i, "anytime:interval")).collect();
-        let tmp = tempfile::tempdir().unwrap();
-        let dir = tmp.path();
-        let p = dir.join("runs.parquet");
-        write_parquet(&p, &rows).unwrap();
-        let reader = SerializedFileReader::new(File::open(&p).unwrap()).unwrap();
-        let meta = reader.metadata();
-        assert_eq!(meta.file_metadata().num_rows(), 5);
-        assert_eq!(meta.file_metadata().schema_descr().num_columns(), 24);
-        let mut n = 0;
-        for (i, row) in reader.get_row_iter(None).unwrap().enumerate() {
-            let row = row.unwrap();
-            let text = row.to_string();
-            assert!(text.contains(&format!("run: {i}")), "{text}");
-            assert!(text.contains("controller: \"anytime:interval\""), "{text}");
-            assert!(text.contains("total_cost: 149480.0123456789"), "{text}");
-            n += 1;
-        }
-        assert_eq!(n, 5);
-    }
-}
+mod tests;
