@@ -11,7 +11,8 @@
 //! ([`estimator`]) and returns a [`Trace`] ([`simulate`](simulate::simulate)
 //! does all of it in one call); [`metrics`]
 //! turns it into costs on the true states, mode histograms, constraint
-//! margins and step times; [`output`] writes `trace.csv` and `summary.json`;
+//! margins and step times; [`output`] writes `trace.csv` (its columns
+//! declared once in [`columns`]) and `summary.json`;
 //! [`plot`] (feature `plots`, on by default) draws the paper's Fig. 3–6;
 //! [`offline`] reports the per-mode offline data and which sets are empty.
 //! The `rmpc` command line is the crate `anytime-rmpc-cli` (`crates/cli`).
@@ -55,6 +56,7 @@
 
 pub mod artifact;
 pub mod closed_loop;
+pub mod columns;
 pub mod error;
 pub mod estimator;
 pub mod experiment;

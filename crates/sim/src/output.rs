@@ -1,32 +1,29 @@
 //! Files written by a run: the CSV trace and the JSON summary.
 //!
-//! This module owns the output formats. `trace.csv` has one row per step
-//! and controller:
-//! `controller,k,mode,x_1..x_n,xhat_1..xhat_n,u_1..u_m,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1..J_K`
-//! (numbers in Rust's shortest round-trip form; `mode` is the 1-based mode in force at step `k`, `cost` is
-//! $\ell(x_k, u_k)$ on the true state, `fallback` whether the input is the
-//! shifted plan of eq. (15), `faults` the injected faults joined by `+`
-//! (empty for none), `estimate_fault` what the controller detected
-//! (`missing`, `late`, `non-finite` or empty), `step_time_us` the wall time of the
-//! controller's step, `prepare_time_us` that of its preparation phase after
-//! the step (`anytime::Controller::prepare`, not part of the delay),
-//! `qp_iterations` the active-set iterations of its QP
-//! solves summed over the modes, `J_i` the total $J^\star + \alpha\pi$
-//! the controller found for mode `i` at that step, empty when that problem
-//! was infeasible or not solved). `summary.json` is a [`Summary`]:
-//! a `{schema, generator, scenario, status}` header, the modes, and per controller
-//! the [`ControllerMetrics`].
+//! This module owns the output formats. `trace.csv` has one row per step and
+//! controller, every run of the trace in order, with the columns of
+//! [`TraceColumn::ALL`](crate::columns::TraceColumn::ALL) (their names,
+//! families and meanings are declared there, once): the header
+//! ([`trace_header`]), the lines ([`csv_string`]) and the typed columns
+//! ([`trace_columns`], [`run_columns`]) are derived from that declaration,
+//! through one function giving each column's values. Numbers are in Rust's
+//! shortest round-trip form (floats always with a decimal point or an
+//! exponent: `30.0`, `1e-13`); an empty `J_i` is an empty field.
+//! `summary.json` is a [`Summary`]: a `{schema, generator, scenario,
+//! status}` header, the modes, and per controller the [`ControllerMetrics`].
 //!
 //! Every file is written to a temporary name in its folder and renamed over
 //! the target ([`write_atomic`]), so a reader never sees a half-written file;
 //! `rmpc simulate` writes `summary.json` last, so a run that failed leaves
 //! no summary of its own.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::ControllerId;
+use crate::closed_loop::{ControllerId, Run, StepRecord};
+use crate::columns::TraceColumn;
 use crate::metrics::{ControllerMetrics, Metrics};
 use crate::scenario::ModeSpec;
 use crate::trace::{SkipReason, Trace};
@@ -199,139 +196,10 @@ pub fn replace_atomically(
     Ok(())
 }
 
-/// A float written as Rust's `Debug` text (shortest round trip, always with
-/// a decimal point or an exponent: `30.0`, `1e-13`), as `trace.csv` has
-/// always written them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Num(pub f64);
-
-impl Serialize for Num {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(&format_args!("{:?}", self.0))
-    }
-}
-
-/// One line of `trace.csv`: the one definition of its schema (the header is
-/// [`trace_header`], the same fields in the same order).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TraceRow {
-    /// `anytime` or `fixed-mode-<i>`.
-    pub controller: String,
-    /// Step k.
-    pub k: usize,
-    /// The mode in force at step k (1-based).
-    pub mode: usize,
-    /// $x_k$.
-    pub x: Vec<Num>,
-    /// $\hat x_k$.
-    pub x_hat: Vec<Num>,
-    /// $u_k$.
-    pub u: Vec<Num>,
-    /// $\ell(x_k, u_k)$.
-    pub cost: Num,
-    /// $\alpha\pi(\delta_k)$.
-    pub estimation_cost: Num,
-    /// Whether the controller returned an input.
-    pub feasible: bool,
-    /// Margin of $x_k$ in $\mathcal S$.
-    pub state_margin: Num,
-    /// Margin of $u_k$ in $\mathcal U$.
-    pub input_margin: Num,
-    /// Whether the input is the shifted plan of eq. (15).
-    pub fallback: bool,
-    /// The injected faults joined by `+` (empty for none).
-    pub faults: String,
-    /// What the controller detected (`missing`, `late`, `non-finite`; empty
-    /// for none).
-    pub estimate_fault: String,
-    /// Wall time of the controller's step (µs).
-    pub step_time_us: Num,
-    /// Wall time of the controller's preparation phase after the step (µs).
-    pub prepare_time_us: Num,
-    /// Active-set iterations of the step's QP solves, over all modes.
-    pub qp_iterations: u32,
-    /// $J^\star + \alpha\pi$ per mode (empty: infeasible or not solved).
-    pub mode_costs: Vec<Option<Num>>,
-}
-
-/// The header of `trace.csv` for `n` states, `m` inputs and `modes` modes.
+/// The header of `trace.csv` for `n` states, `m` inputs and `modes` modes:
+/// the names of [`TraceColumn::ALL`]'s file columns, in order.
 pub fn trace_header(n: usize, m: usize, modes: usize) -> Vec<String> {
-    let mut h: Vec<String> = vec!["controller".into(), "k".into(), "mode".into()];
-    for pre in ["x", "xhat"] {
-        h.extend((1..=n).map(|i| format!("{pre}_{i}")));
-    }
-    h.extend((1..=m).map(|i| format!("u_{i}")));
-    for c in [
-        "cost",
-        "estimation_cost",
-        "feasible",
-        "state_margin",
-        "input_margin",
-        "fallback",
-        "faults",
-        "estimate_fault",
-        "step_time_us",
-        "prepare_time_us",
-        "qp_iterations",
-    ] {
-        h.push(c.into());
-    }
-    h.extend((1..=modes).map(|i| format!("J_{i}")));
-    h
-}
-
-/// The rows of `trace.csv`, every run of the trace in order.
-pub fn trace_rows(trace: &Trace) -> Vec<TraceRow> {
-    let k_modes = trace.scenario.modes.len();
-    let nums = |v: &[f64]| v.iter().map(|&x| Num(x)).collect::<Vec<_>>();
-    let mut rows = Vec::new();
-    for run in &trace.runs {
-        let name = run.controller.to_string();
-        for r in &run.records {
-            rows.push(TraceRow {
-                controller: name.clone(),
-                k: r.k,
-                mode: r.mode + 1,
-                x: nums(&r.x),
-                x_hat: nums(&r.x_hat),
-                u: nums(&r.u),
-                cost: Num(r.stage_cost),
-                estimation_cost: Num(r.estimation_cost),
-                feasible: r.feasible,
-                state_margin: Num(r.state_margin),
-                input_margin: Num(r.input_margin),
-                fallback: r.fallback,
-                faults: r.faults.label(),
-                estimate_fault: r.estimate_fault.map(|f| f.to_string()).unwrap_or_default(),
-                step_time_us: Num(r.step_time.as_secs_f64() * 1e6),
-                prepare_time_us: Num(r.prepare_time.as_secs_f64() * 1e6),
-                qp_iterations: r.qp_iterations,
-                mode_costs: (0..k_modes)
-                    .map(|i| r.mode_costs.get(i).copied().flatten().map(Num))
-                    .collect(),
-            });
-        }
-    }
-    rows
-}
-
-/// The CSV text of a trace (see the module docs for the columns), written
-/// by the `csv` crate from [`trace_rows`].
-///
-/// # Errors
-/// The `csv` crate's serialization error (none is known for rows of plain
-/// values, but it is not swallowed).
-pub fn csv_string(trace: &Trace) -> Result<String, csv::Error> {
-    let s = &trace.scenario;
-    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-    w.write_record(trace_header(s.n(), s.m(), s.modes.len()))?;
-    for r in trace_rows(trace) {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    let bytes = w.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
-    // The writer wrote UTF-8 text (its input is `str` and numbers).
-    Ok(String::from_utf8_lossy(&bytes).into_owned())
+    TraceColumn::ALL.iter().flat_map(|c| c.names(n, m, modes)).collect()
 }
 
 /// A typed column of `trace.csv`, for fronts that want the table without
@@ -349,42 +217,161 @@ pub enum Column {
     Float(Vec<f64>),
 }
 
-/// The columns of `trace.csv`, named by [`trace_header`], from the same
-/// [`TraceRow`]s the file is written from.
-pub fn trace_columns(trace: &Trace) -> Vec<(String, Column)> {
+/// The values of one file column, as the file has them (an empty `J_i` is
+/// `None`, distinct from a NaN).
+enum Values {
+    Text(Vec<String>),
+    Int(Vec<i64>),
+    Bool(Vec<bool>),
+    Float(Vec<f64>),
+    MaybeFloat(Vec<Option<f64>>),
+}
+
+impl Values {
+    /// The CSV text of row `i`.
+    fn text(&self, i: usize) -> Cow<'_, str> {
+        let float = |v: f64| Cow::Owned(format!("{v:?}"));
+        match self {
+            Values::Text(v) => Cow::Borrowed(v.get(i).map_or("", String::as_str)),
+            Values::Int(v) => Cow::Owned(v.get(i).map(ToString::to_string).unwrap_or_default()),
+            Values::Bool(v) => Cow::Borrowed(match v.get(i) {
+                Some(true) => "true",
+                Some(false) => "false",
+                None => "",
+            }),
+            Values::Float(v) => v.get(i).map_or(Cow::Borrowed(""), |&x| float(x)),
+            Values::MaybeFloat(v) => v.get(i).copied().flatten().map_or(Cow::Borrowed(""), float),
+        }
+    }
+
+    /// The typed column (NaN for an empty `J_i`).
+    fn into_column(self) -> Column {
+        match self {
+            Values::Text(v) => Column::Text(v),
+            Values::Int(v) => Column::Int(v),
+            Values::Bool(v) => Column::Bool(v),
+            Values::Float(v) => Column::Float(v),
+            Values::MaybeFloat(v) => {
+                Column::Float(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+            }
+        }
+    }
+}
+
+/// One row of `trace.csv`: the controller's name and its step.
+type RowRef<'a> = (&'a str, &'a StepRecord);
+
+/// The values of the `j`-th file column of `col` (0-based within a family)
+/// over `rows`: the one definition of what each column holds.
+fn values(col: TraceColumn, j: usize, rows: &[RowRef<'_>]) -> Values {
+    let text =
+        |f: &dyn Fn(&StepRecord) -> String| Values::Text(rows.iter().map(|(_, r)| f(r)).collect());
+    let int =
+        |f: &dyn Fn(&StepRecord) -> i64| Values::Int(rows.iter().map(|(_, r)| f(r)).collect());
+    let boolean =
+        |f: &dyn Fn(&StepRecord) -> bool| Values::Bool(rows.iter().map(|(_, r)| f(r)).collect());
+    let float =
+        |f: &dyn Fn(&StepRecord) -> f64| Values::Float(rows.iter().map(|(_, r)| f(r)).collect());
+    let entry = |v: &[f64]| v.get(j).copied().unwrap_or(f64::NAN);
+    let micros = |d: std::time::Duration| d.as_secs_f64() * 1e6;
+    match col {
+        TraceColumn::Controller => {
+            Values::Text(rows.iter().map(|(c, _)| (*c).to_owned()).collect())
+        }
+        TraceColumn::K => int(&|r| r.k as i64),
+        TraceColumn::Mode => int(&|r| r.mode as i64 + 1),
+        TraceColumn::X => float(&|r| entry(&r.x)),
+        TraceColumn::XHat => float(&|r| entry(&r.x_hat)),
+        TraceColumn::U => float(&|r| entry(&r.u)),
+        TraceColumn::Cost => float(&|r| r.stage_cost),
+        TraceColumn::EstimationCost => float(&|r| r.estimation_cost),
+        TraceColumn::Feasible => boolean(&|r| r.feasible),
+        TraceColumn::StateMargin => float(&|r| r.state_margin),
+        TraceColumn::InputMargin => float(&|r| r.input_margin),
+        TraceColumn::Fallback => boolean(&|r| r.fallback),
+        TraceColumn::Faults => text(&|r| r.faults.label()),
+        TraceColumn::EstimateFault => {
+            text(&|r| r.estimate_fault.map(|f| f.to_string()).unwrap_or_default())
+        }
+        TraceColumn::StepTimeUs => float(&|r| micros(r.step_time)),
+        TraceColumn::PrepareTimeUs => float(&|r| micros(r.prepare_time)),
+        TraceColumn::QpIterations => int(&|r| i64::from(r.qp_iterations)),
+        TraceColumn::ModeCosts => Values::MaybeFloat(
+            rows.iter().map(|(_, r)| r.mode_costs.get(j).copied().flatten()).collect(),
+        ),
+    }
+}
+
+/// The file columns of the rows of `runs` (in order), each with its name,
+/// grouped by declared column in file order.
+fn file_columns(trace: &Trace, runs: &[&Run]) -> Vec<(TraceColumn, Vec<(String, Values)>)> {
     let s = &trace.scenario;
     let (n, m, k) = (s.n(), s.m(), s.modes.len());
-    let rows = trace_rows(trace);
-    let text = |f: &dyn Fn(&TraceRow) -> String| Column::Text(rows.iter().map(f).collect());
-    let int =
-        |f: &dyn Fn(&TraceRow) -> usize| Column::Int(rows.iter().map(|r| f(r) as i64).collect());
-    let boolean = |f: &dyn Fn(&TraceRow) -> bool| Column::Bool(rows.iter().map(f).collect());
-    let float = |f: &dyn Fn(&TraceRow) -> f64| Column::Float(rows.iter().map(f).collect());
-    let mut cols = vec![text(&|r| r.controller.clone()), int(&|r| r.k), int(&|r| r.mode)];
-    for i in 0..n {
-        cols.push(float(&|r| r.x[i].0));
+    let names: Vec<String> = runs.iter().map(|r| r.controller.to_string()).collect();
+    let rows: Vec<RowRef<'_>> = runs
+        .iter()
+        .zip(&names)
+        .flat_map(|(run, name)| run.records.iter().map(move |r| (name.as_str(), r)))
+        .collect();
+    TraceColumn::ALL
+        .iter()
+        .map(|&col| {
+            let files = col
+                .names(n, m, k)
+                .into_iter()
+                .enumerate()
+                .map(|(j, name)| (name, values(col, j, &rows)));
+            (col, files.collect())
+        })
+        .collect()
+}
+
+/// The CSV text of a trace: the header, then one line per step of every run
+/// in order (see the module docs for the columns).
+///
+/// # Errors
+/// The `csv` crate's serialization error (none is known for rows of plain
+/// values, but it is not swallowed).
+pub fn csv_string(trace: &Trace) -> Result<String, csv::Error> {
+    let runs: Vec<&Run> = trace.runs.iter().collect();
+    let cols: Vec<(String, Values)> =
+        file_columns(trace, &runs).into_iter().flat_map(|(_, files)| files).collect();
+    let rows: usize = runs.iter().map(|r| r.records.len()).sum();
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+    w.write_record(cols.iter().map(|(name, _)| name))?;
+    for i in 0..rows {
+        for (_, v) in &cols {
+            w.write_field(v.text(i).as_bytes())?;
+        }
+        // An empty record ends the one written field by field.
+        w.write_record(None::<&[u8]>)?;
     }
-    for i in 0..n {
-        cols.push(float(&|r| r.x_hat[i].0));
-    }
-    for i in 0..m {
-        cols.push(float(&|r| r.u[i].0));
-    }
-    cols.push(float(&|r| r.cost.0));
-    cols.push(float(&|r| r.estimation_cost.0));
-    cols.push(boolean(&|r| r.feasible));
-    cols.push(float(&|r| r.state_margin.0));
-    cols.push(float(&|r| r.input_margin.0));
-    cols.push(boolean(&|r| r.fallback));
-    cols.push(text(&|r| r.faults.clone()));
-    cols.push(text(&|r| r.estimate_fault.clone()));
-    cols.push(float(&|r| r.step_time_us.0));
-    cols.push(float(&|r| r.prepare_time_us.0));
-    cols.push(int(&|r| r.qp_iterations as usize));
-    for i in 0..k {
-        cols.push(float(&|r| r.mode_costs[i].map_or(f64::NAN, |v| v.0)));
-    }
-    trace_header(n, m, k).into_iter().zip(cols).collect()
+    w.flush()?;
+    let bytes = w.into_inner().map_err(|e| csv::Error::from(e.into_error()))?;
+    // The writer wrote UTF-8 text (its input is `str` and numbers).
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// The columns of `trace.csv`, named by [`trace_header`], with the values
+/// the file is written from.
+pub fn trace_columns(trace: &Trace) -> Vec<(String, Column)> {
+    let runs: Vec<&Run> = trace.runs.iter().collect();
+    file_columns(trace, &runs)
+        .into_iter()
+        .flat_map(|(_, files)| files)
+        .map(|(name, v)| (name, v.into_column()))
+        .collect()
+}
+
+/// The columns of `trace.csv` for the rows of one run, grouped by declared
+/// column in file order: one typed column for a single column, one per
+/// member for a family (`x_1` … `x_n`). Python's `Trace.run` is built from
+/// it.
+pub fn run_columns(trace: &Trace, run: &Run) -> Vec<(TraceColumn, Vec<Column>)> {
+    file_columns(trace, &[run])
+        .into_iter()
+        .map(|(col, files)| (col, files.into_iter().map(|(_, v)| v.into_column()).collect()))
+        .collect()
 }
 
 /// Writes `trace.csv` (creating the folder).

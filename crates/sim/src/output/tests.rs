@@ -2,6 +2,7 @@ use std::time::Duration;
 
 use super::*;
 use crate::closed_loop::{Run, StepRecord};
+use crate::columns::TraceColumn;
 use crate::scenario::Scenario;
 use crate::trace::Skipped;
 
@@ -160,5 +161,96 @@ fn typed_columns_are_the_csv() {
             };
             assert!(same, "{name} row {i}: {cell}");
         }
+    }
+}
+
+/// The header is the declaration's: every column of [`TraceColumn::ALL`] in
+/// order, a family as one column per state, input or mode, no name twice.
+#[test]
+fn the_header_is_the_declaration() {
+    use crate::columns::Repeat;
+    let h = trace_header(4, 2, 3);
+    let widths: usize = TraceColumn::ALL.iter().map(|c| c.width(4, 2, 3)).sum();
+    assert_eq!(h.len(), widths);
+    let mut unique = h.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), h.len(), "a name twice in {h:?}");
+    assert_eq!(&h[..5], ["controller", "k", "mode", "x_1", "x_2"]);
+    assert_eq!(&h[h.len() - 3..], ["J_1", "J_2", "J_3"]);
+    for c in TraceColumn::ALL {
+        let names = c.names(4, 2, 3);
+        match c.repeat() {
+            Repeat::One => assert_eq!(names, [c.name()]),
+            _ => assert!(
+                names.iter().enumerate().all(|(i, n)| *n == format!("{}_{}", c.name(), i + 1))
+            ),
+        }
+    }
+    let singles = TraceColumn::ALL.iter().filter(|c| c.repeat() == Repeat::One).count();
+    assert_eq!(trace_header(0, 0, 0).len(), singles);
+}
+
+/// README.md lists the columns of `trace.csv` as they are declared, so the
+/// docs cannot drift from the file.
+#[test]
+fn the_readme_lists_the_trace_columns() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md");
+    let readme = std::fs::read_to_string(path).unwrap();
+    let marker = "`trace.csv`: one row per step and controller,";
+    let at = readme.find(marker).expect("README.md describes trace.csv");
+    let rest = &readme[at + marker.len()..];
+    let open = rest.find('`').unwrap();
+    let len = rest[open + 1..].find('`').unwrap();
+    let listed: Vec<&str> = rest[open + 1..open + 1 + len].split(',').map(str::trim).collect();
+    let declared: Vec<String> = TraceColumn::ALL.iter().map(|c| c.pattern()).collect();
+    assert_eq!(listed, declared, "README.md lists other trace columns than TraceColumn::ALL");
+}
+
+/// An empty `J_i` (not solved) is an empty field and NaN in the typed
+/// columns; a NaN cost is `NaN` in the file.
+#[test]
+fn an_empty_mode_cost_is_not_a_nan() {
+    let mut t = trace();
+    t.runs[0].records[0].mode_costs = vec![Some(1.5), None, Some(f64::NAN)];
+    let csv = csv_string(&t).unwrap();
+    assert!(csv.lines().nth(1).unwrap().ends_with(",3,1.5,,NaN"), "{csv}");
+    let cols = trace_columns(&t);
+    let j = |name: &str| match &cols.iter().find(|(n, _)| n == name).unwrap().1 {
+        Column::Float(v) => v[0],
+        other => panic!("{name}: {other:?}"),
+    };
+    assert_eq!(j("J_1"), 1.5);
+    assert!(j("J_2").is_nan() && j("J_3").is_nan());
+}
+
+/// The columns of one run are the rows of that run in the whole table.
+#[test]
+fn run_columns_are_that_runs_rows() {
+    let t = trace();
+    let all = trace_columns(&t);
+    let rows: Vec<usize> = match &all[0].1 {
+        Column::Text(v) => (0..v.len()).filter(|&i| v[i] == "fixed-mode-2").collect(),
+        other => panic!("controller: {other:?}"),
+    };
+    assert_eq!(rows.len(), t.runs[1].records.len());
+    let grouped = run_columns(&t, &t.runs[1]);
+    assert_eq!(grouped.iter().map(|(c, _)| *c).collect::<Vec<_>>(), TraceColumn::ALL);
+    let flat: Vec<&Column> = grouped.iter().flat_map(|(_, v)| v).collect();
+    assert_eq!(flat.len(), all.len());
+    let pick = |c: &Column| match c {
+        Column::Text(v) => Column::Text(rows.iter().map(|&i| v[i].clone()).collect()),
+        Column::Int(v) => Column::Int(rows.iter().map(|&i| v[i]).collect()),
+        Column::Bool(v) => Column::Bool(rows.iter().map(|&i| v[i]).collect()),
+        Column::Float(v) => Column::Float(rows.iter().map(|&i| v[i]).collect()),
+    };
+    for ((name, whole), one) in all.iter().zip(flat) {
+        let same = match (pick(whole), one) {
+            (Column::Float(a), Column::Float(b)) => {
+                a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()) && a.len() == b.len()
+            }
+            (a, b) => a == *b,
+        };
+        assert!(same, "{name}");
     }
 }
