@@ -6,7 +6,9 @@
 //! baseline on one build of the tables and one random stream, through the
 //! scenario's prepared [`sim::Experiment`]) and of its [`Trace`]: the columns of
 //! `trace.csv` are the typed columns of [`sim::output::trace_columns`], the
-//! very rows the CLI writes, without a CSV round trip; the summary is
+//! very values the CLI writes, without a CSV round trip, and `Trace.run`'s
+//! arrays are the same columns for one run ([`sim::output::run_columns`]),
+//! keyed by the names declared in [`sim::columns::TraceColumn`]; the summary is
 //! [`sim::output::Summary`]. The estimator (error stream ẽ_k scaled by ε_k,
 //! paper Section VII), the disturbance sampler and the plant of eq. (2) are
 //! the experiment's own, the very objects its closed loop uses, so a loop
@@ -21,6 +23,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim::closed_loop::{ControllerId, Run};
+use sim::columns::{Repeat, TraceColumn};
 use sim::estimator::{Disturbance, Estimator};
 use sim::output::Column;
 use sim::plant::Plant;
@@ -225,6 +228,56 @@ pub struct PyTrace {
     exp: Arc<Experiment>,
 }
 
+/// A typed column as a numpy array: text as str objects, int64, bool,
+/// float64.
+fn column_array<'py>(py: Python<'py>, col: Column) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match col {
+        Column::Text(v) => {
+            py.import("numpy")?.call_method1("array", (PyList::new(py, v)?, "object"))?
+        }
+        Column::Int(v) => PyArray1::from_vec(py, v).into_any(),
+        Column::Bool(v) => PyArray1::from_vec(py, v).into_any(),
+        Column::Float(v) => PyArray1::from_vec(py, v).into_any(),
+    })
+}
+
+/// The float columns of a family (`x_1` … `x_n`) as one `rows × n` matrix.
+fn family_matrix<'py>(
+    py: Python<'py>,
+    col: TraceColumn,
+    rows: usize,
+    members: &[Column],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let floats = members
+        .iter()
+        .map(|c| match c {
+            Column::Float(v) if v.len() == rows => Ok(v.as_slice()),
+            _ => {
+                Err(PyValueError::new_err(format!("column `{}` is not {rows} floats", col.name())))
+            }
+        })
+        .collect::<PyResult<Vec<&[f64]>>>()?;
+    let m = Array2::from_shape_fn((rows, floats.len()), |(i, j)| floats[j][i]);
+    Ok(PyArray2::from_owned_array(py, m))
+}
+
+/// The key of a trace column in `Trace.run()`: its declared name, except
+/// for two families kept under their Python names (`x_hat` for `xhat_*`,
+/// `mode_costs` for `J_*`); `None` for the columns `run()` does not give
+/// (the controller, which is the argument, and the fallback and fault
+/// columns, which `columns()` has).
+fn run_key(col: TraceColumn) -> Option<&'static str> {
+    match col {
+        TraceColumn::Controller
+        | TraceColumn::Fallback
+        | TraceColumn::Faults
+        | TraceColumn::EstimateFault => None,
+        TraceColumn::XHat => Some("x_hat"),
+        TraceColumn::ModeCosts => Some("mode_costs"),
+        c => Some(c.name()),
+    }
+}
+
 fn controller_id(name: &str, runs: &[Run]) -> PyResult<ControllerId> {
     runs.iter().map(|r| r.controller).find(|c| c.to_string() == name).ok_or_else(|| {
         let known: Vec<String> = runs.iter().map(|r| r.controller.to_string()).collect();
@@ -287,15 +340,8 @@ impl PyTrace {
     /// empty `J_i`), from the typed rows, not from the CSV text.
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let np = py.import("numpy")?;
         for (name, col) in sim::output::trace_columns(&self.trace) {
-            let v = match col {
-                Column::Text(v) => np.call_method1("array", (PyList::new(py, v)?, "object"))?,
-                Column::Int(v) => PyArray1::from_vec(py, v).into_any(),
-                Column::Bool(v) => PyArray1::from_vec(py, v).into_any(),
-                Column::Float(v) => PyArray1::from_vec(py, v).into_any(),
-            };
-            d.set_item(name, v)?;
+            d.set_item(name, column_array(py, col)?)?;
         }
         Ok(d)
     }
@@ -317,34 +363,19 @@ impl PyTrace {
     fn run<'py>(&self, py: Python<'py>, controller: &str) -> PyResult<Bound<'py, PyDict>> {
         let id = controller_id(controller, &self.trace.runs)?;
         let run = self.trace.run(id).ok_or_else(|| PyValueError::new_err("no such run"))?;
-        let rec = &run.records;
-        let (n, m, k) =
-            (self.trace.scenario.n(), self.trace.scenario.m(), self.trace.scenario.modes.len());
+        let rows = run.records.len();
         let d = PyDict::new(py);
-        let f64s = |f: &dyn Fn(usize) -> f64| PyArray1::from_iter(py, (0..rec.len()).map(f));
-        let mat = |w: usize, f: &dyn Fn(usize, usize) -> f64| {
-            PyArray2::from_owned_array(py, Array2::from_shape_fn((rec.len(), w), |(i, j)| f(i, j)))
-        };
-        d.set_item("k", PyArray1::from_iter(py, rec.iter().map(|r| r.k as i64)))?;
-        d.set_item("mode", PyArray1::from_iter(py, rec.iter().map(|r| r.mode as i64 + 1)))?;
-        d.set_item("x", mat(n, &|i, j| rec[i].x[j]))?;
-        d.set_item("x_hat", mat(n, &|i, j| rec[i].x_hat[j]))?;
-        d.set_item("u", mat(m, &|i, j| rec[i].u[j]))?;
-        d.set_item("cost", f64s(&|i| rec[i].stage_cost))?;
-        d.set_item("estimation_cost", f64s(&|i| rec[i].estimation_cost))?;
-        d.set_item("feasible", PyArray1::from_iter(py, rec.iter().map(|r| r.feasible)))?;
-        d.set_item("state_margin", f64s(&|i| rec[i].state_margin))?;
-        d.set_item("input_margin", f64s(&|i| rec[i].input_margin))?;
-        d.set_item(
-            "mode_costs",
-            mat(k, &|i, j| rec[i].mode_costs.get(j).copied().flatten().unwrap_or(f64::NAN)),
-        )?;
-        d.set_item("step_time_us", f64s(&|i| rec[i].step_time.as_secs_f64() * 1e6))?;
-        d.set_item("prepare_time_us", f64s(&|i| rec[i].prepare_time.as_secs_f64() * 1e6))?;
-        d.set_item(
-            "qp_iterations",
-            PyArray1::from_iter(py, rec.iter().map(|r| i64::from(r.qp_iterations))),
-        )?;
+        for (col, members) in sim::output::run_columns(&self.trace, run) {
+            let Some(key) = run_key(col) else { continue };
+            match col.repeat() {
+                Repeat::One => {
+                    for c in members {
+                        d.set_item(key, column_array(py, c)?)?;
+                    }
+                }
+                _ => d.set_item(key, family_matrix(py, col, rows, &members)?)?,
+            }
+        }
         d.set_item("x_final", convert::vec1(py, &run.x_final))?;
         d.set_item("final_state_margin", run.final_state_margin)?;
         Ok(d)

@@ -127,6 +127,36 @@ def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
         trace.summary()["controllers"][0]["total_cost"]
 
 
+RUN_KEYS = ["k", "mode", "x", "x_hat", "u", "cost", "estimation_cost", "feasible", "state_margin",
+            "input_margin", "step_time_us", "prepare_time_us", "qp_iterations", "mode_costs",
+            "x_final", "final_state_margin"]
+# The families of trace.csv that `run()` gives as one matrix, by its key.
+RUN_FAMILIES = {"x": "x", "x_hat": "xhat", "u": "u", "mode_costs": "J"}
+
+
+def test_run_is_the_columns_of_one_controller(trace, scenario):
+    """`Trace.run` has the keys it always had, and each is the same values as
+    the columns of that controller's rows (a family of `trace.csv` as one
+    matrix), from the same declaration of the columns."""
+    cols = trace.columns()
+    for controller in trace.controllers:
+        run = trace.run(controller)
+        assert sorted(run) == sorted(RUN_KEYS)
+        sel = cols["controller"] == controller
+        for key, value in run.items():
+            if key in RUN_FAMILIES:
+                members = [c for c in cols if c.rsplit("_", 1)[0] == RUN_FAMILIES[key]
+                           and c.rsplit("_", 1)[-1].isdigit()]
+                assert value.shape == (sel.sum(), len(members)), key
+                for j, name in enumerate(members):
+                    assert np.array_equal(value[:, j], cols[name][sel], equal_nan=True), (key, name)
+            elif key in cols:
+                assert value.dtype == cols[key].dtype, key
+                assert np.array_equal(value, cols[key][sel], equal_nan=True), key
+        assert run["x_hat"].shape[1] == scenario.n and run["mode_costs"].shape[1] == len(scenario.modes)
+        assert run["mode"].dtype == np.int64 and run["feasible"].dtype == bool
+
+
 def test_estimator_and_disturbance_streams(scenario):
     a, b = ar.Estimator(scenario), ar.Estimator(scenario)
     e1, e2 = a.next_error(0.5), b.next_normalized()
