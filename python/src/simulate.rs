@@ -28,7 +28,7 @@ use sim::estimator::{Disturbance, Estimator};
 use sim::output::Column;
 use sim::plant::Plant;
 use sim::simulate::SimOptions;
-use sim::trace::{SkipReason, Trace};
+use sim::trace::Trace;
 use sim::{Experiment, Metrics};
 
 use crate::convert;
@@ -197,7 +197,8 @@ pub fn simulate(
         .plan(exp.modes().len());
     let built: Option<Arc<anytime::Tables>> = match &tables {
         Some(t) => {
-            if !t.get().scenario.same_offline(exp.scenario()) {
+            let fingerprint = |e: &Experiment| e.fingerprint().map_err(|e| sim_error(py, &e));
+            if fingerprint(&t.get().exp)? != fingerprint(&exp)? {
                 return Err(PyValueError::new_err(format!(
                     "the tables were built from scenario `{}`, whose offline data \
                      (plant, modes, sets, costs, horizon, feedback, terminal) differ from `{}`",
@@ -308,13 +309,7 @@ impl PyTrace {
         for k in &self.trace.skipped {
             let d = PyDict::new(py);
             d.set_item("controller", k.controller.to_string())?;
-            d.set_item(
-                "reason",
-                match k.reason {
-                    SkipReason::Excluded => "excluded",
-                    SkipReason::InfeasibleAtStart => "infeasible-at-start",
-                },
-            )?;
+            d.set_item("reason", k.reason.as_str())?;
             l.append(d)?;
         }
         Ok(l)

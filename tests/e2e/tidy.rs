@@ -20,6 +20,11 @@
 //!   their seams.
 //! - Tests make their temporary folders with `tempfile` (removed when
 //!   dropped, unique per test), not by hand under `std::env::temp_dir()`.
+//! - No `use crate::` circle between the modules of a crate: the
+//!   references through `crate::` paths (a name re-exported at the crate
+//!   root counted as its module's) form no cycle, in any library crate.
+//! - No library function is over 100 lines (its `fn` line to its closing
+//!   brace), outside unit tests.
 
 use std::path::{Path, PathBuf};
 
@@ -348,4 +353,543 @@ fn every_crate_has_one_name_stem() {
     {
         assert!(stems.iter().any(|s| s == lib), "no crate `{lib}` in {stems:?}");
     }
+}
+
+// ---------------------------------------------------------------------------
+// Structure: no module circles, no long functions.
+
+/// `text` with its comments removed and the contents of its string and
+/// character literals blanked (the quotes stay, line breaks stay), cut at
+/// the first `#[cfg(test)]`: the code the structure checks read.
+fn code_of(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < c.len() {
+        let next = c.get(i + 1).copied();
+        match c[i] {
+            '/' if next == Some('/') => {
+                while i < c.len() && c[i] != '\n' {
+                    i += 1;
+                }
+            }
+            '/' if next == Some('*') => {
+                let mut depth = 0;
+                while i < c.len() {
+                    if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                        depth += 1;
+                        i += 2;
+                    } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                        depth -= 1;
+                        i += 2;
+                        if depth == 0 {
+                            break;
+                        }
+                    } else {
+                        if c[i] == '\n' {
+                            out.push('\n');
+                        }
+                        i += 1;
+                    }
+                }
+            }
+            'r' if (next == Some('"') || next == Some('#'))
+                && !c.get(i.wrapping_sub(1)).is_some_and(|p| p.is_alphanumeric() || *p == '_') =>
+            {
+                // A raw string r#…"…"#…: skip to the quote and as many hashes.
+                let mut j = i + 1;
+                while c.get(j) == Some(&'#') {
+                    j += 1;
+                }
+                if c.get(j) != Some(&'"') {
+                    out.push('r');
+                    i += 1;
+                    continue;
+                }
+                let hashes = j - i - 1;
+                j += 1;
+                while j < c.len() {
+                    if c[j] == '"' && (0..hashes).all(|h| c.get(j + 1 + h) == Some(&'#')) {
+                        j += 1 + hashes;
+                        break;
+                    }
+                    if c[j] == '\n' {
+                        out.push('\n');
+                    }
+                    j += 1;
+                }
+                out.push_str("\"\"");
+                i = j;
+            }
+            '"' => {
+                i += 1;
+                while i < c.len() && c[i] != '"' {
+                    if c[i] == '\\' {
+                        i += 1;
+                    }
+                    if c.get(i) == Some(&'\n') {
+                        out.push('\n');
+                    }
+                    i += 1;
+                }
+                out.push_str("\"\"");
+                i += 1;
+            }
+            '\'' => {
+                // A character literal ('x', '\n', '\u{..}') or a lifetime.
+                let close = if next == Some('\\') {
+                    (i + 2..c.len().min(i + 12)).find(|&j| c[j] == '\'')
+                } else if c.get(i + 2) == Some(&'\'') {
+                    Some(i + 2)
+                } else {
+                    None
+                };
+                match close {
+                    Some(j) => {
+                        out.push_str("''");
+                        i = j + 1;
+                    }
+                    None => {
+                        out.push('\'');
+                        i += 1;
+                    }
+                }
+            }
+            ch => {
+                out.push(ch);
+                i += 1;
+            }
+        }
+    }
+    match out.find("#[cfg(test)]") {
+        Some(k) => out[..k].to_string(),
+        None => out,
+    }
+}
+
+/// The library source folders the structure checks read: every crate's
+/// `src/`, `xtask/src` and the Python extension's `src/`.
+fn library_dirs() -> Vec<PathBuf> {
+    let root = workspace();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path().join("src"))
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    dirs.extend([root.join("xtask/src"), root.join("python/src")]);
+    dirs
+}
+
+/// The modules of the crate whose sources are in `src`, by path
+/// (`""` for the crate root, `"terminal::method"` for
+/// `src/terminal/method.rs`), each with its code ([`code_of`]). Unit-test
+/// files, `src/bin/` and a binary's `main.rs` beside a `lib.rs` are left
+/// out.
+fn crate_modules(src: &Path) -> std::collections::BTreeMap<String, String> {
+    let mut files = Vec::new();
+    rust_files(src, false, &mut files);
+    let has_lib = src.join("lib.rs").is_file();
+    let mut out = std::collections::BTreeMap::new();
+    for f in files {
+        let rel = f.strip_prefix(src).unwrap();
+        let mut parts: Vec<String> =
+            rel.with_extension("").iter().map(|s| s.to_string_lossy().into_owned()).collect();
+        if parts.first().is_some_and(|p| p == "bin") || (has_lib && parts == ["main"]) {
+            continue;
+        }
+        if parts.last().is_some_and(|p| p == "lib" || p == "main" || p == "mod") {
+            parts.pop();
+        }
+        out.insert(parts.join("::"), code_of(&std::fs::read_to_string(&f).unwrap()));
+    }
+    out
+}
+
+/// The paths named by the use tree (or path expression) at the start of
+/// `s`: `a::{b, c::D as E}` gives `[a, b]` and `[a, c, D]`.
+fn use_paths(s: &str) -> Vec<Vec<String>> {
+    fn token(s: &[char], i: &mut usize) -> Option<String> {
+        while *i < s.len() && s[*i].is_whitespace() {
+            *i += 1;
+        }
+        let start = *i;
+        if start >= s.len() {
+            return None;
+        }
+        if s[start].is_alphanumeric() || s[start] == '_' {
+            while *i < s.len() && (s[*i].is_alphanumeric() || s[*i] == '_') {
+                *i += 1;
+            }
+        } else if s[start] == ':' && s.get(start + 1) == Some(&':') {
+            *i += 2;
+        } else {
+            *i += 1;
+        }
+        Some(s[start..*i].iter().collect())
+    }
+    fn peek(s: &[char], i: usize) -> Option<String> {
+        let mut j = i;
+        token(s, &mut j)
+    }
+    fn tree(s: &[char], i: &mut usize, prefix: &[String], out: &mut Vec<Vec<String>>) {
+        let mut path = prefix.to_vec();
+        loop {
+            match token(s, i).as_deref() {
+                Some("{") => loop {
+                    if peek(s, *i).as_deref() == Some("}") {
+                        token(s, i);
+                        return;
+                    }
+                    tree(s, i, &path, out);
+                    match token(s, i).as_deref() {
+                        Some(",") => {}
+                        _ => return,
+                    }
+                },
+                Some("*") => {
+                    out.push(path);
+                    return;
+                }
+                Some(t) if t.chars().all(|c| c.is_alphanumeric() || c == '_') => {
+                    if t != "self" {
+                        path.push(t.to_string());
+                    }
+                    if peek(s, *i).as_deref() == Some("::") {
+                        token(s, i);
+                        continue;
+                    }
+                    if peek(s, *i).as_deref() == Some("as") {
+                        token(s, i);
+                        token(s, i);
+                    }
+                    out.push(path);
+                    return;
+                }
+                _ => {
+                    out.push(path);
+                    return;
+                }
+            }
+        }
+    }
+    let chars: Vec<char> = s.chars().take(2000).collect();
+    let mut out = Vec::new();
+    tree(&chars, &mut 0, &[], &mut out);
+    out
+}
+
+/// The module-to-module references of one crate through `crate::` paths
+/// (in `use` items and in code), a name re-exported at the crate root
+/// resolved to the module it comes from.
+fn crate_graph(
+    src: &Path,
+) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    use std::collections::{BTreeMap, BTreeSet};
+    let modules = crate_modules(src);
+    // Names re-exported by the crate root: `pub use a::b::{C, D};`.
+    let mut reexported: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    if let Some(root) = modules.get("") {
+        for (k, _) in root.match_indices("pub use ") {
+            for mut path in use_paths(&root[k + "pub use ".len()..]) {
+                if let Some(name) = path.pop() {
+                    reexported.insert(name, path);
+                }
+            }
+        }
+    }
+    let resolve = |segs: &[String]| -> Option<String> {
+        let mut segs = segs.to_vec();
+        for _ in 0..4 {
+            for k in (1..=segs.len()).rev() {
+                let cand = segs[..k].join("::");
+                if modules.contains_key(&cand) {
+                    return Some(cand);
+                }
+            }
+            let via = reexported.get(segs.first()?)?;
+            segs = via.iter().cloned().chain(segs[1..].iter().cloned()).collect();
+        }
+        None
+    };
+    let mut graph = BTreeMap::new();
+    for (m, code) in &modules {
+        let mut to = BTreeSet::new();
+        for (k, _) in code.match_indices("crate::") {
+            let before = code[..k].chars().next_back();
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '$') {
+                continue;
+            }
+            for path in use_paths(&code[k + "crate::".len()..]) {
+                if let Some(t) = resolve(&path)
+                    && t != *m
+                    && !t.is_empty()
+                {
+                    to.insert(t);
+                }
+            }
+        }
+        graph.insert(m.clone(), to);
+    }
+    graph
+}
+
+/// The strongly connected components of `graph` with more than one module
+/// (Tarjan's algorithm): its circles.
+fn circles(
+    graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+) -> Vec<Vec<String>> {
+    use std::collections::BTreeMap;
+    struct State<'g> {
+        graph: &'g BTreeMap<String, std::collections::BTreeSet<String>>,
+        index: BTreeMap<&'g str, usize>,
+        low: BTreeMap<&'g str, usize>,
+        stack: Vec<&'g str>,
+        out: Vec<Vec<String>>,
+    }
+    fn visit<'g>(s: &mut State<'g>, v: &'g str) {
+        let n = s.index.len();
+        s.index.insert(v, n);
+        s.low.insert(v, n);
+        s.stack.push(v);
+        for w in &s.graph[v] {
+            let w = w.as_str();
+            if !s.index.contains_key(w) {
+                visit(s, w);
+                let lw = s.low[w];
+                let lv = s.low.get_mut(v).unwrap();
+                *lv = (*lv).min(lw);
+            } else if s.stack.contains(&w) {
+                let iw = s.index[w];
+                let lv = s.low.get_mut(v).unwrap();
+                *lv = (*lv).min(iw);
+            }
+        }
+        if s.low[v] == s.index[v] {
+            let mut comp = Vec::new();
+            while let Some(w) = s.stack.pop() {
+                comp.push(w.to_string());
+                if w == v {
+                    break;
+                }
+            }
+            if comp.len() > 1 {
+                comp.sort();
+                s.out.push(comp);
+            }
+        }
+    }
+    let mut s = State {
+        graph,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        out: Vec::new(),
+    };
+    for v in graph.keys() {
+        if !s.index.contains_key(v.as_str()) {
+            visit(&mut s, v);
+        }
+    }
+    s.out
+}
+
+/// The reader of the module graph finds the circles it is shown.
+#[test]
+fn the_module_graph_reader_sees_circles() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path();
+    std::fs::create_dir_all(src.join("a")).unwrap();
+    let files = [
+        ("lib.rs", "mod a; mod b; mod c; pub use c::{Thing, other::Other as O};"),
+        ("a.rs", "use crate::{b::B, Thing}; // crate::d is a comment\nmod inner;"),
+        ("a/inner.rs", "fn f() { let s = \"crate::b\"; }"),
+        ("b.rs", "pub struct B; fn g() -> crate::a::A { todo!() }"),
+        ("c.rs", "pub struct Thing;\n#[cfg(test)]\nmod tests { use crate::a::A; }"),
+    ];
+    for (name, text) in files {
+        std::fs::write(src.join(name), text).unwrap();
+    }
+    let g = crate_graph(src);
+    assert_eq!(g["a"].iter().collect::<Vec<_>>(), ["b", "c"], "{g:?}");
+    assert!(g["a::inner"].is_empty() && g["c"].is_empty(), "{g:?}");
+    assert_eq!(circles(&g), [vec!["a".to_string(), "b".to_string()]]);
+}
+
+#[test]
+fn no_module_circle_in_any_crate() {
+    let mut found = Vec::new();
+    let mut modules = 0;
+    for dir in library_dirs() {
+        let g = crate_graph(&dir);
+        modules += g.len();
+        for c in circles(&g) {
+            let at = dir.strip_prefix(workspace()).unwrap_or(&dir);
+            found.push(format!("{}: {}", at.display(), c.join(" ↔ ")));
+        }
+    }
+    assert!(modules >= 100, "only {modules} modules read");
+    assert!(found.is_empty(), "`use crate::` circles between modules:\n{}", found.join("\n"));
+}
+
+/// The longest a library function may be, in lines (its `fn` line to its
+/// closing brace).
+const MAX_FN_LINES: usize = 100;
+
+/// The functions of `code` ([`code_of`]) with a body: name, first line
+/// (1-based) and length in lines.
+fn functions(code: &str) -> Vec<(String, usize, usize)> {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let mut rest = *line;
+        while let Some(k) = rest.find("fn ") {
+            let before = rest[..k].chars().next_back();
+            let after = rest[k + 3..].trim_start();
+            let name: String =
+                after.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            rest = &rest[k + 3..];
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_') || name.is_empty() {
+                continue;
+            }
+            // Find the body: the first `{` before any `;`, then its match.
+            let (mut depth, mut started) = (0i64, false);
+            let mut end = None;
+            'scan: for (j, l) in lines.iter().enumerate().skip(i) {
+                let text = if j == i { &line[line.find("fn ").unwrap_or(0)..] } else { l };
+                for ch in text.chars() {
+                    match ch {
+                        ';' if !started => break 'scan,
+                        '{' => {
+                            depth += 1;
+                            started = true;
+                        }
+                        '}' => depth -= 1,
+                        _ => {}
+                    }
+                    if started && depth == 0 {
+                        end = Some(j);
+                        break 'scan;
+                    }
+                }
+            }
+            if let Some(j) = end {
+                out.push((name, i + 1, j - i + 1));
+            }
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_function_reader_measures_bodies() {
+    let code = code_of(
+        "fn a() {\n    let s = \"}\";\n    let c = '{';\n}\ntrait T { fn b(&self); }\n\
+         impl X {\n    pub(crate) fn c<'a>(x: &'a u8)\n    where u8: Copy,\n    {\n        \
+         let f = |v: fn(u8) -> u8| v;\n    }\n}\n#[cfg(test)]\nfn d() {}\n",
+    );
+    let f = functions(&code);
+    assert_eq!(f, [("a".to_string(), 1, 4), ("c".to_string(), 7, 5)], "{code}");
+}
+
+#[test]
+fn no_library_function_is_over_100_lines() {
+    let (mut checked, mut long) = (0, Vec::new());
+    for dir in library_dirs() {
+        let mut files = Vec::new();
+        rust_files(&dir, false, &mut files);
+        for f in files {
+            for (name, line, n) in functions(&code_of(&std::fs::read_to_string(&f).unwrap())) {
+                checked += 1;
+                if n > MAX_FN_LINES {
+                    let at = f.strip_prefix(workspace()).unwrap_or(&f);
+                    long.push(format!("{}:{line}: `{name}` is {n} lines", at.display()));
+                }
+            }
+        }
+    }
+    assert!(checked >= 1000, "only {checked} functions measured");
+    assert!(long.is_empty(), "functions over {MAX_FN_LINES} lines:\n{}", long.join("\n"));
+}
+
+/// Every library file with its code ([`code_of`]), by path relative to the
+/// workspace.
+fn library_code() -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for dir in library_dirs() {
+        let mut files = Vec::new();
+        rust_files(&dir, false, &mut files);
+        for f in files {
+            let at = f.strip_prefix(workspace()).unwrap_or(&f).display().to_string();
+            out.push((at, code_of(&std::fs::read_to_string(&f).unwrap())));
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The places where `needle` occurs as a whole word in library code.
+fn occurrences(code: &[(String, String)], needle: &str) -> Vec<String> {
+    let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+    let mut out = Vec::new();
+    for (path, text) in code {
+        for (k, _) in text.match_indices(needle) {
+            let (before, after) =
+                (text[..k].chars().next_back(), text[k + needle.len()..].chars().next());
+            let starts_word = word(needle.chars().next());
+            let ends_word = word(needle.chars().next_back());
+            let inside_a_word = starts_word && word(before) || ends_word && word(after);
+            if !inside_a_word {
+                out.push(path.clone());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn one_definition_of_each_idea() {
+    let code = library_code();
+    let mut twice = Vec::new();
+    // (what, the text of its definition): defined once in the workspace.
+    for (what, needle) in [
+        ("the parallelism of independent work", "enum Parallelism"),
+        ("the LP engine", "enum LpEngine"),
+        ("the error-chain formatter (anytime::error_chain)", ".source"),
+        ("the fingerprint encoding", "struct Fingerprint"),
+    ] {
+        let at = occurrences(&code, needle);
+        if at.len() != 1 {
+            twice.push(format!("{what} (`{needle}`) {} times: {at:?}", at.len()));
+        }
+    }
+    // One `dot` per crate: polytope's sums left to right (the LP
+    // certificates' arithmetic), dualqp's in four lanes (the QP kernels');
+    // they round differently, so they are two kernels, each written once.
+    let dots = occurrences(&code, "fn dot");
+    let mut crates: Vec<&str> = dots.iter().map(|p| p.split("/src/").next().unwrap_or(p)).collect();
+    crates.sort();
+    if crates.windows(2).any(|w| w[0] == w[1]) {
+        twice.push(format!("`fn dot` twice in a crate: {dots:?}"));
+    }
+    // One PRNG family: seeded ChaCha8 streams (rand_chacha), no generator
+    // written by hand.
+    for needle in [
+        "splitmix64",
+        "SplitMix",
+        "xorshift",
+        "Xorshift",
+        "0xBF58_476D_1CE4_E5B9", // SplitMix64's first multiplier
+        "0x2545_F491_4F6C_DD1D", // xorshift*'s multiplier
+        "^= state << 13",        // a xorshift step
+    ] {
+        let at = occurrences(&code, needle);
+        if !at.is_empty() {
+            twice.push(format!("a hand-written generator (`{needle}`) in {at:?}"));
+        }
+    }
+    assert!(code.len() >= 150, "only {} files read", code.len());
+    assert!(twice.is_empty(), "ideas defined more than once:\n{}", twice.join("\n"));
 }

@@ -44,8 +44,8 @@ impl Status {
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
-            Status::Excluded => "excluded",
-            Status::InfeasibleAtStart => "infeasible-at-start",
+            Status::Excluded => sim::trace::SkipReason::Excluded.as_str(),
+            Status::InfeasibleAtStart => sim::trace::SkipReason::InfeasibleAtStart.as_str(),
         }
     }
 }

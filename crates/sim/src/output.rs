@@ -26,7 +26,7 @@ use crate::closed_loop::{ControllerId, Run, StepRecord};
 use crate::columns::TraceColumn;
 use crate::metrics::{ControllerMetrics, Metrics};
 use crate::scenario::ModeSpec;
-use crate::trace::{SkipReason, Trace};
+use crate::trace::Trace;
 
 /// Version of the [`Summary`] layout (2: `status`, `infeasible_start`,
 /// fault and fallback counts, step-time percentiles).
@@ -130,12 +130,9 @@ impl Summary {
                 .iter()
                 .map(|s| SkippedEntry {
                     controller: s.controller.to_string(),
-                    reason: match s.reason {
-                        SkipReason::Excluded => "excluded".to_owned(),
-                        SkipReason::InfeasibleAtStart => match s.detail() {
-                            Some(d) => format!("infeasible-at-start: {d}"),
-                            None => "infeasible-at-start".to_owned(),
-                        },
+                    reason: match s.detail() {
+                        Some(d) => format!("{}: {d}", s.reason.as_str()),
+                        None => s.reason.as_str().to_owned(),
                     },
                 })
                 .collect(),

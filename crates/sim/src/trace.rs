@@ -27,6 +27,17 @@ pub enum SkipReason {
     InfeasibleAtStart,
 }
 
+impl SkipReason {
+    /// The reason's name, the one every output uses (`"excluded"`,
+    /// `"infeasible-at-start"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SkipReason::Excluded => "excluded",
+            SkipReason::InfeasibleAtStart => "infeasible-at-start",
+        }
+    }
+}
+
 /// A controller that was not run, and why.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Skipped {

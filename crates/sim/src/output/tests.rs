@@ -4,7 +4,7 @@ use super::*;
 use crate::closed_loop::{Run, StepRecord};
 use crate::columns::TraceColumn;
 use crate::scenario::Scenario;
-use crate::trace::Skipped;
+use crate::trace::{SkipReason, Skipped};
 
 fn trace() -> Trace {
     let scenario = Scenario::builtin("paper-scaled").unwrap();

@@ -194,25 +194,6 @@ impl Scenario {
         toml::to_string(self)
     }
 
-    /// Whether `other` has the same offline data (plant, modes, sets, costs,
-    /// horizon, feedback, terminal set), so that the tables of one serve the
-    /// other: only closed-loop settings (name, seed, steps, estimator, x0,
-    /// u_prev, initial mode, α) may differ.
-    pub fn same_offline(&self, other: &Scenario) -> bool {
-        let mut x = self.clone();
-        x.name.clone_from(&other.name);
-        x.description.clone_from(&other.description);
-        x.seed = other.seed;
-        x.steps = other.steps;
-        x.estimator = other.estimator.clone();
-        x.x0.clone_from(&other.x0);
-        x.u_prev.clone_from(&other.u_prev);
-        x.initial_mode = other.initial_mode;
-        x.alpha = other.alpha;
-        x.faults = other.faults.clone();
-        x == *other
-    }
-
     /// State dimension `n`.
     pub fn n(&self) -> usize {
         self.plant.a.len()
