@@ -22,6 +22,7 @@
 //! - `tidy`: no I/O or printing below `sim`; `rust-version` covers the
 //!   locked dependencies.
 
+mod architecture;
 mod common;
 mod errors;
 mod export;
