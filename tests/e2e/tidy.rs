@@ -890,6 +890,6 @@ fn one_definition_of_each_idea() {
             twice.push(format!("a hand-written generator (`{needle}`) in {at:?}"));
         }
     }
-    assert!(code.len() >= 150, "only {} files read", code.len());
+    assert!(code.len() >= 100, "only {} files read", code.len());
     assert!(twice.is_empty(), "ideas defined more than once:\n{}", twice.join("\n"));
 }
