@@ -4,7 +4,7 @@
 //! the last call ([`rmpc_last_error`]) and `guard`, through which every
 //! extern function runs its body: it catches any panic (so that none unwinds
 //! into C) and records the message, empty after
-//! [`RmpcStatus::Ok`](crate::RmpcStatus::Ok), the reason after any other
+//! [`RmpcStatus::Ok`], the reason after any other
 //! status.
 
 use std::cell::RefCell;
