@@ -860,9 +860,10 @@ fn one_definition_of_each_idea() {
         ("the error-chain formatter (anytime::error_chain)", ".source"),
         ("the fingerprint encoding", "struct Fingerprint"),
     ] {
-        let at = occurrences(&code, needle);
+        let mut at = occurrences(&code, needle);
+        at.dedup(); // one file may use it twice (the error chain's loop)
         if at.len() != 1 {
-            twice.push(format!("{what} (`{needle}`) {} times: {at:?}", at.len()));
+            twice.push(format!("{what} (`{needle}`) in {} files: {at:?}", at.len()));
         }
     }
     // One `dot` per crate: polytope's sums left to right (the LP
