@@ -105,16 +105,8 @@ const MAX_FILE_LINES: usize = 800;
 
 #[test]
 fn no_library_file_is_over_800_lines() {
-    let root = workspace();
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("crates"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path().join("src"))
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.extend([root.join("xtask/src"), root.join("python/src")]);
     let (mut checked, mut long) = (0, Vec::new());
-    for dir in dirs {
+    for dir in library_dirs() {
         let mut files = Vec::new();
         rust_files(&dir, true, &mut files);
         for f in files {
