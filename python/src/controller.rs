@@ -198,8 +198,7 @@ impl PyController {
     /// controller at x0 before its loop.
     fn prime(&self, py: Python<'_>, x_hat: &Bound<'_, PyAny>) -> PyResult<()> {
         let x = convert::vector_arg(x_hat, "x_hat", self.n)?;
-        py.detach(|| lock(&self.state).ctrl.prime(x.as_ref()));
-        Ok(())
+        py.detach(|| lock(&self.state).ctrl.prime(x.as_ref())).map_err(|e| anytime_error(py, &e))
     }
 
     /// Caps every solve of the next step to no iteration (fault

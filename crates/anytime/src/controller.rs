@@ -397,13 +397,16 @@ impl Controller {
     /// of the offline preparation: on the case study it takes the first
     /// step from about 50 active-set iterations per problem to one or two.
     ///
+    /// # Errors
+    /// With [`Parallelism::Auto`] and no calibration yet, it first runs
+    /// [`Controller::calibrate`] at `x_hat` and returns its error, if any.
+    ///
     /// # Panics
     /// If `x_hat` has the wrong length.
     #[track_caller]
-    pub fn prime(&mut self, x_hat: ColRef<'_, f64>) {
+    pub fn prime(&mut self, x_hat: ColRef<'_, f64>) -> Result<()> {
         if self.parallelism == Parallelism::Auto && self.calibration.is_none() {
-            // Cannot fail: these options were accepted when this controller was built.
-            let _ = self.calibrate(x_hat, CALIBRATION_STEPS);
+            self.calibrate(x_hat, CALIBRATION_STEPS)?;
         }
         // Every pair is now warm near x_hat: nothing to carry over.
         self.last_row = None;
@@ -427,6 +430,7 @@ impl Controller {
                 );
             }
         }
+        Ok(())
     }
 
     /// Fault injection: the solves of the next step (only) stop at once with

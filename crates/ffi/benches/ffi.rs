@@ -46,7 +46,7 @@ fn recorded_estimates(tables: &Arc<Tables>) -> Vec<([f64; 4], f64)> {
     let modes = tables.modes().to_vec();
     let plants: Vec<common::Plant> =
         modes.iter().map(|m| common::Plant::new(tables.config().period, m.delay)).collect();
-    c.prime(Col::from_fn(4, |i| common::X0[i]).as_ref());
+    c.prime(Col::from_fn(4, |i| common::X0[i]).as_ref()).unwrap();
     let (mut x, mut u_prev) = (common::X0, [0.0; 2]);
     let mut step = Step::empty();
     let mut out = Vec::new();
@@ -87,7 +87,7 @@ fn main() {
         RmpcControllerOptions { alpha: common::ALPHA, ..rmpc_controller_options_default() };
     let mut abi = ControllerHandle::new(&handle, &abi_opts).unwrap();
     let x0 = Col::from_fn(4, |i| common::X0[i]);
-    rust.prime(x0.as_ref());
+    rust.prime(x0.as_ref()).unwrap();
     abi.prime(&common::X0).unwrap();
     let initial = rust.current_mode();
     let zero = Col::<f64>::zeros(2);

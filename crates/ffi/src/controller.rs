@@ -298,8 +298,7 @@ pub unsafe extern "C" fn rmpc_controller_prime(
         if !x.is_all_finite() {
             return Err(bad("`x_hat` has a NaN or infinite entry".into()));
         }
-        c.ctrl.prime(x);
-        Ok(())
+        c.ctrl.prime(x).map_err(|e| controller_fail(&e))
     };
     // SAFETY: a live handle used by this call only (contract).
     unsafe { with_controller(controller, body) }

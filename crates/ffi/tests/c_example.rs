@@ -148,7 +148,7 @@ fn reference(tables: &Arc<Tables>, replay: &[Replay], fixed: Option<usize>) -> V
     let mut x = X0;
     let mut u_prev = [0.0; 2];
     let mut mode = ctrl.current_mode();
-    ctrl.prime(Col::from_fn(4, |i| x[i]).as_ref());
+    ctrl.prime(Col::from_fn(4, |i| x[i]).as_ref()).unwrap();
     let mut step = Step::empty();
     let mut lines = Vec::with_capacity(replay.len());
     for (k, r) in replay.iter().enumerate() {

@@ -266,7 +266,7 @@ fn main() {
             let opts = options(&f.scenario, Parallelism::Sequential);
             let mut c = Controller::new(tables.clone(), opts).expect("controller");
             if primed {
-                c.prime(x0.as_ref());
+                c.prime(x0.as_ref()).unwrap();
             }
             c
         };

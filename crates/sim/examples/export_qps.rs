@@ -147,8 +147,8 @@ impl Recorder {
 
     /// The priming solves of `Controller::prime` (every reachable row, the
     /// mode in force last).
-    fn prime(&mut self, x0: ColRef<'_, f64>) {
-        self.ctrl.prime(x0);
+    fn prime(&mut self, x0: ColRef<'_, f64>) -> Res<()> {
+        self.ctrl.prime(x0)?;
         self.last_row = None;
         let n = self.tables.modes().len();
         let current = self.ctrl.current_mode();
@@ -162,6 +162,7 @@ impl Recorder {
             }
         }
         self.last_row = None;
+        Ok(())
     }
 }
 
@@ -366,7 +367,7 @@ fn export(args: &[String]) -> Res<()> {
         plan: None,
         k: 0,
     };
-    rec.prime(setup.x0.as_ref());
+    rec.prime(setup.x0.as_ref())?;
     let (run, _) = run_closed_loop_with(
         &setup,
         ControllerId::Anytime,

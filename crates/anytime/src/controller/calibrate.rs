@@ -42,7 +42,7 @@ impl Controller {
             };
             let mut t = Self::build(self.tables.clone(), self.fixed, options)?;
             t.set_solver_limits(self.limits);
-            t.prime(x_hat);
+            t.prime(x_hat)?;
             Ok::<_, Error>(t)
         };
         let mut twins = [twin(Parallelism::Sequential)?, twin(Parallelism::Rayon)?];

@@ -131,8 +131,8 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
     // Before a calibration, Auto steps sequentially.
     assert_eq!(auto.effective_parallelism(), Parallelism::Sequential);
     assert!(auto.calibration().is_none());
-    seq.prime(x0.as_ref());
-    auto.prime(x0.as_ref());
+    seq.prime(x0.as_ref()).unwrap();
+    auto.prime(x0.as_ref()).unwrap();
     // `prime` calibrated: the medians of both ways were measured, and the
     // choice is one of them.
     let cal = *auto.calibration().expect("prime calibrates Auto");
@@ -145,7 +145,7 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
     let tables = auto.tables().clone();
     let opts = ControllerOptions::default().with_parallelism(Parallelism::Auto);
     let mut fixed = Controller::fixed_mode(tables, 1, opts).unwrap();
-    fixed.prime(x0.as_ref());
+    fixed.prime(x0.as_ref()).unwrap();
     let f = *fixed.calibration().expect("calibrated");
     assert_eq!((f.threads, f.choice), (1, Parallelism::Sequential));
     // A sequential controller is not calibrated by `prime`.
@@ -180,8 +180,8 @@ fn prepare_at_every_step_keeps_the_decisions_and_saves_the_iterations() {
     // Without a plan there is nothing to prepare.
     assert_eq!(prep.prepare(), 0);
     let x0 = col![2.5, 0.0];
-    plain.prime(x0.as_ref());
-    prep.prime(x0.as_ref());
+    plain.prime(x0.as_ref()).unwrap();
+    prep.prime(x0.as_ref()).unwrap();
     let mut rng = Lcg(11);
     let mut x = x0;
     let (mut switches, mut prepared, mut saved) = (0, 0, 0i64);
@@ -493,7 +493,7 @@ fn priming_changes_the_work_not_the_decisions() {
     let run = |prime: bool| {
         let mut c = ctrl(&modes(), 1.0, Parallelism::Sequential);
         if prime {
-            c.prime(x0.as_ref());
+            c.prime(x0.as_ref()).unwrap();
         }
         assert_eq!(c.current_mode(), 0, "priming keeps the mode");
         let mut x = x0.clone();

@@ -350,7 +350,7 @@ fn a_step_through_the_abi_reports_the_controllers_decision() {
             .unwrap();
     let x0 = Col::from_fn(4, |i| common::X0[i]);
     abi.prime(&common::X0).unwrap();
-    rust.prime(x0.as_ref());
+    rust.prime(x0.as_ref()).unwrap();
     let modes = tables.modes().to_vec();
     let plants: Vec<common::Plant> =
         modes.iter().map(|m| common::Plant::new(0.02, m.delay)).collect();

@@ -285,7 +285,7 @@ impl Experiment {
         setup.initial_mode = ctrl.initial_mode();
         // Offline preparation: warm-start every problem near x0, so that
         // step 0 is not a cold solve.
-        ctrl.prime(setup.x0.as_ref());
+        ctrl.prime(setup.x0.as_ref())?;
         let stop = plan.infeasible_start != InfeasibleStart::Allow;
         let (run, infeasible) = run_closed_loop_with(
             &setup,
