@@ -283,7 +283,9 @@ class Plant:
     def b2(self, mode: int) -> FloatArray: ...
 
 class Trace:
-    """The result of :func:`simulate`."""
+    """The result of :func:`simulate`; ``str(trace)`` is the comparison
+    table ``rmpc simulate`` prints (one row per controller), from the same
+    code."""
 
     @property
     def scenario(self) -> Scenario: ...

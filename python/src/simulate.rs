@@ -404,6 +404,14 @@ impl PyTrace {
         Ok((sj, tc))
     }
 
+    /// The comparison table `rmpc simulate` prints (one row per
+    /// controller: costs, steps per mode, margins, infeasible steps, step
+    /// times; then faults and fallbacks), from the same code.
+    fn __str__(&self) -> String {
+        let metrics = Metrics::from(&self.trace);
+        sim::report::RunTable { trace: &self.trace, metrics: &metrics }.to_string()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Trace(scenario={:?}, steps={}, controllers={:?})",

@@ -62,6 +62,7 @@ def cli_out(rmpc, tmp_path_factory) -> pathlib.Path:
     out = tmp_path_factory.mktemp("cli")
     p = run_cli(rmpc, "simulate", "--no-plots", "--no-cache", "-o", str(out))
     assert p.returncode == 0, p.stderr
+    (out / "stdout.txt").write_text(p.stdout)
     return out
 
 

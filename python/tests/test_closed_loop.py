@@ -91,6 +91,20 @@ def test_summary_equals_the_cli_summary(trace, cli_summary):
     assert all(timed[k] > 0 for k in timing)
 
 
+def test_str_of_a_trace_is_the_table_the_cli_prints(trace, cli_out):
+    # The same `sim::report::RunTable`; only the two step-time columns differ
+    # between two runs.
+    cli = (cli_out / "stdout.txt").read_text().splitlines()
+    mine = str(trace).splitlines()
+    assert mine[0].startswith("scenario ") and mine[1].split()[0] == "controller"
+    assert len(mine) >= 2 + len(trace.controllers)
+    for a, b in zip(mine, cli[: len(mine)], strict=True):
+        if a.split()[0] in trace.controllers:
+            assert a.split()[:-2] == b.split()[:-2]
+        else:
+            assert a == b
+
+
 TIMED = ("step_time_us", "prepare_time_us")  # the only columns that differ between two runs
 
 

@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+use campaign::grid::Axis;
 use campaign::run::{Outcome, Phase, Progress};
-use campaign::spec::Axis;
 use campaign::{Campaign, RunOptions};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};

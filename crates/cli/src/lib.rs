@@ -25,7 +25,6 @@ use sim::output::{Summary, write_csv, write_json};
 use sim::plot;
 use sim::scenario::{BUILTIN_NAMES, EstimatorSpec, Scenario, ScenarioError};
 use sim::simulate::SimOptions;
-use sim::trace::{SkipReason, Trace};
 
 /// Robust MPC with anytime estimation: simulate Algorithm 1 of Nghiem, Pant
 /// and Mangharam on a scenario, inspect its offline sets, or start a
@@ -370,12 +369,11 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         s.seed = seed;
     }
     if let Some(e) = a.estimator {
-        let name = match e {
-            EstimatorArg::Uniform => "uniform",
-            EstimatorArg::Vertex => "vertex",
-            EstimatorArg::Zero => "zero",
+        s.estimator = match e {
+            EstimatorArg::Uniform => EstimatorSpec::Uniform {},
+            EstimatorArg::Vertex => EstimatorSpec::Vertex {},
+            EstimatorArg::Zero => EstimatorSpec::Zero {},
         };
-        s.estimator = EstimatorSpec::from_name(name).unwrap_or_default();
     }
     if let Some(k) = a.steps {
         if k == 0 {
@@ -419,10 +417,10 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     pb.finish_and_clear();
     let trace = no_mode_left(&s, trace, out)?;
     if let Some(c) = &trace.calibration {
-        eprintln!("{}", describe_calibration(c));
+        eprintln!("{}", sim::report::CalibrationText(c));
     }
     let metrics = Metrics::from(&trace);
-    print_table(&trace, &metrics, out)?;
+    write!(out, "{}", sim::report::RunTable { trace: &trace, metrics: &metrics })?;
     if !trace.infeasible_start.is_empty() {
         let who: Vec<String> = trace.infeasible_start.iter().map(ToString::to_string).collect();
         eprintln!(
@@ -468,20 +466,6 @@ pub enum ParallelArg {
     Rayon,
 }
 
-/// The stderr line of `--parallel auto`: what was measured and chosen.
-fn describe_calibration(c: &anytime::Calibration) -> String {
-    let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
-    format!(
-        "parallel: auto chose {} (median step of a {}-step nominal loop from x0: {:.1} µs one mode \
-         after the other, {:.1} µs on rayon's {} threads)",
-        if c.choice == Parallelism::Rayon { "rayon" } else { "sequential" },
-        c.steps,
-        us(c.sequential),
-        us(c.rayon),
-        c.threads,
-    )
-}
-
 /// The value of an offline build or a run, or its error; when every mode
 /// is excluded, each exclusion is printed first and the error is
 /// [`CliError::NoModeLeft`].
@@ -495,7 +479,7 @@ fn no_mode_left<T>(
         Err(sim::Error::Anytime(anytime::Error::AllModesExcluded { exclusions })) => {
             writeln!(out, "scenario {}: every mode has an empty offline set:", s.name)?;
             for x in &exclusions {
-                writeln!(out, "  {}", describe_exclusion(s, x))?;
+                writeln!(out, "  {}", sim::report::ExclusionText { scenario: s, exclusion: x })?;
             }
             Err(CliError::NoModeLeft { scenario: s.name.clone() })
         }
@@ -530,117 +514,6 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
     writeln!(out, "fingerprint {}", tables.fingerprint().map_err(sim::Error::from)?)?;
     writeln!(out, "built in    {:.3} s", built.as_secs_f64())?;
     writeln!(out, "wrote {} ({bytes} bytes)", a.out.display())?;
-    Ok(())
-}
-
-/// One line about an excluded mode.
-pub fn describe_exclusion(s: &Scenario, x: &anytime::Exclusion) -> String {
-    let md = s.modes[x.mode];
-    let why = match (&x.cause, x.stage) {
-        (mpc::EmptyCause::Conflict(c), mpc::EmptyStage::Stage(_)) => {
-            let rows: Vec<String> = c
-                .rows
-                .iter()
-                .map(|r| {
-                    format!(
-                        "row {} ({}; tightened rhs {:.4e}, multiplier {:.3})",
-                        r.row,
-                        sim::offline::describe_z_row(s, r.row),
-                        r.rhs,
-                        r.multiplier
-                    )
-                })
-                .collect();
-            format!("these rows cannot all be met (by {:.4e}): {}", c.depth, rows.join("; "))
-        }
-        (cause, _) => cause.to_string(),
-    };
-    format!("mode {} (δ = {}, ε = {}): {} is empty; {why}", x.mode + 1, md.delay, md.eps, x.stage)
-}
-
-/// Shows −0 as 0 in the table.
-fn tidy(v: f64) -> f64 {
-    // Margins are already reported against the tolerance (`sim::closed_loop::margin`);
-    // only −0 is tidied.
-    v + 0.0
-}
-
-/// Prints the comparison table of a simulation.
-///
-/// # Errors
-/// Only write errors.
-pub fn print_table(trace: &Trace, m: &Metrics, out: &mut dyn Write) -> std::io::Result<()> {
-    let s = &trace.scenario;
-    writeln!(out, "scenario {} — {} steps, alpha = {}, seed {}", s.name, s.steps, s.alpha, s.seed)?;
-    for x in &trace.exclusions {
-        writeln!(out, "excluded offline: {}", describe_exclusion(s, x))?;
-    }
-    for k in &trace.skipped {
-        let why = match (k.reason, k.detail()) {
-            (SkipReason::Excluded, _) => "its offline sets are empty".to_owned(),
-            (SkipReason::InfeasibleAtStart, Some(d)) => {
-                format!("its problem is infeasible at step 0: {d}")
-            }
-            (SkipReason::InfeasibleAtStart, None) => {
-                "its problem is infeasible at step 0".to_owned()
-            }
-        };
-        writeln!(out, "not run: {} ({why})", k.controller)?;
-    }
-    writeln!(
-        out,
-        "{:<14} {:>14} {:>12} {:>14} {:>12} {:>12} {:>10} {:>10} {:>10}",
-        "controller",
-        "total cost",
-        "est. cost",
-        "steps/mode",
-        "min S marg.",
-        "min U marg.",
-        "infeasible",
-        "med. µs",
-        "max µs"
-    )?;
-    for c in &m.controllers {
-        let hist: Vec<String> = c.mode_histogram.iter().map(ToString::to_string).collect();
-        writeln!(
-            out,
-            "{:<14} {:>14.4} {:>12.4} {:>14} {:>12.4} {:>12.4} {:>10} {:>10.0} {:>10.0}",
-            c.controller,
-            c.total_cost,
-            c.estimation_cost,
-            hist.join("/"),
-            tidy(c.min_state_margin),
-            tidy(c.min_input_margin),
-            c.infeasible_steps,
-            c.step_time_us_p50.unwrap_or(f64::NAN),
-            c.step_time_us_max.unwrap_or(f64::NAN)
-        )?;
-    }
-    for c in &m.controllers {
-        let f = c.faults;
-        if f != sim::metrics::FaultCounts::default() || c.fallbacks > 0 {
-            writeln!(
-                out,
-                "{}: faults missing {} late {} nan {} beyond-eps {} solver-cap {}; \
-                 fallbacks (eq. 15) {}; held {}{}",
-                c.controller,
-                f.missing,
-                f.late,
-                f.nan,
-                f.beyond_eps,
-                f.solver_cap,
-                c.fallbacks,
-                c.held_steps,
-                match c.min_state_margin_after_violation {
-                    Some(v) => format!(
-                        "; {} assumption violations (error beyond ε), min S margin after: {:.4e}",
-                        c.assumption_violations, v
-                    ),
-                    None => String::new(),
-                }
-            )?;
-        }
-    }
     Ok(())
 }
 

@@ -1,11 +1,19 @@
-//! Reports as text: what `rmpc sets` prints.
+//! Reports as text: what `rmpc sets` and `rmpc simulate` print.
 //!
-//! This module owns [`OfflineText`], the wording of an [`OfflineReport`]:
+//! This module owns the wording of every report a front shows: the
+//! command line prints these `Display` values, Python's `str()` returns
+//! them, so the words are written once. [`RunTable`], [`ExclusionText`]
+//! and [`CalibrationText`] are a run's (in `run`); [`OfflineText`] is the
+//! wording of an [`OfflineReport`]:
 //! per mode its status, the empty set that excluded it (with the rows of its
 //! Farkas certificate), or its data (the candidate gain K(δ), the
 //! tightening of eq. 10 at a few stages, the terminal set of eq. 13 with its
 //! method, facets and verified margin). The command line prints it; any
 //! other front that shows the report reuses it.
+
+mod run;
+
+pub use run::{CalibrationText, ExclusionText, RunTable};
 
 use crate::Scenario;
 use crate::offline::{EmptyFinding, ModeReport, ModeStatus, OfflineReport, ReadyData};
