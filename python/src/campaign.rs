@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use campaign::{Campaign, CampaignError, RunOptions};
 use pyo3::prelude::*;
 
-use crate::errors::{chain, rmpc_error};
+use crate::errors::rmpc_error;
 use crate::progress::detached;
 use crate::tables::store;
 
@@ -51,7 +51,8 @@ pub fn campaign_run(
     figures: bool,
     cache_dir: Option<PathBuf>,
 ) -> PyResult<usize> {
-    let c = Campaign::from_toml_file(&file).map_err(|e| rmpc_error(py, chain(&e)))?;
+    let c =
+        Campaign::from_toml_file(&file).map_err(|e| rmpc_error(py, anytime::error_chain(&e)))?;
     let cancel = Arc::new(AtomicBool::new(false));
     let failure: Mutex<Option<PyErr>> = Mutex::new(None);
     let flag = cancel.clone();
@@ -70,7 +71,7 @@ pub fn campaign_run(
     match r {
         Ok(o) => Ok(o.done),
         Err(CampaignError::Cancelled) => Err(rmpc_error(py, "cancelled".into())),
-        Err(e) => Err(rmpc_error(py, chain(&e))),
+        Err(e) => Err(rmpc_error(py, anytime::error_chain(&e))),
     }
 }
 
@@ -85,5 +86,5 @@ pub fn campaign_merge(
 ) -> PyResult<usize> {
     let opts = options(None, None, figures, None);
     let r = py.detach(|| campaign::merge(&dirs, &out, &opts));
-    r.map(|o| o.runs).map_err(|e| rmpc_error(py, chain(&e)))
+    r.map(|o| o.runs).map_err(|e| rmpc_error(py, anytime::error_chain(&e)))
 }

@@ -16,8 +16,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim::ScenarioError;
 
-pub use anytime::error_chain as chain;
-
 /// An instance of the exception class `name` of `anytime_rmpc._errors`.
 fn package_error<'py, A>(py: Python<'py>, name: &str, args: A) -> PyErr
 where
@@ -113,9 +111,9 @@ pub fn anytime_error(py: Python<'_>, e: &anytime::Error) -> PyErr {
                     Err(err) => return err,
                 }
             }
-            package_error(py, "OfflineError", (chain(e), list))
+            package_error(py, "OfflineError", (anytime::error_chain(e), list))
         }
-        _ => package_error(py, "OfflineError", (chain(e),)),
+        _ => package_error(py, "OfflineError", (anytime::error_chain(e),)),
     }
 }
 
@@ -125,7 +123,7 @@ pub fn sim_error(py: Python<'_>, e: &sim::Error) -> PyErr {
         sim::Error::Scenario(s) => scenario_error(py, s),
         sim::Error::Anytime(a) => anytime_error(py, a),
         sim::Error::InfeasibleStart { mode, .. } => {
-            package_error(py, "InfeasibleStartError", (chain(e), mode + 1))
+            package_error(py, "InfeasibleStartError", (anytime::error_chain(e), mode + 1))
         }
         sim::Error::Output(sim::output::OutputError::Io { path, source }) => {
             io_error(path, "cannot write", source)
@@ -133,6 +131,6 @@ pub fn sim_error(py: Python<'_>, e: &sim::Error) -> PyErr {
         sim::Error::Artifact(anytime::ArtifactError::Io { path, source }) => {
             io_error(path, "cannot read or write the tables file", source)
         }
-        _ => package_error(py, "OfflineError", (chain(e),)),
+        _ => package_error(py, "OfflineError", (anytime::error_chain(e),)),
     }
 }

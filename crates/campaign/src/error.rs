@@ -65,6 +65,14 @@ pub enum CampaignError {
     /// Shards that cannot be merged, or an output folder of another campaign.
     #[error("{0}")]
     Mismatch(String),
+    /// The thread pool of `--jobs` could not be started.
+    #[error("cannot start a pool of {jobs} threads for the runs")]
+    Threads {
+        /// The number of threads asked for.
+        jobs: usize,
+        /// Rayon's error.
+        source: rayon::ThreadPoolBuildError,
+    },
     /// The progress callback asked to stop (the runs done so far are in the
     /// output folder: running again resumes).
     #[error("cancelled")]

@@ -20,8 +20,9 @@ use sim::scenario::{EstimatorSpec, Scenario};
 
 use crate::error::{CampaignError, R, invalid};
 
-/// The grid axes; an absent axis has the base scenario's one value.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// The grid axes; an absent axis has the base scenario's one value (so the
+/// default, an absent `[grid]` table, is one run per controller).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
     /// Values of α.
@@ -64,6 +65,25 @@ pub struct GridSpec {
 
 fn one() -> usize {
     1
+}
+
+impl Default for GridSpec {
+    /// No axis, one seed: what an absent `[grid]` table means.
+    fn default() -> Self {
+        GridSpec {
+            alpha: None,
+            eps_scale: None,
+            eps: None,
+            delay: None,
+            horizon: None,
+            estimator: None,
+            seeds: one(),
+            seed_start: None,
+            initial_mode: None,
+            x0: None,
+            x0_box: None,
+        }
+    }
 }
 
 /// A box of initial states, sampled once per seed.

@@ -339,7 +339,7 @@ fn in_pool<T: Send>(jobs: Option<usize>, f: impl FnOnce() -> T + Send) -> Result
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(j.max(1))
                 .build()
-                .map_err(|e| CampaignError::Mismatch(format!("cannot start {j} threads: {e}")))?;
+                .map_err(|source| CampaignError::Threads { jobs: j.max(1), source })?;
             Ok(pool.install(f))
         }
     }

@@ -47,7 +47,7 @@ use sim::scenario::{EstimatorSpec, Scenario};
 
 use crate::error::{CampaignError, R, invalid};
 use crate::grid::Expansion;
-pub use crate::grid::{Axis, Cell, GridSpec, X0Box, fmt_f, join, sample_box};
+use crate::grid::{Axis, Cell, GridSpec};
 
 /// A campaign as written in its file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

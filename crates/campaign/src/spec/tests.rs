@@ -48,3 +48,16 @@ fn figure_axes() {
         "<campaign>: field `figures.x`: unknown axis `beta` (known: alpha, eps_scale, delay, horizon, estimator, x0, initial_mode)"
     );
 }
+
+/// A campaign without a `[grid]` table is one cell with one seed (the
+/// default of `grid.seeds` is 1 whether the table is absent or empty).
+#[test]
+fn a_campaign_without_a_grid_is_one_cell_of_one_seed() {
+    let text = "name = \"e\"\nscenario = \"paper-scaled-cost\"\nsteps = 5\n";
+    let c = Campaign::from_toml_str(text, None).unwrap();
+    assert_eq!(c.spec.grid, GridSpec::default());
+    assert_eq!(c.spec.grid.seeds, 1);
+    assert_eq!(c.cells().len(), 1);
+    let empty = campaign("").unwrap();
+    assert_eq!(empty.spec.grid, c.spec.grid);
+}
