@@ -153,8 +153,19 @@ impl CondensedQp {
                 found: ek.nz(),
             });
         }
-        if cfg.q.nrows() != nx || cfg.r.nrows() != nu {
-            return Err(Error::Shape { what: "cost weights", expected: nx, found: cfg.q.nrows() });
+        if cfg.q.nrows() != nx {
+            return Err(Error::Shape {
+                what: "stage cost Q rows",
+                expected: nx,
+                found: cfg.q.nrows(),
+            });
+        }
+        if cfg.r.nrows() != nu {
+            return Err(Error::Shape {
+                what: "stage cost R rows",
+                expected: nu,
+                found: cfg.r.nrows(),
+            });
         }
         let n_h = mode.horizon();
         // Φ_j, Γ_j stacked for j = 0..N+1.
