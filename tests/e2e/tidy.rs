@@ -121,6 +121,26 @@ fn no_library_file_is_over_800_lines() {
     assert!(long.is_empty(), "files over {MAX_FILE_LINES} lines:\n{}", long.join("\n"));
 }
 
+/// Unit tests live in `src/<module>/tests.rs` (declared `mod tests;`), so
+/// a library file is its library code and nothing else.
+#[test]
+fn unit_tests_live_in_their_own_files() {
+    let (mut checked, mut inline) = (0, Vec::new());
+    for dir in library_dirs() {
+        let mut files = Vec::new();
+        rust_files(&dir, false, &mut files);
+        for f in files {
+            let text = std::fs::read_to_string(&f).unwrap();
+            checked += 1;
+            if text.lines().any(|l| l.trim_start().starts_with("mod tests {")) {
+                inline.push(f.display().to_string());
+            }
+        }
+    }
+    assert!(checked >= 100, "only {checked} files checked");
+    assert!(inline.is_empty(), "inline `mod tests {{ .. }}`:\n{}", inline.join("\n"));
+}
+
 #[test]
 fn tests_make_temporary_folders_with_tempfile() {
     let root = workspace();

@@ -190,24 +190,4 @@ pub fn json_mismatch(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn mismatch_finds_the_first_difference() {
-        let a: serde_json::Value =
-            serde_json::json!({"x": [1.0, 2.0, {"y": "s"}], "generator": "a"});
-        let b: serde_json::Value =
-            serde_json::json!({"x": [1.0, 2.0 + 1e-12, {"y": "s"}], "generator": "b"});
-        assert_eq!(json_mismatch(&a, &b, 1e-9, 0.0), None);
-        let c: serde_json::Value = serde_json::json!({"x": [1.0, 2.1, {"y": "s"}]});
-        assert_eq!(
-            json_mismatch(&a, &c, 1e-9, 0.0).as_deref(),
-            Some("$.x[1]: expected 2, found 2.1")
-        );
-        let d: serde_json::Value = serde_json::json!({"x": [1.0, 2.0, {"y": "t"}]});
-        assert!(json_mismatch(&a, &d, 1e-9, 0.0).unwrap().starts_with("$.x[2].y"));
-        let e: serde_json::Value = serde_json::json!({"x": [1.0, 2.0]});
-        assert!(json_mismatch(&a, &e, 1e-9, 0.0).unwrap().contains("expected 3 entries"));
-    }
-}
+mod tests;
