@@ -28,7 +28,7 @@
 
 use std::path::{Path, PathBuf};
 
-const PURE: [&str; 5] = ["polytope", "invariant", "dualqp", "mpc", "anytime"];
+const PURE: [&str; 6] = ["wire", "polytope", "invariant", "dualqp", "mpc", "anytime"];
 const FORBIDDEN: [&str; 9] = [
     "std::fs",
     "std::io::stdout",
@@ -871,6 +871,7 @@ fn one_definition_of_each_idea() {
         ("the LP engine", "enum LpEngine"),
         ("the error-chain formatter (anytime::error_chain)", ".source"),
         ("the fingerprint encoding", "struct Fingerprint"),
+        ("the wire form of f64 arrays (wire::f64s)", "f64::from_le_bytes"),
     ] {
         let mut at = occurrences(&code, needle);
         at.dedup(); // one file may use it twice (the error chain's loop)

@@ -485,10 +485,10 @@ impl Problem {
 struct ProblemData {
     n: u64,
     m: u64,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     chol: Vec<f64>,
     rows: RowsData,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     inv_norm: Vec<f64>,
     zero_row: Vec<bool>,
     param: Option<ParametricData>,
@@ -497,14 +497,14 @@ struct ProblemData {
 
 #[derive(serde::Deserialize)]
 enum RowsData {
-    Dense(#[serde(with = "f64s")] Vec<f64>),
+    Dense(#[serde(with = "wire::f64s")] Vec<f64>),
     Staged {
         block_nb: Vec<u64>,
         block_len: Vec<u64>,
-        #[serde(with = "f64s")]
+        #[serde(with = "wire::f64s")]
         basis: Vec<f64>,
         row_block: Vec<u32>,
-        #[serde(with = "f64s")]
+        #[serde(with = "wire::f64s")]
         normals: Vec<f64>,
     },
 }
@@ -512,60 +512,14 @@ enum RowsData {
 #[derive(serde::Deserialize)]
 struct ParametricData {
     p: u64,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     w0: Vec<f64>,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     v: Vec<f64>,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     d0: Vec<f64>,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     d: Vec<f64>,
-}
-
-/// A `Vec<f64>` as the byte string of its little-endian IEEE-754 bytes,
-/// which a binary format writes and reads in one block (the same wire form
-/// as `polytope::serde_faer::f64s`; this crate depends on no other crate of
-/// the workspace, so it keeps its own copy of these few lines).
-mod f64s {
-    use serde::de::{SeqAccess, Visitor};
-    use serde::{Deserializer, Serializer};
-
-    pub(super) fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        s.serialize_bytes(&bytes)
-    }
-
-    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        d.deserialize_bytes(F64s)
-    }
-
-    struct F64s;
-
-    fn decode<E: serde::de::Error>(b: &[u8]) -> Result<Vec<f64>, E> {
-        if !b.len().is_multiple_of(8) {
-            return Err(E::custom(format!("{} bytes are not a whole number of f64", b.len())));
-        }
-        Ok(b.chunks_exact(8)
-            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
-            .collect())
-    }
-
-    impl<'de> Visitor<'de> for F64s {
-        type Value = Vec<f64>;
-        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("the little-endian bytes of f64 values")
-        }
-        fn visit_bytes<E: serde::de::Error>(self, b: &[u8]) -> Result<Vec<f64>, E> {
-            decode(b)
-        }
-        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
-            let mut b = Vec::new();
-            while let Some(x) = seq.next_element::<u8>()? {
-                b.push(x);
-            }
-            decode::<A::Error>(&b)
-        }
-    }
 }
 
 /// [`ProblemData`] borrowed from a [`Problem`], field for field (the same
@@ -574,10 +528,10 @@ mod f64s {
 struct ProblemRef<'a> {
     n: u64,
     m: u64,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     chol: &'a [f64],
     rows: RowsRef<'a>,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     inv_norm: &'a [f64],
     zero_row: &'a [bool],
     param: Option<ParametricRef<'a>>,
@@ -586,14 +540,14 @@ struct ProblemRef<'a> {
 
 #[derive(serde::Serialize)]
 enum RowsRef<'a> {
-    Dense(#[serde(with = "f64s")] &'a [f64]),
+    Dense(#[serde(with = "wire::f64s")] &'a [f64]),
     Staged {
         block_nb: Vec<u64>,
         block_len: Vec<u64>,
-        #[serde(with = "f64s")]
+        #[serde(with = "wire::f64s")]
         basis: &'a [f64],
         row_block: &'a [u32],
-        #[serde(with = "f64s")]
+        #[serde(with = "wire::f64s")]
         normals: &'a [f64],
     },
 }
@@ -601,13 +555,13 @@ enum RowsRef<'a> {
 #[derive(serde::Serialize)]
 struct ParametricRef<'a> {
     p: u64,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     w0: &'a [f64],
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     v: &'a [f64],
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     d0: &'a [f64],
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     d: &'a [f64],
 }
 

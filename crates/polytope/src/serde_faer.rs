@@ -4,7 +4,7 @@
 //! This module owns [`MatData`], the serialized form of a dense `f64`
 //! matrix (row count, column count, entries in column-major order), and the
 //! `#[serde(with = "…")]` adaptors [`mat`], [`col`] and [`mats`] for faer's
-//! owned types, and [`f64s`] for `Vec<f64>`. faer 0.24 has no serde support
+//! owned types; a `Vec<f64>` travels through [`wire::f64s`]. faer 0.24 has no serde support
 //! of its own. Entries travel as the byte string of their little-endian
 //! IEEE-754 bytes, so every bit is restored (NaN payloads included) and a
 //! binary format copies them in one block.
@@ -32,7 +32,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use crate::{Ball, Hyperrectangle, Norm, Point, Polytope, Tol, VPolytope};
 
 /// A dense `f64` matrix as serialized: its shape and its entries in
-/// column-major order (as one byte string, [`f64s`]).
+/// column-major order (as one byte string, [`wire::f64s`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MatData {
     /// Number of rows.
@@ -40,60 +40,8 @@ pub struct MatData {
     /// Number of columns.
     pub ncols: u64,
     /// `nrows · ncols` entries, column by column.
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     pub entries: Vec<f64>,
-}
-
-/// `#[serde(with = "polytope::serde_faer::f64s")]` for a `Vec<f64>`: the
-/// entries as one byte string of their little-endian IEEE-754 bytes, which
-/// a binary format (postcard) writes and reads in one block instead of one
-/// element at a time (a tables file holds millions of entries). Reads a
-/// sequence of bytes too (self-describing formats such as JSON).
-pub mod f64s {
-    use serde::de::{SeqAccess, Visitor};
-    use serde::{Deserializer, Serializer};
-
-    /// Serializes `v` as the byte string of its little-endian bytes.
-    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        let mut bytes = Vec::with_capacity(v.len() * 8);
-        for x in v {
-            bytes.extend_from_slice(&x.to_le_bytes());
-        }
-        s.serialize_bytes(&bytes)
-    }
-
-    /// Deserializes a byte string whose length is a multiple of 8.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        d.deserialize_bytes(F64s)
-    }
-
-    struct F64s;
-
-    fn decode<E: serde::de::Error>(b: &[u8]) -> Result<Vec<f64>, E> {
-        if !b.len().is_multiple_of(8) {
-            return Err(E::custom(format!("{} bytes are not a whole number of f64", b.len())));
-        }
-        Ok(b.chunks_exact(8)
-            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
-            .collect())
-    }
-
-    impl<'de> Visitor<'de> for F64s {
-        type Value = Vec<f64>;
-        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("the little-endian bytes of f64 values")
-        }
-        fn visit_bytes<E: serde::de::Error>(self, b: &[u8]) -> Result<Vec<f64>, E> {
-            decode(b)
-        }
-        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
-            let mut b = Vec::new();
-            while let Some(x) = seq.next_element::<u8>()? {
-                b.push(x);
-            }
-            decode::<A::Error>(&b)
-        }
-    }
 }
 
 impl From<MatRef<'_, f64>> for MatData {
@@ -162,13 +110,13 @@ pub mod mat {
 /// (its entries as a sequence).
 pub mod col {
     use super::*;
-    /// Serializes the entries of `v` ([`f64s`]).
+    /// Serializes the entries of `v` ([`wire::f64s`]).
     pub fn serialize<S: Serializer>(v: &Col<f64>, s: S) -> Result<S::Ok, S::Error> {
-        f64s::serialize(&v.iter().copied().collect::<Vec<f64>>(), s)
+        wire::f64s::serialize(&v.iter().copied().collect::<Vec<f64>>(), s)
     }
-    /// Deserializes the entries ([`f64s`]).
+    /// Deserializes the entries ([`wire::f64s`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Col<f64>, D::Error> {
-        let v = f64s::deserialize(d)?;
+        let v = wire::f64s::deserialize(d)?;
         if v.len() >= 1 << 31 {
             return Err(D::Error::custom("a vector of 2^31 entries or more"));
         }
@@ -195,7 +143,7 @@ pub mod mats {
 #[derive(Serialize, Deserialize)]
 struct PolytopeData {
     a: MatData,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     b: Vec<f64>,
 }
 
@@ -265,7 +213,7 @@ impl<'de> Deserialize<'de> for Tol {
 #[derive(Serialize, Deserialize)]
 struct BallData {
     norm: Norm,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     center: Vec<f64>,
     radius: f64,
 }
@@ -287,9 +235,9 @@ impl<'de> Deserialize<'de> for Ball {
 
 #[derive(Serialize, Deserialize)]
 struct BoxData {
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     center: Vec<f64>,
-    #[serde(with = "f64s")]
+    #[serde(with = "wire::f64s")]
     radius: Vec<f64>,
 }
 
@@ -312,13 +260,13 @@ impl<'de> Deserialize<'de> for Hyperrectangle {
 
 impl Serialize for Point {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        f64s::serialize(&self.coords().iter().copied().collect::<Vec<f64>>(), s)
+        wire::f64s::serialize(&self.coords().iter().copied().collect::<Vec<f64>>(), s)
     }
 }
 
 impl<'de> Deserialize<'de> for Point {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let p = f64s::deserialize(d)?;
+        let p = wire::f64s::deserialize(d)?;
         Point::new(Col::from_fn(p.len(), |i| p[i])).map_err(D::Error::custom)
     }
 }
