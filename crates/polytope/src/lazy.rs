@@ -61,6 +61,11 @@ impl<S: Support> Support for LinearMap<S> {
         let md: Mat<f64> = self.m.transpose() * dirs;
         self.set.support_many(md.as_ref())
     }
+    /// [`crate::blocks::image_blocks`] of the matrix and the set's blocks.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        let inner = self.set.coordinate_blocks();
+        Some(crate::blocks::image_blocks(self.m.as_ref(), inner.as_deref()))
+    }
 }
 
 /// The Minkowski sum $A \oplus B = \{a + b\}$ of two sets of equal dimension.
@@ -109,6 +114,25 @@ impl<A: Support, B: Support> Support for MinkowskiSum<A, B> {
         let hb = self.b.support_many(dirs)?;
         Ok(Col::from_fn(ha.nrows(), |i| add_support(ha[i], hb[i])))
     }
+    /// The join of the operands' blocks: with $A = \prod_q A_q$ and $B =
+    /// \prod_q B_q$ over a common coarsening, $A \oplus B = \prod_q (A_q
+    /// \oplus B_q)$.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        join_blocks(self.dim(), [self.a.coordinate_blocks(), self.b.coordinate_blocks()])
+    }
+}
+
+/// The join (common coarsening) of the blocks of the terms of a sum: `None`
+/// as soon as one term has none.
+pub(crate) fn join_blocks(
+    dim: usize,
+    terms: impl IntoIterator<Item = Option<Vec<usize>>>,
+) -> Option<Vec<usize>> {
+    let mut p = crate::blocks::Partition::singletons(dim);
+    for t in terms {
+        p.join_labels(&t?);
+    }
+    Some(p.labels())
 }
 
 /// The Minkowski sum of any number of sets of one dimension, held as trait
@@ -169,6 +193,11 @@ impl Support for SumOf {
             }
         }
         Ok(h)
+    }
+    /// The join of the terms' blocks (every coordinate for the empty sum,
+    /// $\{0\}$).
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        join_blocks(self.dim, self.terms.iter().map(|t| t.coordinate_blocks()))
     }
 }
 

@@ -37,6 +37,7 @@
 
 #![deny(missing_docs)]
 
+pub mod blocks;
 pub mod error;
 mod kernel;
 pub mod lazy;

@@ -733,6 +733,13 @@ impl Support for Polytope {
     fn support_many(&self, dirs: MatRef<'_, f64>) -> Result<Col<f64>, SupportError> {
         self.support_many_lp(dirs)
     }
+    /// The components of the coordinates that the rows couple (a row
+    /// couples the coordinates of its non-zero entries): each row touches
+    /// one block, so $\{x : A x \le b\} = \prod_k \{x_k : A_k x_k \le
+    /// b_k\}$.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        Some(self.row_blocks().labels())
+    }
 }
 
 impl From<&Hyperrectangle> for Polytope {

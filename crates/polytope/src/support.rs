@@ -51,6 +51,23 @@ pub trait Support {
         }
         Ok(out)
     }
+
+    /// A partition of the coordinates into blocks such that the set is the
+    /// Cartesian product of its projections onto the blocks, as one label
+    /// per coordinate (canonical: numbered by first appearance, see
+    /// [`crate::blocks::Partition::labels`]); `None` when the set cannot
+    /// prove one, which callers read as a single block.
+    ///
+    /// The partition need not be the finest one, only proven: any
+    /// coarsening of a valid partition is valid. Only structural zeros count
+    /// ([`crate::blocks`]). The default is `None`; the sets of this crate
+    /// override it: boxes, points and ∞-balls split into coordinates, an
+    /// H-polytope into the components of the coordinates its rows couple,
+    /// a [`crate::LinearMap`] as [`crate::blocks::image_blocks`], a sum
+    /// into the join of its terms' blocks.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        None
+    }
 }
 
 impl<S: Support + ?Sized> Support for &S {
@@ -62,6 +79,9 @@ impl<S: Support + ?Sized> Support for &S {
     }
     fn support_many(&self, dirs: MatRef<'_, f64>) -> Result<Col<f64>, SupportError> {
         (**self).support_many(dirs)
+    }
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        (**self).coordinate_blocks()
     }
 }
 
@@ -75,6 +95,9 @@ impl<S: Support + ?Sized> Support for Box<S> {
     fn support_many(&self, dirs: MatRef<'_, f64>) -> Result<Col<f64>, SupportError> {
         (**self).support_many(dirs)
     }
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        (**self).coordinate_blocks()
+    }
 }
 
 impl<S: Support + ?Sized> Support for std::sync::Arc<S> {
@@ -86,6 +109,9 @@ impl<S: Support + ?Sized> Support for std::sync::Arc<S> {
     }
     fn support_many(&self, dirs: MatRef<'_, f64>) -> Result<Col<f64>, SupportError> {
         (**self).support_many(dirs)
+    }
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        (**self).coordinate_blocks()
     }
 }
 
@@ -207,6 +233,12 @@ impl Support for Ball {
         check_dir(d, self.dim())?;
         Ok(dot(self.center.iter(), d.iter()) + self.radius * self.norm.dual().of(d))
     }
+    /// Every coordinate for the ∞-ball (a box) and in one dimension;
+    /// `None` for the 1- and 2-balls of two or more coordinates.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        (self.norm == Norm::Inf || self.dim() == 1 || self.radius == 0.0)
+            .then(|| (0..self.dim()).collect())
+    }
 }
 
 /// An axis-aligned box $\{x : |x_i - c_i| \le r_i\}$.
@@ -292,6 +324,10 @@ impl Support for Hyperrectangle {
         Ok(dot(self.center.iter(), d.iter())
             + self.radius.iter().zip(d.iter()).map(|(r, v)| r * v.abs()).sum::<f64>())
     }
+    /// Every coordinate.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        Some((0..self.dim()).collect())
+    }
 }
 
 /// A single point $\{p\}$ (the zero disturbance set $\{0\}$ is a point).
@@ -334,6 +370,10 @@ impl Support for Point {
     fn support(&self, d: ColRef<'_, f64>) -> Result<f64, SupportError> {
         check_dir(d, self.dim())?;
         Ok(dot(self.p.iter(), d.iter()))
+    }
+    /// Every coordinate.
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        Some((0..self.dim()).collect())
     }
 }
 

@@ -1,6 +1,6 @@
 //! Set algorithms on H-polytopes that go beyond a few LPs: redundancy
 //! removal (Clarkson), projection (Fourier–Motzkin with Chernikov pruning),
-//! explicit Minkowski sum and 2-D vertex enumeration.
+//! explicit Minkowski sum, Cartesian products and 2-D vertex enumeration.
 //!
 //! They are methods of [`crate::Polytope`]; this module holds their
 //! implementations and the crate's LP core: the dense vertex simplex
@@ -10,6 +10,7 @@
 mod adjacency;
 pub(crate) mod lp_core;
 mod minkowski;
+mod product;
 mod project;
 mod redundancy;
 mod shadow;
