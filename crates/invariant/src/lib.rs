@@ -95,9 +95,11 @@ mod bracket;
 pub mod error;
 pub mod options;
 mod pre;
+mod product;
 mod rci;
 pub mod report;
 mod rpi;
+pub mod structure;
 mod system;
 mod verify;
 
@@ -107,8 +109,10 @@ pub use options::{LpEngine, Options, Parallelism, Projection, VerifyOptions};
 pub use pre::{pre, pre_with};
 pub use rci::{grow_rci, max_rci, max_rci_bracket};
 pub use report::{
-    Bracket, Method, Progress, Report, Restart, Termination, Verdict, VolumeRatio, Witness,
+    Bracket, Method, Progress, Report, Restart, Structure, Termination, Verdict, VolumeRatio,
+    Witness,
 };
+pub use structure::{Block, Decomposition, decompose};
 pub use rpi::max_rpi;
 pub use system::{System, feedback_constraints};
 pub use verify::{verify_feedback, verify_rci, verify_rci_sampled, verify_rpi};

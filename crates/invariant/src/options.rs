@@ -92,6 +92,13 @@ pub struct Options {
     /// hence certified RCI for $\mathcal W$ with room to spare, inside the
     /// maximal RCI set. `0` computes the maximal RCI set itself.
     pub margin: f64,
+    /// Compute block-separable problems block by block (`crate::structure`):
+    /// [`crate::max_rci`] and [`crate::max_rpi`] return the product of the
+    /// blocks' sets when the problem splits (exact), and [`crate::max_rci`]
+    /// starts its outside-in iteration from that product when only rows of
+    /// the constraint set couple the blocks ([`crate::Structure`] says
+    /// which). `false` computes on the whole state.
+    pub exploit_structure: bool,
 }
 
 impl Default for Options {
@@ -104,6 +111,7 @@ impl Default for Options {
             lp: LpEngine::default(),
             projection: Projection::default(),
             margin: 0.0,
+            exploit_structure: true,
         }
     }
 }

@@ -13,8 +13,10 @@ use crate::bracket::bracket;
 use crate::error::{Error, OuterBound, Result, Role};
 use crate::options::{Options, Projection, VerifyOptions, over_budget};
 use crate::pre::{is_empty_rep, pre_with};
-use crate::report::{Method, Progress, Report, Restart, Termination};
+use crate::product::{product_report, product_seed};
+use crate::report::{Method, Progress, Report, Restart, Structure, Termination};
 use crate::rpi::prepare_constraints;
+use crate::structure::decompose;
 use crate::system::System;
 use crate::verify::verify_rci;
 use faer::Col;
@@ -171,10 +173,53 @@ pub fn max_rci(
         return Err(Error::NonFinite { what: "margin", row: 0, col: 0 });
     }
     let omega = prepare_constraints(sys, x, opts)?;
+    if opts.exploit_structure {
+        let d = decompose(sys, &omega, input);
+        let mut solve = |s: &System, x: &Polytope, u: Option<&Polytope>, o: &Options, cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| {
+            max_rci(s, x, u, o, cb)
+        };
+        if d.is_product() {
+            let blocks = d.joined_blocks();
+            return product_report(sys, &omega, input, &blocks, opts, start, &mut on_progress, &mut solve);
+        }
+        if d.blocks.len() >= 2
+            && let Some((seed, before)) =
+                product_seed(sys, &omega, input, &d, opts, start, &mut on_progress, &mut solve)?
+        {
+            if is_empty_rep(&seed) {
+                return Err(Error::EmptySet { method: Method::OutsideIn, iteration: 0 });
+            }
+            let mut cb = |p: &Progress| {
+                let mut q = p.clone();
+                q.iterations += before;
+                on_progress(&q)
+            };
+            let mut r = from_start(sys, seed, input, opts, start, &mut cb)?;
+            r.structure = Structure::ProductSeed {
+                blocks: d.blocks.iter().map(|b| b.states.clone()).collect(),
+                coupling_rows: d.coupling_rows,
+            };
+            return Ok(r);
+        }
+    }
+    from_start(sys, omega, input, opts, start, &mut on_progress)
+}
+
+/// [`max_rci`] on the whole state from the irredundant starting set
+/// `omega` ($\mathcal X$, or a seed inside it that contains the maximal
+/// RCI set), with the exact verdict.
+fn from_start(
+    sys: &System,
+    omega: Polytope,
+    input: Option<&Polytope>,
+    opts: &Options,
+    start: Instant,
+    on_progress: &mut impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Report> {
     let engine = opts.projection == Projection::Auto && supports_shadow(sys, input);
     let mut done = 0usize;
     let mut report = match engine
-        .then(|| outside_in(sys, &omega, input, opts, start, &mut done, &mut on_progress))
+        .then(|| outside_in(sys, &omega, input, opts, start, &mut done, on_progress))
     {
         // The engine could not certify a step (a facet of the lifted set
         // left without neighbours, an LP without a certified answer): the
@@ -183,9 +228,9 @@ pub fn max_rci(
             reason @ (polytope::Error::Unbounded | polytope::Error::Lp { .. }),
         ))) => {
             let restart = Restart { after: done, reason };
-            max_rci_fm(sys, omega, input, opts, start, Some(restart), &mut on_progress)?
+            max_rci_fm(sys, omega, input, opts, start, Some(restart), on_progress)?
         }
-        None => max_rci_fm(sys, omega, input, opts, start, None, &mut on_progress)?,
+        None => max_rci_fm(sys, omega, input, opts, start, None, on_progress)?,
         Some(r) => r?,
     };
     let vopts = VerifyOptions { tol: opts.tol, ..Default::default() };
@@ -263,6 +308,7 @@ fn converged(set: Polytope, end: RunEnd) -> Report {
         elapsed: end.start.elapsed(),
         bracket: None,
         restart: end.restart,
+        structure: Structure::Whole,
     }
 }
 
@@ -556,6 +602,7 @@ pub fn grow_rci(
             elapsed: start.elapsed(),
             bracket: None,
             restart: None,
+            structure: Structure::Whole,
         };
         if grow_rows.is_empty() {
             return Ok(report(Termination::Converged, facets, kset));

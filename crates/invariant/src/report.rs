@@ -6,7 +6,8 @@
 //! reason, the [`Method`] that produced the set and the [`Restart`] of the
 //! incremental engine; the [`Verdict`] (with its [`Witness`]) of the
 //! verifiers ([`crate::verify_rpi`], [`crate::verify_rci`], ...); and the
-//! [`Bracket`] (with its [`VolumeRatio`]) of [`crate::bracket()`]. What goes
+//! [`Bracket`] (with its [`VolumeRatio`]) of [`crate::bracket()`]; and the
+//! [`Structure`] a set was computed with. What goes
 //! in is in [`crate::options`]. It depends on no other module of the crate.
 
 use faer::Col;
@@ -34,6 +35,57 @@ impl std::fmt::Display for Method {
             Method::OutsideIn => "outside-in",
             Method::InsideOut => "inside-out",
         })
+    }
+}
+
+/// How a set was computed with respect to the block structure of the
+/// problem (`crate::structure`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Structure {
+    /// On the whole state: the problem does not split, or splitting was
+    /// turned off ([`crate::Options::exploit_structure`]).
+    #[default]
+    Whole,
+    /// The product of the blocks' sets, each computed on its own: exact,
+    /// since dynamics, constraints, inputs and disturbance all split.
+    Product {
+        /// State coordinates of each block.
+        blocks: Vec<Vec<usize>>,
+    },
+    /// The dynamics, inputs and disturbance split but rows of the
+    /// constraint set couple the blocks: the product of the blocks' sets
+    /// without the coupling rows (an outer bound of the maximal set) was
+    /// intersected with the constraints and used as the starting set of the
+    /// outside-in iteration, which then ran on the whole state.
+    ProductSeed {
+        /// State coordinates of each block.
+        blocks: Vec<Vec<usize>>,
+        /// The coupling rows (indices into the irredundant constraint set).
+        coupling_rows: Vec<usize>,
+    },
+}
+
+impl std::fmt::Display for Structure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sizes = |b: &[Vec<usize>]| {
+            b.iter().map(|s| s.len().to_string()).collect::<Vec<_>>().join(" + ")
+        };
+        match self {
+            Structure::Whole => f.write_str("whole state"),
+            Structure::Product { blocks } => {
+                write!(f, "product of {} blocks ({} states; exact)", blocks.len(), sizes(blocks))
+            }
+            Structure::ProductSeed { blocks, coupling_rows } => write!(
+                f,
+                "product of {} blocks ({} states) as the outer-bound seed, {} coupling row{} \
+                 intersected and iterated on the whole state",
+                blocks.len(),
+                sizes(blocks),
+                coupling_rows.len(),
+                if coupling_rows.len() == 1 { "" } else { "s" }
+            ),
+        }
     }
 }
 
@@ -180,6 +232,9 @@ pub struct Report {
     /// the incremental engine gave up (`iterations` and `facets` are then
     /// the restarted run's); `None` otherwise.
     pub restart: Option<Restart>,
+    /// Whether the set is a product of the blocks' sets, or was seeded by
+    /// one ([`Structure`]).
+    pub structure: Structure,
 }
 
 impl Report {

@@ -9,7 +9,9 @@ use crate::batch::{self, BoxBound, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
 use crate::options::{Options, over_budget};
 use crate::pre::is_empty_rep;
-use crate::report::{Method, Progress, Report, Termination};
+use crate::report::{Method, Progress, Report, Structure, Termination};
+use crate::product::product_report;
+use crate::structure::decompose;
 use crate::system::System;
 use crate::verify::verify_rpi;
 use faer::{Col, Mat};
@@ -109,6 +111,9 @@ pub fn max_rpi(
     let start = Instant::now();
     let (tol, method) = (opts.tol, Method::GilbertTan);
     let x = prepare_constraints(sys, x, opts)?;
+    if let Some(r) = by_blocks(sys, &x, opts, start, &mut on_progress) {
+        return r;
+    }
     let k = x.nrows();
     // mt = H A^t (rows, unnormalized); acc[i] = Σ_{s<t} h_W((A^s)ᵀ H_iᵀ).
     let mut mt: Mat<f64> = x.a().to_owned();
@@ -186,6 +191,36 @@ pub fn max_rpi(
             })));
         }
     }
+}
+
+/// The maximal RPI set of a block-separable problem as the product of the
+/// blocks' maximal RPI sets (`crate::product`); `None` when the problem
+/// does not split or [`Options::exploit_structure`] is off. Gilbert–Tan
+/// takes no seed, so a problem whose blocks only coupling rows join runs on
+/// the whole state.
+fn by_blocks(
+    sys: &System,
+    x: &Polytope,
+    opts: &Options,
+    start: Instant,
+    on_progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
+) -> Option<Result<Report>> {
+    if !opts.exploit_structure {
+        return None;
+    }
+    let d = decompose(sys, x, None);
+    if !d.is_product() {
+        return None;
+    }
+    let mut solve = |s: &System,
+                     x: &Polytope,
+                     _: Option<&Polytope>,
+                     o: &Options,
+                     cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| {
+        max_rpi(s, x, o, cb)
+    };
+    let blocks = d.joined_blocks();
+    Some(product_report(sys, x, None, &blocks, opts, start, on_progress, &mut solve))
 }
 
 /// The candidate rows of Gilbert–Tan step $t + 1$: with $\mathcal X = \{z :
@@ -290,5 +325,6 @@ fn converged(
         elapsed: start.elapsed(),
         bracket: None,
         restart: None,
+        structure: Structure::Whole,
     })
 }
