@@ -173,36 +173,48 @@ pub fn max_rci(
         return Err(Error::NonFinite { what: "margin", row: 0, col: 0 });
     }
     let omega = prepare_constraints(sys, x, opts)?;
+    let mut before = 0usize;
     if opts.exploit_structure {
         let d = decompose(sys, &omega, input);
-        let mut solve = |s: &System, x: &Polytope, u: Option<&Polytope>, o: &Options, cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| {
+        let mut solve = |s: &System,
+                         x: &Polytope,
+                         u: Option<&Polytope>,
+                         o: &Options,
+                         cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| {
             max_rci(s, x, u, o, cb)
         };
         if d.is_product() {
             let blocks = d.joined_blocks();
-            return product_report(sys, &omega, input, &blocks, opts, start, &mut on_progress, &mut solve);
+            let cb = &mut on_progress;
+            return product_report(sys, &omega, input, &blocks, opts, start, cb, &mut solve);
         }
-        if d.blocks.len() >= 2
-            && let Some((seed, before)) =
-                product_seed(sys, &omega, input, &d, opts, start, &mut on_progress, &mut solve)?
-        {
-            if is_empty_rep(&seed) {
-                return Err(Error::EmptySet { method: Method::OutsideIn, iteration: 0 });
+        if d.blocks.len() >= 2 {
+            let mut counted = |p: &Progress| {
+                before = p.iterations;
+                on_progress(p)
+            };
+            match product_seed(sys, &omega, input, &d, opts, start, &mut counted, &mut solve) {
+                Ok(Some((seed, iterations))) if !is_empty_rep(&seed) => {
+                    let mut r = from_start(sys, seed, input, opts, start, &mut |p: &Progress| {
+                        on_progress(&Progress { iterations: p.iterations + iterations, ..p.clone() })
+                    })?;
+                    r.structure = Structure::ProductSeed {
+                        blocks: d.blocks.iter().map(|b| b.states.clone()).collect(),
+                        coupling_rows: d.coupling_rows,
+                    };
+                    return Ok(r);
+                }
+                // No seed (a block unbounded without the coupling rows), or
+                // no RCI set: the whole state decides, so that an empty
+                // problem is reported at its own first empty iterate.
+                Ok(_) | Err(Error::EmptySet { .. }) => {}
+                Err(e) => return Err(e),
             }
-            let mut cb = |p: &Progress| {
-                let mut q = p.clone();
-                q.iterations += before;
-                on_progress(&q)
-            };
-            let mut r = from_start(sys, seed, input, opts, start, &mut cb)?;
-            r.structure = Structure::ProductSeed {
-                blocks: d.blocks.iter().map(|b| b.states.clone()).collect(),
-                coupling_rows: d.coupling_rows,
-            };
-            return Ok(r);
         }
     }
-    from_start(sys, omega, input, opts, start, &mut on_progress)
+    from_start(sys, omega, input, opts, start, &mut |p: &Progress| {
+        on_progress(&Progress { iterations: p.iterations + before, ..p.clone() })
+    })
 }
 
 /// [`max_rci`] on the whole state from the irredundant starting set

@@ -23,6 +23,14 @@ fn fm() -> Options {
     Options { projection: Projection::FourierMotzkin, ..Default::default() }
 }
 
+/// The default path on the whole state: the paper's axes split but for the
+/// coupling rows |px − py| ≤ 30, which would make `max_rci` start from the
+/// product of the per-axis sets (`Structure::ProductSeed`); the engine's
+/// iterates from Z_N are what these tests compare.
+fn whole() -> Options {
+    Options { exploit_structure: false, ..Default::default() }
+}
+
 /// The facets and the iterates of a run that converged or stopped at the
 /// cap: `(facets, last iterate, iterations)`.
 fn outcome(r: invariant::Result<Report>) -> (Vec<usize>, Polytope, usize) {
@@ -84,11 +92,11 @@ fn paper_mode1_facets_are_those_of_the_iterates() {
     let (sys, z) = paper_mode1();
     let mut log = Vec::new();
     let t = std::time::Instant::now();
-    let r = max_rci(&sys, &z, None, &Options::default(), record(&mut log));
+    let r = max_rci(&sys, &z, None, &whole(), record(&mut log));
     let engine = t.elapsed();
     let mut fm_log = Vec::new();
     let t = std::time::Instant::now();
-    let f = max_rci(&sys, &z, None, &fm(), record(&mut fm_log));
+    let f = max_rci(&sys, &z, None, &Options { exploit_structure: false, ..fm() }, record(&mut fm_log));
     let fm_time = t.elapsed();
     let counts: Vec<usize> = log.iter().map(|p| p.facets).collect();
     let fm_counts: Vec<usize> = fm_log.iter().map(|p| p.facets).collect();
@@ -107,14 +115,19 @@ fn paper_mode1_facets_are_those_of_the_iterates() {
     // same iterate as Fourier–Motzkin's.
     let cap = iteration - 1;
     let (facets, set, k) =
-        outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, ..Default::default() }, go));
+        outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, ..whole() }, go));
     let (fm_facets, fm_set, fm_k) =
-        outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, ..fm() }, go));
+        outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, exploit_structure: false, ..fm() }, go));
     assert_eq!((k, fm_k), (cap, cap));
     assert_eq!(facets, fm_facets);
     assert_eq!(facets[1..], counts[..cap]);
     assert_eq!(set.nrows(), *facets.last().unwrap());
     assert!(set.approx_eq(&fm_set, loose()).unwrap());
+    // With the structure exploited, the relaxed per-axis problems find no
+    // RCI set either, and the whole state names the same first empty
+    // iterate.
+    let seeded = max_rci(&sys, &z, None, &Options::default(), go);
+    assert_eq!(seeded, Err(Error::EmptySet { method: Method::OutsideIn, iteration }));
 }
 
 /// The 3-D expanded double integrator with |w| ≤ 0.5 has no RCI set: the
