@@ -96,6 +96,9 @@ pub use fingerprint::Fingerprint;
 /// How independent work is spread over threads (one enum for the whole
 /// workspace; each options struct documents its own default).
 pub use invariant::Parallelism;
+/// How a terminal set used the block structure of its problem
+/// ([`TerminalSet::structure`]).
+pub use invariant::Structure;
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, discretize};

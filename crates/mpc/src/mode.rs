@@ -267,7 +267,8 @@ fn computed_terminal(
     if let Some(s) = store {
         s.store(key, &record);
     }
-    Ok(record.to_terminal_set()?)
+    // The structure is a record of the computation, not of the set.
+    Ok(TerminalSet { structure: t.structure, ..record.to_terminal_set()? })
 }
 
 /// The tightening with the terminal set attached (eq. 12), after the

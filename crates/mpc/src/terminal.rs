@@ -46,6 +46,13 @@ pub struct TerminalSet {
     /// Worst invariance margin found by the verifier (≥ −tol means it holds),
     /// `None` when not verified.
     pub verified: Option<f64>,
+    /// Whether the recursion that produced `set` computed it as a product
+    /// of the blocks' sets of a block-separable problem, or started from one
+    /// ([`invariant::Structure`]); `None` when not known: a set read from a
+    /// store or a tables file, or one the caller supplied. (Not serialized,
+    /// like `elapsed`: the set is the same whichever way it was computed.)
+    #[serde(skip)]
+    pub structure: Option<invariant::Structure>,
 }
 
 /// A SHA-256 digest (lower-case hex) of the [`Fingerprint`] of every input a
@@ -180,6 +187,7 @@ impl TerminalRecord {
             iterations: self.iterations,
             elapsed: self.elapsed,
             verified: self.verified,
+            structure: None,
         })
     }
 }
@@ -267,8 +275,8 @@ pub(crate) fn compute(
 ) -> crate::Result<TerminalSet> {
     let start = std::time::Instant::now();
     let sys = System::new(p.a_hat.to_owned(), p.b_hat.to_owned(), p.w.clone())?;
-    let (set, method, iterations) = match &opts.choice {
-        TerminalChoice::Given(c) => (c.clone(), TerminalMethod::Given, 0),
+    let (set, method, iterations, structure) = match &opts.choice {
+        TerminalChoice::Given(c) => (c.clone(), TerminalMethod::Given, 0, None),
         TerminalChoice::MaxRpiLqr => rpi_then_grow(&sys, p, opts, tol, progress, 0, false)?,
         TerminalChoice::InsideOutGrowth => rpi_then_grow(&sys, p, opts, tol, progress, 0, true)?,
         TerminalChoice::MaxRci { fallback } => {
@@ -287,8 +295,13 @@ pub(crate) fn compute(
         iterations,
         elapsed: start.elapsed(),
         verified,
+        structure,
     })
 }
+
+/// A terminal set, how it was obtained, the iterations of its recursions
+/// and its [`invariant::Structure`] (`None` for a given set).
+type Computed = (Polytope, TerminalMethod, usize, Option<invariant::Structure>);
 
 /// The options of one invariant-set recursion of the terminal set: the MPC's
 /// tolerance `tol`, the iteration cap `max_iter` and the time budget of
@@ -301,7 +314,8 @@ fn recursion_options(tol: Tol, max_iter: usize, opts: &TerminalOptions) -> Optio
 /// L_N\hat F\hat w$ (Gilbert–Tan) and, when `grow` is set and
 /// `opts.growth_iter > 0`, its inside-out growth
 /// $K \leftarrow \mathcal Z_N \cap \mathrm{Pre}(K)$: `(set, method,
-/// iterations)`. Iterations are reported to `progress` counted from
+/// iterations, structure)` (the RPI set's structure, or
+/// [`invariant::Structure::Whole`] for a grown set). Iterations are reported to `progress` counted from
 /// `offset`.
 ///
 /// # Errors
@@ -316,7 +330,7 @@ fn rpi_then_grow(
     progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
     offset: usize,
     grow: bool,
-) -> crate::Result<(Polytope, TerminalMethod, usize)> {
+) -> crate::Result<Computed> {
     let cl = sys.closed_loop(p.gain);
     let rpi_opts = recursion_options(tol, opts.rpi_max_iter, opts);
     let rpi =
@@ -331,7 +345,7 @@ fn rpi_then_grow(
                 other => map_err(other, TerminalMethod::MaxRpiLqr),
             })?;
     if !grow || opts.growth_iter == 0 {
-        return Ok((rpi.set, TerminalMethod::MaxRpiLqr, rpi.iterations));
+        return Ok((rpi.set, TerminalMethod::MaxRpiLqr, rpi.iterations, Some(rpi.structure)));
     }
     let off2 = offset + rpi.iterations;
     let grow_opts = recursion_options(tol, opts.growth_iter, opts);
@@ -343,14 +357,15 @@ fn rpi_then_grow(
         return Err(crate::Error::Cancelled);
     }
     let converged = g.termination == Termination::Converged;
-    Ok((g.set, TerminalMethod::InsideOutGrowth { converged }, rpi.iterations + g.iterations))
+    let method = TerminalMethod::InsideOutGrowth { converged };
+    Ok((g.set, method, rpi.iterations + g.iterations, Some(g.structure)))
 }
 
 /// The maximal RCI set by the outside-in recursion $\Omega \leftarrow \Omega
 /// \cap \mathrm{Pre}(\Omega)$ when it converges within `opts.max_iter`;
 /// otherwise, with `fallback`, the LQR RPI set grown inside-out
 /// ([`rpi_then_grow`], its iterations counted after the outside-in ones):
-/// `(set, method, iterations)`. A non-converged outside-in iterate is never
+/// `(set, method, iterations, structure)`. A non-converged outside-in iterate is never
 /// used.
 ///
 /// # Errors
@@ -365,12 +380,12 @@ fn max_rci_or_fallback(
     tol: Tol,
     progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
     fallback: bool,
-) -> crate::Result<(Polytope, TerminalMethod, usize)> {
+) -> crate::Result<Computed> {
     let rci_opts = recursion_options(tol, opts.max_iter, opts);
     let mut offset = 0usize;
     match invariant::max_rci(sys, p.z_n, None, &rci_opts, |pr| progress(pr.iterations, pr.facets)) {
         Ok(r) if r.termination == Termination::Converged => {
-            Ok((r.set, TerminalMethod::MaxRci, r.iterations))
+            Ok((r.set, TerminalMethod::MaxRci, r.iterations, Some(r.structure)))
         }
         Ok(r) if r.termination == Termination::Stopped => Err(crate::Error::Cancelled),
         Ok(r) => {
@@ -382,8 +397,8 @@ fn max_rci_or_fallback(
                 });
             }
             offset += r.iterations;
-            let (s, m, it) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
-            Ok((s, m, it + offset))
+            let (s, m, it, st) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
+            Ok((s, m, it + offset, st))
         }
         Err(invariant::Error::NotConverged(b)) if b.termination != Termination::Stopped => {
             if !fallback {
@@ -393,8 +408,8 @@ fn max_rci_or_fallback(
                 });
             }
             offset += b.iterations;
-            let (s, m, it) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
-            Ok((s, m, it + offset))
+            let (s, m, it, st) = rpi_then_grow(sys, p, opts, tol, progress, offset, true)?;
+            Ok((s, m, it + offset, st))
         }
         Err(e) => Err(map_err(e, TerminalMethod::MaxRci)),
     }
@@ -430,3 +445,6 @@ fn verified_margin(
     };
     Ok(v.worst_margin)
 }
+
+#[cfg(test)]
+mod tests;

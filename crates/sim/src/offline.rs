@@ -128,6 +128,12 @@ pub struct TerminalReport {
     /// Wall time of the original computation (not in fixtures).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seconds: Option<f64>,
+    /// How the block structure of the problem was used
+    /// (`invariant::Structure`, as text) when the set is a product of the
+    /// blocks' sets or was seeded by one; `None` for a set computed on the
+    /// whole state, or read from a store (not recorded there).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<String>,
 }
 
 /// A row of the conflict that makes a set empty.
@@ -370,6 +376,11 @@ fn ready_data(data: &ModeData) -> ReadyData {
             facets: term.facets,
             verified_margin: term.verified,
             seconds: Some(term.elapsed.as_secs_f64()),
+            structure: term
+                .structure
+                .as_ref()
+                .filter(|s| **s != mpc::Structure::Whole)
+                .map(ToString::to_string),
         },
         build_seconds: Some(data.build_time().as_secs_f64()),
         export: Some(ModeExport {

@@ -161,6 +161,9 @@ fn terminal(f: &mut Formatter<'_>, d: &ReadyData) -> fmt::Result {
         )?,
         None => writeln!(f, ", not verified")?,
     }
+    if let Some(s) = &t.structure {
+        writeln!(f, "  block structure: {s}")?;
+    }
     if let Some(sec) = t.seconds {
         writeln!(
             f,

@@ -354,6 +354,7 @@ mod tests {
             iterations: 17,
             elapsed: Duration::from_millis(1234),
             verified: Some(-3.5e-9),
+            structure: None,
         };
         TerminalRecord::of(&t)
     }
