@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the invariant-set computations: Pre, one
-//! outside-in iteration, and the maximal RPI / RCI sets of a 2-D double
-//! integrator and a 3-D chain.
+//! outside-in iteration, the maximal RPI / RCI sets of a 2-D double
+//! integrator and a 3-D chain, and block-separable systems computed as
+//! products of their blocks' sets against the whole-state computation.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use faer::{Mat, col, mat};
@@ -227,9 +228,66 @@ fn bench_engines(c: &mut Criterion) {
     });
 }
 
+/// `axes` independent double integrators (h = 1) on z = (p₁, v₁, p₂, v₂,
+/// …), axis i with |pᵢ| ≤ 5 − i/2, |vᵢ| ≤ 5 − i, |uᵢ| ≤ 1 − i/10, W the
+/// 0.05 ∞-ball: a block-separable system whose maximal RCI set is the
+/// product of the axes' sets.
+fn separable(axes: usize) -> (System, Polytope, Polytope) {
+    let n = 2 * axes;
+    let a = Mat::from_fn(n, n, |i, j| match (i / 2 == j / 2, i % 2, j % 2) {
+        (true, 0, 0) | (true, 1, 1) | (true, 0, 1) => 1.0,
+        _ => 0.0,
+    });
+    let b = Mat::from_fn(n, axes, |i, l| match (i / 2 == l, i % 2) {
+        (true, 0) => 1.0,
+        (true, _) => 0.5,
+        _ => 0.0,
+    });
+    let hi = faer::Col::from_fn(n, |i| {
+        let ax = (i / 2) as f64;
+        if i % 2 == 0 { 5.0 - ax / 2.0 } else { 5.0 - ax }
+    });
+    let x = Polytope::from_bounds((-&hi).as_ref(), hi.as_ref()).unwrap();
+    let uh = faer::Col::from_fn(axes, |l| 1.0 - l as f64 / 10.0);
+    let u = Polytope::from_bounds((-&uh).as_ref(), uh.as_ref()).unwrap();
+    let w = Ball::centered(Norm::Inf, n, 0.05).unwrap();
+    (System::new(a, b, w).unwrap(), x, u)
+}
+
+/// The maximal RCI set of a separable 4-D and 6-D system as the product of
+/// its blocks' sets (`Options::exploit_structure`, the default) and on the
+/// whole state, in the same run; the two sets are equal (checked here and
+/// in `invariant`'s unit tests).
+fn bench_product(c: &mut Criterion) {
+    for axes in [2usize, 3] {
+        let (sys, x, u) = separable(axes);
+        let product = Options::default();
+        let whole = Options { exploit_structure: false, ..product };
+        let p = max_rci(&sys, &x, Some(&u), &product, go).unwrap();
+        let t = std::time::Instant::now();
+        let w = max_rci(&sys, &x, Some(&u), &whole, go).unwrap();
+        eprintln!(
+            "separable_{}d: {} facets, {} iterations; whole state once {:?}",
+            2 * axes,
+            p.set.nrows(),
+            p.iterations,
+            t.elapsed()
+        );
+        assert!(p.set.approx_eq(&w.set, Tol::DEFAULT.scaled(10.0)).unwrap());
+        let mut g = c.benchmark_group(format!("invariant/product/separable_{}d_max_rci", 2 * axes));
+        g.sample_size(10);
+        for (tag, opts) in [("product", product), ("whole", whole)] {
+            g.bench_function(tag, |b| {
+                b.iter(|| black_box(max_rci(&sys, &x, Some(&u), &opts, go).unwrap()))
+            });
+        }
+        g.finish();
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10);
-    targets = bench_engines, bench_rpi, bench_rci, bench_case_study
+    targets = bench_engines, bench_rpi, bench_rci, bench_case_study, bench_product
 }
 criterion_main!(benches);

@@ -68,6 +68,15 @@
 //! rotated set $\Omega \ominus \mathcal W$ along $\mathrm{range}(B)$ instead
 //! of the $(n+m)$-dimensional lifted one.
 //!
+//! Block-separable problems (dynamics, inputs, disturbance and
+//! constraints splitting into independent blocks, [`decompose`]) are
+//! computed block by block: [`max_rci`] and [`max_rpi`] return the product
+//! of the blocks' sets, exactly the maximal set; when rows of the
+//! constraint set couple the blocks, [`max_rci`] starts outside-in from
+//! the product of the blocks' sets without those rows (an outer bound).
+//! [`Report::structure`] says which; [`Options::exploit_structure`] turns
+//! it off.
+//!
 //! Row tests run on the certified dense simplex
 //! ([`polytope::Polytope::support_points`]); two-dimensional projections
 //! (the 3-D expanded systems, the double integrator's lifted set) walk the
