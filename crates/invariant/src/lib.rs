@@ -121,8 +121,8 @@ pub use report::{
     Bracket, Method, Progress, Report, Restart, Structure, Termination, Verdict, VolumeRatio,
     Witness,
 };
-pub use structure::{Block, Decomposition, decompose};
 pub use rpi::max_rpi;
+pub use structure::{Block, Decomposition, decompose};
 pub use system::{System, feedback_constraints};
 pub use verify::{verify_feedback, verify_rci, verify_rci_sampled, verify_rpi};
 

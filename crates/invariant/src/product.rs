@@ -41,7 +41,7 @@ pub(crate) type Solver<'a> = &'a mut dyn FnMut(
 
 /// What one block's run gave.
 enum Outcome {
-    Converged(Report),
+    Converged(Box<Report>),
     /// Stopped by the cap or the budget, with its outer bound.
     Outer(Box<OuterBound>),
 }
@@ -86,7 +86,7 @@ fn run_blocks(
             on_progress(&q)
         };
         let outcome = match solve(&sk, &xk, uk.as_ref(), &block_options(opts, start), &mut cb) {
-            Ok(r) => Outcome::Converged(r),
+            Ok(r) => Outcome::Converged(Box::new(r)),
             Err(Error::NotConverged(o))
                 if keep_outer && o.termination != crate::Termination::Stopped =>
             {
@@ -174,7 +174,7 @@ pub(crate) fn product_report(
     let reports: Vec<Report> = outcomes
         .into_iter()
         .filter_map(|o| match o {
-            Outcome::Converged(r) => Some(r),
+            Outcome::Converged(r) => Some(*r),
             Outcome::Outer(_) => None,
         })
         .collect();
@@ -233,11 +233,11 @@ pub(crate) fn product_seed(
     on_progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
     solve: Solver<'_>,
 ) -> Result<Option<(Polytope, usize)>> {
-    let outcomes =
-        match run_blocks(sys, x, input, &d.blocks, opts, start, true, on_progress, solve) {
-            Err(Error::Unbounded { role: Role::Constraints }) => return Ok(None),
-            r => r?,
-        };
+    let outcomes = match run_blocks(sys, x, input, &d.blocks, opts, start, true, on_progress, solve)
+    {
+        Err(Error::Unbounded { role: Role::Constraints }) => return Ok(None),
+        r => r?,
+    };
     let iterations = outcomes
         .iter()
         .map(|o| match o {
@@ -310,11 +310,7 @@ pub(crate) fn product_verdict(
             }),
         },
     };
-    Ok(Verdict {
-        holds: verdicts.iter().all(|v| v.holds),
-        worst_margin: v.worst_margin,
-        witness,
-    })
+    Ok(Verdict { holds: verdicts.iter().all(|v| v.holds), worst_margin: v.worst_margin, witness })
 }
 
 #[cfg(test)]

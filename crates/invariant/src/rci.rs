@@ -196,7 +196,10 @@ pub fn max_rci(
             match product_seed(sys, &omega, input, &d, opts, start, &mut counted, &mut solve) {
                 Ok(Some((seed, iterations))) if !is_empty_rep(&seed) => {
                     let mut r = from_start(sys, seed, input, opts, start, &mut |p: &Progress| {
-                        on_progress(&Progress { iterations: p.iterations + iterations, ..p.clone() })
+                        on_progress(&Progress {
+                            iterations: p.iterations + iterations,
+                            ..p.clone()
+                        })
                     })?;
                     r.structure = Structure::ProductSeed {
                         blocks: d.blocks.iter().map(|b| b.states.clone()).collect(),
@@ -230,21 +233,20 @@ fn from_start(
 ) -> Result<Report> {
     let engine = opts.projection == Projection::Auto && supports_shadow(sys, input);
     let mut done = 0usize;
-    let mut report = match engine
-        .then(|| outside_in(sys, &omega, input, opts, start, &mut done, on_progress))
-    {
-        // The engine could not certify a step (a facet of the lifted set
-        // left without neighbours, an LP without a certified answer): the
-        // reference path decides, from the start, and says so.
-        Some(Err(Error::Polytope(
-            reason @ (polytope::Error::Unbounded | polytope::Error::Lp { .. }),
-        ))) => {
-            let restart = Restart { after: done, reason };
-            max_rci_fm(sys, omega, input, opts, start, Some(restart), on_progress)?
-        }
-        None => max_rci_fm(sys, omega, input, opts, start, None, on_progress)?,
-        Some(r) => r?,
-    };
+    let mut report =
+        match engine.then(|| outside_in(sys, &omega, input, opts, start, &mut done, on_progress)) {
+            // The engine could not certify a step (a facet of the lifted set
+            // left without neighbours, an LP without a certified answer): the
+            // reference path decides, from the start, and says so.
+            Some(Err(Error::Polytope(
+                reason @ (polytope::Error::Unbounded | polytope::Error::Lp { .. }),
+            ))) => {
+                let restart = Restart { after: done, reason };
+                max_rci_fm(sys, omega, input, opts, start, Some(restart), on_progress)?
+            }
+            None => max_rci_fm(sys, omega, input, opts, start, None, on_progress)?,
+            Some(r) => r?,
+        };
     let vopts = VerifyOptions { tol: opts.tol, ..Default::default() };
     report.verdict = Some(verify_rci(sys, &report.set, input, &vopts)?);
     report.elapsed = start.elapsed();

@@ -9,8 +9,8 @@ use crate::batch::{self, BoxBound, RowTest};
 use crate::error::{Error, OuterBound, Result, Role};
 use crate::options::{Options, over_budget};
 use crate::pre::is_empty_rep;
-use crate::report::{Method, Progress, Report, Structure, Termination};
 use crate::product::product_report;
+use crate::report::{Method, Progress, Report, Structure, Termination};
 use crate::structure::decompose;
 use crate::system::System;
 use crate::verify::verify_rpi;
@@ -212,13 +212,12 @@ fn by_blocks(
     if !d.is_product() {
         return None;
     }
-    let mut solve = |s: &System,
-                     x: &Polytope,
-                     _: Option<&Polytope>,
-                     o: &Options,
-                     cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| {
-        max_rpi(s, x, o, cb)
-    };
+    let mut solve =
+        |s: &System,
+         x: &Polytope,
+         _: Option<&Polytope>,
+         o: &Options,
+         cb: &mut dyn FnMut(&Progress) -> ControlFlow<()>| { max_rpi(s, x, o, cb) };
     let blocks = d.joined_blocks();
     Some(product_report(sys, x, None, &blocks, opts, start, on_progress, &mut solve))
 }

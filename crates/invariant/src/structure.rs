@@ -134,7 +134,8 @@ pub fn decompose(sys: &System, x: &Polytope, input: Option<&Polytope>) -> Decomp
     }
     let labels = p.labels();
     let blocks = blocks_of(&labels, n, m);
-    let block_of = |state: usize| blocks.iter().position(|bl| bl.states.binary_search(&state).is_ok());
+    let block_of =
+        |state: usize| blocks.iter().position(|bl| bl.states.binary_search(&state).is_ok());
     let mut joined = Partition::singletons(blocks.len());
     let mut coupling_rows = Vec::new();
     for r in 0..x.nrows() {

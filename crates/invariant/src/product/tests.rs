@@ -48,7 +48,8 @@ fn assert_same_set(p: &Polytope, q: &Polytope) {
     let tol = Tol::DEFAULT.scaled(10.0);
     assert!(p.is_subset_of(q, tol).unwrap(), "p ⊄ q");
     assert!(q.is_subset_of(p, tol).unwrap(), "q ⊄ p");
-    let (pr, qr) = (p.remove_redundant(Tol::DEFAULT).unwrap(), q.remove_redundant(Tol::DEFAULT).unwrap());
+    let (pr, qr) =
+        (p.remove_redundant(Tol::DEFAULT).unwrap(), q.remove_redundant(Tol::DEFAULT).unwrap());
     assert_eq!(pr.nrows(), qr.nrows());
 }
 
@@ -105,8 +106,9 @@ fn product_of_the_blocks_is_the_maximal_rpi_set() {
 fn coupling_rows_make_the_product_a_seed_and_the_result_still_verifies() {
     let (sys, x, u) = two_axes();
     // |p₁ − p₂| ≤ 2 couples the axes.
-    let rows = Polytope::new(mat![[1.0, 0.0, -1.0, 0.0], [-1.0, 0.0, 1.0, 0.0]], faer::col![2.0, 2.0])
-        .unwrap();
+    let rows =
+        Polytope::new(mat![[1.0, 0.0, -1.0, 0.0], [-1.0, 0.0, 1.0, 0.0]], faer::col![2.0, 2.0])
+            .unwrap();
     let xc = x.intersection(&rows);
     let seeded = max_rci(&sys, &xc, Some(&u), &Options::default(), go).unwrap();
     let Structure::ProductSeed { blocks, coupling_rows } = &seeded.structure else {
@@ -140,7 +142,11 @@ fn a_stopped_block_gives_the_product_of_outer_bounds() {
     let mut calls = 0usize;
     let stop = max_rci(&sys, &x, Some(&u), &Options::default(), |p| {
         calls += 1;
-        if p.iterations > full.iterations { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        if p.iterations > full.iterations {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     });
     let Err(Error::NotConverged(o)) = stop else { panic!("{stop:?}") };
     assert_eq!(o.termination, Termination::Stopped);

@@ -73,10 +73,11 @@ fn a_coupled_disturbance_dynamics_or_input_row_joins_blocks() {
     assert_eq!(d.blocks.len(), 1);
     // A disturbance on the velocities only, mapped in by F, still splits.
     let f = Mat::from_fn(4, 2, |i, j| if i == 2 * j + 1 { 1.0 } else { 0.0 });
-    let wf = LinearMap::new(f, Hyperrectangle::from_bounds(
-        faer::col![-0.1, -0.2].as_ref(),
-        faer::col![0.1, 0.2].as_ref(),
-    ).unwrap());
+    let wf = LinearMap::new(
+        f,
+        Hyperrectangle::from_bounds(faer::col![-0.1, -0.2].as_ref(), faer::col![0.1, 0.2].as_ref())
+            .unwrap(),
+    );
     let d = decompose(&System::new(a, b, wf).unwrap(), &cube(4), None);
     assert_eq!(states(&d), vec![vec![0, 1], vec![2, 3]]);
 }
@@ -122,11 +123,17 @@ fn inputs_that_drive_nothing_belong_to_no_block() {
     let b = mat![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
     let sys = System::new(a, b, Ball::centered(Norm::Inf, 2, 0.01).unwrap()).unwrap();
     let d = decompose(&sys, &cube(2), Some(&cube(3)));
-    assert_eq!(d.blocks, vec![
-        Block { states: vec![0], inputs: vec![0] },
-        Block { states: vec![1], inputs: vec![2] },
-    ]);
+    assert_eq!(
+        d.blocks,
+        vec![
+            Block { states: vec![0], inputs: vec![0] },
+            Block { states: vec![1], inputs: vec![2] },
+        ]
+    );
     // Closed loops (no inputs) split by A alone.
-    let cl = System::autonomous(mat![[0.5, 0.0], [0.0, 0.5]], Ball::centered(Norm::Inf, 2, 0.1).unwrap());
+    let cl = System::autonomous(
+        mat![[0.5, 0.0], [0.0, 0.5]],
+        Ball::centered(Norm::Inf, 2, 0.1).unwrap(),
+    );
     assert_eq!(decompose(&cl.unwrap(), &cube(2), None).blocks.len(), 2);
 }

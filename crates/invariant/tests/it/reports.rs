@@ -96,7 +96,8 @@ fn paper_mode1_facets_are_those_of_the_iterates() {
     let engine = t.elapsed();
     let mut fm_log = Vec::new();
     let t = std::time::Instant::now();
-    let f = max_rci(&sys, &z, None, &Options { exploit_structure: false, ..fm() }, record(&mut fm_log));
+    let f =
+        max_rci(&sys, &z, None, &Options { exploit_structure: false, ..fm() }, record(&mut fm_log));
     let fm_time = t.elapsed();
     let counts: Vec<usize> = log.iter().map(|p| p.facets).collect();
     let fm_counts: Vec<usize> = fm_log.iter().map(|p| p.facets).collect();
@@ -116,8 +117,13 @@ fn paper_mode1_facets_are_those_of_the_iterates() {
     let cap = iteration - 1;
     let (facets, set, k) =
         outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, ..whole() }, go));
-    let (fm_facets, fm_set, fm_k) =
-        outcome(max_rci(&sys, &z, None, &Options { max_iter: cap, exploit_structure: false, ..fm() }, go));
+    let (fm_facets, fm_set, fm_k) = outcome(max_rci(
+        &sys,
+        &z,
+        None,
+        &Options { max_iter: cap, exploit_structure: false, ..fm() },
+        go,
+    ));
     assert_eq!((k, fm_k), (cap, cap));
     assert_eq!(facets, fm_facets);
     assert_eq!(facets[1..], counts[..cap]);

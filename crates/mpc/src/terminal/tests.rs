@@ -21,8 +21,11 @@ fn separable(choice: TerminalChoice) -> RmpcConfig {
     let (a, b) = testkit::case_study::continuous();
     let lo = [-20.0, -20.0, -100.0, -100.0, -100.0, -10.0];
     let hi = [45.0, 45.0, 100.0, 100.0, 100.0, 10.0];
-    let z = Polytope::from_bounds(Col::from_fn(6, |i| lo[i]).as_ref(), Col::from_fn(6, |i| hi[i]).as_ref())
-        .unwrap();
+    let z = Polytope::from_bounds(
+        Col::from_fn(6, |i| lo[i]).as_ref(),
+        Col::from_fn(6, |i| hi[i]).as_ref(),
+    )
+    .unwrap();
     let qk = Mat::from_fn(6, 6, |i, j| if i == j && i < 4 { 1.0 } else { 0.0 });
     RmpcConfig {
         plant: ContinuousLti::new(a, b).unwrap(),

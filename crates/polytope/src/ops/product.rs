@@ -41,8 +41,8 @@ impl Polytope {
     }
 
     /// $\{x \in \mathbb R^n : x_{I_k} \in P_k \text{ for every } k\}$ for
-    /// the factors $(P_k, I_k)$: factor $k$'s coordinate $j$ is coordinate
-    /// $I_k[j]$ of the product. The rows are the factors' in order, each
+    /// the factors $(P_k, I_k)$: the $j$-th coordinate of factor $k$ is the
+    /// product's coordinate given by the $j$-th entry of $I_k$. The rows are the factors' in order, each
     /// copied bit for bit into the columns $I_k$.
     ///
     /// # Panics
@@ -55,7 +55,11 @@ impl Polytope {
         assert!(!factors.is_empty(), "product_on: no factors");
         let mut seen = vec![false; n];
         for (p, idx) in factors {
-            assert_eq!(p.dim(), idx.len(), "product_on: a factor's dimension differs from its indices");
+            assert_eq!(
+                p.dim(),
+                idx.len(),
+                "product_on: a factor's dimension differs from its indices"
+            );
             for &i in *idx {
                 assert!(i < n && !seen[i], "product_on: the indices are not a partition of 0..n");
                 seen[i] = true;

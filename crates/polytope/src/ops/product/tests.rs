@@ -71,8 +71,9 @@ proptest! {
 #[test]
 fn rows_on_keeps_the_rows_inside_the_coordinates() {
     // x0 ≤ 1, x1 + x2 ≤ 1, x2 ≤ 2: on (2, 1) the last two rows, on (0) the first.
-    let p = Polytope::new(mat![[1.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]], col![1.0, 1.0, 2.0])
-        .unwrap();
+    let p =
+        Polytope::new(mat![[1.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]], col![1.0, 1.0, 2.0])
+            .unwrap();
     let on = p.rows_on(&[2, 1]).unwrap();
     assert_eq!(on.nrows(), 2);
     assert_eq!(on.a()[(1, 0)], 1.0);
