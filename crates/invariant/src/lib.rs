@@ -68,6 +68,15 @@
 //! rotated set $\Omega \ominus \mathcal W$ along $\mathrm{range}(B)$ instead
 //! of the $(n+m)$-dimensional lifted one.
 //!
+//! Block-separable problems (dynamics, inputs, disturbance and
+//! constraints splitting into independent blocks, [`decompose`]) are
+//! computed block by block: [`max_rci`] and [`max_rpi`] return the product
+//! of the blocks' sets, exactly the maximal set; when rows of the
+//! constraint set couple the blocks, [`max_rci`] starts outside-in from
+//! the product of the blocks' sets without those rows (an outer bound).
+//! [`Report::structure`] says which; [`Options::exploit_structure`] turns
+//! it off.
+//!
 //! Row tests run on the certified dense simplex
 //! ([`polytope::Polytope::support_points`]); two-dimensional projections
 //! (the 3-D expanded systems, the double integrator's lifted set) walk the
@@ -95,9 +104,11 @@ mod bracket;
 pub mod error;
 pub mod options;
 mod pre;
+mod product;
 mod rci;
 pub mod report;
 mod rpi;
+pub mod structure;
 mod system;
 mod verify;
 
@@ -107,9 +118,11 @@ pub use options::{LpEngine, Options, Parallelism, Projection, VerifyOptions};
 pub use pre::{pre, pre_with};
 pub use rci::{grow_rci, max_rci, max_rci_bracket};
 pub use report::{
-    Bracket, Method, Progress, Report, Restart, Termination, Verdict, VolumeRatio, Witness,
+    Bracket, Method, Progress, Report, Restart, Structure, Termination, Verdict, VolumeRatio,
+    Witness,
 };
 pub use rpi::max_rpi;
+pub use structure::{Block, Decomposition, decompose};
 pub use system::{System, feedback_constraints};
 pub use verify::{verify_feedback, verify_rci, verify_rci_sampled, verify_rpi};
 

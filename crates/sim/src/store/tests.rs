@@ -51,6 +51,7 @@ fn record() -> TerminalRecord {
         iterations: 17,
         elapsed: Duration::from_millis(1234),
         verified: Some(-3.5e-9),
+        structure: None,
     };
     TerminalRecord::of(&t)
 }
