@@ -81,8 +81,13 @@ class Scenario:
     def period(self) -> float:
         """Sampling period T (s)."""
     @property
-    def modes(self) -> list[dict[str, float | int]]:
-        """``{"mode", "delay", "eps", "penalty"}`` per mode, mode 1 first."""
+    def modes(self) -> list[dict[str, Any]]:
+        """``{"mode", "delay", "eps", "penalty"}`` per mode, mode 1 first.
+
+        ``eps`` is a float, or a list of radii (one per state: the box
+        ``|e_s| <= r_s``); a mode with an ``error`` shape (a dict with
+        ``shape`` = ``"box"``, ``"weighted"`` or ``"polytope"``) has it too.
+        """
     @property
     def x0(self) -> FloatArray: ...
     @property

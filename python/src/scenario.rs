@@ -200,7 +200,9 @@ impl PyScenario {
     fn period(&self) -> f64 {
         self.inner.plant.period
     }
-    /// The modes, mode 1 first: dicts with `mode` (1-based), `delay`, `eps`, `penalty`.
+    /// The modes, mode 1 first: dicts with `mode` (1-based), `delay`, `eps`
+    /// (a float, or a list of radii, one per state: a box), `penalty`, and
+    /// `error` (the unit shape scaled by `eps`) when the mode has one.
     #[getter]
     fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let l = PyList::empty(py);
@@ -208,7 +210,15 @@ impl PyScenario {
             let d = PyDict::new(py);
             d.set_item("mode", i + 1)?;
             d.set_item("delay", md.delay)?;
-            d.set_item("eps", md.eps)?;
+            match &md.eps {
+                sim::scenario::EpsSpec::Scalar(e) => d.set_item("eps", *e)?,
+                sim::scenario::EpsSpec::Radii(r) => d.set_item("eps", r.clone())?,
+            }
+            if let Some(e) = &md.error {
+                let v = toml::Value::try_from(e)
+                    .map_err(|e| PyValueError::new_err(format!("mode error set: {e}")))?;
+                d.set_item("error", convert::from_toml(py, &v)?)?;
+            }
             d.set_item("penalty", md.penalty)?;
             l.append(d)?;
         }

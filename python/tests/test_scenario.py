@@ -97,3 +97,24 @@ def test_other_failures_raise_their_classes(tmp_path):
         ar.Scenario.from_toml("name = \n")
     with pytest.raises(TypeError):
         ar.load_scenario(3.5)
+
+
+def test_vector_eps_and_error_shapes_from_dicts():
+    """Issue 28 item 1: ε per state (a box) and an error shape scaled by ε."""
+    d = ar.Scenario.builtin("paper-scaled").to_dict()
+    d["modes"][0]["eps"] = [0.001, 0.002, 0.01, 0.01]
+    d["modes"][1]["error"] = {"shape": "weighted", "norm": "2", "weights": [1.0, 1.0, 2.0, 2.0]}
+    s = ar.Scenario.from_dict(d)
+    assert s.modes[0]["eps"] == [0.001, 0.002, 0.01, 0.01]
+    assert s.modes[1]["error"] == {"shape": "weighted", "norm": "2", "weights": [1.0, 1.0, 2.0, 2.0]}
+    assert ar.Scenario.from_toml(s.to_toml()) == s
+    d["modes"][0]["eps"] = [0.001, 0.002, 0.01]
+    with pytest.raises(
+        ar.ScenarioError, match=r"field `modes\[0\]\.eps`: expected 4 entries \(one per state\), found 3"
+    ) as info:
+        ar.Scenario.from_dict(d)
+    assert info.value.field == "modes[0].eps"
+    d["modes"][0]["eps"] = [0.001, -0.002, 0.01, 0.01]
+    with pytest.raises(ar.ScenarioError) as info:
+        ar.Scenario.from_dict(d)
+    assert info.value.field == "modes[0].eps[1]" and "outside" in info.value.reason

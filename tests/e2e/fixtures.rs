@@ -77,14 +77,15 @@ fn shipped_terminal_sets_are_current_and_invariant() {
         let s = Scenario::builtin(name).unwrap();
         let cfg = s.rmpc_config().unwrap();
         for m in &s.modes {
-            let data = ModeData::build(&cfg, m.delay, m.eps, Some(&probe), &mut |_| {
+            let data = ModeData::build(&cfg, m.delay, m.eps.scale(), Some(&probe), &mut |_| {
                 std::ops::ControlFlow::Continue(())
             })
             .unwrap();
             // Independent check of eq. (13): C is invariant for
             // z⁺ = (Â + B̂K) z + L_N F̂ ŵ, ŵ ∈ Ŵ(ε, ε), and lies in Z_N(ε, ε).
             let t = data.tightening();
-            let w = LinearMap::new(t.lf_n().to_owned(), t.w_hat(m.eps, m.eps).unwrap());
+            let w =
+                LinearMap::new(t.lf_n().to_owned(), t.w_hat(m.eps.scale(), m.eps.scale()).unwrap());
             let e = data.expanded();
             let sys = System::new(e.a_hat.clone(), e.b_hat.clone(), w).unwrap();
             let c = &data.terminal().set;
@@ -94,7 +95,7 @@ fn shipped_terminal_sets_are_current_and_invariant() {
                 "{name} mode δ = {}: shipped C is not invariant (margin {})",
                 m.delay, v.worst_margin
             );
-            let zn = t.stage_set(s.horizon, m.eps, m.eps);
+            let zn = t.stage_set(s.horizon, m.eps.scale(), m.eps.scale());
             assert!(c.is_subset_of(&zn, Tol::DEFAULT).unwrap(), "{name}: C ⊄ Z_N(ε, ε)");
             checked += 1;
         }

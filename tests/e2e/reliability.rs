@@ -95,9 +95,9 @@ fn infeasible_start_diagnosis_names_the_constraint() {
     let qp = tables.qp(0, mode).unwrap();
     let x0 = faer::Col::from_fn(4, |i| ok.x0[i]);
     let u = faer::Col::<f64>::zeros(2);
-    assert_eq!(qp.infeasibility(x0.as_ref(), u.as_ref(), ok.modes[0].eps).unwrap(), None);
+    assert_eq!(qp.infeasibility(x0.as_ref(), u.as_ref(), ok.modes[0].eps.scale()).unwrap(), None);
     let bad = faer::Col::from_fn(4, |i| s.x0[i]);
-    let d2 = qp.infeasibility(bad.as_ref(), u.as_ref(), s.modes[0].eps).unwrap().unwrap();
+    let d2 = qp.infeasibility(bad.as_ref(), u.as_ref(), s.modes[0].eps.scale()).unwrap().unwrap();
     assert_eq!(d2, detail, "the error reports the diagnosis of the closest mode");
 }
 

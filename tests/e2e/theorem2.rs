@@ -27,7 +27,7 @@ fn check(s: &Scenario) {
             // Applied inputs lie in U exactly (round-off of the QP solution is
             // clipped onto U's rows), so no input margin is negative at all.
             assert!(r.input_margin >= 0.0, "{who}: u_{} leaves U by {:e}", r.k, -r.input_margin);
-            let eps = s.modes[r.mode].eps;
+            let eps = s.modes[r.mode].eps.scale();
             // x̂ = x + e is rounded: allow a few ulps of |x|.
             let ulps = 1e-13 * r.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             let err = r.x.iter().zip(&r.x_hat).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -85,7 +85,7 @@ fn replayed_errors_at_the_corner_of_e() {
     let t = run(&s);
     for run in &t.runs {
         for r in &run.records {
-            let eps = s.modes[r.mode].eps;
+            let eps = s.modes[r.mode].eps.scale();
             let e: Vec<f64> = r.x_hat.iter().zip(&r.x).map(|(h, x)| h - x).collect();
             for (i, sign) in [1.0, -1.0, 1.0, -1.0].iter().enumerate() {
                 assert!(

@@ -43,10 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tol: Tol::DEFAULT,
     };
     // A slow accurate mode and a fast rough one; π(δ) = δ / T.
-    let modes = [
-        Mode { delay: 0.05, eps: 0.005, penalty: 0.5 },
-        Mode { delay: 0.01, eps: 0.02, penalty: 0.1 },
-    ];
+    let modes = [Mode::new(0.05, 0.005, 0.5), Mode::new(0.01, 0.02, 0.1)];
     let tables = Arc::new(Tables::build(&cfg, &modes, &TablesOptions::default())?);
     let mut ctrl = Controller::new(tables, ControllerOptions::default().with_alpha(1.0))?;
     let mut x = col![3.0, 0.0];

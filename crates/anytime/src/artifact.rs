@@ -23,7 +23,7 @@
 //! | 12..16 | CRC-32 (IEEE) of the payload |
 //! | 16..24 | payload length in bytes (`u64`) |
 //! | 24..56 | fingerprint of the offline problem (SHA-256, [`problem_fingerprint`]) |
-//! | 56.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x |
+//! | 56.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x, then, only when a mode has an error shape of its own, the postcard `Vec<Option<ErrorShape>>` of the modes' shapes |
 //!
 //! The checksum detects damage (every burst of up to 32 flipped bits, all
 //! but 2⁻³² of the others) at memory speed (crc32fast); the identity of
@@ -172,7 +172,18 @@ fn fingerprint_bytes(cfg: &RmpcConfig, modes: &[Mode]) -> Result<[u8; 32], Artif
     h.update(b"anytime-rmpc/tables-problem/v1");
     h.update(postcard::to_stdvec(cfg).map_err(enc)?);
     h.update(postcard::to_stdvec(modes).map_err(enc)?);
+    if let Some(shapes) = shape_extension(modes) {
+        h.update(b"error-shapes");
+        h.update(postcard::to_stdvec(&shapes).map_err(enc)?);
+    }
     Ok(h.finalize().into())
+}
+
+/// The modes' own error shapes, `None` when every mode has the paper's ball
+/// (then nothing is appended: such files are byte for byte as before shapes
+/// existed).
+fn shape_extension(modes: &[Mode]) -> Option<Vec<Option<mpc::ErrorShape>>> {
+    modes.iter().any(|m| m.shape.is_some()).then(|| modes.iter().map(|m| m.shape.clone()).collect())
 }
 
 fn hex(b: &[u8]) -> String {
@@ -243,8 +254,11 @@ impl Tables {
                 })
                 .collect(),
         };
-        let payload =
-            postcard::to_stdvec(&view).map_err(|e| ArtifactError::Encode(e.to_string()))?;
+        let enc = |e: postcard::Error| ArtifactError::Encode(e.to_string());
+        let mut payload = postcard::to_stdvec(&view).map_err(enc)?;
+        if let Some(shapes) = shape_extension(&self.modes) {
+            payload.extend(postcard::to_stdvec(&shapes).map_err(enc)?);
+        }
         let fp = fingerprint_bytes(&self.cfg, &self.modes)?;
         let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
         out.extend_from_slice(&MAGIC);
@@ -330,8 +344,22 @@ impl Tables {
         {
             return Err(ArtifactError::Fingerprint { expected: e.to_string(), found: stored_fp });
         }
-        let data: TablesData =
-            postcard::from_bytes(payload).map_err(|e| ArtifactError::Decode(e.to_string()))?;
+        let dec = |e: postcard::Error| ArtifactError::Decode(e.to_string());
+        let (mut data, rest): (TablesData, &[u8]) =
+            postcard::take_from_bytes(payload).map_err(dec)?;
+        if !rest.is_empty() {
+            let shapes: Vec<Option<mpc::ErrorShape>> = postcard::from_bytes(rest).map_err(dec)?;
+            if shapes.len() != data.modes.len() {
+                return Err(ArtifactError::Invalid(format!(
+                    "{} error shapes for {} modes",
+                    shapes.len(),
+                    data.modes.len()
+                )));
+            }
+            for (m, s) in data.modes.iter_mut().zip(shapes) {
+                m.shape = s;
+            }
+        }
         let tables = Tables::from_data(data)?;
         let fp = tables.fingerprint()?;
         if fp != stored_fp {
@@ -358,6 +386,9 @@ impl Tables {
         for (i, m) in d.data.iter().enumerate() {
             let Some(m) = m else { continue };
             m.check_shapes().map_err(|e| ArtifactError::Invalid(format!("mode {i}: {e}")))?;
+            if *m.shape() != d.modes[i].error_shape(&d.cfg) {
+                return bad(format!("mode {i}: its data has another error shape than the mode"));
+            }
             if (m.delayed().nx(), m.delayed().nu(), m.horizon()) != (nx, nu, horizon) {
                 return bad(format!(
                     "mode {i} has (n, m, N) = ({}, {}, {}), the configuration ({nx}, {nu}, {horizon})",

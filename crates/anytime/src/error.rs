@@ -57,6 +57,16 @@ pub enum Error {
         /// What is required.
         reason: &'static str,
     },
+    /// A mode's error shape is unusable (wrong number of states, a bad
+    /// radius or weight, a polytope that is unbounded or misses the origin).
+    #[error("mode {}: error set", .index + 1)]
+    BadErrorShape {
+        /// Index of the mode.
+        index: usize,
+        /// What is wrong with the shape ([`mpc::Error::BadErrorShape`]).
+        #[source]
+        source: mpc::Error,
+    },
     /// α is negative or not finite.
     #[error("alpha = {alpha} must be finite and non-negative")]
     BadAlpha {

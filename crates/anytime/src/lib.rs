@@ -47,8 +47,8 @@
 //!     tol: Tol::DEFAULT,
 //! };
 //! let modes = [
-//!     Mode { delay: 0.05, eps: 0.01, penalty: 1.0 },
-//!     Mode { delay: 0.01, eps: 0.05, penalty: 0.2 },
+//!     Mode::new(0.05, 0.01, 1.0),
+//!     Mode::new(0.01, 0.05, 0.2),
 //! ];
 //! // Offline, once (Algorithm 1, line 1); shareable by many controllers.
 //! let tables = Arc::new(Tables::build(&cfg, &modes, &TablesOptions::default()).unwrap());

@@ -95,7 +95,7 @@ pub(crate) struct PairTable {
 ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
 ///     tol: Tol::DEFAULT,
 /// };
-/// let modes = [Mode { delay: 0.05, eps: 0.01, penalty: 1.0 }, Mode { delay: 0.01, eps: 0.05, penalty: 0.2 }];
+/// let modes = [Mode::new(0.05, 0.01, 1.0), Mode::new(0.01, 0.05, 0.2)];
 /// let tables = Arc::new(Tables::build(&cfg, &modes, &TablesOptions::default()).unwrap());
 /// // Algorithm 1 and a fixed-mode baseline share the same offline data.
 /// let anytime = Controller::new(tables.clone(), ControllerOptions::default()).unwrap();
@@ -139,6 +139,11 @@ pub(crate) fn validate_modes(cfg: &RmpcConfig, modes: &[Mode]) -> Result<()> {
             let reason = "must be finite and non-negative";
             return Err(Error::BadMode { index, field: "penalty", value: m.penalty, reason });
         }
+        if let Some(shape) = &m.shape {
+            shape
+                .validate(cfg.plant.nx())
+                .map_err(|source| Error::BadErrorShape { index, source })?;
+        }
     }
     Ok(())
 }
@@ -163,7 +168,8 @@ impl Tables {
                     Some(f) => f(i, p),
                     None => ControlFlow::Continue(()),
                 };
-                (i, ModeData::build(cfg, m.delay, m.eps, store, &mut report))
+                let shape = m.error_shape(cfg);
+                (i, ModeData::build_with_shape(cfg, m.delay, m.eps, &shape, store, &mut report))
             })
             .collect();
         let mut data = Vec::with_capacity(modes.len());
@@ -204,7 +210,13 @@ impl Tables {
                 let qp = match (&data[c], &first_models[c]) {
                     (Some(first), _) => CondensedQp::build(first, target, cfg),
                     (None, Some(model)) => {
-                        CondensedQp::build_with_first_model(model, modes[c].eps, target, cfg)
+                        let shape = modes[c].error_shape(cfg);
+                        CondensedQp::build_with_first_shape(
+                            model,
+                            (modes[c].eps, &shape),
+                            target,
+                            cfg,
+                        )
                     }
                     (None, None) => return (c, Err(Error::NoModes)),
                 };

@@ -27,10 +27,13 @@ pub struct GridSpec {
     /// Values of α.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alpha: Option<Vec<f64>>,
-    /// Factors on every mode's ε (exclusive with `eps`).
+    /// Factors on every mode's ε (exclusive with `eps`); a mode with a
+    /// vector ε (a box) has every radius scaled.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eps_scale: Option<Vec<f64>>,
-    /// Per value, each mode's ε (exclusive with `eps_scale`).
+    /// Per value, each mode's ε (exclusive with `eps_scale`), one number per
+    /// mode: for a mode with a vector ε it sets the largest radius and the
+    /// others keep their ratios (a vector per mode is not supported yet).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eps: Option<Vec<Vec<f64>>>,
     /// Per value, each mode's δ.
@@ -359,7 +362,7 @@ impl Expansion<'_> {
         let g = self.grid;
         let base = self.base;
         let alphas = g.alpha.clone().unwrap_or_else(|| vec![base.alpha]);
-        let base_eps: Vec<f64> = base.modes.iter().map(|m| m.eps).collect();
+        let base_eps: Vec<f64> = base.modes.iter().map(|m| m.eps.scale()).collect();
         let eps: Vec<(f64, Vec<f64>)> = match (&g.eps_scale, &g.eps) {
             (Some(sc), _) => {
                 sc.iter().map(|&s| (s, base_eps.iter().map(|e| e * s).collect())).collect()
@@ -465,7 +468,8 @@ impl Expansion<'_> {
         let mut s = self.base.clone();
         s.alpha = cell.alpha;
         for (i, m) in s.modes.iter_mut().enumerate() {
-            m.eps = cell.eps[i];
+            // A vector ε (a box) keeps the ratios of its radii.
+            m.eps.set_scale(cell.eps[i]);
             m.delay = cell.delay[i];
         }
         s.horizon = cell.horizon;

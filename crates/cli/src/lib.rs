@@ -535,7 +535,7 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// One line about an excluded mode.
 pub fn describe_exclusion(s: &Scenario, x: &anytime::Exclusion) -> String {
-    let md = s.modes[x.mode];
+    let md = &s.modes[x.mode];
     let why = match (&x.cause, x.stage) {
         (mpc::EmptyCause::Conflict(c), mpc::EmptyStage::Stage(_)) => {
             let rows: Vec<String> = c
@@ -555,7 +555,13 @@ pub fn describe_exclusion(s: &Scenario, x: &anytime::Exclusion) -> String {
         }
         (cause, _) => cause.to_string(),
     };
-    format!("mode {} (δ = {}, ε = {}): {} is empty; {why}", x.mode + 1, md.delay, md.eps, x.stage)
+    format!(
+        "mode {} (δ = {}, ε = {}): {} is empty; {why}",
+        x.mode + 1,
+        md.delay,
+        md.eps.scale(),
+        x.stage
+    )
 }
 
 /// Shows −0 as 0 in the table.

@@ -166,7 +166,7 @@ pub fn export(
     };
     let x_hat = Col::from_fn(rec.x_hat.len(), |i| rec.x_hat[i]);
     let up = Col::from_fn(u_prev.len(), |i| u_prev[i]);
-    let eps_k = s.modes[rec.mode].eps;
+    let eps_k = s.modes[rec.mode].eps.scale();
     let f = qp.linear_term(x_hat.as_ref(), up.as_ref());
     let h = qp.rhs(x_hat.as_ref(), up.as_ref(), eps_k);
     let accepted = qp.initial_state_check(x_hat.as_ref(), up.as_ref(), eps_k);

@@ -176,7 +176,9 @@ typedef struct RmpcMode {
    */
   double delay;
   /*
-   Error bound ε of the estimates: ‖x − x̂‖ ≤ ε (in the tables' norm).
+   Error bound ε of the estimates: x − x̂ ∈ ε·Ē, the mode's error set
+   (‖x − x̂‖ ≤ ε in the tables' norm for the paper's ball; for a box of
+   radii per state, the largest radius).
    */
   double eps;
   /*

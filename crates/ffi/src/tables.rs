@@ -54,7 +54,9 @@ impl RmpcTables {
 pub struct RmpcMode {
     /// Worst-case delay δ from sampling to actuation, in seconds.
     pub delay: f64,
-    /// Error bound ε of the estimates: ‖x − x̂‖ ≤ ε (in the tables' norm).
+    /// Error bound ε of the estimates: x − x̂ ∈ ε·Ē, the mode's error set
+    /// (‖x − x̂‖ ≤ ε in the tables' norm for the paper's ball; for a box of
+    /// radii per state, the largest radius).
     pub eps: f64,
     /// Estimation cost π(δ), weighted by α in the mode choice.
     pub penalty: f64,

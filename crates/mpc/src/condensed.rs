@@ -125,7 +125,7 @@ impl CondensedQp {
     /// # Errors
     /// [`Error::Shape`] if the modes or the configuration disagree in size.
     pub fn build(first: &ModeData, mode: &ModeData, cfg: &RmpcConfig) -> Result<Self> {
-        Self::build_with_first_model(first.expanded(), first.eps(), mode, cfg)
+        Self::build_with_first_shape(first.expanded(), (first.eps(), first.shape()), mode, cfg)
     }
 
     /// [`CondensedQp::build`] from the first step's expanded model
@@ -139,6 +139,26 @@ impl CondensedQp {
     pub fn build_with_first_model(
         ek: &crate::ExpandedLti,
         eps_k: f64,
+        mode: &ModeData,
+        cfg: &RmpcConfig,
+    ) -> Result<Self> {
+        Self::build_with_first_shape(ek, (eps_k, mode.shape()), mode, cfg)
+    }
+
+    /// [`CondensedQp::build_with_first_model`] for a current mode whose
+    /// error set is $\varepsilon_k\bar{\mathcal E}_k$, `(eps_k, shape_k)`:
+    /// the coefficients $h_g$ of $\varepsilon_k$ and those of the initial
+    /// check $\mathcal Z_0(\varepsilon_k, \varepsilon)$ are support values
+    /// of $\bar{\mathcal E}_k$ ([`crate::Tightening::g_for`]); the online
+    /// path still multiplies them by the scalar $\varepsilon_k$. A shape
+    /// equal to the candidate mode's uses its stored coefficients (bit for
+    /// bit [`CondensedQp::build_with_first_model`]).
+    ///
+    /// # Errors
+    /// As [`CondensedQp::build`]; those of [`crate::Tightening::g_for`].
+    pub fn build_with_first_shape(
+        ek: &crate::ExpandedLti,
+        (eps_k, shape_k): (f64, &crate::ErrorShape),
         mode: &ModeData,
         cfg: &RmpcConfig,
     ) -> Result<Self> {
@@ -167,7 +187,13 @@ impl CondensedQp {
         let t = mode.tightening();
         let eps = mode.eps();
         let z = t.constraints();
-        let mut rows = offline::constraint_rows(t, nz, n_h, eps)?;
+        let own_g = if shape_k == mode.shape() {
+            None
+        } else {
+            let ls: Vec<Mat<f64>> = (0..=n_h).map(|j| mode.l(j).to_owned()).collect();
+            Some(t.g_for(&ls, ex.f_hat.as_ref(), shape_k)?)
+        };
+        let mut rows = offline::constraint_rows(t, nz, n_h, eps, own_g.as_ref())?;
         let (g_z, row_scale) = offline::scale_rows(&mut rows, &phi, &gamma, nz);
         let offline::ConstraintRows { row_normal, row_stage, h0, hg } = rows;
         Ok(CondensedQp {
@@ -191,7 +217,7 @@ impl CondensedQp {
             gamma,
             z_rows: z.a().to_owned(),
             z_b: z.b().to_owned(),
-            z_g0: t.g(0).clone(),
+            z_g0: own_g.as_ref().map_or_else(|| t.g(0).clone(), |(g, _)| g[0].clone()),
             a_first: ek.a_hat.clone(),
             b_first: ek.b_hat.clone(),
             a_mode: ex.a_hat.clone(),

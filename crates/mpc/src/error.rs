@@ -50,6 +50,9 @@ pub enum Error {
         /// The value found.
         eps: f64,
     },
+    /// The shape of an error set $\bar{\mathcal E}$ is unusable.
+    #[error("error set: {0}")]
+    BadErrorShape(ShapeProblem),
     /// The MPC horizon is zero.
     #[error("the horizon must be at least 1")]
     ZeroHorizon,
@@ -146,6 +149,42 @@ pub enum Error {
     /// Clarabel refused the problem data.
     #[error("clarabel rejected the QP data")]
     Clarabel,
+}
+
+/// What makes an error shape ([`crate::ErrorShape`]) unusable, in the words of its data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShapeProblem {
+    /// The shape has the wrong number of states.
+    #[error("expected {expected} entries (one per state), found {found}")]
+    Dimension {
+        /// The number of states n.
+        expected: usize,
+        /// The number found.
+        found: usize,
+    },
+    /// A radius or weight is negative, zero where it must be positive, or
+    /// not finite.
+    #[error("entry {index} is {value}: {requirement}")]
+    Entry {
+        /// Which entry (0-based state index).
+        index: usize,
+        /// The value found.
+        value: f64,
+        /// What the entry must be.
+        requirement: &'static str,
+    },
+    /// A polytope row excludes the origin.
+    #[error("row {row} has right-hand side {value} < 0: the error set must contain the origin")]
+    Origin {
+        /// The row of the polytope.
+        row: usize,
+        /// Its right-hand side.
+        value: f64,
+    },
+    /// The polytope is unbounded or its boundedness could not be decided.
+    #[error("the polytope is not bounded (an error set must be compact)")]
+    Unbounded,
 }
 
 impl From<polytope::LpStatus> for Error {

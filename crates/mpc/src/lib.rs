@@ -73,6 +73,7 @@ pub mod condensed;
 pub mod diagnostics;
 pub mod disturbance;
 pub mod error;
+pub mod error_shape;
 pub mod expanded;
 pub mod fingerprint;
 pub mod lqr;
@@ -90,7 +91,8 @@ pub use diagnostics::{
 pub use disturbance::{
     Disturbance, DisturbanceData, DisturbanceSet, SampledDisturbance, discretize_disturbance,
 };
-pub use error::{Error, Result};
+pub use error::{Error, Result, ShapeProblem};
+pub use error_shape::{ErrorShape, ScaledShape};
 pub use expanded::ExpandedLti;
 pub use fingerprint::Fingerprint;
 /// How independent work is spread over threads (one enum for the whole

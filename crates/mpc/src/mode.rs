@@ -10,6 +10,7 @@
 use crate::diagnostics::{Diagnostics, EmptyCause, EmptyStage, check_set};
 use crate::disturbance::Disturbance;
 use crate::error::{Error, Result, check_finite, empty_error};
+use crate::error_shape::ErrorShape;
 use crate::expanded::ExpandedLti;
 use crate::lqr::{DareOptions, dlqr, transition_matrices};
 use crate::model::{ContinuousLti, DelayedLti, discretize};
@@ -55,7 +56,9 @@ pub struct RmpcConfig {
     /// $\mathcal W$ bounding $w_k$ ($n$ dimensions); `Point::origin(n)` for $\{0\}$.
     #[serde(with = "crate::disturbance::disturbance_serde")]
     pub disturbance: Disturbance,
-    /// The norm of $\mathcal E(\varepsilon) = \{e : \|e\| \le \varepsilon\}$.
+    /// The norm of $\mathcal E(\varepsilon) = \{e : \|e\| \le \varepsilon\}$
+    /// for the modes built by [`ModeData::build`]; a mode with an error set
+    /// of its own ([`ModeData::build_with_shape`]) ignores it.
     pub error_norm: Norm,
     /// Stage cost $x^\top Q x$ ($n$ square, $\succeq 0$).
     #[serde(with = "polytope::serde_faer::mat")]
@@ -443,8 +446,32 @@ impl ModeData {
         store: Option<&dyn TerminalStore>,
         on_progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
     ) -> Result<ModeData> {
+        let ball = ErrorShape::Ball(cfg.error_norm);
+        Self::build_with_shape(cfg, delay, eps, &ball, store, on_progress)
+    }
+
+    /// [`ModeData::build`] for the error set $\mathcal E(\varepsilon) =
+    /// \varepsilon\bar{\mathcal E}$ with the unit shape `shape` (a box, a
+    /// weighted ball, a polytope; [`ErrorShape::Ball`] of `cfg.error_norm`
+    /// is [`ModeData::build`], bit for bit). Every tightening (eq. 10, 12,
+    /// 14), $\widehat{\mathcal W}(\varepsilon, \varepsilon)$ of the
+    /// terminal set (eq. 13) and its cache key use the shape's support
+    /// function.
+    ///
+    /// # Errors
+    /// As [`ModeData::build`]; [`Error::BadErrorShape`] for a shape that
+    /// fails [`ErrorShape::validate`].
+    pub fn build_with_shape(
+        cfg: &RmpcConfig,
+        delay: f64,
+        eps: f64,
+        shape: &ErrorShape,
+        store: Option<&dyn TerminalStore>,
+        on_progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
+    ) -> Result<ModeData> {
         let start = std::time::Instant::now();
         cfg.validate()?;
+        shape.validate(cfg.plant.nx())?;
         if !(eps.is_finite() && eps >= 0.0) {
             return Err(Error::BadEps { eps });
         }
@@ -465,7 +492,7 @@ impl ModeData {
             expanded.f_hat.as_ref(),
             &ls,
             cfg.disturbance.clone(),
-            cfg.error_norm,
+            shape.clone(),
         )?;
         let tol = cfg.tol;
         let mut diagnostics = stage_diagnostics(&tightening, n_h, eps, tol)?;
@@ -477,7 +504,7 @@ impl ModeData {
             lf_n: tightening.lf_n(),
             a: delayed.a.as_ref(),
             w: &*cfg.disturbance,
-            norm: cfg.error_norm,
+            shape,
             eps,
             z_n: &z_n,
             gain: terminal_gain.as_ref(),
@@ -568,9 +595,14 @@ impl ModeData {
     pub fn delay(&self) -> f64 {
         self.delay
     }
-    /// ε.
+    /// ε, the scale of the error set $\mathcal E(\varepsilon) =
+    /// \varepsilon\bar{\mathcal E}$.
     pub fn eps(&self) -> f64 {
         self.eps
+    }
+    /// The unit error set $\bar{\mathcal E}$ of the mode.
+    pub fn shape(&self) -> &ErrorShape {
+        self.tightening.shape()
     }
     /// The delayed model (eq. 2).
     pub fn delayed(&self) -> &DelayedLti {

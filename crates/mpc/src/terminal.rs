@@ -17,7 +17,7 @@
 use crate::{DisturbanceSet, Fingerprint};
 use faer::{Col, Mat, MatRef};
 use invariant::{Options, System, Termination};
-use polytope::{Norm, Polytope, Support, Tol};
+use polytope::{Polytope, Support, Tol};
 use std::collections::HashMap;
 use std::ops::ControlFlow;
 use std::sync::Mutex;
@@ -75,12 +75,28 @@ pub(crate) struct KeyInputs<'a> {
     pub lf_n: MatRef<'a, f64>,
     pub a: MatRef<'a, f64>,
     pub w: &'a dyn DisturbanceSet,
-    pub norm: Norm,
+    pub shape: &'a crate::error_shape::ErrorShape,
     pub eps: f64,
     pub z_n: &'a Polytope,
     pub gain: MatRef<'a, f64>,
     pub opts: &'a TerminalOptions,
     pub tol: Tol,
+}
+
+/// The error shape's part of a key: a ball is its norm, as before shapes
+/// existed (so the keys of stored sets stay valid); other shapes add their
+/// data under their own tags.
+fn shape_fingerprint(f: &mut Fingerprint, shape: &crate::error_shape::ErrorShape) {
+    use crate::error_shape::ErrorShape;
+    match shape {
+        ErrorShape::Ball(norm) => f.norm("norm", *norm),
+        ErrorShape::Box(u) => f.col("shape.box", faer::ColRef::from_slice(u)),
+        ErrorShape::Weighted { norm, weights } => {
+            f.norm("shape.weighted.norm", *norm);
+            f.col("shape.weighted", faer::ColRef::from_slice(weights));
+        }
+        ErrorShape::Polytope(p) => f.polytope("shape.polytope", p),
+    }
 }
 
 impl KeyInputs<'_> {
@@ -95,7 +111,7 @@ impl KeyInputs<'_> {
         let mut w = Fingerprint::new();
         self.w.fingerprint(&mut w);
         f.bytes("W", w.as_bytes());
-        f.norm("norm", self.norm);
+        shape_fingerprint(&mut f, self.shape);
         f.f64("eps", self.eps);
         f.polytope("ZN", self.z_n);
         f.mat("K", self.gain);

@@ -30,12 +30,28 @@
 //!   L_N^\top h^f_i$: $c_f = h_{\mathcal W}(\eta)$, $d_f = \|\eta\|_*$,
 //!   $g_f = \|A^\top \eta\|_*$.
 //!
+//! # Other error shapes
+//! For $\mathcal E(\varepsilon) = \varepsilon\bar{\mathcal E}$ with any
+//! compact convex unit set $\bar{\mathcal E} \ni 0$
+//! ([`ErrorShape`]: a box of radii per state, a weighted ball, a polytope),
+//! the same recursion holds with the support function
+//! $h_{\bar{\mathcal E}}$ in place of the dual norm:
+//! $g_{0,i} = h_{\bar{\mathcal E}}(\hat F^\top h_i)$,
+//! $d_{j+1} = d_j + g_j + h_{\bar{\mathcal E}}(-\eta_{j,i})$ (the term
+//! $-\mathcal E(\varepsilon)$ of $\widehat{\mathcal W}$),
+//! $g_{j+1} = h_{\bar{\mathcal E}}(A^\top\eta_{j,i})$, and likewise on the
+//! rows of $\mathcal C$. The $g$'s belong to the *current* mode's shape:
+//! a pair whose current mode has another shape takes them from
+//! [`Tightening::g_for`]. For a ball, $h(-\eta) = h(\eta) = \|\eta\|_*$
+//! and every vector is the dual-norm one above, bit for bit.
+//!
 //! Each Pontryagin difference of an H-polytope by a set $V$ shifts row $i$ by
 //! $h_V(h_i)$, exactly, whatever redundancy the H-representation has, so
 //! these vectors reproduce the explicit differences exactly.
 
 use crate::disturbance::Disturbance;
 use crate::error::{Error, Result};
+use crate::error_shape::ErrorShape;
 use faer::{Col, Mat, MatRef};
 use polytope::{Norm, Polytope, Support};
 
@@ -89,7 +105,8 @@ pub struct Tightening {
     lf_n: Mat<f64>,
     #[serde(with = "crate::disturbance::disturbance_serde")]
     w: Disturbance,
-    norm: Norm,
+    /// Serialized as the [`Norm`] it generalizes for a ball (same bytes).
+    shape: ErrorShape,
 }
 
 impl std::fmt::Debug for Tightening {
@@ -97,7 +114,7 @@ impl std::fmt::Debug for Tightening {
         f.debug_struct("Tightening")
             .field("rows", &self.z.nrows())
             .field("horizon", &self.horizon())
-            .field("norm", &self.norm)
+            .field("shape", &self.shape)
             .field("terminal_rows", &self.terminal.as_ref().map(|t| t.set.nrows()))
             .finish()
     }
@@ -109,7 +126,7 @@ fn coeffs_for(
     m: MatRef<'_, f64>,
     a: MatRef<'_, f64>,
     w: &dyn Support,
-    dual: Norm,
+    shape: &ErrorShape,
     stage: usize,
 ) -> Result<Coeffs> {
     // Column i is η_i = mᵀ h_i.
@@ -121,18 +138,44 @@ fn coeffs_for(
             return Err(Error::BadDisturbance { stage, row: i, value: hw[i] });
         }
     }
-    let r = h.nrows();
-    let d = Col::from_fn(r, |i| dual.of(dirs.col(i)));
-    let g = Col::from_fn(r, |i| dual.of(adirs.col(i)));
+    // −ε·Ē of Ŵ enters as h(−η) (a ball is symmetric: ‖η‖_*, no negation).
+    let d = match shape {
+        ErrorShape::Ball(_) => supports(shape, &dirs)?,
+        _ => supports(shape, &(-&dirs))?,
+    };
+    let g = supports(shape, &adirs)?;
     Ok(Coeffs { c: hw, d, g })
+}
+
+/// $g_{0,i} = h_{\bar{\mathcal E}}(\hat F^\top h_i)$ (eq. 10a) for the rows
+/// $h_i$ of `h`.
+fn stage0_g(h: MatRef<'_, f64>, f_hat: MatRef<'_, f64>, shape: &ErrorShape) -> Result<Col<f64>> {
+    let mut g0 = Col::zeros(h.nrows());
+    for i in 0..h.nrows() {
+        let eta: Col<f64> = f_hat.transpose() * h.row(i).transpose();
+        g0[i] = shape.support(eta.as_ref())?;
+    }
+    Ok(g0)
+}
+
+/// $h_{\bar{\mathcal E}}$ of every column of `dirs`.
+fn supports(shape: &ErrorShape, dirs: &Mat<f64>) -> Result<Col<f64>> {
+    let mut out = Col::zeros(dirs.ncols());
+    for i in 0..dirs.ncols() {
+        out[i] = shape.support(dirs.col(i))?;
+    }
+    Ok(out)
 }
 
 impl Tightening {
     /// Precomputes $c_j, d_j, g_j$ for $j = 0..N$ where `ls = [L_0, …, L_N]`.
     ///
     /// `a` is the plant's discrete $A = e^{A_c T}$ ($n \times n$), `f_hat` is
-    /// $\hat F$, `w` bounds $w_k$ and `norm` is the norm of the error balls
-    /// $\mathcal E(\varepsilon)$.
+    /// $\hat F$, `w` bounds $w_k$ and `shape` is the unit error set
+    /// $\bar{\mathcal E}$ of the mode, $\mathcal E(\varepsilon) =
+    /// \varepsilon\bar{\mathcal E}$ (a [`Norm`] for the paper's balls).
+    /// $d_j$ and $g_j$ are support values of $\bar{\mathcal E}$ (for a ball,
+    /// the dual norms of the module docs).
     ///
     /// # Algorithm
     /// The recursion in the module docs (paper eq. 10, 14), one batch of
@@ -151,23 +194,21 @@ impl Tightening {
         f_hat: MatRef<'_, f64>,
         ls: &[Mat<f64>],
         w: Disturbance,
-        norm: Norm,
+        shape: impl Into<ErrorShape>,
     ) -> Result<Self> {
+        let shape = shape.into();
         let n = a.nrows();
         assert!(!ls.is_empty(), "Tightening: need at least L_0");
         assert_eq!(a.ncols(), n, "Tightening: A must be square");
         assert_eq!(f_hat.ncols(), n, "Tightening: F̂ has the wrong number of columns");
         assert_eq!(z.dim(), f_hat.nrows(), "Tightening: Z has the wrong dimension");
         assert_eq!(w.dim(), n, "Tightening: W has the wrong dimension");
-        let dual = norm.dual();
+        shape.validate(n)?;
         let h = z.a();
         let r = z.nrows();
         let mut stages = Vec::with_capacity(ls.len());
         // Stage 0 (10a): only Z ⊖ F̂E(ε_k).
-        let g0 = Col::from_fn(r, |i| {
-            let eta: Col<f64> = f_hat.transpose() * h.row(i).transpose();
-            dual.of(eta.as_ref())
-        });
+        let g0 = stage0_g(h, f_hat, &shape)?;
         stages.push(Coeffs { c: Col::zeros(r), d: Col::zeros(r), g: g0 });
         for (j, l) in ls.iter().enumerate().take(ls.len() - 1) {
             assert_eq!(
@@ -176,14 +217,14 @@ impl Tightening {
                 "Tightening: L_j has the wrong shape"
             );
             let lf = l * f_hat;
-            let step = coeffs_for(h, lf.as_ref(), a, &*w, dual, j + 1)?;
+            let step = coeffs_for(h, lf.as_ref(), a, &*w, &shape, j + 1)?;
             let prev = &stages[j];
             let c = &prev.c + &step.c;
             let d = &prev.d + &prev.g + &step.d;
             stages.push(Coeffs { c, d, g: step.g });
         }
         let lf_n = &ls[ls.len() - 1] * f_hat;
-        Ok(Tightening { z: z.clone(), stages, terminal: None, a: a.to_owned(), lf_n, w, norm })
+        Ok(Tightening { z: z.clone(), stages, terminal: None, a: a.to_owned(), lf_n, w, shape })
     }
 
     /// Attaches the terminal invariant set $\mathcal C(\delta, \varepsilon)$
@@ -202,7 +243,7 @@ impl Tightening {
             self.lf_n.as_ref(),
             self.a.as_ref(),
             &*self.w,
-            self.norm.dual(),
+            &self.shape,
             self.horizon() + 1,
         )?;
         self.terminal = Some(TerminalTightening { set: c.clone(), coeffs });
@@ -220,6 +261,7 @@ impl Tightening {
         let mut checks: Vec<(&'static str, usize, usize)> = vec![
             ("constraint dimension", self.z.dim(), nz),
             ("A rows", self.a.nrows(), self.a.ncols()),
+            ("error shape dimension", self.shape.dim().unwrap_or(self.a.nrows()), self.a.nrows()),
         ];
         for s in &self.stages {
             checks.extend([
@@ -255,9 +297,10 @@ impl Tightening {
     pub fn constraints(&self) -> &Polytope {
         &self.z
     }
-    /// The error norm.
-    pub fn norm(&self) -> Norm {
-        self.norm
+    /// The unit error set $\bar{\mathcal E}$ of the mode ($d_j$, $g_j$ are
+    /// its support values).
+    pub fn shape(&self) -> &ErrorShape {
+        &self.shape
     }
     /// $L_N \hat F$.
     pub fn lf_n(&self) -> MatRef<'_, f64> {
@@ -346,13 +389,55 @@ impl Tightening {
     /// # Errors
     /// If an ε is negative or not finite.
     pub fn w_hat(&self, eps_k: f64, eps: f64) -> Result<polytope::SumOf> {
-        w_hat(self.w.clone(), self.a.as_ref(), self.norm, eps_k, eps)
+        w_hat_shaped(self.w.clone(), self.a.as_ref(), (&self.shape, eps_k), (&self.shape, eps))
+    }
+
+    /// The coefficients $g_j$ ($j = 0..N$) and $g_f$ of $\varepsilon_k$ for a
+    /// current mode whose unit error set is `shape_k` instead of this
+    /// mode's: problem (9) of the pair (current, candidate) tightens by
+    /// $\varepsilon_k h_{\bar{\mathcal E}_k}(\cdot)$ of the current mode
+    /// (eq. 10a, 10b at the newest step, 12). `ls = [L_0, …, L_N]` and
+    /// `f_hat` are the mode's, as given to [`Tightening::new`].
+    ///
+    /// # Errors
+    /// [`Error::Shape`] without a terminal set or with `ls` of the wrong
+    /// length; those of [`ErrorShape::support`] and
+    /// [`ErrorShape::validate`].
+    pub fn g_for(
+        &self,
+        ls: &[Mat<f64>],
+        f_hat: MatRef<'_, f64>,
+        shape_k: &ErrorShape,
+    ) -> Result<(Vec<Col<f64>>, Col<f64>)> {
+        shape_k.validate(self.a.nrows())?;
+        let term = self.terminal.as_ref().ok_or(Error::Shape {
+            what: "terminal set",
+            expected: 1,
+            found: 0,
+        })?;
+        if ls.len() != self.stages.len() {
+            return Err(Error::Shape {
+                what: "L_j count",
+                expected: self.stages.len(),
+                found: ls.len(),
+            });
+        }
+        let h = self.z.a();
+        let mut g = Vec::with_capacity(ls.len());
+        g.push(stage0_g(h, f_hat, shape_k)?);
+        for l in ls.iter().take(ls.len() - 1) {
+            let dirs: Mat<f64> = (l * f_hat).transpose() * h.transpose();
+            g.push(supports(shape_k, &(self.a.transpose() * &dirs))?);
+        }
+        let dirs: Mat<f64> = self.lf_n.transpose() * term.set.a().transpose();
+        let g_f = supports(shape_k, &(self.a.transpose() * &dirs))?;
+        Ok((g, g_f))
     }
 }
 
 /// $\widehat{\mathcal W}(\varepsilon_k, \varepsilon)$ (Section III/VI-A) as a
 /// lazy set: $\mathcal W \oplus A\mathcal E(\varepsilon_k) \oplus
-/// (-I)\mathcal E(\varepsilon)$.
+/// (-I)\mathcal E(\varepsilon)$, for the error balls of `norm`.
 ///
 /// # Errors
 /// [`Error::BadEps`] for a negative or non-finite ε.
@@ -363,19 +448,46 @@ pub fn w_hat(
     eps_k: f64,
     eps: f64,
 ) -> Result<polytope::SumOf> {
+    let ball = ErrorShape::Ball(norm);
+    w_hat_shaped(w, a, (&ball, eps_k), (&ball, eps))
+}
+
+/// $\widehat{\mathcal W} = \mathcal W \oplus A\,\varepsilon_k\bar{\mathcal
+/// E}_k \oplus (-\varepsilon\bar{\mathcal E})$ for the error sets
+/// `(shape_k, eps_k)` of the current mode and `(shape, eps)` of the next
+/// (Section III with $\mathcal E(\varepsilon) = \varepsilon\bar{\mathcal E}$).
+/// A ball is the [`polytope::Ball`] of [`w_hat`], bit for bit.
+///
+/// # Errors
+/// [`Error::BadEps`] for a negative or non-finite ε;
+/// [`Error::BadErrorShape`] for a shape of the wrong dimension.
+pub fn w_hat_shaped(
+    w: Disturbance,
+    a: MatRef<'_, f64>,
+    (shape_k, eps_k): (&ErrorShape, f64),
+    (shape, eps): (&ErrorShape, f64),
+) -> Result<polytope::SumOf> {
     for e in [eps_k, eps] {
         if !(e.is_finite() && e >= 0.0) {
             return Err(Error::BadEps { eps: e });
         }
     }
     let n = a.nrows();
-    let e_k = polytope::Ball::centered(norm, n, eps_k)?;
-    let e = polytope::Ball::centered(norm, n, eps)?;
     let minus = Mat::from_fn(n, n, |i, j| if i == j { -1.0 } else { 0.0 });
-    Ok(polytope::SumOf::new(n)
-        .with(w)
-        .with(polytope::LinearMap::new(a.to_owned(), e_k))
-        .with(polytope::LinearMap::new(minus, e)))
+    let sum = polytope::SumOf::new(n).with(w);
+    let sum = match shape_k {
+        ErrorShape::Ball(norm) => sum.with(polytope::LinearMap::new(
+            a.to_owned(),
+            polytope::Ball::centered(*norm, n, eps_k)?,
+        )),
+        s => sum.with(polytope::LinearMap::new(a.to_owned(), s.scaled(eps_k, n)?)),
+    };
+    Ok(match shape {
+        ErrorShape::Ball(norm) => {
+            sum.with(polytope::LinearMap::new(minus, polytope::Ball::centered(*norm, n, eps)?))
+        }
+        s => sum.with(polytope::LinearMap::new(minus, s.scaled(eps, n)?)),
+    })
 }
 
 #[cfg(test)]

@@ -206,6 +206,9 @@ pub struct LoopSetup {
     pub r: Mat<f64>,
     /// $\varepsilon_i$ per mode.
     pub eps: Vec<f64>,
+    /// The error set $\varepsilon_i\bar{\mathcal E}_i$ per mode, which the
+    /// estimator samples.
+    pub errors: Vec<crate::estimator::ModeErrors>,
     /// $\pi_i$ per mode.
     pub penalty: Vec<f64>,
     /// $\alpha$.
@@ -297,7 +300,7 @@ pub fn run_closed_loop_with(
     let mut infeasible_start = false;
     for k in 0..setup.steps {
         let f = faults.next_step();
-        let mut e = estimator.next_error(setup.eps[mode]);
+        let mut e = estimator.next_error_in(&setup.errors[mode]);
         if f.beyond_eps {
             let factor = faults.spec().beyond_eps.factor_or_default();
             for i in 0..e.nrows() {

@@ -13,6 +13,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use faer::{Col, ColRef};
+use mpc::ErrorShape;
 use polytope::Norm;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -114,6 +115,110 @@ impl Estimator {
             *v *= eps;
         }
         e
+    }
+}
+
+/// The error set $\varepsilon\bar{\mathcal E}$ of one mode as the sampler
+/// draws from it, with the vertices of a polytope shape found once.
+#[derive(Debug, Clone)]
+pub struct ModeErrors {
+    eps: f64,
+    shape: ErrorShape,
+    /// The vertices of a polytope shape (unit scale) and their bounding box.
+    vertices: Option<Arc<(Vec<Col<f64>>, Col<f64>, Col<f64>)>>,
+}
+
+impl ModeErrors {
+    /// The error set `eps`·`shape` in $\mathbb R^n$.
+    ///
+    /// # Errors
+    /// [`mpc::Error::BadErrorShape`] for a shape that fails
+    /// [`ErrorShape::validate`].
+    pub fn new(eps: f64, shape: ErrorShape, n: usize) -> mpc::Result<Self> {
+        let vertices = match &shape {
+            ErrorShape::Polytope(_) => {
+                let v = shape.vertices(n)?.unwrap_or_default();
+                let lo = Col::from_fn(n, |s| v.iter().map(|p| p[s]).fold(f64::INFINITY, f64::min));
+                let hi =
+                    Col::from_fn(n, |s| v.iter().map(|p| p[s]).fold(f64::NEG_INFINITY, f64::max));
+                Some(Arc::new((v, lo, hi)))
+            }
+            _ => {
+                shape.validate(n)?;
+                None
+            }
+        };
+        Ok(ModeErrors { eps, shape, vertices })
+    }
+
+    /// ε.
+    pub fn eps(&self) -> f64 {
+        self.eps
+    }
+    /// The unit shape $\bar{\mathcal E}$.
+    pub fn shape(&self) -> &ErrorShape {
+        &self.shape
+    }
+}
+
+impl Estimator {
+    /// The next error $e_k \in \varepsilon_k\bar{\mathcal E}_k$ of the mode
+    /// whose error set is `set`. A ball is [`Estimator::next_error`], draw
+    /// for draw; a box or weighted ball maps the draw $\tilde e_k$ in the
+    /// unit ∞-ball (box) or ball of its norm by $e_s = \varepsilon u_s \tilde
+    /// e_s$ (uniform draws stay uniform, vertices stay vertices); a polytope
+    /// draws a random vertex (`vertex`) or a uniform point by rejection in
+    /// the box of its vertices (`uniform`, at most 1,000 tries, then the mean
+    /// of the vertices). A replayed row is used as $\tilde e_k$ for balls
+    /// and boxes (a scenario with a replay refuses the other shapes).
+    pub fn next_error_in(&mut self, set: &ModeErrors) -> Col<f64> {
+        let n = self.n;
+        let (base, stretch): (Norm, &[f64]) = match &set.shape {
+            ErrorShape::Ball(_) => return self.next_error(set.eps),
+            ErrorShape::Box(u) => (Norm::Inf, u),
+            ErrorShape::Weighted { norm, weights } => (*norm, weights),
+            ErrorShape::Polytope(_) => return self.next_in_polytope(set),
+        };
+        let t = match &mut self.model {
+            Model::Zero => Col::zeros(n),
+            Model::Uniform => uniform_in_ball(&mut self.rng, base, n),
+            Model::Vertex => vertex_of_ball(&mut self.rng, base, n),
+            Model::Replay { .. } => self.next_normalized(),
+        };
+        Col::from_fn(n, |s| set.eps * stretch[s] * t[s])
+    }
+
+    fn next_in_polytope(&mut self, set: &ModeErrors) -> Col<f64> {
+        let n = self.n;
+        let Some(v) = set.vertices.as_deref() else { return Col::zeros(n) };
+        let (vs, lo, hi) = v;
+        if vs.is_empty() {
+            return Col::zeros(n);
+        }
+        let unit = match &self.model {
+            Model::Vertex => vs[self.rng.random_range(0..vs.len())].clone(),
+            Model::Uniform => {
+                let inside = |p: &Col<f64>| match &set.shape {
+                    ErrorShape::Polytope(q) => q.max_violation(p.as_ref()) <= 0.0,
+                    _ => true,
+                };
+                let mut found = None;
+                for _ in 0..1000 {
+                    let p = Col::from_fn(n, |s| {
+                        lo[s] + (hi[s] - lo[s]) * self.rng.random_range(0.0..=1.0)
+                    });
+                    if inside(&p) {
+                        found = Some(p);
+                        break;
+                    }
+                }
+                found.unwrap_or_else(|| {
+                    Col::from_fn(n, |s| vs.iter().map(|p| p[s]).sum::<f64>() / vs.len() as f64)
+                })
+            }
+            Model::Zero | Model::Replay { .. } => Col::zeros(n),
+        };
+        Col::from_fn(n, |s| set.eps * unit[s])
     }
 }
 

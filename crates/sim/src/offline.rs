@@ -331,11 +331,11 @@ fn finding(s: &Scenario, stage: EmptyStage, cause: &EmptyCause) -> EmptyFinding 
 
 /// The report of mode `index` (0-based) of tables built from `s`.
 pub fn mode_report(s: &Scenario, tables: &Tables, index: usize) -> ModeReport {
-    let md = s.modes[index];
+    let md = &s.modes[index];
     let head = |status, data, empty, checks| ModeReport {
         mode: index + 1,
         delay: md.delay,
-        eps: md.eps,
+        eps: md.eps.scale(),
         status,
         data,
         empty,
@@ -386,11 +386,11 @@ fn ready_data(data: &ModeData) -> ReadyData {
 }
 
 fn excluded_report(s: &Scenario, x: &Exclusion) -> ModeReport {
-    let md = s.modes[x.mode];
+    let md = &s.modes[x.mode];
     ModeReport {
         mode: x.mode + 1,
         delay: md.delay,
-        eps: md.eps,
+        eps: md.eps.scale(),
         status: ModeStatus::Excluded,
         data: None,
         empty: Some(finding(s, x.stage, &x.cause)),

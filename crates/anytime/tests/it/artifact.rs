@@ -196,3 +196,40 @@ fn damage_behind_a_valid_checksum_never_panics() {
         "{seen:?}"
     );
 }
+
+/// Issue 28 item 1: modes with error shapes of their own (a box from radii,
+/// a weighted ball) round-trip through the file with their shapes, and the
+/// shapes enter the fingerprint; a ball shape is encoded as the norm it
+/// generalizes (the serialized form of the paper's modes is unchanged).
+#[test]
+fn error_shapes_round_trip_and_enter_the_fingerprint() {
+    let cfg = double_integrator();
+    let weighted = mpc::ErrorShape::Weighted { norm: polytope::Norm::Two, weights: vec![0.5, 1.0] };
+    let m = vec![
+        Mode::with_radii(0.05, &[0.002, 0.01], 0.5).unwrap(),
+        Mode::new(0.02, 0.01, 0.2).with_shape(weighted),
+        Mode::new(0.005, 0.02, 0.05),
+    ];
+    let tables = Tables::build(&cfg, &m, &TablesOptions::default()).unwrap();
+    let bytes = tables.to_bytes().unwrap();
+    let back = Tables::from_bytes(&bytes, Some(&tables.fingerprint().unwrap())).unwrap();
+    assert_eq!(back.modes(), &m[..]);
+    assert_eq!(back.to_bytes().unwrap(), bytes);
+    let plain: Vec<Mode> = m.iter().map(|x| Mode::new(x.delay, x.eps, x.penalty)).collect();
+    assert_ne!(problem_fingerprint(&cfg, &plain).unwrap(), tables.fingerprint().unwrap());
+    // Loaded tables decide bit for bit as built ones.
+    let opts = ControllerOptions::default();
+    let mut a = Controller::new(Arc::new(tables), opts.clone()).unwrap();
+    let mut b = Controller::new(Arc::new(back), opts).unwrap();
+    assert_eq!(run(&mut a, 60), run(&mut b, 60));
+    for norm in [polytope::Norm::One, polytope::Norm::Two, polytope::Norm::Inf] {
+        assert_eq!(
+            postcard::to_stdvec(&mpc::ErrorShape::Ball(norm)).unwrap(),
+            postcard::to_stdvec(&norm).unwrap()
+        );
+    }
+    // A shape of the wrong dimension is refused with the mode's number.
+    let bad = [Mode::new(0.02, 0.01, 0.0).with_shape(mpc::ErrorShape::Box(vec![1.0; 3]))];
+    let e = Tables::build(&cfg, &bad, &TablesOptions::default()).unwrap_err();
+    assert!(matches!(e, anytime::Error::BadErrorShape { index: 0, .. }), "{e}");
+}

@@ -232,7 +232,7 @@ fn argmin_of_cost_plus_penalty_with_ties_to_lowest_index() {
 
     // Two identical modes: the lower index wins.
     let m = Mode::new(0.02, 0.01, 0.0);
-    let mut c = ctrl(&[m, m], 0.0, Parallelism::Rayon);
+    let mut c = ctrl(&[m.clone(), m], 0.0, Parallelism::Rayon);
     let step = c.step(col![1.0, 0.0].as_ref());
     assert_eq!(step.modes[0].cost, step.modes[1].cost);
     assert!(matches!(step.decision, Decision::Apply { mode: 0, .. }));
@@ -246,11 +246,11 @@ fn argmin_of_cost_plus_penalty_with_ties_to_lowest_index() {
 #[test]
 fn fixed_mode_on_shared_tables_solves_one_problem() {
     let cfg = double_integrator();
-    let m = modes()[1];
+    let m = modes()[1].clone();
     let tables = Arc::new(Tables::build(&cfg, &modes(), &TablesOptions::default()).unwrap());
     let mut f = Controller::fixed_mode(tables.clone(), 1, ControllerOptions::default()).unwrap();
     assert_eq!(Arc::strong_count(&tables), 2, "the controller shares the tables");
-    assert_eq!((f.fixed(), f.current_mode(), f.modes()[1]), (Some(1), 1, m));
+    assert_eq!((f.fixed(), f.current_mode(), f.modes()[1].clone()), (Some(1), 1, m.clone()));
     let s = f.step(col![1.5, 0.0].as_ref());
     assert_eq!(s.modes.len(), 1);
     assert_eq!(s.modes[0].mode, 1);

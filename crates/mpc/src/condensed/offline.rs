@@ -105,7 +105,9 @@ pub(super) struct ConstraintRows {
 /// The rows of the stage sets $\mathcal Z_j$, $j = 1..N$, and of the
 /// terminal set $\mathcal Z_f$ of the tightening `t` of a mode with error
 /// bound `eps`, with their right-hand sides split as $h_0 - \varepsilon_k
-/// h_g$ (eq. 14).
+/// h_g$ (eq. 14). `g_k`, when given, replaces the coefficients $g_j$
+/// ($j = 0..N$) and $g_f$ of `t` by those of the current mode's error shape
+/// ([`Tightening::g_for`]).
 ///
 /// # Errors
 /// [`Error::Shape`] if `t` has no terminal set attached.
@@ -114,6 +116,7 @@ pub(super) fn constraint_rows(
     nz: usize,
     n_h: usize,
     eps: f64,
+    g_k: Option<&(Vec<Col<f64>>, Col<f64>)>,
 ) -> Result<ConstraintRows> {
     let z = t.constraints();
     let term = t.terminal().ok_or(Error::Shape { what: "terminal set", expected: 1, found: 0 })?;
@@ -132,7 +135,7 @@ pub(super) fn constraint_rows(
             row_normal.as_mut().row_mut(row).copy_from(z.a().row(i));
             row_stage.push(j);
             h0[row] = rhs[i];
-            hg[row] = t.g(j)[i];
+            hg[row] = g_k.map_or_else(|| t.g(j)[i], |(g, _)| g[j][i]);
             row += 1;
         }
     }
@@ -141,7 +144,7 @@ pub(super) fn constraint_rows(
         row_normal.as_mut().row_mut(row).copy_from(cset.a().row(i));
         row_stage.push(n_h + 1);
         h0[row] = rhs_f[i];
-        hg[row] = term.g()[i];
+        hg[row] = g_k.map_or_else(|| term.g()[i], |(_, g_f)| g_f[i]);
         row += 1;
     }
     Ok(ConstraintRows { row_normal, row_stage, h0, hg })

@@ -180,3 +180,109 @@ fn unbounded_disturbance_is_an_error() {
         .unwrap_err();
     assert!(matches!(e, Error::BadDisturbance { .. }), "{e:?}");
 }
+
+/// Z_j(ε_k, ε) by the definition (10) for the error sets ε_k·Ē_k (current)
+/// and ε·Ē (candidate), given as explicit V-polytopes of their vertices.
+fn explicit_shaped(s: &Setup, j: usize, ek: &VPolytope, e: &VPolytope) -> Polytope {
+    let n = s.a.nrows();
+    if j == 0 {
+        return s.z.pontryagin_difference(&LinearMap::new(s.f_hat.clone(), ek.clone())).unwrap();
+    }
+    let prev = explicit_shaped(s, j - 1, e, e);
+    let minus = Mat::from_fn(n, n, |i, k| if i == k { -1.0 } else { 0.0 });
+    let w = SumOf::new(n)
+        .with(s.w_poly.clone())
+        .with(LinearMap::new(s.a.clone(), ek.clone()))
+        .with(LinearMap::new(minus, e.clone()));
+    prev.pontryagin_difference(&LinearMap::new(&s.ls[j - 1] * &s.f_hat, w)).unwrap()
+}
+
+fn vpoly(shape: &ErrorShape, eps: f64) -> VPolytope {
+    let vs = shape.vertices(2).unwrap().unwrap();
+    VPolytope::new(Mat::from_fn(2, vs.len(), |i, k| eps * vs[k][i])).unwrap()
+}
+
+/// A box, a weighted 1-ball and a polytope as current and candidate shapes:
+/// the stage vectors of the candidate's tightening, with the current mode's
+/// g_j from `g_for`, are the explicit Pontryagin differences of eq. (10).
+#[test]
+fn shaped_stage_vectors_match_explicit_differences_across_shapes() {
+    let horizon = 3;
+    let s = setup(horizon);
+    let (eps_a, a) = ErrorShape::from_radii(&[0.002, 0.05]).unwrap();
+    let b = ErrorShape::Weighted { norm: Norm::One, weights: vec![0.5, 1.0] };
+    let tri =
+        Polytope::new(mat![[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]], col![1.0, 1.0, 0.5]).unwrap();
+    let c = ErrorShape::Polytope(tri);
+    let cset = Polytope::from_bounds(col![-1.0, -0.5, -0.3].as_ref(), col![1.0, 0.5, 0.3].as_ref())
+        .unwrap();
+    let shapes = [(eps_a, &a), (0.03, &b), (0.02, &c)];
+    for &(eps, cand) in &shapes {
+        let t =
+            Tightening::new(&s.z, s.a.as_ref(), s.f_hat.as_ref(), &s.ls, s.w.clone(), cand.clone())
+                .unwrap()
+                .with_terminal(&cset)
+                .unwrap();
+        for &(eps_k, cur) in &shapes {
+            let (g, g_f) = t.g_for(&s.ls, s.f_hat.as_ref(), cur).unwrap();
+            for j in 0..=horizon {
+                let exp = explicit_shaped(&s, j, &vpoly(cur, eps_k), &vpoly(cand, eps));
+                // b − c_j − ε d_j − ε_k g_j with the current mode's g_j.
+                let rhs = t.stage_rhs(j, 0.0, eps);
+                let found = Col::from_fn(rhs.nrows(), |i| rhs[i] - eps_k * g[j][i]);
+                check_rhs(found.as_ref(), exp.b(), &format!("{cand:?}/{cur:?} j={j}"));
+            }
+            let minus = Mat::from_fn(2, 2, |i, k| if i == k { -1.0 } else { 0.0 });
+            let w = SumOf::new(2)
+                .with(s.w_poly.clone())
+                .with(LinearMap::new(s.a.clone(), vpoly(cur, eps_k)))
+                .with(LinearMap::new(minus, vpoly(cand, eps)));
+            let exp = cset.pontryagin_difference(&LinearMap::new(t.lf_n().to_owned(), w)).unwrap();
+            let rhs = t.terminal_rhs(0.0, eps);
+            let found = Col::from_fn(rhs.nrows(), |i| rhs[i] - eps_k * g_f[i]);
+            check_rhs(found.as_ref(), exp.b(), "terminal");
+            if cur == cand {
+                for j in 0..=horizon {
+                    assert_eq!(&g[j], t.g(j));
+                }
+                assert_eq!(&g_f, t.terminal().unwrap().g());
+            }
+        }
+    }
+}
+
+/// The paper's ball through `ErrorShape` gives the tightening vectors of the
+/// dual-norm formulas of the module docs, bit for bit (the form before
+/// shapes existed: ‖F̂ᵀh_i‖_*, ‖η‖_*, ‖Aᵀη‖_* summed as in eq. 10).
+#[test]
+fn ball_shape_gives_the_dual_norm_vectors_bit_for_bit() {
+    let horizon = 4;
+    let s = setup(horizon);
+    for norm in [Norm::One, Norm::Two, Norm::Inf] {
+        let t = Tightening::new(&s.z, s.a.as_ref(), s.f_hat.as_ref(), &s.ls, s.w.clone(), norm)
+            .unwrap();
+        let dual = norm.dual();
+        let h = s.z.a();
+        let r = h.nrows();
+        let mut d = Col::<f64>::zeros(r);
+        let mut g = Col::from_fn(r, |i| {
+            let eta: Col<f64> = s.f_hat.transpose() * h.row(i).transpose();
+            dual.of(eta.as_ref())
+        });
+        for j in 0..=horizon {
+            for i in 0..r {
+                assert_eq!(t.d(j)[i].to_bits(), d[i].to_bits(), "{norm:?} d_{j}[{i}]");
+                assert_eq!(t.g(j)[i].to_bits(), g[i].to_bits(), "{norm:?} g_{j}[{i}]");
+            }
+            if j == horizon {
+                break;
+            }
+            let lf = &s.ls[j] * &s.f_hat;
+            let dirs: Mat<f64> = lf.transpose() * h.transpose();
+            let adirs: Mat<f64> = s.a.transpose() * &dirs;
+            let step_d = Col::from_fn(r, |i| dual.of(dirs.col(i)));
+            d = &d + &g + &step_d;
+            g = Col::from_fn(r, |i| dual.of(adirs.col(i)));
+        }
+    }
+}

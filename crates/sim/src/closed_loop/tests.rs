@@ -96,7 +96,7 @@ fn records_follow_equation_two_with_the_mode_in_force() {
         // Mode in force: the initial one, then the one chosen at k − 1.
         let expect_mode = if k == 0 { 1 } else { ((k - 1) / 7) % 3 };
         assert_eq!(r.mode, expect_mode, "step {k}");
-        let eps = s.modes[r.mode].eps;
+        let eps = s.modes[r.mode].eps.scale();
         for i in 0..4 {
             assert!((r.x_hat[i] - r.x[i]).abs() <= eps, "estimate outside E(ε_k)");
             assert_eq!(pol.seen[k][i], r.x_hat[i]);

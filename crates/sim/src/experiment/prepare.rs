@@ -18,17 +18,18 @@ use std::path::Path;
 use std::sync::Arc;
 
 use faer::{Col, Mat, Side};
-use mpc::{ContinuousLti, Feedback, RmpcConfig, TerminalChoice, TerminalOptions};
+use mpc::{ContinuousLti, ErrorShape, Feedback, RmpcConfig, TerminalChoice, TerminalOptions};
 use polytope::{Ball, Hyperrectangle, Point, Polytope, Tol};
 
 use super::Experiment;
 use crate::closed_loop::LoopSetup;
-use crate::estimator::{Disturbance, Estimator};
+use crate::estimator::{Disturbance, Estimator, ModeErrors};
 use crate::faults::FaultDraws;
 use crate::plant::Plant;
+use crate::scenario::error_set::mode_error_set;
 use crate::scenario::{
-    DisturbanceSpec, FeedbackSpec, FieldPath, MEMORY_LIMIT_BYTES, R, Reason, Scenario,
-    ScenarioError, SetSpec, TerminalMethodSpec, invalid, to_col, to_mat,
+    DisturbanceSpec, EstimatorSpec, FeedbackSpec, FieldPath, MEMORY_LIMIT_BYTES, R, Reason,
+    Scenario, ScenarioError, SetSpec, TerminalMethodSpec, invalid, to_col, to_mat,
 };
 
 /// The largest magnitude of a number that enters products: a bound, a
@@ -165,15 +166,15 @@ impl Scenario {
         let estimator =
             Estimator::new(&self.estimator, self.error_norm.norm(), n, self.seed, self.steps)?;
         let disturbance = Disturbance::new(&self.disturbance, n, self.seed, self.steps)?;
-        let modes =
-            self.modes.iter().map(|m| anytime::Mode::new(m.delay, m.eps, m.penalty)).collect();
+        let (modes, errors) = self.modes_and_errors(config.error_norm, n)?;
         let setup = LoopSetup {
             plant,
             state_set: s_set,
             input_set: u_set,
             q: to_mat(&self.cost.q),
             r: to_mat(&self.cost.r),
-            eps: self.modes.iter().map(|m| m.eps).collect(),
+            eps: modes.iter().map(|m: &anytime::Mode| m.eps).collect(),
+            errors,
             penalty: self.modes.iter().map(|m| m.penalty).collect(),
             alpha: self.alpha,
             x0: to_col(&self.x0),
@@ -191,6 +192,33 @@ impl Scenario {
             estimator,
             disturbance,
         })
+    }
+
+    /// The modes of the tables (each with its error shape, if any) and the
+    /// error sets $\varepsilon_i\bar{\mathcal E}_i$ the estimator samples
+    /// (the ball of `norm` for a mode without a shape).
+    fn modes_and_errors(
+        &self,
+        norm: polytope::Norm,
+        n: usize,
+    ) -> R<(Vec<anytime::Mode>, Vec<ModeErrors>)> {
+        let mut modes = Vec::with_capacity(self.modes.len());
+        let mut errors = Vec::with_capacity(self.modes.len());
+        for (i, m) in self.modes.iter().enumerate() {
+            let p = FieldPath::key("modes").at(i);
+            let (eps, shape) = mode_error_set(&p, &m.eps, m.error.as_ref(), n)?;
+            let mode = anytime::Mode::new(m.delay, eps, m.penalty);
+            let shape_in_force = shape.clone().unwrap_or(mpc::ErrorShape::Ball(norm));
+            errors.push(
+                ModeErrors::new(eps, shape_in_force, n)
+                    .map_err(|_| invalid(p.then("error"), Reason::Unbounded))?,
+            );
+            modes.push(match shape {
+                Some(s) => mode.with_shape(s),
+                None => mode,
+            });
+        }
+        Ok((modes, errors))
     }
 
     /// The disturbance set $\mathcal W$ ($\{0\}$ for `none`).
@@ -314,11 +342,22 @@ impl Scenario {
         if self.modes.is_empty() {
             return Err(invalid(modes, Reason::Empty));
         }
+        let n = self.n();
         for (i, md) in self.modes.iter().enumerate() {
             let p = modes.at(i);
             check_range(&p.then("delay"), md.delay, 0.0, t)?;
-            check_range(&p.then("eps"), md.eps, 0.0, f64::INFINITY)?;
-            check_magnitudes(&p.then("eps"), [&md.eps], "ε·d_j of the tightening (eq. 14)")?;
+            let (_, shape) = mode_error_set(&p, &md.eps, md.error.as_ref(), n)?;
+            let eps = md.eps.scale();
+            check_range(&p.then("eps"), eps, 0.0, f64::INFINITY)?;
+            check_magnitudes(&p.then("eps"), [&eps], "ε·d_j of the tightening (eq. 14)")?;
+            let replay = matches!(self.estimator, EstimatorSpec::Replay { .. });
+            if replay
+                && matches!(shape, Some(ErrorShape::Weighted { .. } | ErrorShape::Polytope(_)))
+            {
+                let hint = "a replayed estimator needs ball or box error sets (a weighted or \
+                            polytope shape has no normalized form of its rows)";
+                return Err(invalid(p.then("error"), Reason::NotApplicable { hint }));
+            }
             check_range(&p.then("penalty"), md.penalty, 0.0, f64::INFINITY)?;
         }
         check_range(&FieldPath::key("alpha"), self.alpha, 0.0, f64::INFINITY)?;

@@ -121,6 +121,21 @@ pub enum Reason {
     /// A list that must not be empty is empty.
     #[error("must not be empty")]
     Empty,
+    /// A per-state list (a vector ε, a box's radii, weights, a polytope
+    /// row) has the wrong length.
+    #[error("expected {expected} entries (one per state), found {found}")]
+    PerState {
+        /// The number of states n.
+        expected: usize,
+        /// Length found.
+        found: usize,
+    },
+    /// A weight of a weighted error ball is not positive.
+    #[error("{value} must be positive (a weight stretches the unit ball along its state)")]
+    NotPositive {
+        /// The value found.
+        value: f64,
+    },
     /// A set given by neither bounds nor rows, or by only half of a pair.
     #[error("give `lo` and `hi`, or `a` and `b`, or both pairs")]
     IncompleteSet,

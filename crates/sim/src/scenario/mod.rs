@@ -34,10 +34,12 @@ use serde::{Deserialize, Serialize};
 use crate::faults::FaultsSpec;
 
 pub mod error;
+pub mod error_set;
 pub mod spec;
 
 pub(crate) use error::invalid;
 pub use error::{FieldPath, Reason, ScenarioError, Segment};
+pub use error_set::{EpsSpec, ErrorSpec};
 pub use spec::{
     ConstraintsSpec, CostSpec, DisturbanceSpec, ErrorNorm, EstimatorSpec, FeedbackSpec, ModeSpec,
     PlantSpec, SetSpec, TerminalMethodSpec, TerminalSpec,

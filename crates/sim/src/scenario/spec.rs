@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use polytope::Norm;
 use serde::{Deserialize, Serialize};
 
+use super::error_set::{EpsSpec, ErrorSpec};
+
 /// The continuous-time plant and its sampling period.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -19,16 +21,22 @@ pub struct PlantSpec {
 }
 
 /// One estimator mode.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModeSpec {
     /// Worst-case delay $\delta \in [0, T]$ (seconds).
     pub delay: f64,
-    /// Error bound $\varepsilon \ge 0$.
-    pub eps: f64,
+    /// Error bound: a number $\varepsilon \ge 0$ (the paper's ball in
+    /// `error_norm`, or the scale of `error`), or one radius $r_s \ge 0$
+    /// per state (the box $|e_s| \le r_s$).
+    pub eps: EpsSpec,
     /// Estimation cost $\pi(\delta) \ge 0$ per step (default 0).
     #[serde(default)]
     pub penalty: f64,
+    /// The unit shape $\bar{\mathcal E}$ of the error set
+    /// $\varepsilon\bar{\mathcal E}$ (default: the ball of `error_norm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<ErrorSpec>,
 }
 
 /// The norm of $\mathcal E(\varepsilon)$.

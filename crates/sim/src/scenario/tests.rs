@@ -46,7 +46,7 @@ fn builtins_follow_the_case_study() {
     let c = Scenario::builtin("paper-scaled-cost").unwrap();
     for i in 0..3 {
         // paper-scaled = every ε / 100.
-        assert!((s.modes[i].eps - p.modes[i].eps / 100.0).abs() < 1e-15);
+        assert!((s.modes[i].eps.scale() - p.modes[i].eps.scale() / 100.0).abs() < 1e-15);
         assert_eq!(s.modes[i].delay, p.modes[i].delay);
         // π(δ) = δ / T.
         assert!((c.modes[i].penalty - c.modes[i].delay / c.plant.period).abs() < 1e-15);
@@ -55,7 +55,7 @@ fn builtins_follow_the_case_study() {
     // The numbers of case-study.md, now that the TOML files are their only source.
     let printed = [(0.010, 0.1, 0.5), (0.005, 0.5, 0.25), (0.0025, 1.0, 0.125)];
     for (m, (delay, eps, penalty)) in p.modes.iter().zip(printed) {
-        assert_eq!((m.delay, m.eps, m.penalty), (delay, eps, penalty));
+        assert_eq!((m.delay, m.eps.scale(), m.penalty), (delay, eps, penalty));
     }
     for sc in [&p, &s, &c] {
         assert_eq!((sc.plant.period, sc.horizon, sc.steps, sc.initial_mode), (0.02, 50, 400, 1));
