@@ -24,6 +24,7 @@
 
 mod architecture;
 mod common;
+mod error_sets;
 mod errors;
 mod export;
 mod fixtures;
