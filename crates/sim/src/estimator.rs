@@ -125,7 +125,15 @@ pub struct ModeErrors {
     eps: f64,
     shape: ErrorShape,
     /// The vertices of a polytope shape (unit scale) and their bounding box.
-    vertices: Option<Arc<(Vec<Col<f64>>, Col<f64>, Col<f64>)>>,
+    vertices: Option<Arc<Vertices>>,
+}
+
+/// The vertices of a polytope shape and the box `[lo, hi]` around them.
+#[derive(Debug)]
+struct Vertices {
+    points: Vec<Col<f64>>,
+    lo: Col<f64>,
+    hi: Col<f64>,
 }
 
 impl ModeErrors {
@@ -141,7 +149,7 @@ impl ModeErrors {
                 let lo = Col::from_fn(n, |s| v.iter().map(|p| p[s]).fold(f64::INFINITY, f64::min));
                 let hi =
                     Col::from_fn(n, |s| v.iter().map(|p| p[s]).fold(f64::NEG_INFINITY, f64::max));
-                Some(Arc::new((v, lo, hi)))
+                Some(Arc::new(Vertices { points: v, lo, hi }))
             }
             _ => {
                 shape.validate(n)?;
@@ -191,7 +199,7 @@ impl Estimator {
     fn next_in_polytope(&mut self, set: &ModeErrors) -> Col<f64> {
         let n = self.n;
         let Some(v) = set.vertices.as_deref() else { return Col::zeros(n) };
-        let (vs, lo, hi) = v;
+        let Vertices { points: vs, lo, hi } = v;
         if vs.is_empty() {
             return Col::zeros(n);
         }
