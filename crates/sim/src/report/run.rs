@@ -146,7 +146,7 @@ pub struct ExclusionText<'a> {
 impl Display for ExclusionText<'_> {
     fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
         let (s, x) = (self.scenario, self.exclusion);
-        let md = s.modes[x.mode];
+        let md = &s.modes[x.mode];
         write!(
             f,
             "mode {} (δ = {}, ε = {}): {} is empty; ",
