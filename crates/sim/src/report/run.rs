@@ -19,7 +19,7 @@ use std::fmt::{self, Display, Formatter};
 /// # Example
 /// ```no_run
 /// let s = sim::Scenario::builtin("paper").unwrap();
-/// let trace = sim::simulate(&s).unwrap();
+/// let trace = sim::simulate(&s, &sim::SimOptions::default(), &sim::OfflineOptions::default()).unwrap();
 /// let metrics = sim::Metrics::from(&trace);
 /// println!("{}", sim::report::RunTable { trace: &trace, metrics: &metrics });
 /// ```
