@@ -14,27 +14,25 @@
 //!
 //! With several values of another axis than the two figure axes, each value
 //! gets its own pair of figures, named after it. Each figure is drawn by
-//! one function generic over the plotters backend, for both formats.
+//! one function generic over the plotters backend, for both formats; the
+//! PNG through [`sim::plot::Raster`] (digits and full stops on one baseline,
+//! as in the SVG), the colours of the modes from [`sim::plot::style::palette`]
+//! (none repeats), the legend of the mode usage in a strip of its own right
+//! of the bars (it covers none).
 
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use sim::plot::Raster;
 
 use crate::cells::CellSummary;
 use crate::error::CampaignError;
 use crate::grid::Axis;
 use crate::spec::Campaign;
-
-const MODE_COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
 
 fn err(path: &Path, e: impl std::fmt::Display) -> CampaignError {
     CampaignError::Output { path: path.to_path_buf(), what: format!("cannot draw: {e}") }
@@ -130,7 +128,7 @@ fn save(fig: &impl Figure, path: &Path) -> Result<(), CampaignError> {
     let r = if svg {
         fig.draw(&SVGBackend::new(path, fig.size()).into_drawing_area()).map_err(|e| e.to_string())
     } else {
-        fig.draw(&BitMapBackend::new(path, fig.size()).into_drawing_area())
+        fig.draw(&Raster(BitMapBackend::new(path, fig.size())).into_drawing_area())
             .map_err(|e| e.to_string())
     };
     r.map_err(|e| err(path, e))
@@ -320,15 +318,20 @@ impl<'a> ModeUsage<'a> {
     }
 }
 
+/// The width of the mode usage's legend strip.
+const LEGEND_W: u32 = 120;
+
 impl Figure for ModeUsage<'_> {
     fn size(&self) -> (u32, u32) {
-        ((200 + 56 * self.sel.len() as u32).max(720), 420)
+        let h = (60 + 20 * self.modes as u32).max(420);
+        ((200 + 56 * self.sel.len() as u32).max(720) + LEGEND_W, h)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB::ErrorType> {
         let (n, text) = (self.sel.len(), self.text);
         root.fill(&WHITE)?;
-        let mut b = ChartBuilder::on(root);
+        let (bars, legend) = root.split_horizontally(self.size().0 - LEGEND_W);
+        let mut b = ChartBuilder::on(&bars);
         b.margin(16);
         if text {
             b.caption(&self.title, ("sans-serif", 16)).x_label_area_size(90).y_label_area_size(50);
@@ -340,12 +343,15 @@ impl Figure for ModeUsage<'_> {
                 .x_labels(n.min(60))
                 .x_label_formatter(&|v| tick(&self.names, *v))
                 .x_label_style(("sans-serif", 10).into_font())
+                .y_labels(11)
+                .y_label_formatter(&|v| sim::plot::style::tick_label(*v, 0.1))
                 .y_desc("fraction of steps")
                 .draw()?;
         }
-        for m in 0..self.modes {
-            let color = MODE_COLORS[m % MODE_COLORS.len()];
-            let a = ctx.draw_series(self.sel.iter().enumerate().map(|(i, s)| {
+        let colors = sim::plot::style::palette(self.modes);
+        for (m, &(r, g, bl)) in colors.iter().enumerate() {
+            let color = RGBColor(r, g, bl);
+            ctx.draw_series(self.sel.iter().enumerate().map(|(i, s)| {
                 let below: f64 = s.mode_usage[..m].iter().sum();
                 let x = i as f64;
                 Rectangle::new(
@@ -354,17 +360,86 @@ impl Figure for ModeUsage<'_> {
                 )
             }))?;
             if text {
-                a.label(format!("mode {}", m + 1)).legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
-                });
+                // The legend in its own strip: it covers no bar.
+                let y = 50 + 20 * m as i32;
+                legend.draw(&Rectangle::new([(8, y - 6), (22, y + 6)], color.filled()))?;
+                let font = ("sans-serif", 13)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Left, VPos::Center));
+                legend.draw(&Text::new(format!("mode {}", m + 1), (30, y), font))?;
             }
         }
-        if text {
-            ctx.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
-        }
         root.present()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The texts the maps print: a tick label and a cell's mean.
+    struct Numbers;
+
+    impl Figure for Numbers {
+        fn size(&self) -> (u32, u32) {
+            (160, 40)
+        }
+
+        fn draw<DB: DrawingBackend>(
+            &self,
+            root: &DrawingArea<DB, Shift>,
+        ) -> DrawResult<DB::ErrorType> {
+            root.fill(&WHITE)?;
+            root.draw(&Text::new(fmt_f(0.5), (10, 10), ("sans-serif", 12).into_font()))?;
+            root.draw(&Text::new("+0.500%", (60, 10), ("sans-serif", 13).into_font()))?;
+            root.present()
+        }
+    }
+
+    use crate::grid::fmt_f;
+
+    /// Per glyph (split at blank columns) its rows (top, bottom) of ink.
+    fn glyphs(path: &Path) -> Vec<(usize, usize)> {
+        let dec = png::Decoder::new(std::fs::File::open(path).unwrap());
+        let mut reader = dec.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let (w, h) = (info.width as usize, info.height as usize);
+        let ink = |x: usize, y: usize| buf[3 * (y * w + x)] < 160;
+        let mut out = Vec::new();
+        let mut cur: Option<(usize, usize)> = None;
+        for x in 0..w {
+            let rows: Vec<usize> = (0..h).filter(|&y| ink(x, y)).collect();
+            match (rows.first(), rows.last()) {
+                (Some(&a), Some(&b)) => {
+                    cur = Some(cur.map_or((a, b), |(t, u)| (t.min(a), u.max(b))))
+                }
+                _ => out.extend(cur.take()),
+            }
+        }
+        out.extend(cur);
+        out
+    }
+
+    #[test]
+    fn numbers_print_a_full_stop_on_the_baseline() {
+        assert_eq!(fmt_f(0.5), "0.5");
+        assert!(sim::plot::register_font());
+        let tmp = tempfile::tempdir().unwrap();
+        let png = tmp.path().join("numbers.png");
+        save(&Numbers, &png).unwrap();
+        let svg = tmp.path().join("numbers.svg");
+        save(&Numbers, &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains(">\n0.5\n</text>") && text.contains(">\n+0.500%\n</text>"), "{text}");
+        // "0.5" then "+0.500%": the full stops are glyphs 1 and 4, on the
+        // baseline of the digit before them (±1 px), low in the line.
+        let g = glyphs(&png);
+        assert_eq!(g.len(), 3 + 7, "{g:?}");
+        for (digit, dot) in [(g[0], g[1]), (g[4], g[5])] {
+            assert!(dot.1.abs_diff(digit.1) <= 1, "{g:?}");
+            assert!(4 * (dot.0 - digit.0) >= 3 * (digit.1 - digit.0), "{g:?}");
+        }
     }
 }

@@ -415,7 +415,14 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         Some(path) => exp.load_tables(path),
         None => exp.build_tables(Some(Arc::new(store(&a.scenario))), Some(cb)),
     };
-    let trace = tables.map(Arc::new).and_then(|t| exp.run(&t, &plan));
+    // The tables are kept for the figures (the terminal sets).
+    let (tables, trace) = match tables.map(Arc::new) {
+        Ok(t) => {
+            let trace = exp.run(&t, &plan);
+            (Some(t), trace)
+        }
+        Err(e) => (None, Err(e)),
+    };
     pb.finish_and_clear();
     let trace = no_mode_left(&s, trace, out)?;
     if let Some(c) = &trace.calibration {
@@ -437,13 +444,26 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let dir = &a.out;
     write_csv(&trace, dir.join("trace.csv")).map_err(sim::Error::from)?;
     if !a.no_plots {
-        let poly = plot::safe_polygon(&exp.setup().state_set);
-        let figs = plot::all(&trace, poly.as_deref(), dir).map_err(sim::Error::from)?;
+        let setup = exp.setup();
+        let mut sets = plot::Sets::new(setup.state_set.clone(), setup.input_set.clone());
+        if let Some(t) = &tables {
+            sets = sets.with_terminal_sets(t);
+        }
+        let figs =
+            plot::all(&trace, &plot::Labels::default(), &sets, dir).map_err(sim::Error::from)?;
         let text = figs.iter().all(|f| f.text);
+        let mut stems: Vec<String> = Vec::new();
+        for f in &figs {
+            let stem = f.path.file_stem().map(|s| s.to_string_lossy().into_owned());
+            if let Some(stem) = stem.filter(|s| !stems.contains(s)) {
+                stems.push(stem);
+            }
+        }
         writeln!(
             out,
-            "wrote {} figures (trajectory, velocities, inputs, modes; PNG and SVG) in {}{}",
+            "wrote {} figures ({}; PNG and SVG) in {}{}",
             figs.len(),
+            stems.join(", "),
             dir.display(),
             if text { "" } else { " (without text: no usable system font)" }
         )?;
