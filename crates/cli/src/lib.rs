@@ -444,29 +444,7 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let dir = &a.out;
     write_csv(&trace, dir.join("trace.csv")).map_err(sim::Error::from)?;
     if !a.no_plots {
-        let setup = exp.setup();
-        let mut sets = plot::Sets::new(setup.state_set.clone(), setup.input_set.clone());
-        if let Some(t) = &tables {
-            sets = sets.with_terminal_sets(t);
-        }
-        let figs =
-            plot::all(&trace, &plot::Labels::default(), &sets, dir).map_err(sim::Error::from)?;
-        let text = figs.iter().all(|f| f.text);
-        let mut stems: Vec<String> = Vec::new();
-        for f in &figs {
-            let stem = f.path.file_stem().map(|s| s.to_string_lossy().into_owned());
-            if let Some(stem) = stem.filter(|s| !stems.contains(s)) {
-                stems.push(stem);
-            }
-        }
-        writeln!(
-            out,
-            "wrote {} figures ({}; PNG and SVG) in {}{}",
-            figs.len(),
-            stems.join(", "),
-            dir.display(),
-            if text { "" } else { " (without text: no usable system font)" }
-        )?;
+        write_figures(&exp, tables.as_deref(), &trace, dir, out)?;
     }
     let summary = Summary::new(&trace, &metrics, concat!("rmpc ", env!("CARGO_PKG_VERSION")));
     write_json(&summary, dir.join("summary.json")).map_err(sim::Error::from)?;
@@ -475,6 +453,40 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         "wrote {} and {}",
         dir.join("trace.csv").display(),
         dir.join("summary.json").display()
+    )?;
+    Ok(())
+}
+
+/// The figures of `rmpc simulate` (over S, U and, with `tables`, the
+/// terminal sets) and the line that lists them.
+fn write_figures(
+    exp: &sim::Experiment,
+    tables: Option<&anytime::Tables>,
+    trace: &Trace,
+    dir: &std::path::Path,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
+    let setup = exp.setup();
+    let mut sets = plot::Sets::new(setup.state_set.clone(), setup.input_set.clone());
+    if let Some(t) = tables {
+        sets = sets.with_terminal_sets(t);
+    }
+    let figs = plot::all(trace, &plot::Labels::default(), &sets, dir).map_err(sim::Error::from)?;
+    let text = figs.iter().all(|f| f.text);
+    let mut stems: Vec<String> = Vec::new();
+    for f in &figs {
+        let stem = f.path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        if let Some(stem) = stem.filter(|s| !stems.contains(s)) {
+            stems.push(stem);
+        }
+    }
+    writeln!(
+        out,
+        "wrote {} figures ({}; PNG and SVG) in {}{}",
+        figs.len(),
+        stems.join(", "),
+        dir.display(),
+        if text { "" } else { " (without text: no usable system font)" }
     )?;
     Ok(())
 }

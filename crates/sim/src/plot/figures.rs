@@ -128,11 +128,10 @@ pub(crate) fn trajectory_figure(
     let any = anytime(trace)?;
     let colors = Colors::new(trace, sets.terminal.len());
     let mut series = Vec::new();
-    if let Some(s) = &sets.state {
-        if let Some(poly) = slice_polygon(s, (i, j)) {
-            let label = if s.dim() == 2 { "S".to_owned() } else { "S (slice at 0)".to_owned() };
-            series.push(Series { label, color: BLACK, style: Style::Region, points: poly });
-        }
+    let state = sets.state.as_ref().and_then(|s| Some((s.dim(), slice_polygon(s, (i, j))?)));
+    if let Some((dim, poly)) = state {
+        let label = if dim == 2 { "S".to_owned() } else { "S (slice at 0)".to_owned() };
+        series.push(Series { label, color: BLACK, style: Style::Region, points: poly });
     }
     for ((name, c), &color) in sets.terminal.iter().zip(&colors.terminal) {
         if let Some(poly) = slice_polygon(c, (i, j)) {
