@@ -51,6 +51,14 @@ impl Colors {
     }
 }
 
+/// The runs with their colours in drawing order: the other controllers in
+/// trace order, Algorithm 1 last (on top, and last in the legend).
+fn drawing_order<'a>(trace: &'a Trace, colors: &Colors) -> Vec<(&'a Run, (u8, u8, u8))> {
+    let mut v: Vec<_> = trace.runs.iter().zip(colors.runs.iter().copied()).collect();
+    v.sort_by_key(|(r, _)| r.controller == ControllerId::Anytime);
+    v
+}
+
 fn anytime(trace: &Trace) -> Result<&Run, PlotError> {
     trace.run(ControllerId::Anytime).ok_or(PlotError::NoAnytimeRun)
 }
@@ -206,18 +214,17 @@ pub(crate) fn states_figure(
     let panels = (0..trace.scenario.n())
         .map(|i| {
             let mut series = bound_lines(&bounds, i, span(trace), "bound of S");
-            for (run, &color) in trace.runs.iter().zip(&colors.runs).rev() {
+            // The estimates below the true states (dense dots would hide them).
+            series.push(Series {
+                label: "anytime (estimated)".into(),
+                color: colors.estimate,
+                style: Style::Dots,
+                points: any.records.iter().map(|r| (r.k as f64 * t, r.x_hat[i])).collect(),
+            });
+            for (run, color) in drawing_order(trace, &colors) {
                 let label = run.controller.to_string();
                 let points = state_over_time(trace, run, i);
                 series.push(Series { label, color, style: Style::Line, points });
-                if run.controller == ControllerId::Anytime {
-                    series.push(Series {
-                        label: "anytime (estimated)".into(),
-                        color: colors.estimate,
-                        style: Style::Dots,
-                        points: any.records.iter().map(|r| (r.k as f64 * t, r.x_hat[i])).collect(),
-                    });
-                }
             }
             Panel { y_desc: labels.state_axis(i), series, ..Panel::default() }
         })
@@ -258,7 +265,7 @@ pub(crate) fn inputs_figure(
     let panels = (0..trace.scenario.m())
         .map(|i| {
             let mut series = bound_lines(&bounds, i, span(trace), "bound of U");
-            for (run, &color) in trace.runs.iter().zip(&colors.runs).rev() {
+            for (run, color) in drawing_order(trace, &colors) {
                 let mut points = Vec::with_capacity(2 * run.records.len());
                 for r in &run.records {
                     points.push((r.k as f64 * t, r.u[i]));

@@ -1,11 +1,13 @@
 //! Colours and axis ticks of the figures.
 //!
-//! This module owns the palette ([`color`]: one colour per series that never
+//! This module owns the palette ([`palette`]: one colour per series that never
 //! repeats, the same for the same index in every figure and every run) and
 //! the tick positions and labels of a numeric axis ([`ticks`],
 //! [`tick_label`]), so that every figure prints numbers the same way.
 
-/// The first colours, Tableau's ten, then five darker ones.
+/// The first colours: Tableau's ten (its grey, which anti-aliased black text
+/// also produces and which reads as a bound line, replaced by teal), then
+/// five darker ones.
 const BASE: [(u8, u8, u8); 15] = [
     (31, 119, 180),
     (214, 39, 40),
@@ -16,7 +18,7 @@ const BASE: [(u8, u8, u8); 15] = [
     (227, 119, 194),
     (188, 189, 34),
     (23, 190, 207),
-    (127, 127, 127),
+    (0, 128, 128),
     (0, 63, 92),
     (122, 81, 0),
     (0, 104, 55),
@@ -24,10 +26,11 @@ const BASE: [(u8, u8, u8); 15] = [
     (160, 0, 60),
 ];
 
-/// The colours of `n` series: [`BASE`] first, then hues on the golden angle
-/// with three lightness and three saturation levels, each nudged until it
-/// differs from every colour before it (so no two series of a figure share
-/// one, whatever `n`). The colour of series `i` is the same for every `n > i`.
+/// The colours of `n` series: the fifteen of `BASE` first, then hues on the
+/// golden angle with three lightness and three saturation levels, each
+/// nudged until it differs from every colour before it and from
+/// [`RESERVED`] (so no two series of a figure share one, whatever `n`). The
+/// colour of series `i` is the same for every `n > i`.
 pub fn palette(n: usize) -> Vec<(u8, u8, u8)> {
     let mut out: Vec<(u8, u8, u8)> = BASE.iter().copied().take(n).collect();
     for k in 0..n.saturating_sub(BASE.len()) {
