@@ -20,6 +20,7 @@ use std::sync::Arc;
 use anytime::Parallelism;
 
 use sim::metrics::Metrics;
+use sim::trace::Trace;
 use sim::offline::{OfflineReport, SetStore, offline_report_of};
 use sim::output::{Summary, write_csv, write_json};
 use sim::plot;
