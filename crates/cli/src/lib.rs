@@ -20,12 +20,12 @@ use std::sync::Arc;
 use anytime::Parallelism;
 
 use sim::metrics::Metrics;
-use sim::trace::Trace;
 use sim::offline::{OfflineReport, SetStore, offline_report_of};
 use sim::output::{Summary, write_csv, write_json};
 use sim::plot;
 use sim::scenario::{BUILTIN_NAMES, EstimatorSpec, Scenario, ScenarioError};
 use sim::simulate::SimOptions;
+use sim::trace::Trace;
 
 /// Robust MPC with anytime estimation: simulate Algorithm 1 of Nghiem, Pant
 /// and Mangharam on a scenario, inspect its offline sets, or start a
