@@ -38,26 +38,47 @@ pub(super) fn uniform(rng: &mut ChaCha8Rng) -> f64 {
 /// First row hit by the ray `c + t d` (`t > 0`) among rows with `live[k]`,
 /// if it is hit strictly first. `s` holds the slacks `b − A c`.
 pub(super) fn shoot(rows: &Rows, s: &[f64], live: &[bool], d: &[f64]) -> Option<usize> {
-    let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+    let mut hits = FirstHits::new();
     let dn = dot(d, d).sqrt();
     let mut ads = vec![0.0; rows.len()];
     rows.mul(d, &mut ads);
     let thr = 1e-12 * dn;
     for k in 0..rows.len() {
         let ad = ads[k];
-        if ad <= thr || !live[k] || s[k] >= t2 * ad {
+        if ad <= thr || !live[k] || s[k] >= hits.t2 * ad {
             continue;
         }
-        let t = s[k] / ad;
-        if t < t1 {
-            t2 = t1;
-            t1 = t;
-            k1 = k;
+        hits.offer(k, s[k] / ad);
+    }
+    (hits.k1 != usize::MAX && hits.t2 > hits.t1 * (1.0 + RAY_GAP) + 1e-300).then_some(hits.k1)
+}
+
+/// The two smallest hitting times of a ray seen so far: `t1` of row `k1`,
+/// and the runner-up `t2` (the ray certifies `k1` as a facet when `t2`
+/// exceeds `t1` by the relative gap [`RAY_GAP`]).
+struct FirstHits {
+    t1: f64,
+    k1: usize,
+    t2: f64,
+}
+
+impl FirstHits {
+    fn new() -> Self {
+        FirstHits { t1: f64::INFINITY, k1: usize::MAX, t2: f64::INFINITY }
+    }
+
+    /// Records that row `k` is hit at time `t` (the caller has checked
+    /// `t < t2`).
+    #[inline]
+    fn offer(&mut self, k: usize, t: f64) {
+        if t < self.t1 {
+            self.t2 = self.t1;
+            self.t1 = t;
+            self.k1 = k;
         } else {
-            t2 = t;
+            self.t2 = t;
         }
     }
-    (k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) + 1e-300).then_some(k1)
 }
 
 /// Facet certificates for row `k` without LP: rays from `c` toward points of
@@ -371,22 +392,16 @@ impl<'a> Clarkson<'a> {
             let dm = Mat::from_fn(n, cols, |i, j| dirs[(start + j) * n + i]);
             let ad = &amat * &dm;
             for j in 0..cols {
-                let (mut t1, mut k1, mut t2) = (f64::INFINITY, usize::MAX, f64::INFINITY);
+                let mut hits = FirstHits::new();
                 let dn = dm.col(j).norm_l2();
                 for k in 0..m {
                     let v = ad[(k, j)];
                     // `s_k / v < t2` without dividing for the many rows hit late.
-                    if v > 1e-12 * dn && s[k] < t2 * v {
-                        let t = s[k] / v;
-                        if t < t1 {
-                            t2 = t1;
-                            t1 = t;
-                            k1 = k;
-                        } else {
-                            t2 = t;
-                        }
+                    if v > 1e-12 * dn && s[k] < hits.t2 * v {
+                        hits.offer(k, s[k] / v);
                     }
                 }
+                let FirstHits { t1, k1, t2 } = hits;
                 if k1 != usize::MAX && t2 > t1 * (1.0 + RAY_GAP) && self.st[k1] == St::Unknown {
                     self.st[k1] = St::Facet;
                     self.facets.push(&self.rows, k1);
