@@ -870,7 +870,8 @@ fn one_definition_of_each_idea() {
         ("the parallelism of independent work", "enum Parallelism"),
         ("the LP engine", "enum LpEngine"),
         ("the error-chain formatter (anytime::error_chain)", ".source"),
-        ("the fingerprint encoding", "struct Fingerprint"),
+        ("the fingerprint scheme (wire::Fingerprint)", "struct Fingerprint"),
+        ("the fingerprint's hash (wire::Fingerprint)", "Sha256::new"),
         ("the wire form of f64 arrays (wire::f64s)", "f64::from_le_bytes"),
     ] {
         let mut at = occurrences(&code, needle);

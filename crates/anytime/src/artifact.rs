@@ -10,10 +10,13 @@
 //! (problem (9)) and the dual active-set set-up of each pair. Only factors
 //! are stored: the condensed QP's prediction maps, weights and row normals,
 //! and the solver's reversed Cholesky factor, stage basis and normals; no
-//! product of them (no constraint matrix, no Gram matrix). Version 1 files
-//! (which held both) are refused with [`ArtifactError::Version`].
+//! product of them (no constraint matrix, no Gram matrix). Files of another
+//! version are refused with [`ArtifactError::Version`]: version 1 held the
+//! products; version 2 had a terminal-set key in every mode, where version 3
+//! has an optional one ([`mpc::ModeData::terminal_key`]) under the one
+//! fingerprint scheme ([`wire::Fingerprint`]).
 //!
-//! # Format (version 2)
+//! # Format (version 3)
 //! All integers little-endian.
 //!
 //! | bytes | content |
@@ -54,7 +57,6 @@ use std::sync::Arc;
 
 use mpc::{CondensedQp, DualSetup, ModeData, RmpcConfig};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::error::Exclusion;
 use crate::mode::Mode;
@@ -63,7 +65,7 @@ use crate::tables::{PairTable, Tables, validate_modes};
 /// The first 8 bytes of a tables file.
 pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The length of the header, in bytes.
 pub const HEADER_LEN: usize = 56;
 
@@ -168,15 +170,15 @@ pub fn problem_fingerprint(cfg: &RmpcConfig, modes: &[Mode]) -> Result<String, A
 
 fn fingerprint_bytes(cfg: &RmpcConfig, modes: &[Mode]) -> Result<[u8; 32], ArtifactError> {
     let enc = |e: postcard::Error| ArtifactError::Encode(e.to_string());
-    let mut h = Sha256::new();
-    h.update(b"anytime-rmpc/tables-problem/v1");
-    h.update(postcard::to_stdvec(cfg).map_err(enc)?);
-    h.update(postcard::to_stdvec(modes).map_err(enc)?);
+    let mut f = wire::Fingerprint::new("anytime-rmpc/tables-problem/v1")
+        .part(cfg)
+        .map_err(enc)?
+        .part(modes)
+        .map_err(enc)?;
     if let Some(shapes) = shape_extension(modes) {
-        h.update(b"error-shapes");
-        h.update(postcard::to_stdvec(&shapes).map_err(enc)?);
+        f = f.bytes(b"error-shapes").part(&shapes).map_err(enc)?;
     }
-    Ok(h.finalize().into())
+    Ok(f.finish())
 }
 
 /// The modes' own error shapes, `None` when every mode has the paper's ball

@@ -156,7 +156,7 @@ pub struct Outcome {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
-    /// SHA-256 ([`mpc::Fingerprint::sha256`]) of the JSON of `spec` and `base`.
+    /// The fingerprint ([`wire::Fingerprint`]) of `spec` and `base`.
     pub fingerprint: String,
     /// The shard of this folder, `K/N` (`None`: the whole campaign or a merge).
     pub shard: Option<String>,
@@ -173,12 +173,12 @@ impl Manifest {
         shard: Option<(usize, usize)>,
         dir: &Path,
     ) -> Result<Manifest, CampaignError> {
-        let text = serde_json::to_string(&(&c.spec, &c.base))
-            .map_err(|e| out_err(&dir.join("campaign.json"), e))?;
-        let mut f = mpc::Fingerprint::new();
-        f.bytes("anytime-rmpc/campaign/manifest/v1", text.as_bytes());
+        let fingerprint = wire::Fingerprint::new("anytime-rmpc/campaign/manifest/v2")
+            .part(&(&c.spec, &c.base))
+            .map_err(|e| out_err(&dir.join("campaign.json"), e))?
+            .hex();
         Ok(Manifest {
-            fingerprint: f.sha256(),
+            fingerprint,
             shard: shard.map(|(k, n)| format!("{k}/{n}")),
             spec: c.spec.clone(),
             base: c.base.clone(),

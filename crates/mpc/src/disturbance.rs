@@ -1,38 +1,37 @@
 //! Disturbance sets: what the plant's noise may do, as support-function sets
 //! that can describe themselves.
 //!
-//! This module owns [`DisturbanceSet`] (a [`Support`] set that writes its
-//! defining data into a [`Fingerprint`] and, for the sets of `polytope`, has
-//! a serializable form [`DisturbanceData`]), the [`Disturbance`] type of
+//! This module owns [`DisturbanceSet`] (a [`Support`] set that, for the sets
+//! of `polytope`, has a serializable form [`DisturbanceData`], which is also
+//! what terminal-set keys fingerprint), the [`Disturbance`] type of
 //! [`RmpcConfig`](crate::RmpcConfig), and [`SampledDisturbance`] with
 //! [`discretize_disturbance`]: the discrete set $\mathcal W$ of paper
 //! eq. (2)–(3) bounded from a continuous one.
 
 use crate::error::{Error, Result};
-use crate::fingerprint::Fingerprint;
 use crate::model::{ContinuousLti, expm_block};
 use faer::Mat;
 use polytope::{Ball, Hyperrectangle, Point, Polytope, Support, VPolytope};
 
-/// The disturbance set type used throughout: any support-function set that
-/// can fingerprint its data ([`DisturbanceSet`]).
+/// The disturbance set type used throughout: any support-function set
+/// ([`DisturbanceSet`]).
 pub type Disturbance = std::sync::Arc<dyn DisturbanceSet>;
 
 /// A disturbance set: a support-function set that can describe itself by
-/// its defining data, so that terminal sets built from it can be cached
-/// under a key that depends on that data only.
+/// its defining data ([`DisturbanceData`]), so that terminal sets built from
+/// it can be cached under a key that depends on that data only, and tables
+/// built from it can be saved.
 ///
-/// Implemented for the sets of `polytope` and for
-/// [`SampledDisturbance`]. A set of your own
-/// implements [`Support`] and writes its data with the methods of
-/// [`Fingerprint`], starting with a tag that names the type.
+/// Implemented for the sets of `polytope` and for [`SampledDisturbance`].
+/// A set of your own implements [`Support`] and this trait with the default
+/// [`DisturbanceSet::to_data`]: it then works everywhere, but its terminal
+/// sets are computed every time (never cached) and tables built from it
+/// cannot be saved.
 pub trait DisturbanceSet: Support + Send + Sync {
-    /// Appends the set's defining data.
-    fn fingerprint(&self, out: &mut Fingerprint);
-
     /// The set as serializable data, for artifacts that store a
-    /// configuration (`None`, the default, for a set of your own: saving
-    /// such a configuration is then an error that says so).
+    /// configuration and for terminal-set keys (`None`, the default, for a
+    /// set of your own: saving such a configuration is then an error that
+    /// says so, and its terminal sets are not cached).
     fn to_data(&self) -> Option<DisturbanceData> {
         None
     }
@@ -103,19 +102,11 @@ impl DisturbanceSet for Point {
     fn to_data(&self) -> Option<DisturbanceData> {
         Some(DisturbanceData::Point(self.clone()))
     }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.col("Point", self.coords());
-    }
 }
 
 impl DisturbanceSet for Ball {
     fn to_data(&self) -> Option<DisturbanceData> {
         Some(DisturbanceData::Ball(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.norm("Ball.norm", self.norm());
-        out.col("Ball.center", self.center());
-        out.f64("Ball.radius", self.radius());
     }
 }
 
@@ -123,27 +114,17 @@ impl DisturbanceSet for Hyperrectangle {
     fn to_data(&self) -> Option<DisturbanceData> {
         Some(DisturbanceData::Box(self.clone()))
     }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.col("Box.center", self.center());
-        out.col("Box.radius", self.radius());
-    }
 }
 
 impl DisturbanceSet for VPolytope {
     fn to_data(&self) -> Option<DisturbanceData> {
         Some(DisturbanceData::VPolytope(self.clone()))
     }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.mat("VPolytope", self.vertices());
-    }
 }
 
 impl DisturbanceSet for Polytope {
     fn to_data(&self) -> Option<DisturbanceData> {
         Some(DisturbanceData::Polytope(self.clone()))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.polytope("Polytope", self);
     }
 }
 
@@ -184,15 +165,6 @@ impl DisturbanceSet for SampledDisturbance {
         // A sampled set whose continuous set cannot be serialized cannot be either.
         self.wc.to_data()?;
         Some(DisturbanceData::Sampled(Box::new(self.clone())))
-    }
-    fn fingerprint(&self, out: &mut Fingerprint) {
-        out.u64("Sampled.intervals", self.nodes.len() as u64);
-        for m in &self.nodes {
-            out.mat("Sampled.node", m.as_ref());
-        }
-        out.f64("Sampled.delta", self.delta);
-        out.f64("Sampled.slack", self.slack);
-        self.wc.fingerprint(out);
     }
 }
 

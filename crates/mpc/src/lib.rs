@@ -75,7 +75,6 @@ pub mod disturbance;
 pub mod error;
 pub mod error_shape;
 pub mod expanded;
-pub mod fingerprint;
 pub mod lqr;
 pub mod mode;
 pub mod model;
@@ -94,7 +93,6 @@ pub use disturbance::{
 pub use error::{Error, Result, ShapeProblem};
 pub use error_shape::{ErrorShape, ScaledShape};
 pub use expanded::ExpandedLti;
-pub use fingerprint::Fingerprint;
 /// How independent work is spread over threads (one enum for the whole
 /// workspace; each options struct documents its own default).
 pub use invariant::Parallelism;

@@ -218,15 +218,15 @@ fn stage_diagnostics(
     Ok(diagnostics)
 }
 
-/// The terminal set of eq. (13) stored under `key`, if any. A record that is
-/// not a polytope of dimension `dim` (a corrupted cache entry) is a miss.
+/// The terminal set of eq. (13) stored under the `cache`'s key, if any. A
+/// record that is not a polytope of dimension `dim` (a corrupted cache
+/// entry) is a miss.
 fn cached_terminal(
-    store: Option<&dyn TerminalStore>,
-    key: &TerminalKey,
+    cache: Option<(&TerminalKey, &dyn TerminalStore)>,
     dim: usize,
 ) -> Option<TerminalSet> {
-    store
-        .and_then(|s| s.load(key))
+    cache
+        .and_then(|(key, s)| s.load(key))
         .filter(|r| r.a.ncols() == dim)
         .and_then(|r| r.to_terminal_set().ok())
 }
@@ -234,7 +234,8 @@ fn cached_terminal(
 /// The terminal set $\mathcal C(\delta, \varepsilon)$ of eq. (13) computed by
 /// `opts.choice` (each iteration and the verification reported as a
 /// [`Phase`]), normalized through its [`TerminalRecord`] and stored back in
-/// the `cache` (key and store): the set used is the one any store hands back.
+/// the `cache` (key and store, `None` when the set has no key or there is no
+/// store): the set used is the one any store hands back.
 ///
 /// # Errors
 /// Those of the recursion; [`Error::EmptySet`] with `diagnostics` (and the
@@ -244,7 +245,7 @@ fn computed_terminal(
     problem: &TerminalProblem<'_>,
     opts: &TerminalOptions,
     tol: polytope::Tol,
-    cache: (&TerminalKey, Option<&dyn TerminalStore>),
+    cache: Option<(&TerminalKey, &dyn TerminalStore)>,
     diagnostics: &mut Diagnostics,
     report: &mut dyn FnMut(Phase) -> Result<()>,
 ) -> Result<TerminalSet> {
@@ -266,8 +267,7 @@ fn computed_terminal(
     // The one normalization of every path (see `TerminalRecord`): the set
     // used is the one any store hands back.
     let record = TerminalRecord::of(&t);
-    let (key, store) = cache;
-    if let Some(s) = store {
+    if let Some((key, s)) = cache {
         s.store(key, &record);
     }
     // The structure is a record of the computation, not of the set.
@@ -412,7 +412,7 @@ pub struct ModeData {
     ls: Vec<Mat<f64>>,
     tightening: Tightening,
     terminal: TerminalSet,
-    key: TerminalKey,
+    key: Option<TerminalKey>,
     diagnostics: Diagnostics,
     tol: polytope::Tol,
     /// Not serialized (a wall-clock time would make equal tables differ
@@ -513,7 +513,8 @@ impl ModeData {
             tol,
         }
         .key();
-        let terminal = match cached_terminal(store, &key, z_n.dim()) {
+        let cache = key.as_ref().zip(store);
+        let terminal = match cached_terminal(cache, z_n.dim()) {
             Some(t) => {
                 report(Phase::TerminalCached)?;
                 t
@@ -523,7 +524,6 @@ impl ModeData {
                 let (a_hat, b_hat) = (expanded.a_hat.as_ref(), expanded.b_hat.as_ref());
                 let gain = terminal_gain.as_ref();
                 let problem = TerminalProblem { a_hat, b_hat, w, z_n: &z_n, gain };
-                let cache = (&key, store);
                 let opts = &cfg.terminal;
                 computed_terminal(&problem, opts, tol, cache, &mut diagnostics, &mut report)?
             }
@@ -642,9 +642,10 @@ impl ModeData {
     pub fn terminal(&self) -> &TerminalSet {
         &self.terminal
     }
-    /// The cache key of the terminal set.
-    pub fn terminal_key(&self) -> &TerminalKey {
-        &self.key
+    /// The cache key of the terminal set (`None` for a disturbance set
+    /// without a data form, whose terminal sets are not cached).
+    pub fn terminal_key(&self) -> Option<&TerminalKey> {
+        self.key.as_ref()
     }
     /// Emptiness diagnostics (all sets are non-empty in a built mode).
     pub fn diagnostics(&self) -> &Diagnostics {

@@ -14,9 +14,11 @@
 //! This module does no I/O: a store is any [`TerminalStore`], and the
 //! key is a fingerprint of the data (see [`TerminalKey`]).
 
-use crate::{DisturbanceSet, Fingerprint};
+use crate::DisturbanceSet;
+use crate::disturbance::DisturbanceData;
 use faer::{Col, Mat, MatRef};
 use invariant::{Options, System, Termination};
+use polytope::serde_faer::MatData;
 use polytope::{Polytope, Support, Tol};
 use std::collections::HashMap;
 use std::ops::ControlFlow;
@@ -55,15 +57,17 @@ pub struct TerminalSet {
     pub structure: Option<invariant::Structure>,
 }
 
-/// A SHA-256 digest (lower-case hex) of the [`Fingerprint`] of every input a
-/// terminal set depends on: $\hat A$, $\hat B$, $L_N\hat F$, $A$, the
-/// defining data of $\mathcal W$ ([`DisturbanceSet::fingerprint`]), the
-/// error norm and ε (which with $A$ and $\mathcal W$ define
-/// $\widehat{\mathcal W}(\varepsilon, \varepsilon)$), $\mathcal Z_N(\varepsilon,
-/// \varepsilon)$, the LQR gain, the method and its caps, the tolerance, and
-/// the major version of the key layout. No computed value enters it (see
-/// the encoding in [`crate::fingerprint`]), so it is stable across
-/// machines, builds and LP solvers, and only equal data share a key.
+/// The fingerprint ([`wire::Fingerprint`]: SHA-256 over a layout tag and
+/// postcard, lower-case hex) of every input a terminal set depends on:
+/// $\hat A$, $\hat B$, $L_N\hat F$, $A$, the data of $\mathcal W$
+/// ([`DisturbanceSet::to_data`]), the error shape and ε (which with $A$ and
+/// $\mathcal W$ define $\widehat{\mathcal W}(\varepsilon, \varepsilon)$),
+/// $\mathcal Z_N(\varepsilon, \varepsilon)$, the LQR gain, the method and
+/// its caps, the tolerance, and the version of the key layout. No computed
+/// value enters it, so it is stable across machines, builds and LP solvers,
+/// and only equal data share a key. A disturbance set of a type of your own
+/// (no data form) has no key: its terminal sets are computed every time,
+/// never cached.
 #[derive(
     Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
 )]
@@ -90,60 +94,45 @@ pub(crate) struct KeyInputs<'a> {
     pub tol: Tol,
 }
 
-/// The error shape's part of a key: a ball is its norm, as before shapes
-/// existed (so the keys of stored sets stay valid); other shapes add their
-/// data under their own tags.
-fn shape_fingerprint(f: &mut Fingerprint, shape: &crate::error_shape::ErrorShape) {
-    use crate::error_shape::ErrorShape;
-    match shape {
-        ErrorShape::Ball(norm) => f.norm("norm", *norm),
-        ErrorShape::Box(u) => f.col("shape.box", faer::ColRef::from_slice(u)),
-        ErrorShape::Weighted { norm, weights } => {
-            f.norm("shape.weighted.norm", *norm);
-            f.col("shape.weighted", faer::ColRef::from_slice(weights));
-        }
-        ErrorShape::Polytope(p) => f.polytope("shape.polytope", p),
-    }
+/// The encoded form of [`KeyInputs`]: the part a key's fingerprint holds.
+#[derive(serde::Serialize)]
+struct KeyData<'a> {
+    a_hat: MatData,
+    b_hat: MatData,
+    lf_n: MatData,
+    a: MatData,
+    w: DisturbanceData,
+    shape: &'a crate::error_shape::ErrorShape,
+    eps: f64,
+    z_n: &'a Polytope,
+    gain: MatData,
+    opts: &'a TerminalOptions,
+    tol: (f64, f64),
 }
 
-impl KeyInputs<'_> {
-    /// The fingerprint that [`KeyInputs::key`] hashes.
-    pub(crate) fn fingerprint(&self) -> Fingerprint {
-        let mut f = Fingerprint::new();
-        f.bytes("layout", b"anytime-rmpc/mpc/terminal-key/v2");
-        f.mat("Ahat", self.a_hat);
-        f.mat("Bhat", self.b_hat);
-        f.mat("LNF", self.lf_n);
-        f.mat("A", self.a);
-        let mut w = Fingerprint::new();
-        self.w.fingerprint(&mut w);
-        f.bytes("W", w.as_bytes());
-        shape_fingerprint(&mut f, self.shape);
-        f.f64("eps", self.eps);
-        f.polytope("ZN", self.z_n);
-        f.mat("K", self.gain);
-        let o = self.opts;
-        match &o.choice {
-            TerminalChoice::MaxRci { fallback } => f.bytes("choice", &[1, u8::from(*fallback)]),
-            TerminalChoice::InsideOutGrowth => f.bytes("choice", &[2]),
-            TerminalChoice::MaxRpiLqr => f.bytes("choice", &[3]),
-            TerminalChoice::Given(c) => f.polytope("choice.given", c),
-        }
-        f.u64("max_iter", o.max_iter as u64);
-        f.u64("rpi_max_iter", o.rpi_max_iter as u64);
-        f.u64("growth_iter", o.growth_iter as u64);
-        f.f64("tol.abs", self.tol.abs);
-        f.f64("tol.rel", self.tol.rel);
-        f.bytes("verify", &[u8::from(o.verify)]);
-        match o.time_budget {
-            Some(t) => f.u64("time_budget_ns", u64::try_from(t.as_nanos()).unwrap_or(u64::MAX)),
-            None => f.bytes("time_budget", b"none"),
-        }
-        f
-    }
+/// The layout tag of a key: its version changes whenever what enters a key
+/// changes, so a store never hands back a set under another layout's key.
+const KEY_LAYOUT: &str = "anytime-rmpc/mpc/terminal-key/v3";
 
-    pub(crate) fn key(&self) -> TerminalKey {
-        TerminalKey(self.fingerprint().sha256())
+impl KeyInputs<'_> {
+    /// The key, `None` for a disturbance set without a data form (or data
+    /// that postcard cannot encode): such a terminal set is not cached.
+    pub(crate) fn key(&self) -> Option<TerminalKey> {
+        let data = KeyData {
+            a_hat: MatData::from(self.a_hat),
+            b_hat: MatData::from(self.b_hat),
+            lf_n: MatData::from(self.lf_n),
+            a: MatData::from(self.a),
+            w: self.w.to_data()?,
+            shape: self.shape,
+            eps: self.eps,
+            z_n: self.z_n,
+            gain: MatData::from(self.gain),
+            opts: self.opts,
+            tol: (self.tol.abs, self.tol.rel),
+        };
+        let f = wire::Fingerprint::new(KEY_LAYOUT).part(&data).ok()?;
+        Some(TerminalKey(f.hex()))
     }
 }
 

@@ -1,4 +1,5 @@
-//! The wire form of `f64` arrays shared by the anytime-rmpc crates.
+//! The wire forms shared by the anytime-rmpc crates: `f64` arrays as bytes,
+//! and the one fingerprint scheme.
 //!
 //! This crate owns [`f64s`], the one serde adaptor for a `Vec<f64>` in the
 //! workspace: the entries as one byte string of their little-endian
@@ -69,6 +70,9 @@ pub mod f64s {
         }
     }
 }
+
+mod fingerprint;
+pub use fingerprint::Fingerprint;
 
 #[cfg(test)]
 mod tests;

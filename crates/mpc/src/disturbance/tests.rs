@@ -2,10 +2,10 @@ use super::*;
 use faer::col;
 use polytope::Norm;
 
-fn fp(w: &dyn DisturbanceSet) -> Vec<u8> {
-    let mut f = Fingerprint::new();
-    w.fingerprint(&mut f);
-    f.as_bytes().to_vec()
+/// The digest a terminal-set key takes of `w` (its data form).
+fn fp(w: &dyn DisturbanceSet) -> String {
+    let data = w.to_data().expect("a set of polytope has a data form");
+    wire::Fingerprint::new("test").part(&data).unwrap().hex()
 }
 
 #[test]

@@ -72,6 +72,47 @@ fn second_build_loads_the_terminal_set_from_the_store() {
     assert_eq!(store.misses.load(Ordering::SeqCst), 2);
 }
 
+/// A disturbance set of the user's own type: the same support as the box
+/// of `config_1d`, but no data form.
+struct OwnBox(polytope::Hyperrectangle);
+impl polytope::Support for OwnBox {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn support(&self, d: faer::ColRef<'_, f64>) -> Result<f64, polytope::SupportError> {
+        self.0.support(d)
+    }
+    fn support_many(
+        &self,
+        dirs: faer::MatRef<'_, f64>,
+    ) -> Result<faer::Col<f64>, polytope::SupportError> {
+        self.0.support_many(dirs)
+    }
+    fn coordinate_blocks(&self) -> Option<Vec<usize>> {
+        self.0.coordinate_blocks()
+    }
+}
+impl DisturbanceSet for OwnBox {}
+
+/// A disturbance set without a data form has no key: the store is never
+/// asked nor written, and the terminal set is the one the box gives.
+#[test]
+fn a_disturbance_set_of_your_own_is_never_cached() {
+    let cfg = config_1d(4, 0.1, 0.01);
+    let boxed = ModeData::build(&cfg, 0.1, 0.02, None, &mut no_progress).unwrap();
+    assert!(boxed.terminal_key().is_some());
+    let w = polytope::Hyperrectangle::new(col![0.0, 0.0], col![0.01, 0.01]).unwrap();
+    let own = RmpcConfig { disturbance: std::sync::Arc::new(OwnBox(w)), ..cfg };
+    let store = Counting::default();
+    for _ in 0..2 {
+        let m = ModeData::build(&own, 0.1, 0.02, Some(&store), &mut no_progress).unwrap();
+        assert_eq!(m.terminal_key(), None);
+        assert_eq!(m.terminal().set, boxed.terminal().set);
+    }
+    let counts = [&store.hits, &store.misses, &store.stores].map(|c| c.load(Ordering::SeqCst));
+    assert_eq!(counts, [0, 0, 0]);
+}
+
 /// Large ε empties a stage set: the typed error names the first empty stage,
 /// and an independent emptiness test agrees (that stage empty, the one before not).
 #[test]
