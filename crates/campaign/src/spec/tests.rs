@@ -61,3 +61,47 @@ fn a_campaign_without_a_grid_is_one_cell_of_one_seed() {
     let empty = campaign("").unwrap();
     assert_eq!(empty.spec.grid, c.spec.grid);
 }
+
+/// The keys serde accepts for a table, read from its unknown-field error
+/// ("expected one of `a`, `b`, …").
+fn accepted_keys<T: serde::de::DeserializeOwned + std::fmt::Debug>(text: &str) -> Vec<String> {
+    let e = toml::from_str::<T>(text).unwrap_err().to_string();
+    let tail = &e[e.find("expected").unwrap_or_else(|| panic!("{e}"))..];
+    let mut keys: Vec<String> = tail.split('`').skip(1).step_by(2).map(String::from).collect();
+    keys.sort();
+    keys
+}
+
+/// Every key of a campaign file is in the key table of docs/campaigns.md,
+/// and the table names no key the parser rejects.
+#[test]
+fn the_docs_list_every_campaign_key() {
+    let docs =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/campaigns.md"))
+            .unwrap();
+    let documented = |prefix: &str| -> Vec<String> {
+        let table = docs.split("| key | type | default | meaning |").nth(1).expect("the key table");
+        let mut keys: Vec<String> = table
+            .lines()
+            .skip(2)
+            .take_while(|l| l.starts_with('|'))
+            .filter_map(|l| l.strip_prefix("| `"))
+            .filter_map(|l| l.split('`').next())
+            .filter_map(|k| {
+                let k = k.trim_start_matches('[').trim_end_matches(']');
+                match k.rsplit_once('.') {
+                    Some((p, leaf)) if p == prefix => Some(leaf.to_string()),
+                    None if prefix.is_empty() => Some(k.to_string()),
+                    _ => None,
+                }
+            })
+            .collect();
+        keys.sort();
+        keys
+    };
+    let top = "name = \"e\"\nscenario = \"x\"\nzz_unknown = 1\n";
+    assert_eq!(documented(""), accepted_keys::<CampaignSpec>(top));
+    assert_eq!(documented("grid"), accepted_keys::<GridSpec>("zz_unknown = 1"));
+    assert_eq!(documented("controllers"), accepted_keys::<ControllersSpec>("zz_unknown = 1"));
+    assert_eq!(documented("figures"), accepted_keys::<FiguresSpec>("zz_unknown = 1"));
+}
