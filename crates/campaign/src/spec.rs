@@ -79,7 +79,7 @@ pub struct CampaignSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllersSpec {
-    /// Algorithm 1 once per selection rule (`paper`, `interval`,
+    /// Algorithm 1 once per selection rule (`paper`, `interval`, `value`,
     /// `hysteresis:<margin>`).
     #[serde(default = "default_rules")]
     pub rules: Vec<String>,
