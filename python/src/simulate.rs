@@ -265,11 +265,12 @@ fn family_matrix<'py>(
 /// The key of a trace column in `Trace.run()`: its declared name, except
 /// for two families kept under their Python names (`x_hat` for `xhat_*`,
 /// `mode_costs` for `J_*`); `None` for the columns `run()` does not give
-/// (the controller, which is the argument, and the fallback and fault
+/// (the controller, which is the argument, and the held, fallback and fault
 /// columns, which `columns()` has).
 fn run_key(col: TraceColumn) -> Option<&'static str> {
     match col {
         TraceColumn::Controller
+        | TraceColumn::Held
         | TraceColumn::Fallback
         | TraceColumn::Faults
         | TraceColumn::EstimateFault => None,

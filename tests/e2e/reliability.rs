@@ -240,6 +240,41 @@ fn late_capped_and_beyond_eps_faults() {
         || matches!(r.controller, ControllerId::FixedMode(_))));
 }
 
+/// A fault before the first solved step leaves no plan to follow: the step
+/// holds its input and is reported as held for that reason (`held` in
+/// trace.csv, `held_steps` in the metrics), never as infeasible — after a
+/// feasible start Theorem 2 leaves no infeasible step, and none is counted.
+#[test]
+fn a_fault_before_the_first_solved_step_is_held_not_infeasible() {
+    use sim::closed_loop::Held;
+    let faults = FaultsSpec {
+        solver_cap: FaultRate { steps: vec![0], ..Default::default() },
+        missing: FaultRate { steps: vec![1], ..Default::default() },
+        ..Default::default()
+    };
+    let s = with_faults(8, faults);
+    let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
+    let t = simulate_with(&s, &tables, &options()).unwrap();
+    assert!(
+        t.skipped.is_empty() && t.infeasible_start.is_empty(),
+        "a fault is no infeasible start"
+    );
+    let m = sim::Metrics::from(&t);
+    for (run, c) in t.runs.iter().zip(&m.controllers) {
+        let r = &run.records;
+        assert!(!r[0].feasible && !r[0].fallback, "{}: no plan at step 0", c.controller);
+        assert_eq!(r[0].held, Some(Held::NoVerdict), "{}", c.controller);
+        assert_eq!(r[1].held, Some(Held::Estimate(anytime::EstimateFault::Missing)));
+        assert!(r[2..].iter().all(|q| q.feasible && q.held.is_none()), "{}", c.controller);
+        assert_eq!((c.infeasible_steps, c.held_steps), (0, 2), "{}", c.controller);
+    }
+    let csv = sim::output::csv_string(&t).unwrap();
+    let line = csv.lines().find(|l| l.starts_with("anytime,0,")).unwrap();
+    assert!(line.contains(",false,no-verdict,"), "{line}");
+    let line = csv.lines().find(|l| l.starts_with("anytime,1,")).unwrap();
+    assert!(line.contains(",false,estimate-missing,"), "{line}");
+}
+
 /// A `[faults]` table with bad values names the field.
 #[test]
 fn bad_fault_tables_name_the_field() {

@@ -276,6 +276,7 @@ pub fn run_one(
         min_state_margin: f64::NAN,
         min_input_margin: f64::NAN,
         infeasible_steps: 0,
+        held_steps: 0,
         fallbacks: 0,
         switches: 0,
         mode_steps: String::new(),
@@ -319,6 +320,7 @@ pub fn run_one(
                 row.min_state_margin = m.min_state_margin;
                 row.min_input_margin = m.min_input_margin;
                 row.infeasible_steps = m.infeasible_steps as u64;
+                row.held_steps = m.held_steps as u64;
                 row.fallbacks = r.records.iter().filter(|r| r.fallback).count() as u64;
                 row.switches = m.mode_switches as u64;
                 row.mode_steps =

@@ -99,8 +99,12 @@ pub struct Row {
     pub min_state_margin: f64,
     /// Smallest signed margin of $u_k$ in $\mathcal U$.
     pub min_input_margin: f64,
-    /// Steps without a feasible mode.
+    /// Steps at which every mode's problem was infeasible
+    /// (`sim::closed_loop::is_infeasible`).
     pub infeasible_steps: u64,
+    /// Steps at which a fault (no usable estimate, no solver verdict) left
+    /// no input and no plan to follow (`sim::closed_loop::Held`).
+    pub held_steps: u64,
     /// Steps that followed the shifted plan of eq. (15).
     pub fallbacks: u64,
     /// Mode changes.
@@ -114,7 +118,7 @@ pub struct Row {
 
 /// The columns of the table (`runs.csv`, `runs.parquet`), in file order:
 /// the one declaration of its schema.
-pub const COLUMNS: [Column<Row>; 24] = [
+pub const COLUMNS: [Column<Row>; 25] = [
     Column { name: "run", get: Get::Int(|r| r.run) },
     Column { name: "cell", get: Get::Int(|r| r.cell) },
     Column { name: "alpha", get: Get::Float(|r| r.alpha) },
@@ -135,6 +139,7 @@ pub const COLUMNS: [Column<Row>; 24] = [
     Column { name: "min_state_margin", get: Get::Float(|r| r.min_state_margin) },
     Column { name: "min_input_margin", get: Get::Float(|r| r.min_input_margin) },
     Column { name: "infeasible_steps", get: Get::Int(|r| r.infeasible_steps) },
+    Column { name: "held_steps", get: Get::Int(|r| r.held_steps) },
     Column { name: "fallbacks", get: Get::Int(|r| r.fallbacks) },
     Column { name: "switches", get: Get::Int(|r| r.switches) },
     Column { name: "mode_steps", get: Get::Text(|r| &r.mode_steps) },

@@ -115,20 +115,57 @@ impl Stopwatch for WallClock {
     }
 }
 
-/// The one infeasible-start rule of every front: the first step had an
-/// estimate (no estimate fault), every mode's solve reached a verdict and
-/// none was feasible (certified infeasible, or rejected before the QP), so
-/// no input exists for it: the premise of Theorem 2 fails. A fault at step 0
-/// is not an infeasible start: an estimate fault (missing, late,
-/// non-finite) solves nothing, and a capped (or otherwise undecided) solve
-/// proves nothing.
-pub fn is_infeasible_start(step: &Step) -> bool {
+/// The one infeasibility rule of every front: the step had an estimate (no
+/// estimate fault), every mode's solve reached a verdict and none was
+/// feasible (certified infeasible, or rejected before the QP), so no input
+/// exists for it. At step 0 the premise of Theorem 2 fails (an infeasible
+/// start); after a feasible step, the theorem says it cannot happen unless
+/// its assumptions were violated. A fault is not an infeasibility: an
+/// estimate fault (missing, late, non-finite) solves nothing, and a capped
+/// (or otherwise undecided) solve proves nothing; with no plan to follow,
+/// such a step holds its input ([`Held`]).
+pub fn is_infeasible(step: &Step) -> bool {
     matches!(step.decision, Decision::NoneFeasible)
         && step.estimate_fault.is_none()
         && !step.modes.is_empty()
         && step.modes.iter().all(|o| {
             matches!(o.status, QpStatus::Infeasible | QpStatus::InitialStateRejected { .. })
         })
+}
+
+/// Why a step that returned no input held $u_{k-1}$ although it was not
+/// infeasible ([`is_infeasible`]): a fault left no plan to follow (before the
+/// first solved step, or once the shifted plan of eq. 15 ran out).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Held {
+    /// The step had no usable estimate.
+    Estimate(EstimateFault),
+    /// Some mode's solve stopped without a verdict (iteration cap, time
+    /// budget, numerical failure) and none was feasible.
+    NoVerdict,
+}
+
+impl Held {
+    /// Why `step` held its input, `None` when it returned one or was
+    /// infeasible.
+    pub fn of(step: &Step) -> Option<Held> {
+        match (&step.decision, step.estimate_fault) {
+            (Decision::Apply { .. }, _) => None,
+            (_, Some(f)) => Some(Held::Estimate(f)),
+            _ if is_infeasible(step) => None,
+            _ => Some(Held::NoVerdict),
+        }
+    }
+}
+
+impl std::fmt::Display for Held {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Held::Estimate(e) => write!(f, "estimate-{e}"),
+            Held::NoVerdict => f.write_str("no-verdict"),
+        }
+    }
 }
 
 /// One step of one run.
@@ -152,6 +189,10 @@ pub struct StepRecord {
     /// Whether the controller returned an input (a solved mode, or the
     /// shifted plan of eq. 15); `false` holds $u_{k-1}$.
     pub feasible: bool,
+    /// Why the input was held when a fault, not an infeasible problem, left
+    /// no input ([`Held`]); `None` when the step returned an input or was
+    /// infeasible ([`is_infeasible`]).
+    pub held: Option<Held>,
     /// Whether the input is the shifted plan of eq. (15).
     pub fallback: bool,
     /// The faults injected at this step.
@@ -266,7 +307,7 @@ pub fn run_closed_loop(
 }
 
 /// Runs one controller in closed loop; returns the run and whether its
-/// first step [`is_infeasible_start`]. With `stop_at_infeasible_start`
+/// first step [`is_infeasible`]. With `stop_at_infeasible_start`
 /// such a run stops after step 0 (its one record says why).
 ///
 /// # Algorithm
@@ -331,15 +372,17 @@ pub fn run_closed_loop_with(
         policy.prepare();
         let prepare_time = clock.stop();
         if k == 0 {
-            infeasible_start = is_infeasible_start(&st);
+            infeasible_start = is_infeasible(&st);
         }
-        let (u, next, feasible) = match &st.decision {
+        let (u, next, feasible, held) = match &st.decision {
             Decision::Apply { mode: c, input } if input.iter().all(|v| v.is_finite()) => {
                 assert_eq!(input.nrows(), m, "policy returned an input of the wrong length");
                 assert!(*c < n_modes, "policy returned mode {c} out of range");
-                (input.clone(), *c, true)
+                (input.clone(), *c, true, None)
             }
-            _ => (u_prev.clone(), mode, false),
+            // A non-finite input from a policy is no verdict either.
+            Decision::Apply { .. } => (u_prev.clone(), mode, false, Some(Held::NoVerdict)),
+            _ => (u_prev.clone(), mode, false, Held::of(&st)),
         };
         let mut mode_costs = vec![None; n_modes];
         for o in &st.modes {
@@ -357,6 +400,7 @@ pub fn run_closed_loop_with(
             stage_cost: quad(&setup.q, &x) + quad(&setup.r, &u),
             estimation_cost: setup.alpha * setup.penalty[mode],
             feasible,
+            held,
             fallback: st.fallback,
             faults: f,
             estimate_fault: st.estimate_fault,

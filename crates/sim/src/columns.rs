@@ -46,6 +46,11 @@ pub enum TraceColumn {
     EstimationCost,
     /// Whether the controller returned an input.
     Feasible,
+    /// Why a step without an input held it although it was not infeasible:
+    /// `estimate-missing`, `estimate-late`, `estimate-non-finite` or
+    /// `no-verdict` (a capped or failed solve); empty otherwise. A step with
+    /// `feasible = false` and an empty `held` was infeasible.
+    Held,
     /// The margin of $x_k$ in $\mathcal S$.
     StateMargin,
     /// The margin of $u_k$ in $\mathcal U$.
@@ -73,7 +78,7 @@ pub enum TraceColumn {
 
 impl TraceColumn {
     /// Every column, in file order.
-    pub const ALL: [TraceColumn; 18] = [
+    pub const ALL: [TraceColumn; 19] = [
         TraceColumn::Controller,
         TraceColumn::K,
         TraceColumn::Mode,
@@ -83,6 +88,7 @@ impl TraceColumn {
         TraceColumn::Cost,
         TraceColumn::EstimationCost,
         TraceColumn::Feasible,
+        TraceColumn::Held,
         TraceColumn::StateMargin,
         TraceColumn::InputMargin,
         TraceColumn::Fallback,
@@ -108,6 +114,7 @@ impl TraceColumn {
             TraceColumn::Cost => ("cost", One),
             TraceColumn::EstimationCost => ("estimation_cost", One),
             TraceColumn::Feasible => ("feasible", One),
+            TraceColumn::Held => ("held", One),
             TraceColumn::StateMargin => ("state_margin", One),
             TraceColumn::InputMargin => ("input_margin", One),
             TraceColumn::Fallback => ("fallback", One),

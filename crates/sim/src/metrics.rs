@@ -36,14 +36,17 @@ pub struct ControllerMetrics {
     pub min_state_margin: f64,
     /// Smallest margin of $u_k$ in $\mathcal U$.
     pub min_input_margin: f64,
-    /// Steps with an estimate at which no mode was feasible (the input was
-    /// held).
+    /// Steps at which every mode's problem was decided infeasible
+    /// ([`is_infeasible`](crate::closed_loop::is_infeasible); the input was
+    /// held). After a feasible start, Theorem 2 says there are none unless
+    /// its assumptions were violated.
     pub infeasible_steps: usize,
     /// Steps at which the controller applied the shifted plan of eq. (15)
     /// (no usable estimate, or no solve reached a verdict).
     pub fallbacks: usize,
-    /// Steps without a usable estimate and without a plan to follow (the
-    /// input was held).
+    /// Steps at which a fault left no input and no plan to follow (no usable
+    /// estimate, or no solve reached a verdict: [`Held`](crate::closed_loop::Held));
+    /// the input was held. Not infeasible steps.
     pub held_steps: usize,
     /// Faults injected by the scenario's `[faults]` table, per kind.
     pub faults: FaultCounts,
@@ -131,8 +134,8 @@ impl ControllerMetrics {
             min_s = nan_min(min_s, r.state_margin);
             min_u = nan_min(min_u, r.input_margin);
             let no_estimate = r.estimate_fault.is_some();
-            infeasible += usize::from(!r.feasible && !no_estimate);
-            held += usize::from(!r.feasible && no_estimate);
+            infeasible += usize::from(!r.feasible && r.held.is_none());
+            held += usize::from(!r.feasible && r.held.is_some());
             fallbacks += usize::from(r.fallback);
             let f = r.faults;
             faults.missing += usize::from(f.missing);

@@ -283,6 +283,7 @@ fn values(col: TraceColumn, j: usize, rows: &[RowRef<'_>]) -> Values {
         TraceColumn::Cost => float(&|r| r.stage_cost),
         TraceColumn::EstimationCost => float(&|r| r.estimation_cost),
         TraceColumn::Feasible => boolean(&|r| r.feasible),
+        TraceColumn::Held => text(&|r| r.held.map(|h| h.to_string()).unwrap_or_default()),
         TraceColumn::StateMargin => float(&|r| r.state_margin),
         TraceColumn::InputMargin => float(&|r| r.input_margin),
         TraceColumn::Fallback => boolean(&|r| r.fallback),

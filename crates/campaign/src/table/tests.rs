@@ -23,6 +23,7 @@ pub(crate) fn sample(run: u64, controller: &str) -> Row {
         min_state_margin: 1e-13,
         min_input_margin: -0.0,
         infeasible_steps: 0,
+        held_steps: 0,
         fallbacks: 1,
         switches: 2,
         mode_steps: "12/388".into(),
@@ -72,7 +73,7 @@ fn parquet_reads_back() {
     let reader = SerializedFileReader::new(File::open(&p).unwrap()).unwrap();
     let meta = reader.metadata();
     assert_eq!(meta.file_metadata().num_rows(), 5);
-    assert_eq!(meta.file_metadata().schema_descr().num_columns(), 24);
+    assert_eq!(meta.file_metadata().schema_descr().num_columns(), COLUMNS.len());
     let mut n = 0;
     for (i, row) in reader.get_row_iter(None).unwrap().enumerate() {
         let row = row.unwrap();
@@ -122,6 +123,7 @@ fn every_column_reads_back_into_its_field() {
                 min_state_margin: k as f64 + 13.5,
                 min_input_margin: k as f64 + 14.5,
                 infeasible_steps: k + 15,
+                held_steps: k + 20,
                 fallbacks: k + 16,
                 switches: k + 17,
                 mode_steps: format!("{k}/18"),

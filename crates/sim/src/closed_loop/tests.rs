@@ -210,16 +210,16 @@ fn infeasible_start_rule() {
     };
     let mut st = Step::empty();
     st.modes = vec![outcome(QpStatus::Infeasible), outcome(QpStatus::Infeasible)];
-    assert!(is_infeasible_start(&st));
+    assert!(is_infeasible(&st));
     st.modes[1] = outcome(QpStatus::MaxIterations);
-    assert!(!is_infeasible_start(&st), "a capped solve proves nothing");
+    assert!(!is_infeasible(&st), "a capped solve proves nothing");
     st.modes = vec![outcome(QpStatus::Infeasible)];
     st.estimate_fault = Some(EstimateFault::Late);
-    assert!(!is_infeasible_start(&st), "an estimate fault solves nothing");
+    assert!(!is_infeasible(&st), "an estimate fault solves nothing");
     st.estimate_fault = None;
     st.decision = Decision::Apply { mode: 0, input: Col::zeros(2) };
-    assert!(!is_infeasible_start(&st));
-    assert!(!is_infeasible_start(&Step::empty()), "no solve at all is no verdict");
+    assert!(!is_infeasible(&st));
+    assert!(!is_infeasible(&Step::empty()), "no solve at all is no verdict");
 }
 
 /// A run stopped at an infeasible step 0 has one record and says so.

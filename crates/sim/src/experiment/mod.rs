@@ -12,7 +12,7 @@
 //! selection rule, or a fixed mode) in closed loop on those tables, with
 //! [`Parallelism::Auto`] resolved once for all of them, the plan's solver
 //! limits, and one infeasible-start rule
-//! ([`is_infeasible_start`](crate::closed_loop::is_infeasible_start)) under
+//! ([`is_infeasible`](crate::closed_loop::is_infeasible)) under
 //! the plan's [`InfeasibleStart`] policy: a fault at step 0 (an estimate
 //! fault or a capped solve) is not an infeasible start. `rmpc simulate`,
 //! `rmpc qp`, `rmpc sets`, campaigns, `cargo xtask fixtures`, the benches
@@ -214,7 +214,7 @@ impl Experiment {
     /// [`anytime::Controller`], primed at $x_0$; the true plant by eq. (2)
     /// with the delay of the mode in force. A fixed mode excluded offline is
     /// skipped; a first step that
-    /// [`is_infeasible_start`](crate::closed_loop::is_infeasible_start) stops
+    /// [`is_infeasible`](crate::closed_loop::is_infeasible) stops
     /// the run unless the plan allows it.
     ///
     /// # Errors

@@ -13,6 +13,7 @@ fn rec(k: usize, mode: usize, cost: f64, feasible: bool, sm: f64, um: f64, us: u
         stage_cost: cost,
         estimation_cost: 0.5 * mode as f64,
         feasible,
+        held: None,
         fallback: false,
         faults: Default::default(),
         estimate_fault: None,

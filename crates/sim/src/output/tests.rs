@@ -17,6 +17,7 @@ fn trace() -> Trace {
         stage_cost: 30.1125,
         estimation_cost: 0.0,
         feasible: k != 1,
+        held: (k == 1).then_some(crate::closed_loop::Held::NoVerdict),
         fallback: false,
         faults: Default::default(),
         estimate_fault: None,
@@ -55,12 +56,12 @@ fn csv_has_the_documented_columns() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "controller,k,mode,x_1,x_2,x_3,x_4,xhat_1,xhat_2,xhat_3,xhat_4,u_1,u_2,cost,estimation_cost,feasible,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1,J_2,J_3"
+        "controller,k,mode,x_1,x_2,x_3,x_4,xhat_1,xhat_2,xhat_3,xhat_4,u_1,u_2,cost,estimation_cost,feasible,held,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1,J_2,J_3"
     );
     assert_eq!(lines.len(), 1 + 4);
     assert_eq!(
         lines[2],
-        "anytime,1,3,1.0,2.0,3.0,4.0,1.5,2.0,3.0,4.0,0.25,-1.0,30.1125,0.0,false,1.0,9.0,false,,,5.0,2.0,4,,,"
+        "anytime,1,3,1.0,2.0,3.0,4.0,1.5,2.0,3.0,4.0,0.25,-1.0,30.1125,0.0,false,no-verdict,1.0,9.0,false,,,5.0,2.0,4,,,"
     );
     assert!(lines[3].starts_with("fixed-mode-2,0,1,"));
     let cols = lines[0].split(',').count();
