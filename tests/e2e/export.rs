@@ -40,8 +40,7 @@ fn sets_json_exports_models_gain_and_terminal_sets() {
         assert_eq!(x.b2, rows(d.b2.as_ref()));
         // Independently: eq. (2) for this mode's delay.
         let again =
-            mpc::discretize(&tables.config().plant, tables.config().period, s.modes[i].delay)
-                .unwrap();
+            tables.config().plant.delayed(tables.config().period, s.modes[i].delay).unwrap();
         assert_eq!(x.b2, rows(again.b2.as_ref()));
         let e = data.expanded();
         assert_eq!((x.a_hat.len(), x.b_hat[0].len(), x.f_hat[0].len()), (6, 2, 4));

@@ -11,6 +11,7 @@
 //!   terminal sets are current, and each shipped set verifies as invariant.
 //! - `fuzz`: a proptest harness drives the scenario parser and validator
 //!   and the replay reader with mutated and random inputs, never a panic.
+//! - `modelling`: a discrete-time plant decides as its continuous original.
 //! - `paper`: the `paper` scenario reports its empty sets instead of failing.
 //! - `errors`: bad scenario files give the documented errors, through the
 //!   library and the command line.
@@ -29,6 +30,7 @@ mod errors;
 mod export;
 mod fixtures;
 mod fuzz;
+mod modelling;
 mod paper;
 mod realtime;
 mod reliability;

@@ -36,13 +36,14 @@ fn config(horizon: usize) -> RmpcConfig {
         fq[(i, i)] = 1.0;
     }
     RmpcConfig {
-        plant: ContinuousLti::new(a, b).expect("the case-study plant"),
+        plant: ContinuousLti::new(a, b).expect("the case-study plant").into(),
         period: T,
         constraints: testkit::case_study::constraints(),
         disturbance: Arc::new(Point::origin(4)),
         error_norm: Norm::Inf,
         q: Mat::identity(4, 4),
         r: Mat::from_fn(2, 2, |i, j| if i == j { 0.1 } else { 0.0 }),
+        rate: Mat::zeros(2, 2),
         horizon,
         feedback: Feedback::Lqr {
             q: fq,

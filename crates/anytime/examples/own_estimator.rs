@@ -24,7 +24,7 @@ fn estimate(x: &Col<f64>, eps: f64, k: usize) -> Col<f64> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = ContinuousLti::new(mat![[0.0, 1.0], [0.0, 0.0]], mat![[0.0], [1.0]])?;
     let cfg = RmpcConfig {
-        plant: plant.clone(),
+        plant: plant.clone().into(),
         period: 0.1,
         constraints: Polytope::from_bounds(
             col![-5.0, -2.0, -1.0].as_ref(),
@@ -34,6 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         error_norm: Norm::Inf,
         q: Mat::identity(2, 2),
         r: mat![[0.1]],
+        rate: mat![[0.0]],
         horizon: 20,
         feedback: Feedback::Lqr {
             q: Mat::from_fn(3, 3, |i, j| if i == j && i < 2 { 1.0 } else { 0.0 }),

@@ -11,9 +11,11 @@
 //! are stored: the condensed QP's prediction maps, weights and row normals,
 //! and the solver's reversed Cholesky factor, stage basis and normals; no
 //! product of them (no constraint matrix, no Gram matrix). Version 1 files
-//! (which held both) are refused with [`ArtifactError::Version`].
+//! (which held both) and version 2 files (whose configuration held a
+//! continuous plant only, before [`mpc::PlantModel`]) are refused with
+//! [`ArtifactError::Version`].
 //!
-//! # Format (version 2)
+//! # Format (version 3)
 //! All integers little-endian.
 //!
 //! | bytes | content |
@@ -63,7 +65,7 @@ use crate::tables::{PairTable, Tables, validate_modes};
 /// The first 8 bytes of a tables file.
 pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The length of the header, in bytes.
 pub const HEADER_LEN: usize = 56;
 
@@ -286,13 +288,14 @@ impl Tables {
     /// use std::sync::Arc;
     ///
     /// let cfg = RmpcConfig {
-    ///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap(),
+    ///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap().into(),
     ///     period: 0.1,
     ///     constraints: Polytope::from_bounds(col![-1.0, -1.0].as_ref(), col![1.0, 1.0].as_ref()).unwrap(),
     ///     disturbance: Arc::new(Point::origin(1)),
     ///     error_norm: Norm::Inf,
     ///     q: mat![[1.0]],
     ///     r: mat![[0.1]],
+    ///     rate: mat![[0.0]],
     ///     horizon: 5,
     ///     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
     ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },

@@ -34,13 +34,14 @@
 //! let plant = ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap();
 //! let z = Polytope::from_bounds(col![-1.0, -1.0].as_ref(), col![1.0, 1.0].as_ref()).unwrap();
 //! let cfg = RmpcConfig {
-//!     plant,
+//!     plant: plant.into(),
 //!     period: 0.1,
 //!     constraints: z,
 //!     disturbance: Arc::new(Point::origin(1)),
 //!     error_norm: Norm::Inf,
 //!     q: mat![[1.0]],
 //!     r: mat![[0.1]],
+//!     rate: mat![[0.0]],
 //!     horizon: 5,
 //!     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
 //!     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },

@@ -23,7 +23,9 @@
 //!   the part driven by $u_{k-1}$ during the delay. The first interval runs
 //!   in the current mode $\delta_k$, the others in the candidate's δ, as in
 //!   eq. (9c). The integral is the quadratic form $\xi^\top M(\delta)\xi$ of
-//!   $\xi = (x_j, u_{j-1}, u_j)$, computed once per mode (Van Loan).
+//!   $\xi = (x_j, u_{j-1}, u_j)$, computed once per mode (Van Loan). A plant
+//!   given in discrete time has no motion between samples: the rule then
+//!   scores as [`SelectionRule::Paper`].
 //! - [`SelectionRule::Value`]: the first step of each plan on the model,
 //!   then the unconstrained infinite-horizon cost-to-go of the candidate's
 //!   delay, $\ell(\hat x_k, u_{k|k}) + z_{k+1}^\top P(\delta) z_{k+1} +
@@ -53,7 +55,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use faer::{Col, ColRef, Mat};
-use mpc::{ExpandedLti, RmpcConfig, discretize};
+use mpc::{ExpandedLti, RmpcConfig};
 
 use crate::mode::Mode;
 
@@ -159,7 +161,7 @@ impl Scorer {
         let mut interval = Vec::new();
         if rule == SelectionRule::Value {
             for md in modes {
-                let Ok(d) = discretize(&cfg.plant, cfg.period, md.delay) else {
+                let Ok(d) = cfg.plant.delayed(cfg.period, md.delay) else {
                     interval.clear();
                     break;
                 };
@@ -188,13 +190,17 @@ impl Scorer {
         if rule == SelectionRule::Interval {
             for md in modes {
                 // `Tables::build` validated every delay against the period.
-                let Ok(d) = discretize(&cfg.plant, cfg.period, md.delay) else {
+                // A discrete plant has no motion between samples to
+                // integrate: the rule falls back to the paper's cost.
+                let (Ok(d), Some(plant)) =
+                    (cfg.plant.delayed(cfg.period, md.delay), cfg.plant.continuous())
+                else {
                     interval.clear();
                     break;
                 };
                 let mut mm = interval_cost_matrix(
-                    cfg.plant.a(),
-                    cfg.plant.b(),
+                    plant.a(),
+                    plant.b(),
                     cfg.q.as_ref(),
                     cfg.r.as_ref(),
                     cfg.period,

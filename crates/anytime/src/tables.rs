@@ -83,13 +83,14 @@ pub(crate) struct PairTable {
 /// use std::sync::Arc;
 ///
 /// let cfg = RmpcConfig {
-///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap(),
+///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap().into(),
 ///     period: 0.1,
 ///     constraints: Polytope::from_bounds(col![-1.0, -1.0].as_ref(), col![1.0, 1.0].as_ref()).unwrap(),
 ///     disturbance: Arc::new(Point::origin(1)),
 ///     error_norm: Norm::Inf,
 ///     q: mat![[1.0]],
 ///     r: mat![[0.1]],
+///     rate: mat![[0.0]],
 ///     horizon: 5,
 ///     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
 ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
@@ -194,7 +195,9 @@ impl Tables {
         let first_models: Vec<Option<mpc::ExpandedLti>> = (0..modes.len())
             .map(|c| match &data[c] {
                 Some(_) => Ok(None),
-                None => mpc::discretize(&cfg.plant, cfg.period, modes[c].delay)
+                None => cfg
+                    .plant
+                    .delayed(cfg.period, modes[c].delay)
                     .map(|d| Some(mpc::ExpandedLti::new(&d)))
                     .map_err(|source| Error::Mpc { mode: c, source }),
             })

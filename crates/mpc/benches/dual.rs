@@ -35,7 +35,7 @@ type States = Vec<(Col<f64>, Col<f64>)>;
 fn closed_loop(qp: &CondensedQp, first: &ModeData, cfg: &RmpcConfig) -> States {
     let mut s = DualActiveSet::for_condensed(qp, DualSettings::default()).unwrap();
     let mut ws = QpWorkspace::new(qp);
-    let d = discretize(&cfg.plant, cfg.period, common::PAPER_SCALED[2].0).unwrap();
+    let d = cfg.plant.delayed(cfg.period, common::PAPER_SCALED[2].0).unwrap();
     let (mut x, mut u) = (col![40.0, 30.0, -3.0, 2.0], col![0.0, 0.0]);
     let mut g = common::Lcg(5);
     let mut out = Vec::new();

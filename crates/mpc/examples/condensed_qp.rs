@@ -20,13 +20,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = ContinuousLti::new(mat![[0.0, 1.0], [0.0, 0.0]], mat![[0.0], [1.0]])?;
     let z = Polytope::from_bounds(col![-5.0, -2.0, -1.0].as_ref(), col![5.0, 2.0, 1.0].as_ref())?;
     let cfg = RmpcConfig {
-        plant,
+        plant: plant.into(),
         period: 0.1,
         constraints: z,
         disturbance: Arc::new(Point::origin(2)),
         error_norm: Norm::Inf,
         q: Mat::identity(2, 2),
         r: mat![[0.1]],
+        rate: mat![[0.0]],
         horizon: 20,
         feedback: Feedback::Lqr {
             q: Mat::from_fn(3, 3, |i, j| if i == j && i < 2 { 1.0 } else { 0.0 }),

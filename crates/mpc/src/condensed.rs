@@ -74,6 +74,8 @@ pub struct CondensedQp {
     q_tilde: Mat<f64>,
     #[serde(with = "polytope::serde_faer::mat")]
     r: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
+    rate: Mat<f64>,
     tol: polytope::Tol,
 }
 
@@ -192,8 +194,16 @@ impl CondensedQp {
         let (phi, gamma) = offline::prediction_maps(ek, ex, n_h);
         let f_hat = &ex.f_hat;
         let q_tilde = f_hat * &cfg.q * f_hat.transpose();
-        let (hessian, f_z, c_z) =
+        let (mut hessian, mut f_z, mut c_z) =
             offline::condensed_cost(&phi, &gamma, &q_tilde, &cfg.r, nz, nu, n_h);
+        if cfg.rate.nrows() != nu || cfg.rate.ncols() != nu {
+            return Err(Error::Shape {
+                what: "rate weight rows and columns",
+                expected: nu,
+                found: cfg.rate.nrows().max(cfg.rate.ncols()),
+            });
+        }
+        offline::add_rate_cost((&mut hessian, &mut f_z, &mut c_z), &cfg.rate, nx, nu, n_h);
         // Constraint rows.
         let t = mode.tightening();
         let eps = mode.eps();
@@ -235,6 +245,7 @@ impl CondensedQp {
             b_mode: ex.b_hat.clone(),
             q_tilde,
             r: cfg.r.clone(),
+            rate: cfg.rate.clone(),
             tol: mode.tol(),
         })
     }
@@ -251,7 +262,7 @@ impl CondensedQp {
         let m = self.h0.nrows();
         let rz = self.z_rows.nrows();
         let stacked = nz.saturating_mul(n_h.saturating_add(2));
-        let checks: [(&'static str, usize, usize); 31] = [
+        let checks: [(&'static str, usize, usize); 32] = [
             ("n + m", nz, nx.saturating_add(nu)),
             ("Hessian rows", self.hessian.nrows(), nv),
             ("Hessian columns", self.hessian.ncols(), nv),
@@ -298,6 +309,11 @@ impl CondensedQp {
             ("Q̃ rows", self.q_tilde.nrows(), nz),
             ("Q̃ columns", self.q_tilde.ncols(), nz),
             ("R rows", self.r.nrows().saturating_mul(self.r.ncols()), nu.saturating_mul(nu)),
+            (
+                "rate weight rows",
+                self.rate.nrows().saturating_mul(self.rate.ncols()),
+                nu.saturating_mul(nu),
+            ),
             ("first B̂ columns", self.b_first.ncols().min(nu), self.b_first.ncols()),
         ];
         for (what, found, expected) in checks {
@@ -423,6 +439,7 @@ impl CondensedQp {
             &self.b_mode,
             &self.q_tilde,
             &self.r,
+            &self.rate,
         ];
         let cols = [&self.h0, &self.hg, &self.row_scale, &self.z_b, &self.z_g0];
         let f = std::mem::size_of::<f64>();
@@ -445,6 +462,11 @@ impl CondensedQp {
     /// $\tilde Q = \hat F Q \hat F^\top$ and $R$.
     pub fn weights(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
         (self.q_tilde.as_ref(), self.r.as_ref())
+    }
+    /// The rate weight $R_\Delta$ of $\Delta u_j = u_j - u_{j-1}$ (all zeros
+    /// for none; see [`RmpcConfig::rate`]).
+    pub fn rate_weight(&self) -> MatRef<'_, f64> {
+        self.rate.as_ref()
     }
 
     #[track_caller]

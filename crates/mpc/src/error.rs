@@ -44,6 +44,20 @@ pub enum Error {
         /// The sampling period.
         period: f64,
     },
+    /// A delay that a plant given in discrete time cannot represent: its
+    /// sampled $(A, B)$ fixes the input over the whole period, so only
+    /// $\delta = 0$ (the new input from the sampling instant) and
+    /// $\delta = T$ (the new input one period late) are exact.
+    #[error(
+        "a discrete-time plant admits only the delays 0 and the period {period} (the input \
+         applied at the sampling instant or one period late), found {delay}"
+    )]
+    DiscreteDelay {
+        /// The value found.
+        delay: f64,
+        /// The sampling period.
+        period: f64,
+    },
     /// An error bound ε is negative or not finite.
     #[error("the error bound must be non-negative and finite, found {eps}")]
     BadEps {

@@ -103,7 +103,7 @@ pub use invariant::Parallelism;
 pub use invariant::Structure;
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
-pub use model::{ContinuousLti, DelayedLti, discretize};
+pub use model::{ContinuousLti, DelayedLti, DiscreteLti, PlantModel, discretize};
 pub use qp::clarabel::{ClarabelQp, QpForm};
 pub use qp::dual::{DualActiveSet, DualSettings, DualSetup, DualSetupError, WarmStart};
 pub use qp::{QpSolver, QpStatus, Summary};

@@ -13,7 +13,7 @@ use crate::error::{Error, Result, check_finite, empty_error};
 use crate::error_shape::ErrorShape;
 use crate::expanded::ExpandedLti;
 use crate::lqr::{DareOptions, dlqr, transition_matrices};
-use crate::model::{ContinuousLti, DelayedLti, discretize};
+use crate::model::{DelayedLti, PlantModel};
 use crate::terminal::method::TerminalOptions;
 use crate::terminal::{
     KeyInputs, TerminalKey, TerminalProblem, TerminalRecord, TerminalSet, TerminalStore,
@@ -47,8 +47,9 @@ pub enum Feedback {
 /// The robust MPC problem apart from the estimator modes.
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct RmpcConfig {
-    /// The continuous-time plant.
-    pub plant: ContinuousLti,
+    /// The plant, in continuous time (sampled with delay by eq. 2) or in
+    /// discrete time ([`PlantModel`]).
+    pub plant: PlantModel,
     /// Sampling period T.
     pub period: f64,
     /// $\mathcal Z = \mathcal S \times \mathcal U$ on $z = (x, u_{k-1})$ ($n+m$ dimensions).
@@ -66,6 +67,13 @@ pub struct RmpcConfig {
     /// Stage cost $u^\top R u$ ($m$ square, $\succ 0$).
     #[serde(with = "polytope::serde_faer::mat")]
     pub r: Mat<f64>,
+    /// Rate cost $\Delta u^\top R_\Delta \Delta u$ on $\Delta u_j = u_j -
+    /// u_{j-1}$ ($m$ square, $\succeq 0$; all zeros for none), added to the
+    /// stage cost for $j = 0..N$ with $u_{-1}$ the previous input that
+    /// $\bar z_0$ carries (eq. 8). It changes the cost (9a) only, not the
+    /// constraints, so Theorem 2 holds as without it.
+    #[serde(with = "polytope::serde_faer::mat")]
+    pub rate: Mat<f64>,
     /// Horizon N ≥ 1.
     pub horizon: usize,
     /// Candidate feedback.
@@ -113,6 +121,8 @@ impl RmpcConfig {
             ("Q columns", self.q.ncols(), n),
             ("R rows", self.r.nrows(), m),
             ("R columns", self.r.ncols(), m),
+            ("rate weight rows", self.rate.nrows(), m),
+            ("rate weight columns", self.rate.ncols(), m),
         ];
         for (what, found, expected) in shapes {
             if found != expected {
@@ -121,6 +131,7 @@ impl RmpcConfig {
         }
         check_finite("Q", self.q.as_ref())?;
         check_finite("R", self.r.as_ref())?;
+        check_finite("rate weight", self.rate.as_ref())?;
         match &self.feedback {
             Feedback::Lqr { q, r } => {
                 for (what, found, expected) in [
@@ -482,7 +493,7 @@ impl ModeData {
             ControlFlow::Break(()) => Err(Error::Cancelled),
         };
         report(Phase::Setup)?;
-        let delayed = discretize(&cfg.plant, cfg.period, delay)?;
+        let delayed = cfg.plant.delayed(cfg.period, delay)?;
         let expanded = ExpandedLti::new(&delayed);
         let n_h = cfg.horizon;
         let (gains, terminal_gain) = candidate_gains(&cfg.feedback, &expanded, n_h)?;

@@ -1,9 +1,28 @@
-//! Continuous-time plants and their discretization with an actuation delay.
+//! Plants and their sampled form with an actuation delay.
 //!
 //! This module owns [`ContinuousLti`] and [`discretize`], which implements
 //! paper eq. (2): sampling $\dot x = A_c x + B_c u$ with period $T$ when the
-//! new input is applied $\delta$ seconds after the sampling instant. It is the
-//! only place in the workspace that uses nalgebra (for the matrix
+//! new input is applied $\delta$ seconds after the sampling instant; the
+//! plant given directly in discrete time, [`DiscreteLti`]
+//! ($x_{k+1} = A x_k + B u_k + w_k$ at period $T$); and [`PlantModel`], the
+//! plant of an [`RmpcConfig`](crate::RmpcConfig) in either form, with the
+//! one map [`PlantModel::delayed`] to eq. (2).
+//!
+//! # The delay model of a discrete plant
+//! Eq. (2) splits the period at $\delta$: $B_1(\delta)$ weighs the previous
+//! input over $[0, \delta)$ and $B_2(\delta)$ the new one over
+//! $[\delta, T)$, both integrals of $e^{A_c s}$. A discrete $(A, B)$ holds
+//! only the integral over the whole period, so the split is exact for the
+//! two ends only: $\delta = 0$ gives $(B_1, B_2) = (0, B)$ (the new input
+//! from the sampling instant) and $\delta = T$ gives $(B, 0)$ (the input one
+//! period late). Any other delay is [`Error::DiscreteDelay`]: recovering
+//! $A_c$ from $A$ (a matrix logarithm) is not unique and not always real, so
+//! a plant with an intermediate delay must be given in continuous time.
+//! For the two admissible delays the result is the same, bit for bit, as
+//! [`discretize`] of a continuous plant whose $e^{A_c T}$ and
+//! $\int_0^T e^{A_c s} ds\,B_c$ are the given $A$ and $B$.
+//!
+//! It is the only place in the workspace that uses nalgebra (for the matrix
 //! exponential); everything public is faer.
 
 use crate::error::{Error, Result, check_finite};
@@ -153,6 +172,129 @@ pub fn discretize(sys: &ContinuousLti, period: f64, delay: f64) -> Result<Delaye
     check_finite("B1", b1.as_ref())?;
     check_finite("B2", b2.as_ref())?;
     Ok(DelayedLti { a, b1, b2 })
+}
+
+/// A plant given in discrete time at the sampling period $T$:
+/// $x_{k+1} = A x_k + B u_k + w_k$, e.g. from identification (see the
+/// [module docs](crate::model) for how the delay of eq. 2 applies to it).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DiscreteLti {
+    #[serde(with = "polytope::serde_faer::mat")]
+    a: Mat<f64>,
+    #[serde(with = "polytope::serde_faer::mat")]
+    b: Mat<f64>,
+}
+
+impl DiscreteLti {
+    /// A plant with `n` states and `m` inputs.
+    ///
+    /// # Errors
+    /// As [`ContinuousLti::new`] (the shapes are those of $A$ and $B$).
+    pub fn new(a: Mat<f64>, b: Mat<f64>) -> Result<Self> {
+        let ContinuousLti { a, b } = ContinuousLti::new(a, b)?;
+        Ok(DiscreteLti { a, b })
+    }
+
+    /// $A$.
+    pub fn a(&self) -> MatRef<'_, f64> {
+        self.a.as_ref()
+    }
+    /// $B$.
+    pub fn b(&self) -> MatRef<'_, f64> {
+        self.b.as_ref()
+    }
+
+    /// Eq. (2) for this plant: $(A, 0, B)$ for $\delta = 0$ and $(A, B, 0)$
+    /// for $\delta = T$.
+    ///
+    /// # Errors
+    /// [`Error::BadPeriod`] unless `0 < period < ∞`; [`Error::BadDelay`]
+    /// unless `0 ≤ delay ≤ period`; [`Error::DiscreteDelay`] for any delay
+    /// strictly between.
+    ///
+    /// # Example
+    /// ```
+    /// use faer::mat;
+    /// use mpc::DiscreteLti;
+    /// let p = DiscreteLti::new(mat![[1.0]], mat![[0.1]]).unwrap();
+    /// let late = p.delayed(0.1, 0.1).unwrap();
+    /// assert_eq!((late.b1[(0, 0)], late.b2[(0, 0)]), (0.1, 0.0));
+    /// assert!(p.delayed(0.1, 0.05).is_err());
+    /// ```
+    pub fn delayed(&self, period: f64, delay: f64) -> Result<DelayedLti> {
+        if !(period.is_finite() && period > 0.0) {
+            return Err(Error::BadPeriod { period });
+        }
+        if !(delay.is_finite() && (0.0..=period).contains(&delay)) {
+            return Err(Error::BadDelay { delay, period });
+        }
+        let zero = Mat::zeros(self.a.nrows(), self.b.ncols());
+        let (b1, b2) = if delay == 0.0 {
+            (zero, self.b.clone())
+        } else if delay == period {
+            (self.b.clone(), zero)
+        } else {
+            return Err(Error::DiscreteDelay { delay, period });
+        };
+        Ok(DelayedLti { a: self.a.clone(), b1, b2 })
+    }
+}
+
+/// The plant of a robust MPC problem, in continuous or in discrete time.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum PlantModel {
+    /// $\dot x = A_c x + B_c u$, sampled by [`discretize`] (paper eq. 2).
+    Continuous(ContinuousLti),
+    /// $x_{k+1} = A x_k + B u_k$ at the period (see [`DiscreteLti::delayed`]).
+    Discrete(DiscreteLti),
+}
+
+impl From<ContinuousLti> for PlantModel {
+    fn from(p: ContinuousLti) -> Self {
+        PlantModel::Continuous(p)
+    }
+}
+
+impl From<DiscreteLti> for PlantModel {
+    fn from(p: DiscreteLti) -> Self {
+        PlantModel::Discrete(p)
+    }
+}
+
+impl PlantModel {
+    /// Number of states $n$.
+    pub fn nx(&self) -> usize {
+        match self {
+            PlantModel::Continuous(p) => p.nx(),
+            PlantModel::Discrete(p) => p.a.nrows(),
+        }
+    }
+    /// Number of inputs $m$.
+    pub fn nu(&self) -> usize {
+        match self {
+            PlantModel::Continuous(p) => p.nu(),
+            PlantModel::Discrete(p) => p.b.ncols(),
+        }
+    }
+    /// The continuous plant, if the model is one.
+    pub fn continuous(&self) -> Option<&ContinuousLti> {
+        match self {
+            PlantModel::Continuous(p) => Some(p),
+            PlantModel::Discrete(_) => None,
+        }
+    }
+
+    /// The sampled model of eq. (2) with period `period` and delay `delay`:
+    /// [`discretize`] or [`DiscreteLti::delayed`].
+    ///
+    /// # Errors
+    /// Theirs.
+    pub fn delayed(&self, period: f64, delay: f64) -> Result<DelayedLti> {
+        match self {
+            PlantModel::Continuous(p) => discretize(p, period, delay),
+            PlantModel::Discrete(p) => p.delayed(period, delay),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -3,10 +3,12 @@
 //! This module owns the simulated plant, paper eq. (2):
 //! $x_{k+1} = A x_k + B_1(\delta_k) u_{k-1} + B_2(\delta_k) u_k + w_k$, with
 //! the delay $\delta_k$ of the mode in force at step $k$. The matrices of
-//! every mode are computed once (by [`mpc::discretize`]).
+//! every mode are computed once (by [`mpc::PlantModel::delayed`]: the
+//! sampling of a continuous plant, or a discrete plant's $(A, B)$ split at
+//! $\delta = 0$ or $\delta = T$).
 
 use faer::{Col, ColRef, Mat};
-use mpc::{ContinuousLti, discretize};
+use mpc::PlantModel;
 
 /// $A$ and, per mode, $B_1(\delta_i)$ and $B_2(\delta_i)$.
 #[derive(Debug, Clone)]
@@ -17,16 +19,16 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// Discretizes `sys` with period `period` for each delay of `delays`.
+    /// Samples `sys` with period `period` for each delay of `delays`.
     ///
     /// # Errors
-    /// As [`mpc::discretize`].
-    pub fn new(sys: &ContinuousLti, period: f64, delays: &[f64]) -> Result<Self, mpc::Error> {
+    /// As [`mpc::PlantModel::delayed`].
+    pub fn new(sys: &PlantModel, period: f64, delays: &[f64]) -> Result<Self, mpc::Error> {
         let mut a = Mat::zeros(sys.nx(), sys.nx());
         let mut b1 = Vec::with_capacity(delays.len());
         let mut b2 = Vec::with_capacity(delays.len());
         for &d in delays {
-            let m = discretize(sys, period, d)?;
+            let m = sys.delayed(period, d)?;
             a = m.a;
             b1.push(m.b1);
             b2.push(m.b2);

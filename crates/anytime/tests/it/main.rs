@@ -16,13 +16,14 @@ fn double_integrator() -> RmpcConfig {
     let z = Polytope::from_bounds(col![-5.0, -2.0, -1.0].as_ref(), col![5.0, 2.0, 1.0].as_ref())
         .unwrap();
     RmpcConfig {
-        plant,
+        plant: plant.into(),
         period: 0.1,
         constraints: z,
         disturbance: Arc::new(Point::origin(2)),
         error_norm: Norm::Inf,
         q: Mat::identity(2, 2),
         r: mat![[0.1]],
+        rate: mat![[0.0]],
         horizon: 20,
         feedback: Feedback::Lqr {
             q: Mat::from_fn(3, 3, |i, j| if i == j && i < 2 { 1.0 } else { 0.0 }),
@@ -85,7 +86,7 @@ fn closed_loop(c: &mut Controller, x0: Col<f64>, steps: usize, seed: u64, vertic
             panic!("step {k}: no mode feasible: {:?}", step.modes);
         };
         // Theorem 1: u_k ∈ U and the next true state in S, checked on z = (x, u).
-        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        let d = cfg.plant.delayed(cfg.period, c.modes()[mode].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
         let zk = Col::from_fn(3, |i| if i < 2 { x[i] } else { input[0] });
         worst = worst.min(-z.max_violation(zk.as_ref()));
@@ -166,7 +167,7 @@ fn auto_parallelism_calibrates_without_touching_the_decisions() {
             assert_eq!(p.cost.to_bits(), q.cost.to_bits(), "step {k}");
         }
         let Decision::Apply { input, mode } = a.decision else { panic!("step {k}: infeasible") };
-        let d = mpc::discretize(&double_integrator().plant, 0.1, modes()[mode].delay).unwrap();
+        let d = double_integrator().plant.delayed(0.1, modes()[mode].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
     }
 }
@@ -208,7 +209,7 @@ fn prepare_at_every_step_keeps_the_decisions_and_saves_the_iterations() {
         assert_eq!(prep.prepare(), 0, "step {k}: prepared once");
         switches += usize::from(*mb != before);
         prepared += 1;
-        let d = mpc::discretize(&double_integrator().plant, 0.1, modes()[before].delay).unwrap();
+        let d = double_integrator().plant.delayed(0.1, modes()[before].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * ua;
     }
     assert!(switches >= 1 && prepared == 60, "{switches} switches, {prepared} prepared");
@@ -371,7 +372,7 @@ fn dual_active_set_agrees_with_clarabel_on_a_closed_loop() {
         };
         assert_eq!(ma, mb, "step {k}: different mode choice");
         assert!((ua[0] - ub[0]).abs() <= 1e-6 * (1.0 + ub[0].abs()), "step {k}: {ua:?} vs {ub:?}");
-        let d = mpc::discretize(&cfg.plant, cfg.period, delay).unwrap();
+        let d = cfg.plant.delayed(cfg.period, delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * ua;
         // Keep the two controllers on the same trajectory.
         ipm.reset(*ma, ua.as_ref()).unwrap();
@@ -411,7 +412,7 @@ fn tiny_iteration_cap_falls_back_to_the_shifted_plan() {
         } else {
             assert!(!step.fallback, "step {k} solved normally");
         }
-        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        let d = cfg.plant.delayed(cfg.period, c.modes()[mode].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
         let z = Col::from_fn(3, |i| if i < 2 { x[i] } else { input[0] });
         assert!(cfg.constraints.contains(z.as_ref(), Tol::DEFAULT), "step {k}: {z:?}");
@@ -474,7 +475,7 @@ fn estimate_faults_fall_back_to_the_shifted_plan() {
             assert_eq!(*next, mode, "step {k}: a fallback keeps the plan's mode");
         }
         assert!(input[0].abs() <= 1.0 + 1e-12, "step {k}: u = {}", input[0]);
-        let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+        let d = cfg.plant.delayed(cfg.period, c.modes()[mode].delay).unwrap();
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
     }
     // The cap was for one step only: the next step solves normally.
@@ -509,7 +510,7 @@ fn priming_changes_the_work_not_the_decisions() {
             let Decision::Apply { mode: next, input } = s.decision else { panic!("step {k}") };
             out.push((next, input[0]));
             let cfg = double_integrator();
-            let d = mpc::discretize(&cfg.plant, cfg.period, c.modes()[mode].delay).unwrap();
+            let d = cfg.plant.delayed(cfg.period, c.modes()[mode].delay).unwrap();
             x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * &input;
         }
         (out, first_iters)
@@ -560,8 +561,7 @@ fn warm_start_variants_agree() {
         let Decision::Apply { input, .. } = &steps[0].decision else { panic!("step {k}") };
         // A nominal plant step (the estimate is exact here); every controller
         // applied the same input.
-        let d = mpc::discretize(&cfg.plant, cfg.period, cs[0].modes()[steps[0].current_mode].delay)
-            .unwrap();
+        let d = cfg.plant.delayed(cfg.period, cs[0].modes()[steps[0].current_mode].delay).unwrap();
         let u_prev = if k == 0 { col![0.0] } else { last.clone() };
         x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
         last = input.clone();
@@ -654,8 +654,7 @@ fn mode_switches_start_from_the_previous_modes_working_sets() {
                 cold_iters += sc.modes.iter().map(|o| o.iterations).sum::<u32>();
             }
             current = sw.current_mode;
-            let d = mpc::discretize(&cfg.plant, cfg.period, warm.modes()[sw.current_mode].delay)
-                .unwrap();
+            let d = cfg.plant.delayed(cfg.period, warm.modes()[sw.current_mode].delay).unwrap();
             x = &d.a * &x + &d.b1 * &u_prev + &d.b2 * input;
             u_prev = input.clone();
         }

@@ -2,7 +2,8 @@
 //! per mode pair by [`CondensedQp::build`](crate::CondensedQp::build).
 //!
 //! This module owns the prediction maps $\Phi_j, \Gamma_j$ of eq. (9b)–(9c)
-//! ([`prediction_maps`]), the condensed cost (9a) ([`condensed_cost`]) and
+//! ([`prediction_maps`]), the condensed cost (9a) ([`condensed_cost`], with
+//! the rate cost on $\Delta u$ of [`add_rate_cost`]) and
 //! the constraint rows of eq. (9f)–(9g) with the tightening of eq. (14)
 //! ([`constraint_rows`]), scaled to unit norm on $U$ ([`scale_rows`]).
 
@@ -86,6 +87,44 @@ pub(super) fn condensed_cost(
     // Symmetrize.
     let hessian = Mat::from_fn(nv, nv, |i, j| 0.5 * (hessian[(i, j)] + hessian[(j, i)]));
     (hessian, f_z, c_z)
+}
+
+/// Adds the rate cost $\sum_{j=0}^{N} \Delta u_j^\top W \Delta u_j$,
+/// $\Delta u_j = u_j - u_{j-1}$, to the condensed cost `(H, F_z, C)` of
+/// [`condensed_cost`] (with $W$ the symmetric part of `rate`, and $u_{-1} =
+/// P\bar z_0$ the last $m$ entries of $\bar z_0$, eq. 8): $H$ gains $2W$ on
+/// the diagonal blocks ($4W$ for $j < N$) and $-2W$ next to them, the block
+/// of $u_0$ in $F_z$ gains $-2WP$ and $C$ gains $P^\top W P$. An all-zero
+/// `rate` adds nothing (the cost is the same, bit for bit).
+pub(super) fn add_rate_cost(
+    (hessian, f_z, c_z): (&mut Mat<f64>, &mut Mat<f64>, &mut Mat<f64>),
+    rate: &Mat<f64>,
+    nx: usize,
+    nu: usize,
+    n_h: usize,
+) {
+    if rate.col_iter().all(|c| c.iter().all(|&v| v == 0.0)) {
+        return;
+    }
+    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
+    for j in 0..=n_h {
+        let diag = if j < n_h { 4.0 } else { 2.0 };
+        for a in 0..nu {
+            for b in 0..nu {
+                hessian[(j * nu + a, j * nu + b)] += diag * w(a, b);
+                if j < n_h {
+                    hessian[(j * nu + a, (j + 1) * nu + b)] -= 2.0 * w(a, b);
+                    hessian[((j + 1) * nu + a, j * nu + b)] -= 2.0 * w(a, b);
+                }
+            }
+        }
+    }
+    for a in 0..nu {
+        for b in 0..nu {
+            f_z[(a, nx + b)] -= 2.0 * w(a, b);
+            c_z[(nx + a, nx + b)] += w(a, b);
+        }
+    }
 }
 
 /// The constraint rows of problem (9) before scaling: the rows of

@@ -98,3 +98,26 @@ fn disturbance_bound_is_sound_and_tight() {
         assert!(hf - best < 1e-2 * best.max(1e-12) + 1e-9, "fine bound not tight: {hf} vs {best}");
     }
 }
+
+/// A discrete plant equal to the sampling of a continuous one gives, at
+/// δ = 0 and δ = T, the same eq. (2) bit for bit; other delays are refused.
+#[test]
+fn discrete_plant_matches_the_sampled_continuous_one_at_both_ends() {
+    let sys = double_integrator();
+    let t = 0.02;
+    let full = discretize(&sys, t, 0.0).unwrap();
+    let disc = DiscreteLti::new(full.a.clone(), full.b2.clone()).unwrap();
+    let model = PlantModel::from(disc.clone());
+    assert_eq!((model.nx(), model.nu()), (4, 2));
+    assert!(model.continuous().is_none());
+    for delay in [0.0, t] {
+        assert_eq!(model.delayed(t, delay).unwrap(), discretize(&sys, t, delay).unwrap());
+    }
+    assert!(matches!(disc.delayed(t, 0.005), Err(Error::DiscreteDelay { .. })));
+    assert!(matches!(disc.delayed(t, 0.03), Err(Error::BadDelay { .. })));
+    assert!(matches!(disc.delayed(0.0, 0.0), Err(Error::BadPeriod { .. })));
+    assert!(matches!(DiscreteLti::new(mat![[1.0, 0.0]], mat![[1.0]]), Err(Error::Shape { .. })));
+    let cont = PlantModel::from(sys.clone());
+    assert_eq!(cont.delayed(t, 0.005).unwrap(), discretize(&sys, t, 0.005).unwrap());
+    assert_eq!(cont.continuous(), Some(&sys));
+}

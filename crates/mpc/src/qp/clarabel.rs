@@ -32,7 +32,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use dualqp::{Status, Summary};
-use faer::{ColMut, ColRef};
+use faer::{ColMut, ColRef, MatRef};
 use std::time::Duration;
 
 /// How [`ClarabelQp`] poses the QP.
@@ -134,6 +134,38 @@ fn csc(nrows: usize, ncols: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix
     CscMatrix::new(nrows, ncols, colptr, rowval, nzval)
 }
 
+/// The upper-triangle triplets of the rate cost's Hessian on the inputs
+/// $u_j$ at `u_off + j·nu` (see `condensed::offline::add_rate_cost`: $4W$ on
+/// the diagonal blocks $j < N$, $2W$ on the last, $-2W$ next to them; the
+/// linear and constant parts are in $f$ and the constant of the condensed
+/// form). Nothing for an all-zero weight.
+fn rate_terms(
+    pt: &mut Vec<(usize, usize, f64)>,
+    rate: MatRef<'_, f64>,
+    u_off: usize,
+    nu: usize,
+    n_h: usize,
+) {
+    if rate.col_iter().all(|c| c.iter().all(|&v| v == 0.0)) {
+        return;
+    }
+    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
+    for j in 0..=n_h {
+        let diag = if j < n_h { 4.0 } else { 2.0 };
+        for a in 0..nu {
+            for b in 0..nu {
+                let (row, col) = (u_off + j * nu + a, u_off + j * nu + b);
+                if row <= col && w(a, b) != 0.0 {
+                    pt.push((row, col, diag * w(a, b)));
+                }
+                if j < n_h && w(a, b) != 0.0 {
+                    pt.push((row, col + nu, -2.0 * w(a, b)));
+                }
+            }
+        }
+    }
+}
+
 impl ClarabelQp {
     /// Poses `qp` in the given form.
     ///
@@ -231,6 +263,7 @@ impl ClarabelQp {
                 }
             }
         }
+        rate_terms(&mut pt, qp.rate_weight(), u_off, nu, n_h);
         let [(_, b_first), (a_mode, b_mode)] = qp.models();
         let mut at = Vec::new();
         // Equalities: ζ_1 − B̂_k u_0 = 0; ζ_{j+1} − Â ζ_j − B̂ u_j = 0.

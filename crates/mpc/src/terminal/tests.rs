@@ -28,13 +28,14 @@ fn separable(choice: TerminalChoice) -> RmpcConfig {
     .unwrap();
     let qk = Mat::from_fn(6, 6, |i, j| if i == j && i < 4 { 1.0 } else { 0.0 });
     RmpcConfig {
-        plant: ContinuousLti::new(a, b).unwrap(),
+        plant: ContinuousLti::new(a, b).unwrap().into(),
         period: 0.02,
         constraints: z,
         disturbance: Arc::new(Point::origin(4)),
         error_norm: Norm::Inf,
         q: Mat::identity(4, 4),
         r: Mat::<f64>::identity(2, 2) * 0.1,
+        rate: Mat::zeros(2, 2),
         horizon: 10,
         feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
         terminal: TerminalOptions { choice, ..Default::default() },

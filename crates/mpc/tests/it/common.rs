@@ -26,13 +26,14 @@ pub fn case_study(horizon: usize, choice: TerminalChoice) -> RmpcConfig {
         qk[(i, i)] = 1.0;
     }
     RmpcConfig {
-        plant: case_study_plant(),
+        plant: case_study_plant().into(),
         period: 0.02,
         constraints: case_study_constraints(),
         disturbance: Arc::new(Point::origin(4)),
         error_norm: Norm::Inf,
         q: Mat::identity(4, 4),
         r: Mat::<f64>::identity(2, 2) * 0.1,
+        rate: Mat::zeros(2, 2),
         horizon,
         feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
         terminal: TerminalOptions { choice, ..Default::default() },
@@ -77,13 +78,14 @@ pub fn config_1d(horizon: usize, delay: f64, w: f64) -> RmpcConfig {
     let origin =
         Polytope::from_bounds(col![0.0, 0.0, 0.0].as_ref(), col![0.0, 0.0, 0.0].as_ref()).unwrap();
     RmpcConfig {
-        plant: plant_1d(),
+        plant: plant_1d().into(),
         period: T1,
         constraints: z,
         disturbance: Arc::new(Hyperrectangle::new(col![0.0, 0.0], col![w, w]).unwrap()),
         error_norm: Norm::Inf,
         q: Mat::identity(2, 2),
         r: mat![[0.5]],
+        rate: mat![[0.0]],
         horizon,
         feedback: Feedback::Gain(deadbeat_gain(delay)),
         terminal: TerminalOptions {

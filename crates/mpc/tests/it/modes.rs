@@ -89,7 +89,7 @@ fn empty_stage_is_reported_with_stage_and_row() {
     let sum: f64 = conflict.rows.iter().map(|r| r.multiplier * r.rhs).sum();
     assert!(sum < 0.0, "λᵀb = {sum} must be negative");
     // Rebuild the tightening independently and check.
-    let d = discretize(&cfg.plant, cfg.period, 0.1).unwrap();
+    let d = cfg.plant.delayed(cfg.period, 0.1).unwrap();
     let e = ExpandedLti::new(&d);
     let ls = transition_matrices(e.a_hat.as_ref(), e.b_hat.as_ref(), &vec![deadbeat_gain(0.1); 6]);
     let t = Tightening::new(

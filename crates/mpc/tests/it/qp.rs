@@ -463,3 +463,47 @@ fn dual_memory_of_the_case_study() {
         }
     }
 }
+
+/// The rate cost Σ_j Δu_jᵀ R_Δ Δu_j (Δu_j = u_j − u_{j−1}, j = 0..N, with
+/// u_{−1} the previous input of z̄_0) in the condensed cost is the direct sum,
+/// and both clarabel forms solve the same problem with it.
+#[test]
+fn rate_cost_matches_its_definition_and_both_forms_agree() {
+    let (mut cfg, modes) = case_study_modes(6);
+    let plain = CondensedQp::build(&modes[1], &modes[2], &cfg).unwrap();
+    cfg.rate = Mat::from_fn(2, 2, |i, j| if i == j { 0.3 } else { 0.1 });
+    let qp = CondensedQp::build(&modes[1], &modes[2], &cfg).unwrap();
+    let (x, u_prev) = (col![12.0, -3.0, 4.0, 1.0], col![3.0, -1.0]);
+    let mut g = Lcg(7);
+    for _ in 0..5 {
+        let u = Col::from_fn(qp.nvars(), |_| g.uniform(-20.0, 20.0));
+        let mut rate = 0.0;
+        for j in 0..=qp.horizon() {
+            let d = Col::from_fn(2, |i| {
+                u[2 * j + i] - if j == 0 { u_prev[i] } else { u[2 * (j - 1) + i] }
+            });
+            let wd: Col<f64> = &cfg.rate * &d;
+            rate += d.transpose() * &wd;
+        }
+        let (with, without) = (
+            qp.cost(x.as_ref(), u_prev.as_ref(), u.as_ref()),
+            plain.cost(x.as_ref(), u_prev.as_ref(), u.as_ref()),
+        );
+        assert!(
+            (with - without - rate).abs() < 1e-9 * (1.0 + with.abs()),
+            "{with} − {without} ≠ {rate}"
+        );
+    }
+    let mut costs = Vec::new();
+    for form in [QpForm::Condensed, QpForm::ExplicitState] {
+        let mut solver = ClarabelQp::new(&qp, form).unwrap();
+        let sol = qp.solve(&mut solver, x.as_ref(), u_prev.as_ref(), modes[1].eps());
+        assert_eq!(sol.status, QpStatus::Solved, "{form:?}");
+        costs.push(sol.cost);
+    }
+    assert!((costs[0] - costs[1]).abs() < 1e-6 * (1.0 + costs[0].abs()), "{costs:?}");
+    // An all-zero weight is no rate cost, bit for bit.
+    cfg.rate = Mat::zeros(2, 2);
+    let zero = CondensedQp::build(&modes[1], &modes[2], &cfg).unwrap();
+    assert_eq!(zero.hessian(), plain.hessian());
+}

@@ -22,6 +22,8 @@
 //! alone, into reused buffers: the loop allocates nothing inside it (the
 //! `alloc` test of `tests` counts it for every controller kind).
 
+mod output_rows;
+mod plant_model;
 mod prepare;
 
 pub use prepare::{MAGNITUDE_LIMIT, PRODUCT_LIMIT};

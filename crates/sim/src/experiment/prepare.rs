@@ -18,18 +18,17 @@ use std::path::Path;
 use std::sync::Arc;
 
 use faer::{Col, Mat, Side};
-use mpc::{ContinuousLti, ErrorShape, Feedback, RmpcConfig, TerminalChoice, TerminalOptions};
+use mpc::{ErrorShape, Feedback, RmpcConfig, TerminalChoice, TerminalOptions};
 use polytope::{Ball, Hyperrectangle, Point, Polytope, Tol};
 
 use super::Experiment;
 use crate::closed_loop::LoopSetup;
 use crate::estimator::{Disturbance, Estimator, ModeErrors};
 use crate::faults::FaultDraws;
-use crate::plant::Plant;
 use crate::scenario::error_set::mode_error_set;
 use crate::scenario::{
-    DisturbanceSpec, EstimatorSpec, FeedbackSpec, FieldPath, MEMORY_LIMIT_BYTES, R, Reason,
-    Scenario, ScenarioError, SetSpec, TerminalMethodSpec, invalid, to_col, to_mat,
+    DisturbanceSpec, EstimatorSpec, FeedbackSpec, FieldPath, MEMORY_LIMIT_BYTES, PlantKind, R,
+    Reason, Scenario, ScenarioError, SetSpec, TerminalMethodSpec, invalid, to_col, to_mat,
 };
 
 /// The largest magnitude of a number that enters products: a bound, a
@@ -102,47 +101,8 @@ impl Scenario {
     pub fn prepare(&self) -> R<Experiment> {
         let (s_set, u_set) = self.check()?;
         let n = self.n();
-        let plant_field = FieldPath::key("plant");
-        let sys = ContinuousLti::new(to_mat(&self.plant.a), to_mat(&self.plant.b))
-            .map_err(|_| invalid(plant_field.then("a"), Reason::EmptySet))?;
         let delays: Vec<f64> = self.modes.iter().map(|m| m.delay).collect();
-        // e^{A_c T} of eq. (2), once per mode: an overflow names the plant.
-        let overflow = || {
-            invalid(
-                plant_field.then("a"),
-                Reason::Magnitude {
-                    value: inf_norm(&self.plant.a) * self.plant.period,
-                    limit: 700.0,
-                    what: "e^{A_c T} (the discretization of eq. 2)",
-                },
-            )
-        };
-        // The scaling and squaring of e^{M T} (M = [A_c B_c; 0 0], eq. 2)
-        // needs ‖M‖ T finite and moderate: e^{700} is near the largest
-        // double. Checked before the exponential is attempted.
-        let aug = self
-            .plant
-            .a
-            .iter()
-            .zip(&self.plant.b)
-            .map(|(ra, rb)| ra.iter().chain(rb).map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
-            * self.plant.period;
-        if aug.is_nan() || aug > 700.0 {
-            let field = if inf_norm(&self.plant.a) * self.plant.period > 350.0 { "a" } else { "b" };
-            return Err(invalid(
-                plant_field.then(field),
-                Reason::Magnitude {
-                    value: aug,
-                    limit: 700.0,
-                    what: "e^{[A_c B_c] T} (the discretization of eq. 2; ‖[A_c B_c]‖·T)",
-                },
-            ));
-        }
-        let plant = Plant::new(&sys, self.plant.period, &delays).map_err(|_| overflow())?;
-        if !plant.is_finite() {
-            return Err(overflow());
-        }
+        let (sys, plant) = self.plant_models(&delays)?;
         let feedback = match &self.feedback {
             FeedbackSpec::Lqr { q, r } => Feedback::Lqr { q: to_mat(q), r: to_mat(r) },
             FeedbackSpec::Gain { k } => Feedback::Gain(to_mat(k)),
@@ -156,6 +116,7 @@ impl Scenario {
             error_norm: self.error_norm.norm(),
             q: to_mat(&self.cost.q),
             r: to_mat(&self.cost.r),
+            rate: self.rate_weight(),
             horizon: self.horizon,
             feedback,
             terminal: self.terminal_options(),
@@ -235,6 +196,11 @@ impl Scenario {
                 Arc::new(Ball::centered(norm.norm(), n, *radius).map_err(|_| field())?)
             }
         })
+    }
+
+    /// The rate weight $R_\Delta$ of `[cost] rate` (zeros without it).
+    fn rate_weight(&self) -> Mat<f64> {
+        self.cost.rate.as_deref().map_or_else(|| Mat::zeros(self.m(), self.m()), to_mat)
     }
 
     /// The terminal-set options.
@@ -346,6 +312,10 @@ impl Scenario {
         for (i, md) in self.modes.iter().enumerate() {
             let p = modes.at(i);
             check_range(&p.then("delay"), md.delay, 0.0, t)?;
+            if self.plant.kind == PlantKind::Discrete && md.delay != 0.0 && md.delay != t {
+                let reason = Reason::DiscreteDelay { delay: md.delay, period: t };
+                return Err(invalid(p.then("delay"), reason));
+            }
             let (_, shape) = mode_error_set(&p, &md.eps, md.error.as_ref(), n)?;
             let eps = md.eps.scale();
             check_range(&p.then("eps"), eps, 0.0, f64::INFINITY)?;
@@ -431,6 +401,7 @@ impl Scenario {
     fn check_constraints_and_weights(&self, n: usize, m: usize) -> R<(Polytope, Polytope)> {
         let c = FieldPath::key("constraints");
         let s = set_polytope(&c.then("state"), &self.constraints.state, n)?;
+        let s = self.with_output_rows(s, n, m)?;
         let u = set_polytope(&c.then("input"), &self.constraints.input, m)?;
 
         // The stage cost on the sets: x'Qx over S, u'Ru over U (and the
@@ -440,6 +411,10 @@ impl Scenario {
         let cost = FieldPath::key("cost");
         check_weight(&cost.then("q"), &self.cost.q, n, false, rs, "the stage cost x'Qx on S")?;
         check_weight(&cost.then("r"), &self.cost.r, m, true, ru, "the stage cost u'Ru on U")?;
+        if let Some(rate) = &self.cost.rate {
+            let what = "the rate cost Δu'R_Δ Δu on U − U";
+            check_weight(&cost.then("rate"), rate, m, false, 2.0 * ru, what)?;
+        }
 
         let fb = FieldPath::key("feedback");
         match &self.feedback {
@@ -578,7 +553,7 @@ fn check_range(p: &FieldPath, v: f64, lo: f64, hi: f64) -> R<()> {
     Ok(())
 }
 
-fn check_vec(p: &FieldPath, v: &[f64], n: usize) -> R<()> {
+pub(super) fn check_vec(p: &FieldPath, v: &[f64], n: usize) -> R<()> {
     if v.len() != n {
         return Err(invalid(p.clone(), Reason::Length { expected: n, found: v.len() }));
     }
@@ -588,7 +563,7 @@ fn check_vec(p: &FieldPath, v: &[f64], n: usize) -> R<()> {
     Ok(())
 }
 
-fn check_matrix(p: &FieldPath, rows: &[Vec<f64>], nr: usize, nc: usize) -> R<()> {
+pub(super) fn check_matrix(p: &FieldPath, rows: &[Vec<f64>], nr: usize, nc: usize) -> R<()> {
     if rows.len() != nr {
         return Err(invalid(p.clone(), Reason::Length { expected: nr, found: rows.len() }));
     }
@@ -628,7 +603,7 @@ fn check_weight(
 }
 
 /// [`Reason::Magnitude`] for the first value above [`MAGNITUDE_LIMIT`].
-fn check_magnitudes<'a>(
+pub(super) fn check_magnitudes<'a>(
     p: &FieldPath,
     values: impl IntoIterator<Item = &'a f64>,
     what: &'static str,
@@ -646,11 +621,6 @@ fn extent(set: &Polytope, p: &FieldPath) -> R<f64> {
     let bb = set.bounding_box().map_err(|_| invalid(p.clone(), Reason::Unbounded))?;
     let r = bb.lo().iter().chain(bb.hi().iter()).fold(0.0f64, |m, v| m.max(v.abs()));
     Ok(r)
-}
-
-/// ‖A‖_∞, the largest absolute row sum.
-fn inf_norm(rows: &[Vec<f64>]) -> f64 {
-    rows.iter().map(|r| r.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)
 }
 
 /// Symmetric, and PSD (or PD with `strict`), up to `mpc`'s tolerance of

@@ -239,6 +239,19 @@ pub enum Reason {
         /// Rows needed.
         needed: usize,
     },
+    /// A mode's delay that a discrete-time plant cannot represent.
+    #[error(
+        "the plant is discrete (kind = \"discrete\"), which admits only the delays 0 and the \
+         period {period} (the new input at the sampling instant, or one period late), found \
+         {delay}; a delay within the period needs the plant in continuous time (kind = \
+         \"continuous\", A_c and B_c)"
+    )]
+    DiscreteDelay {
+        /// The delay found.
+        delay: f64,
+        /// The sampling period.
+        period: f64,
+    },
 }
 
 /// An invalid scenario.

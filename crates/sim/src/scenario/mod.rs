@@ -7,7 +7,8 @@
 //! the paper leaves open fixed by the project's case-study page).
 //!
 //! A scenario describes the continuous plant $\dot x = A_c x + B_c u$
-//! sampled with period $T$ (discretized with delay by paper eq. 2), the
+//! sampled with period $T$ (discretized with delay by paper eq. 2), or a
+//! plant given in discrete time at the period ([`PlantKind`]), the
 //! estimator modes $(\delta_i, \varepsilon_i, \pi_i)$, the error norm of
 //! $\mathcal E(\varepsilon)$, the disturbance set $\mathcal W$, the safe set
 //! $\mathcal S$ and the input set $\mathcal U$ (so $\mathcal Z = \mathcal S
@@ -42,7 +43,7 @@ pub use error::{FieldPath, Reason, ScenarioError, Segment};
 pub use error_set::{EpsSpec, ErrorSpec};
 pub use spec::{
     ConstraintsSpec, CostSpec, DisturbanceSpec, ErrorNorm, EstimatorSpec, FeedbackSpec, ModeSpec,
-    PlantSpec, SetSpec, TerminalMethodSpec, TerminalSpec,
+    OutputSpec, PlantKind, PlantSpec, SetSpec, TerminalMethodSpec, TerminalSpec,
 };
 
 /// A complete closed-loop experiment.
@@ -234,6 +235,7 @@ impl Scenario {
         let m = self.m() as u128;
         let z_rows = 2 * (self.n() + self.m()) as u128
             + self.constraints.state.a.as_ref().map_or(0, |a| a.len()) as u128
+            + 2 * self.constraints.output.as_ref().map_or(0, |o| o.c.len()) as u128
             + self.constraints.input.a.as_ref().map_or(0, |a| a.len()) as u128;
         let h = self.horizon as u128;
         let nv = m.saturating_mul(h + 1);

@@ -8,16 +8,47 @@ use serde::{Deserialize, Serialize};
 
 use super::error_set::{EpsSpec, ErrorSpec};
 
-/// The continuous-time plant and its sampling period.
+/// The plant and its sampling period: continuous time (the default, $A_c$
+/// and $B_c$, sampled with each mode's delay by paper eq. 2) or discrete
+/// time (`kind = "discrete"`: the sampled $A$ and $B$ at the period, with
+/// the delays 0 and T only; see [`PlantKind`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSpec {
-    /// $A_c$, `n × n`, row-major.
+    /// Continuous or discrete time (default continuous).
+    #[serde(default, skip_serializing_if = "PlantKind::is_continuous")]
+    pub kind: PlantKind,
+    /// $A_c$ (or $A$ for a discrete plant), `n × n`, row-major.
     pub a: Vec<Vec<f64>>,
-    /// $B_c$, `n × m`, row-major.
+    /// $B_c$ (or $B$ for a discrete plant), `n × m`, row-major.
     pub b: Vec<Vec<f64>>,
     /// Sampling period $T > 0$ in seconds.
     pub period: f64,
+}
+
+/// How `[plant] a` and `b` are read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// $\dot x = A_c x + B_c u$; every mode's delay $\delta \in [0, T]$ is
+    /// applied exactly by paper eq. (2).
+    #[default]
+    Continuous,
+    /// $x_{k+1} = A x_k + B u_k + w_k$ at the period $T$ (e.g. from
+    /// identification). A discrete $(A, B)$ fixes the input over the whole
+    /// period, so a mode's delay must be 0 (the new input from the sampling
+    /// instant: $B_1 = 0$, $B_2 = B$) or T (one period late: $B_1 = B$,
+    /// $B_2 = 0$); any other delay is rejected, since splitting the period
+    /// needs $A_c$. The disturbance set $\mathcal W$ is, as for a
+    /// continuous plant, the set of the discrete $w_k$.
+    Discrete,
+}
+
+impl PlantKind {
+    /// Whether this is the default, [`PlantKind::Continuous`].
+    pub fn is_continuous(&self) -> bool {
+        *self == PlantKind::Continuous
+    }
 }
 
 /// One estimator mode.
@@ -109,6 +140,31 @@ pub struct ConstraintsSpec {
     pub state: SetSpec,
     /// The input set $\mathcal U$.
     pub input: SetSpec,
+    /// Bounds on outputs $y = C x$ (default none), added to $\mathcal S$.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output: Option<OutputSpec>,
+}
+
+/// Bounds $lo \le y \le hi$ on the outputs $y = C x + D u$ of the plant.
+///
+/// With $D = 0$ (or `d` left out) each output bound is a row on $x$: the
+/// rows $\pm c_i^\top x \le \pm$ bound are added to $\mathcal S$, and are
+/// then tightened, checked and reported as every row of $\mathcal S$ is
+/// (eq. 10, 12, 14), so Theorem 2 covers them. A non-zero $D$ (a row
+/// mixing $x_k$ and $u_k$, which the expanded state $z_k = (x_k, u_{k-1})$
+/// of eq. 8 does not hold at one stage) is refused.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// $C$, `p × n`, row-major (no zero row).
+    pub c: Vec<Vec<f64>>,
+    /// $D$, `p × m` (default zero; must be zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d: Option<Vec<Vec<f64>>>,
+    /// Lower bounds, `p` entries.
+    pub lo: Vec<f64>,
+    /// Upper bounds, `p` entries ($lo \le hi$).
+    pub hi: Vec<f64>,
 }
 
 /// A polytope given by bounds, by inequality rows, or by both (their
@@ -130,7 +186,9 @@ pub struct SetSpec {
     pub b: Option<Vec<f64>>,
 }
 
-/// Stage cost $\ell(x, u) = x^\top Q x + u^\top R u$.
+/// Stage cost $\ell(x, u) = x^\top Q x + u^\top R u$, plus the optional
+/// rate cost $\Delta u^\top R_\Delta \Delta u$ on $\Delta u_j = u_j -
+/// u_{j-1}$.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CostSpec {
@@ -138,6 +196,12 @@ pub struct CostSpec {
     pub q: Vec<Vec<f64>>,
     /// $R \succ 0$, `m × m`.
     pub r: Vec<Vec<f64>>,
+    /// $R_\Delta \succeq 0$, `m × m` (default none): the weight of $\Delta
+    /// u_j = u_j - u_{j-1}$ at every stage $j = 0..N$ of problem (9), with
+    /// $u_{-1}$ the previously applied input that the expanded state
+    /// carries (eq. 8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate: Option<Vec<Vec<f64>>>,
 }
 
 /// The candidate feedback $K(\delta)$ on the expanded state $z = (x, u_{-})$.

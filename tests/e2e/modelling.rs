@@ -1,0 +1,254 @@
+//! Modelling keys of issue 28, item 3: a plant given in discrete time, a
+//! rate cost on Δu and output rows.
+//!
+//! A discrete plant whose $(A, B)$ are the sampling of the DC motor of
+//! `dc-motor.toml` decides, step for step, as the continuous plant does
+//! (the same tables, modes and inputs bit for bit) when every mode's delay
+//! is one of the two a discrete plant admits, 0 and T; any other delay is a
+//! field-path error naming the mode.
+
+use std::sync::Arc;
+
+use sim::Scenario;
+use sim::plan::{ControllerSpec, RunPlan};
+use sim::scenario::{PlantKind, ScenarioError};
+
+/// The motor of the Theorem 2 test with delays 0 and T only.
+fn motor_with_end_delays() -> Scenario {
+    let mut s = Scenario::from_toml_str(include_str!("dc-motor.toml")).unwrap();
+    let t = s.plant.period;
+    for (m, delay) in s.modes.iter_mut().zip([t, 0.0, 0.0]) {
+        m.delay = delay;
+    }
+    s.steps = 60;
+    s
+}
+
+/// The same plant in discrete time: $A = e^{A_c T}$,
+/// $B = \int_0^T e^{A_c s} ds\, B_c$.
+fn discrete_twin(s: &Scenario) -> Scenario {
+    let sys = mpc::ContinuousLti::new(
+        sim::scenario::to_mat(&s.plant.a),
+        sim::scenario::to_mat(&s.plant.b),
+    )
+    .unwrap();
+    let d = mpc::discretize(&sys, s.plant.period, 0.0).unwrap();
+    let rows = |m: &faer::Mat<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    };
+    let mut out = s.clone();
+    out.plant.kind = PlantKind::Discrete;
+    out.plant.a = rows(&d.a);
+    out.plant.b = rows(&d.b2);
+    out
+}
+
+#[test]
+fn a_discrete_plant_decides_as_its_continuous_original() {
+    let cont = motor_with_end_delays();
+    let disc = discrete_twin(&cont);
+    // Through TOML as a user writes it: `kind = "discrete"` is read back.
+    let text = disc.to_toml_string().unwrap();
+    assert!(text.contains("kind = \"discrete\""), "{text}");
+    let disc = Scenario::from_toml_str(&text).unwrap();
+    let plan = RunPlan::new(vec![ControllerSpec::anytime(), ControllerSpec::fixed_mode(1)]);
+    let mut traces = Vec::new();
+    for s in [&cont, &disc] {
+        let exp = s.prepare().unwrap();
+        let tables = Arc::new(exp.build_tables(None, None).unwrap());
+        traces.push((exp.run(&tables, &plan).unwrap(), tables));
+    }
+    let ((tc, bc), (td, bd)) = (&traces[0], &traces[1]);
+    assert_eq!(bc.excluded().len(), bd.excluded().len());
+    assert_eq!(tc.runs.len(), td.runs.len());
+    assert!(!tc.runs.is_empty());
+    for (rc, rd) in tc.runs.iter().zip(&td.runs) {
+        assert_eq!(rc.records.len(), rd.records.len());
+        for (a, b) in rc.records.iter().zip(&rd.records) {
+            assert_eq!((a.mode, &a.x, &a.u, a.feasible), (b.mode, &b.x, &b.u, b.feasible));
+            assert_eq!(a.mode_costs, b.mode_costs);
+        }
+        assert_eq!(rc.x_final, rd.x_final);
+    }
+    // The continuous plant stays as it was written: no `kind` key.
+    assert!(!cont.to_toml_string().unwrap().contains("kind = \"continuous\""));
+}
+
+#[test]
+fn a_discrete_plant_refuses_a_delay_within_the_period() {
+    let mut s = discrete_twin(&motor_with_end_delays());
+    s.modes[1].delay = 0.004;
+    let err = s.validate().unwrap_err();
+    let ScenarioError::Invalid { field, .. } = &err else { panic!("{err}") };
+    assert_eq!(field.to_string(), "modes[1].delay");
+    let msg = format!("{err}");
+    assert!(msg.contains("discrete") && msg.contains("0.004"), "{msg}");
+    // The same delay is fine on the continuous plant.
+    let mut c = motor_with_end_delays();
+    c.modes[1].delay = 0.004;
+    c.validate().unwrap();
+    // An unknown kind is a parse error naming the key's values.
+    let text = include_str!("dc-motor.toml").replace("[plant]\n", "[plant]\nkind = \"sampled\"\n");
+    let err = Scenario::from_toml_str(&text).unwrap_err().to_string();
+    assert!(err.contains("continuous") && err.contains("discrete"), "{err}");
+}
+
+/// The motor's closed loops from the same random admissible starts, with
+/// and without `[cost] rate`: `(loops, steps, violations, Σ|Δu|)` over the
+/// loops that started feasible in both.
+fn motor_loops(rate: Option<f64>, starts: &[[f64; 2]]) -> Vec<Option<(usize, f64)>> {
+    let mut s = Scenario::from_toml_str(include_str!("dc-motor.toml")).unwrap();
+    s.steps = 30;
+    s.cost.rate = rate.map(|w| vec![vec![w]]);
+    let exp = s.prepare().unwrap();
+    let tables = Arc::new(exp.build_tables(None, None).unwrap());
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()])
+        .with_infeasible_start(sim::plan::InfeasibleStart::Skip);
+    let tol = polytope::Tol::DEFAULT.abs * 10.0;
+    starts
+        .iter()
+        .enumerate()
+        .map(|(i, x0)| {
+            let run = exp.clone().with_seed(i as u64 + 1).with_x0(x0).unwrap();
+            let trace = run.run(&tables, &plan).unwrap();
+            let r = trace.runs.first()?;
+            let mut violations = 0;
+            let mut chatter = 0.0;
+            let mut prev = s.u_prev[0];
+            for rec in &r.records {
+                if !rec.feasible || rec.state_margin < -tol || rec.input_margin < 0.0 {
+                    violations += 1;
+                }
+                chatter += (rec.u[0] - prev).abs();
+                prev = rec.u[0];
+            }
+            if r.final_state_margin < -tol {
+                violations += 1;
+            }
+            Some((violations, chatter))
+        })
+        .collect()
+}
+
+/// A rate cost keeps Theorem 2 (it changes the cost of problem (9), not its
+/// constraints) over more than a thousand closed loops of the DC motor and
+/// takes the chattering out of its input: Σ|Δu| is lower, loop by loop in
+/// total, than without it.
+#[test]
+fn a_rate_cost_keeps_theorem_2_and_reduces_chattering() {
+    let mut rng = testkit::Lcg::new(3);
+    let starts: Vec<[f64; 2]> =
+        (0..1100).map(|_| [rng.uniform(-1.4, 1.4), rng.uniform(-15.0, 15.0)]).collect();
+    let with = motor_loops(Some(0.05), &starts);
+    let without = motor_loops(None, &starts);
+    let (mut loops, mut violations, mut sum_with, mut sum_without) = (0, 0, 0.0, 0.0);
+    for (a, b) in with.iter().zip(&without) {
+        if let Some((v, c)) = a {
+            loops += 1;
+            violations += v;
+            if let Some((_, c0)) = b {
+                sum_with += c;
+                sum_without += c0;
+            }
+        }
+    }
+    eprintln!(
+        "rate cost: {loops} loops, {violations} violations, Σ|Δu| {sum_with:.1} against {sum_without:.1} without"
+    );
+    assert!(loops >= 1000, "{loops} feasible starts");
+    assert_eq!(violations, 0);
+    assert!(
+        sum_with < 0.8 * sum_without,
+        "Σ|Δu| {sum_with} with the rate cost, {sum_without} without"
+    );
+}
+
+/// The motor with an output bound |θ + 0.05 ω| ≤ 1.2 (rows of S).
+const OUTPUT: &str = "\n[constraints.output]\nc = [[1.0, 0.05]]\nlo = [-1.2]\nhi = [1.2]\n";
+
+/// Output rows are rows of S: tightened like them, so over a thousand
+/// closed loops from random starts inside them, the true output never
+/// leaves its bounds, nor the states S nor the input U.
+#[test]
+fn output_rows_hold_in_closed_loop_over_a_thousand_loops() {
+    let text = format!("{}{OUTPUT}", include_str!("dc-motor.toml"));
+    let mut s = Scenario::from_toml_str(&text).unwrap();
+    s.steps = 20;
+    let exp = s.prepare().unwrap();
+    let tables = Arc::new(exp.build_tables(None, None).unwrap());
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()])
+        .with_infeasible_start(sim::plan::InfeasibleStart::Skip);
+    let tol = polytope::Tol::DEFAULT.abs * 10.0;
+    let mut rng = testkit::Lcg::new(11);
+    let (mut loops, mut tried, mut violations, mut worst) = (0, 0, 0, f64::NEG_INFINITY);
+    while loops < 1000 {
+        tried += 1;
+        assert!(tried < 5000, "too few feasible starts: {loops} of {tried}");
+        let x0 = [rng.uniform(-1.2, 1.2), rng.uniform(-10.0, 10.0)];
+        if (x0[0] + 0.05 * x0[1]).abs() > 1.2 {
+            continue;
+        }
+        let run = exp.clone().with_seed(tried).with_x0(&x0).unwrap();
+        let trace = run.run(&tables, &plan).unwrap();
+        let Some(r) = trace.runs.first() else { continue };
+        loops += 1;
+        for rec in &r.records {
+            let y = rec.x[0] + 0.05 * rec.x[1];
+            worst = worst.max(y.abs());
+            if !rec.feasible
+                || rec.state_margin < -tol
+                || rec.input_margin < 0.0
+                || y.abs() > 1.2 + 1e-9
+            {
+                violations += 1;
+            }
+        }
+    }
+    eprintln!(
+        "outputs: {loops} loops ({tried} tried), largest |y| {worst:.4}, {violations} violations"
+    );
+    assert_eq!(violations, 0);
+}
+
+#[test]
+fn bad_output_rows_are_field_errors() {
+    let base = include_str!("dc-motor.toml");
+    for (extra, field) in [
+        ("\n[constraints.output]\nc = [[1.0]]\nlo = [-1.0]\nhi = [1.0]\n", "constraints.output.c"),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[0.5]]\nlo = [-1.0]\nhi = [1.0]\n",
+            "constraints.output.d",
+        ),
+        (
+            "\n[constraints.output]\nc = [[0.0, 0.0]]\nlo = [-1.0]\nhi = [1.0]\n",
+            "constraints.output.c",
+        ),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nlo = [1.0]\nhi = [-1.0]\n",
+            "constraints.output.lo",
+        ),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nlo = [-1.0, 0.0]\nhi = [1.0]\n",
+            "constraints.output.lo",
+        ),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nlo = [5.0]\nhi = [6.0]\n",
+            "constraints.output",
+        ),
+    ] {
+        let err = Scenario::from_toml_str(&format!("{base}{extra}")).unwrap_err();
+        let ScenarioError::Invalid { field: f, .. } = &err else { panic!("{extra}: {err}") };
+        assert_eq!(f.to_string(), field, "{extra}: {err}");
+    }
+    // A bad rate weight names `cost.rate`.
+    for rate in ["[[-1.0]]", "[[1.0, 0.0]]"] {
+        let text = base.replace(
+            "r = [[0.01]]\n\n[feedback]",
+            &format!("r = [[0.01]]\nrate = {rate}\n\n[feedback]"),
+        );
+        assert_ne!(text, base);
+        let err = Scenario::from_toml_str(&text).unwrap_err();
+        let ScenarioError::Invalid { field, .. } = &err else { panic!("{rate}: {err}") };
+        assert_eq!(field.to_string(), "cost.rate", "{rate}: {err}");
+    }
+}
