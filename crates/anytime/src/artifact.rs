@@ -12,8 +12,9 @@
 //! and the solver's reversed Cholesky factor, stage basis and normals; no
 //! product of them (no constraint matrix, no Gram matrix). Files of another
 //! version are refused with [`ArtifactError::Version`]: version 1 held the
-//! products; version 2 had a terminal-set key in every mode, where version 3
-//! has an optional one ([`mpc::ModeData::terminal_key`]) under the one
+//! products; version 2 had a continuous plant only (before
+//! [`mpc::PlantModel`]) and a terminal-set key in every mode, where version
+//! 3 has an optional one ([`mpc::ModeData::terminal_key`]) under the one
 //! fingerprint scheme ([`wire::Fingerprint`]).
 //!
 //! # Format (version 3)
@@ -288,13 +289,14 @@ impl Tables {
     /// use std::sync::Arc;
     ///
     /// let cfg = RmpcConfig {
-    ///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap(),
+    ///     plant: ContinuousLti::new(mat![[0.0]], mat![[1.0]]).unwrap().into(),
     ///     period: 0.1,
     ///     constraints: Polytope::from_bounds(col![-1.0, -1.0].as_ref(), col![1.0, 1.0].as_ref()).unwrap(),
     ///     disturbance: Arc::new(Point::origin(1)),
     ///     error_norm: Norm::Inf,
     ///     q: mat![[1.0]],
     ///     r: mat![[0.1]],
+    ///     rate: mat![[0.0]],
     ///     horizon: 5,
     ///     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
     ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
