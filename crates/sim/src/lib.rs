@@ -14,7 +14,9 @@
 //! margins and step times; [`output`] writes `trace.csv` (its columns
 //! declared once in [`columns`]) and `summary.json`;
 //! [`plot`] (feature `plots`, on by default) draws the paper's Fig. 3–6;
-//! [`offline`] reports the per-mode offline data and which sets are empty.
+//! [`offline`] reports the per-mode offline data and which sets are empty;
+//! [`study`] decides the feasible region of the first problem for a terminal
+//! set and a horizon (the feasible-region study, example `feasible_region`).
 //! The `rmpc` command line is the crate `anytime-rmpc-cli` (`crates/cli`).
 //!
 //! # Example
@@ -73,6 +75,7 @@ pub mod report;
 pub mod scenario;
 pub mod simulate;
 pub mod store;
+pub mod study;
 pub mod trace;
 
 pub use artifact::TablesFile;
