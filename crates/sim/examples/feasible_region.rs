@@ -163,14 +163,20 @@ fn main() -> R<()> {
     let start = Instant::now();
     let mut rows = Vec::new();
     for s in &args.scenarios {
-        rows.extend(study_scenario(&args, s)?);
+        study_scenario(&args, s, &mut rows, start)?;
     }
-    let table = markdown(&args, &rows, start.elapsed());
-    print!("{table}");
-    std::fs::write(args.out.join("table.md"), &table)?;
-    std::fs::write(args.out.join("regions.csv"), csv(&rows))?;
+    print!("{}", write_outputs(&args, &rows, start)?);
     eprintln!("study done in {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
+}
+
+/// Writes `table.md` and `regions.csv` of the rows so far (after every
+/// horizon, so that an interrupted study keeps what it measured); the table.
+fn write_outputs(args: &Args, rows: &[Row], start: Instant) -> R<String> {
+    let table = markdown(args, rows, start.elapsed());
+    std::fs::write(args.out.join("table.md"), &table)?;
+    std::fs::write(args.out.join("regions.csv"), csv(rows))?;
+    Ok(table)
 }
 
 /// The three sets of one horizon, as (name, method, set record).
@@ -216,11 +222,10 @@ fn sets_at(args: &Args, exp: &sim::Experiment) -> R<(anytime::Tables, Vec<(Strin
     Ok((rpi_tables, named))
 }
 
-/// The rows of one scenario, and its figures.
-fn study_scenario(args: &Args, arg: &str) -> R<Vec<Row>> {
+/// The rows of one scenario, appended to `rows`, and its figures.
+fn study_scenario(args: &Args, arg: &str, rows: &mut Vec<Row>, start: Instant) -> R<()> {
     let scenario = Scenario::resolve(arg, None)?;
     let name = scenario.name.clone();
-    let mut rows = Vec::new();
     for &n_h in &args.horizons {
         eprintln!("{name}, N = {n_h}");
         let exp = study::one_mode(&scenario, n_h)?;
@@ -260,8 +265,9 @@ fn study_scenario(args: &Args, arg: &str) -> R<Vec<Row>> {
                 steps,
             });
         }
+        write_outputs(args, rows, start)?;
     }
-    Ok(rows)
+    Ok(())
 }
 
 /// Feasibility of every point with every set, and the solves that ended
