@@ -72,6 +72,17 @@ pub enum StudyError {
     /// The dual active-set solver could not be set up for the QP.
     #[error("QP solver set-up: {0}")]
     Solver(String),
+    /// Rejection sampling kept too few of its draws (Z is thin in its
+    /// bounding box, or empty).
+    #[error("only {found} of {wanted} points of Z in {tries} draws from its bounding box")]
+    Sampling {
+        /// Points asked for.
+        wanted: usize,
+        /// Points found.
+        found: usize,
+        /// Draws made.
+        tries: usize,
+    },
 }
 
 impl From<mpc::Error> for StudyError {
@@ -296,13 +307,18 @@ impl<'t> FirstProblem<'t> {
     }
 }
 
+/// The draws [`sample_starts`] may spend per point it returns.
+pub const MAX_TRIES_PER_POINT: usize = 10_000;
+
 /// `count` initial conditions $z_0 = (x_0, u_{-1})$ uniform in the
 /// constraint set $\mathcal Z = \mathcal S \times \mathcal U$ of `exp`, by
 /// rejection from its bounding box, from one ChaCha8 stream seeded by
 /// `seed` (the same seed, the same points).
 ///
 /// # Errors
-/// A constraint set without a bounding box (unbounded).
+/// A constraint set without a bounding box (unbounded);
+/// [`StudyError::Sampling`] when fewer than one draw in [`MAX_TRIES_PER_POINT`]
+/// lands in $\mathcal Z$.
 pub fn sample_starts(exp: &Experiment, count: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
     let z = &exp.config().constraints;
     let bb = z.bounding_box()?;
@@ -310,7 +326,13 @@ pub fn sample_starts(exp: &Experiment, count: usize, seed: u64) -> Result<Vec<Ve
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(count);
     let tol = exp.config().tol;
+    let budget = count.saturating_mul(MAX_TRIES_PER_POINT);
+    let mut tries = 0usize;
     while out.len() < count {
+        if tries >= budget {
+            return Err(StudyError::Sampling { wanted: count, found: out.len(), tries });
+        }
+        tries += 1;
         let p = Col::from_fn(lo.nrows(), |i| lo[i] + (hi[i] - lo[i]) * rng.random::<f64>());
         if z.contains(p.as_ref(), tol) {
             out.push(p.iter().copied().collect());
