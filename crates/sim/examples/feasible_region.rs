@@ -327,10 +327,8 @@ fn step_times(
         .with_infeasible_start(InfeasibleStart::Skip);
     let mut times = Vec::new();
     let (mut loops, mut infeasible) = (0, 0);
-    for (i, z) in points.iter().zip(feasible).filter(|(_, f)| **f).map(|(z, _)| z).enumerate() {
-        if i >= args.loops {
-            break;
-        }
+    let starts = points.iter().zip(feasible).filter(|(_, f)| **f).map(|(z, _)| z);
+    for (i, z) in starts.take(args.loops).enumerate() {
         let mut s = scenario.clone();
         s.x0 = z[..n].to_vec();
         s.u_prev = z[n..].to_vec();

@@ -121,7 +121,7 @@ pub fn one_mode(scenario: &Scenario, horizon: usize) -> Result<Experiment> {
     s.modes = vec![mode];
     s.initial_mode = 1;
     s.horizon = horizon;
-    Ok(s.prepare().map_err(crate::Error::from)?)
+    s.prepare().map_err(|e| StudyError::Sim(e.into()))
 }
 
 /// The offline tables of the one-mode experiment `exp` ([`one_mode`]) with
