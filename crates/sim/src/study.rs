@@ -157,8 +157,8 @@ pub fn mode_data(tables: &Tables) -> Result<&ModeData> {
     tables.mode_data(0).ok_or_else(|| StudyError::Excluded("no mode data".to_owned()))
 }
 
-/// The problem of eq. (13) of a mode: the system $z^+ = \hat A z + \hat B u
-/// + L_N\hat F\hat w$ with $\hat w \in \widehat{\mathcal W}(\varepsilon,
+/// The problem of eq. (13) of a mode: the system
+/// $z^+ = \hat A z + \hat B u + L_N\hat F\hat w$ with $\hat w \in \widehat{\mathcal W}(\varepsilon,
 /// \varepsilon)$ and the constraint set $\mathcal Z_N(\varepsilon,
 /// \varepsilon)$ (inputs bounded inside the expanded state, so no input set).
 ///
