@@ -350,11 +350,14 @@ fn step_times(
     Ok(StepTimes { loops, steps: times.len(), median_us, worst_us, infeasible_steps: infeasible })
 }
 
+/// A slice of a figure: (pair of states, axis names, file suffix).
+type Slice = ((usize, usize), (&'static str, &'static str), &'static str);
+
 /// The slices of the figures: (pair of states, axis names, file suffix).
 /// For the 4-state plant (px, py, vx, vy): (px, py) at zero velocity, and
 /// (py, vy) at px = vx = 0, where the sets differ; for two states the (p, v)
 /// plane itself. The previous input is zero, the other states too.
-fn slices(n: usize) -> Vec<((usize, usize), (&'static str, &'static str), &'static str)> {
+fn slices(n: usize) -> Vec<Slice> {
     if n >= 4 {
         vec![((0, 1), ("px", "py"), ""), ((1, 3), ("py", "vy"), "-py-vy")]
     } else {
