@@ -13,13 +13,14 @@
 use super::CondensedQp;
 use crate::diagnostics::EmptyStage;
 use crate::error::{Error, Result};
+use crate::names::{Names, number};
 use crate::qp::QpStatus;
 use faer::{Col, ColRef, Mat};
 use polytope::LpStatus;
 use polytope::lp::minimize;
 
 /// The constraint of an infeasible problem that cannot be met.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Infeasibility {
     /// Which constraint: [`EmptyStage::Stage`]`(0)` for the initial state
     /// $\bar z_{k|k} \in \mathcal Z_0(\varepsilon_k, \varepsilon)$ (eq. 9f at
@@ -32,27 +33,44 @@ pub struct Infeasibility {
     /// The least achievable worst violation, a distance (rows have unit
     /// norm): no input sequence violates every row by less.
     pub violation: f64,
+    /// The row's unit normal on $\bar z = (x, u_{-})$ of its stage.
+    pub normal: Vec<f64>,
+    /// The row's (tightened) bound: the constraint is `normal · z̄ ≤ bound`.
+    pub bound: f64,
+    /// The number of states `n` (the first `n` coordinates of `normal`).
+    pub nx: usize,
+}
+
+impl Infeasibility {
+    /// The constraint by its meaning, with the states and inputs named by
+    /// `names`: which bound of which set, at which stage
+    /// (`stage 18: the tightened bound omega ≤ 1.94 rad/s (row 3 of Z = S ×
+    /// U) cannot be met …`, `terminal facet 68: 0.7071·theta + 0.7071·omega
+    /// ≤ 2.3 cannot be met …`). [`Display`](std::fmt::Display) is this text
+    /// with the default names `x1`…, `u1`….
+    pub fn describe(&self, names: &Names) -> String {
+        let row = names.z_row(self.nx, &self.normal, self.bound);
+        let by = number(self.violation);
+        match self.stage {
+            EmptyStage::Stage(0) => format!(
+                "the initial state (x̂_0, u_-1) violates the tightened bound {row} (row {} of Z_0) by {by}",
+                self.row
+            ),
+            EmptyStage::Stage(j) => format!(
+                "stage {j}: the tightened bound {row} (row {} of Z = S × U) cannot be met (violated by at least {by})",
+                self.row
+            ),
+            _ => format!(
+                "terminal facet {}: {row} cannot be met (violated by at least {by})",
+                self.row
+            ),
+        }
+    }
 }
 
 impl std::fmt::Display for Infeasibility {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.stage {
-            EmptyStage::Stage(0) => write!(
-                f,
-                "the initial state (x̂_0, u_-1) violates row {} of Z_0 by {:.4e}",
-                self.row, self.violation
-            ),
-            EmptyStage::Stage(j) => write!(
-                f,
-                "stage {j}: row {} of the tightened Z = S × U (rows of S, then of U) cannot be met (violated by at least {:.4e})",
-                self.row, self.violation
-            ),
-            _ => write!(
-                f,
-                "terminal constraint: row {} of the terminal set cannot be met (violated by at least {:.4e})",
-                self.row, self.violation
-            ),
-        }
+        f.write_str(&self.describe(&Names::default()))
     }
 }
 
@@ -84,10 +102,14 @@ impl CondensedQp {
         if let Err(QpStatus::InitialStateRejected { row, margin }) =
             self.initial_state_check(x_hat, u_prev, eps_k)
         {
+            let normal: Vec<f64> = (0..self.nz).map(|j| self.z_rows[(row, j)]).collect();
             return Ok(Some(Infeasibility {
                 stage: EmptyStage::Stage(0),
                 row,
                 violation: -margin,
+                normal,
+                bound: self.z_b[row] - eps_k * self.z_g0[row],
+                nx: self.nx,
             }));
         }
         let h = self.rhs(x_hat, u_prev, eps_k);
@@ -122,12 +144,20 @@ impl CondensedQp {
         }
         let (violation, i) = worst;
         let stage = self.row_stage()[i];
+        // The row on z̄ of its stage: normal · z̄ − bound = violation.
+        let zbar = self.states(x_hat, u_prev, u);
+        let normal: Vec<f64> = (0..self.nz).map(|j| self.row_normal[(i, j)]).collect();
+        let at: f64 = (0..self.nz).map(|j| normal[j] * zbar[(j, stage)]).sum();
+        let bound = at - violation;
         let rz = if self.horizon() > 0 { self.n_stage_rows() / self.horizon() } else { 0 };
         let (stage, row) = if stage > self.horizon() {
             (EmptyStage::Terminal, i - self.n_stage_rows())
         } else {
             (EmptyStage::Stage(stage), i - (stage - 1) * rz)
         };
-        Ok(Some(Infeasibility { stage, row, violation }))
+        Ok(Some(Infeasibility { stage, row, violation, normal, bound, nx: self.nx }))
     }
 }
+
+#[cfg(test)]
+mod tests;
