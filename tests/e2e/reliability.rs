@@ -87,7 +87,7 @@ fn infeasible_start_diagnosis_names_the_constraint() {
     s.estimator = sim::scenario::EstimatorSpec::Zero {};
     let tables = Arc::new(build_tables(&s, offline().store.clone(), None).unwrap());
     let e = simulate_with(&s, &tables, &options()).unwrap_err();
-    let sim::Error::InfeasibleStart { mode, detail } = e else { panic!("{e}") };
+    let sim::Error::InfeasibleStart { mode, detail, .. } = e else { panic!("{e}") };
     assert!(mode < 3);
     assert!(detail.violation > 0.0 && detail.violation.is_finite(), "{detail:?}");
     // The same problem from the nominal start is feasible.

@@ -470,7 +470,8 @@ fn write_figures(
     if let Some(t) = tables {
         sets = sets.with_terminal_sets(t);
     }
-    let figs = plot::all(trace, &plot::Labels::default(), &sets, dir).map_err(sim::Error::from)?;
+    let labels = plot::Labels::from_scenario(&trace.scenario);
+    let figs = plot::all(trace, &labels, &sets, dir).map_err(sim::Error::from)?;
     let text = figs.iter().all(|f| f.text);
     let mut stems: Vec<String> = Vec::new();
     for f in &figs {

@@ -37,15 +37,19 @@ pub enum Error {
     /// [`crate::InfeasibleStart::Allow`]).
     #[error(
         "infeasible start: no mode's problem is feasible at x0 (the premise of Theorem 2); \
-         closest is mode {}: {detail}. Move x0 or u_prev inside the feasible region, \
+         closest is mode {}: {}. Move x0 or u_prev inside the feasible region, \
          or run anyway with `--allow-infeasible-start`",
-        .mode + 1
+        .mode + 1,
+        .detail.describe(.names)
     )]
     InfeasibleStart {
         /// The mode (0-based) whose problem is closest to feasible.
         mode: usize,
         /// Its constraint that cannot be met.
         detail: mpc::Infeasibility,
+        /// The scenario's names of the states and inputs (the message names
+        /// the constraint by its meaning, [`mpc::Infeasibility::describe`]).
+        names: mpc::Names,
     },
     /// Drawing a figure failed.
     #[cfg(feature = "plots")]

@@ -254,39 +254,26 @@ fn checks(d: &Diagnostics) -> Vec<CheckLine> {
         .collect()
 }
 
-/// A human description of row `row` of $\mathcal Z = \mathcal S \times \mathcal U$.
+/// Row `row` of $\mathcal Z = \mathcal S \times \mathcal U$ by its
+/// meaning, with the scenario's names (`S: omega ≤ 2 rad/s`, `U (on
+/// u_prev): v ≥ -12 V`; the rows of S come first, then those of U).
 pub fn describe_z_row(s: &Scenario, row: usize) -> String {
     let (Ok(sp), Ok(up)) = (s.state_set(), s.input_set()) else {
         return format!("row {row}");
     };
-    let n = s.n();
-    let names: Vec<String> = if n == 4 {
-        ["px", "py", "vx", "vy"].iter().map(|v| (*v).to_owned()).collect()
-    } else {
-        (1..=n).map(|i| format!("x{i}")).collect()
+    let names = s.plant.names();
+    let row_of = |p: &polytope::Polytope, i: usize| -> (Vec<f64>, f64) {
+        ((0..p.dim()).map(|j| p.a()[(i, j)]).collect(), p.b()[i])
     };
-    let unames: Vec<String> = if s.m() == 2 && n == 4 {
-        vec!["ax".into(), "ay".into()]
-    } else {
-        (1..=s.m()).map(|i| format!("u{i}")).collect()
-    };
-    // Z = S × U on z = (x, u_prev): a row of U constrains u_prev.
-    let (set, p, local, vars) = if row < sp.nrows() {
-        ("S", &sp, row, &names)
+    if row < sp.nrows() {
+        let (a, b) = row_of(&sp, row);
+        format!("S: {}", names.state_row(&a, b))
     } else if row < sp.nrows() + up.nrows() {
-        ("U", &up, row - sp.nrows(), &unames)
+        let (a, b) = row_of(&up, row - sp.nrows());
+        format!("U (on u_prev): {}", names.input_row(&a, b))
     } else {
-        return format!("row {row}");
-    };
-    let set = if set == "U" { "U (on u_prev)" } else { set };
-    let mut terms = Vec::new();
-    for (j, v) in vars.iter().enumerate() {
-        let a = p.a()[(local, j)];
-        if a.abs() > 1e-12 {
-            terms.push(format!("{a:+.3} {v}"));
-        }
+        format!("row {row}")
     }
-    format!("{set} row {local}: {} <= {:.4}", terms.join(" "), p.b()[local])
 }
 
 fn finding(s: &Scenario, stage: EmptyStage, cause: &EmptyCause) -> EmptyFinding {

@@ -101,6 +101,11 @@ pub struct Summary {
     pub alpha: f64,
     /// The modes $(\delta, \varepsilon, \pi)$, mode 1 first.
     pub modes: Vec<ModeSpec>,
+    /// The names (and units) of the states and inputs, defaults filled in:
+    /// `names.states[i]` is the state of the columns `x_<i+1>` and
+    /// `x_hat_<i+1>` of `trace.csv`, `names.inputs[j]` the input of `u_<j+1>`.
+    #[serde(default)]
+    pub names: mpc::Names,
     /// Per controller, Algorithm 1 first.
     pub controllers: Vec<ControllerMetrics>,
     /// Fixed-mode baselines that were not run.
@@ -124,6 +129,7 @@ impl Summary {
             seed: trace.scenario.seed,
             alpha: trace.scenario.alpha,
             modes: trace.scenario.modes.clone(),
+            names: trace.scenario.names(),
             controllers: metrics.controllers.clone(),
             skipped: trace
                 .skipped
@@ -131,7 +137,11 @@ impl Summary {
                 .map(|s| SkippedEntry {
                     controller: s.controller.to_string(),
                     reason: match s.detail() {
-                        Some(d) => format!("{}: {d}", s.reason.as_str()),
+                        Some(d) => format!(
+                            "{}: {}",
+                            s.reason.as_str(),
+                            d.describe(&trace.scenario.plant.names())
+                        ),
                         None => s.reason.as_str().to_owned(),
                     },
                 })

@@ -89,43 +89,43 @@ pub struct Rendered {
     pub text: bool,
 }
 
-/// The names the figures give the states and inputs, their units, and the
-/// pair of states of the phase plot. Every field may be shorter than the
-/// plant (or empty, as [`Labels::default`]): a missing name is `x1`…`xn`,
-/// `u1`…`um`, a missing or empty unit is none.
+/// The names the figures give the states and inputs, their units
+/// ([`mpc::Names`]: a missing name is `x1`…`xn`, `u1`…`um`, a missing or
+/// empty unit is none), and the pair of states of the phase plot.
+/// [`Labels::from_scenario`] takes the scenario's `[plant]` names.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Labels {
-    /// Names of the states, in order.
-    pub states: Vec<String>,
-    /// Names of the inputs, in order.
-    pub inputs: Vec<String>,
-    /// Units of the states (`""`: none).
-    pub state_units: Vec<String>,
-    /// Units of the inputs (`""`: none).
-    pub input_units: Vec<String>,
+    /// Names and units of the states and inputs.
+    pub names: mpc::Names,
     /// The states of the phase plot (0-based; `None`: the first two).
     pub phase: Option<(usize, usize)>,
 }
 
 impl Labels {
+    /// The labels of a scenario: its `[plant]` names and units, the first
+    /// two states in the phase plot.
+    pub fn from_scenario(s: &crate::scenario::Scenario) -> Self {
+        Labels { names: s.plant.names(), phase: None }
+    }
+
     /// The name of state `i` (0-based).
     pub fn state_name(&self, i: usize) -> String {
-        named(&self.states, i, "x")
+        self.names.state(i)
     }
 
     /// The name of input `i` (0-based).
     pub fn input_name(&self, i: usize) -> String {
-        named(&self.inputs, i, "u")
+        self.names.input(i)
     }
 
     /// The axis text of state `i`: its name and unit (`theta (rad)`).
     pub fn state_axis(&self, i: usize) -> String {
-        with_unit(self.state_name(i), &self.state_units, i)
+        self.names.state_axis(i)
     }
 
     /// The axis text of input `i`: its name and unit.
     pub fn input_axis(&self, i: usize) -> String {
-        with_unit(self.input_name(i), &self.input_units, i)
+        self.names.input_axis(i)
     }
 
     /// The phase plot's pair for a plant of `n` states: `phase`, or the
@@ -140,17 +140,6 @@ impl Labels {
         } else {
             Err(PlotError::PhasePair { pair, states: n })
         }
-    }
-}
-
-fn named(names: &[String], i: usize, prefix: &str) -> String {
-    names.get(i).filter(|s| !s.is_empty()).cloned().unwrap_or_else(|| format!("{prefix}{}", i + 1))
-}
-
-fn with_unit(name: String, units: &[String], i: usize) -> String {
-    match units.get(i).filter(|u| !u.is_empty()) {
-        Some(u) => format!("{name} ({u})"),
-        None => name,
     }
 }
 

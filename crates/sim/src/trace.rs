@@ -39,7 +39,7 @@ impl SkipReason {
 }
 
 /// A controller that was not run, and why.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {
     /// The controller.
     pub controller: ControllerId,

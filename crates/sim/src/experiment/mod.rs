@@ -103,7 +103,7 @@ impl Experiment {
     /// # Errors
     /// [`ScenarioError::Invalid`] on `x0`.
     pub fn with_x0(mut self, x0: &[f64]) -> Result<Self, ScenarioError> {
-        prepare::check_x0(&self.setup.state_set, x0)?;
+        prepare::check_x0(&self.setup.state_set, x0, &self.scenario.plant.names())?;
         self.scenario.x0 = x0.to_vec();
         self.setup.x0 = crate::scenario::to_col(x0);
         Ok(self)
@@ -243,8 +243,12 @@ impl Experiment {
                 && s.reason == SkipReason::InfeasibleAtStart
                 && plan.infeasible_start == InfeasibleStart::Fail
             {
-                return Err(match s.closest {
-                    Some((mode, detail)) => Error::InfeasibleStart { mode, detail },
+                return Err(match &s.closest {
+                    Some((mode, detail)) => Error::InfeasibleStart {
+                        mode: *mode,
+                        detail: detail.clone(),
+                        names: self.scenario.plant.names(),
+                    },
                     None => Error::Anytime(anytime::Error::AllModesExcluded {
                         exclusions: tables.excluded().to_vec(),
                     }),
@@ -331,7 +335,7 @@ fn closest_mode(
         let Some(qp) = tables.qp(current, mode) else { continue };
         let d = qp.infeasibility(x_hat, setup.u_prev.as_ref(), eps_k)?;
         if let Some(d) = d
-            && best.is_none_or(|(_, b)| d.violation < b.violation)
+            && best.as_ref().is_none_or(|(_, b)| d.violation < b.violation)
         {
             best = Some((mode, d));
         }

@@ -310,16 +310,7 @@ impl Scenario {
         }
         check_matrix(&plant.then("a"), &self.plant.a, n, n)?;
         check_magnitudes(&plant.then("a"), self.plant.a.iter().flatten(), "the plant's products")?;
-        if self.plant.b.len() != n {
-            return Err(invalid(
-                plant.then("b"),
-                Reason::Length { expected: n, found: self.plant.b.len() },
-            ));
-        }
-        let m = self.plant.b[0].len();
-        if m == 0 {
-            return Err(invalid(plant.then("b"), Reason::Empty));
-        }
+        let m = self.check_b_shape(n)?;
         check_matrix(&plant.then("b"), &self.plant.b, n, m)?;
         check_magnitudes(&plant.then("b"), self.plant.b.iter().flatten(), "the plant's products")?;
         let t = self.plant.period;
@@ -329,6 +320,7 @@ impl Scenario {
                 Reason::OutOfRange { value: t, lo: f64::MIN_POSITIVE, hi: f64::INFINITY },
             ));
         }
+        self.check_names(n, m)?;
         Ok((n, m))
     }
 
@@ -469,8 +461,11 @@ impl Scenario {
         check_vec(&FieldPath::key("u_prev"), &self.u_prev, m)?;
         check_magnitudes(&FieldPath::key("x0"), &self.x0, "the stage cost")?;
         check_magnitudes(&FieldPath::key("u_prev"), &self.u_prev, "the stage cost")?;
-        check_member(&FieldPath::key("x0"), s, &self.x0, "S")?;
-        check_member(&FieldPath::key("u_prev"), u, &self.u_prev, "U")?;
+        let names = self.plant.names();
+        check_member(&FieldPath::key("x0"), s, &self.x0, "S", &|a, b| names.state_row(a, b))?;
+        check_member(&FieldPath::key("u_prev"), u, &self.u_prev, "U", &|a, b| {
+            names.input_row(a, b)
+        })?;
         Ok(())
     }
 
@@ -749,24 +744,35 @@ fn set_polytope(p: &FieldPath, spec: &SetSpec, n: usize) -> R<Polytope> {
     }
 }
 
-fn check_member(p: &FieldPath, set: &Polytope, v: &[f64], name: &'static str) -> R<()> {
+/// `v` in `set` (named `name`), else [`Reason::NotInSet`] with the most
+/// violated row by its meaning (`row` writes a row `a·v ≤ b`).
+fn check_member(
+    p: &FieldPath,
+    set: &Polytope,
+    v: &[f64],
+    name: &'static str,
+    row: &dyn Fn(&[f64], f64) -> String,
+) -> R<()> {
     let x = to_col(v);
     if set.contains(x.as_ref(), Tol::DEFAULT) {
         return Ok(());
     }
     let r = set.a() * &x - set.b();
-    let (row, violation) = r
+    let (row_i, violation) = r
         .iter()
         .copied()
         .enumerate()
         .fold((0, f64::NEG_INFINITY), |acc, (i, v)| if v > acc.1 { (i, v) } else { acc });
-    Err(invalid(p.clone(), Reason::NotInSet { set: name, row, violation }))
+    let a: Vec<f64> = (0..set.dim()).map(|j| set.a()[(row_i, j)]).collect();
+    let bound = row(&a, set.b()[row_i]);
+    Err(invalid(p.clone(), Reason::NotInSet { set: name, row: row_i, bound, violation }))
 }
 
-/// `x0` of [`Experiment::with_x0`]: finite, of the state's length, in $\mathcal S$.
-pub(super) fn check_x0(s: &Polytope, x0: &[f64]) -> R<()> {
+/// `x0` of [`Experiment::with_x0`]: finite, of the state's length, in
+/// $\mathcal S$ (rows named by `names`).
+pub(super) fn check_x0(s: &Polytope, x0: &[f64], names: &mpc::Names) -> R<()> {
     let p = FieldPath::key("x0");
     check_vec(&p, x0, s.dim())?;
     check_magnitudes(&p, x0, "the stage cost")?;
-    check_member(&p, s, x0, "S")
+    check_member(&p, s, x0, "S", &|a, b| names.state_row(a, b))
 }

@@ -334,13 +334,13 @@ fn check_figures(t: &Trace, labels: &Labels) {
 
 #[test]
 fn a_two_state_plant_has_a_panel_per_state_and_input_with_its_names() {
-    let labels = Labels {
+    let names = mpc::Names {
         states: vec!["theta".into(), "omega".into()],
         inputs: vec!["v".into()],
         state_units: vec!["rad".into(), "rad/s".into()],
         input_units: vec!["V".into()],
-        phase: None,
     };
+    let labels = Labels { names, phase: None };
     check_figures(&motor(3), &labels);
     assert_eq!(labels.state_axis(1), "omega (rad/s)");
 }

@@ -47,7 +47,7 @@ impl Display for RunTable<'_> {
             let why = match (k.reason, k.detail()) {
                 (SkipReason::Excluded, _) => "its offline sets are empty".to_owned(),
                 (SkipReason::InfeasibleAtStart, Some(d)) => {
-                    format!("its problem is infeasible at step 0: {d}")
+                    format!("its problem is infeasible at step 0: {}", d.describe(&s.plant.names()))
                 }
                 (SkipReason::InfeasibleAtStart, None) => {
                     "its problem is infeasible at step 0".to_owned()

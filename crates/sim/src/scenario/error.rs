@@ -156,14 +156,58 @@ pub enum Reason {
         row: usize,
     },
     /// A point outside the set it must belong to.
-    #[error("not inside {set}: row {row} is violated by {violation}")]
+    #[error("not inside {set}: {bound} is violated by {}", mpc::names::number(*.violation))]
     NotInSet {
         /// The set (`"S"`, `"U"`).
         set: &'static str,
-        /// The most violated row of the set's H-representation.
+        /// The most violated row of the set's H-representation (0-based).
         row: usize,
+        /// That row by its meaning, with the scenario's names
+        /// (`omega ≤ 2 rad/s`, see [`mpc::Names`]).
+        bound: String,
         /// The violation (distance, as rows are normalized).
         violation: f64,
+    },
+    /// A list of names or units with the wrong number of entries.
+    #[error("expected {expected} entries (one per {per}), found {found}")]
+    PerItem {
+        /// The number of states or inputs.
+        expected: usize,
+        /// Length found.
+        found: usize,
+        /// `"state"` or `"input"`.
+        per: &'static str,
+    },
+    /// An empty (or blank) name.
+    #[error("a name must not be empty")]
+    EmptyName,
+    /// A name given twice (among the states and inputs together).
+    #[error("`{name}` is already the name of `plant.{first}`; names must be unique")]
+    DuplicateName {
+        /// The name.
+        name: String,
+        /// Where it was given first (`states[0]`).
+        first: String,
+    },
+    /// A matrix of the wrong shape.
+    #[error(
+        "expected an n × m matrix, {} × {} ({}), found {found_rows} × {found_cols}",
+        .rows,
+        .cols.map_or_else(|| "m".to_owned(), |c| c.to_string()),
+        .what
+    )]
+    MatrixShape {
+        /// The rows expected.
+        rows: usize,
+        /// The columns expected (`None`: not known yet).
+        cols: Option<usize>,
+        /// What the rows and columns are.
+        what: &'static str,
+        /// Rows found.
+        found_rows: usize,
+        /// Columns found (of the first row of another length, or of the
+        /// first row).
+        found_cols: usize,
     },
     /// A set that must be non-empty is empty (or its emptiness test failed).
     #[error("the set is empty")]
@@ -257,7 +301,13 @@ pub enum ScenarioError {
     /// of the wrong type.
     // The parser's message is the whole explanation: it is part of this
     // message and not a separate `source`, so a printed chain shows it once.
-    #[error("{}: {error}", file.as_deref().map_or_else(|| "<scenario>".into(), |f| f.display().to_string()))]
+    // An unknown key or variant near a valid one is followed by "did you
+    // mean `horizon`?" (see `suggest`).
+    #[error(
+        "{}: {error}{}",
+        file.as_deref().map_or_else(|| "<scenario>".into(), |f| f.display().to_string()),
+        super::suggest::hint(error)
+    )]
     Parse {
         /// The file, if any.
         file: Option<PathBuf>,

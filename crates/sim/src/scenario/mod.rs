@@ -35,7 +35,9 @@ use crate::faults::FaultsSpec;
 
 pub mod error;
 pub mod error_set;
+mod names;
 pub mod spec;
+mod suggest;
 
 pub(crate) use error::invalid;
 pub use error::{FieldPath, Reason, ScenarioError, Segment};

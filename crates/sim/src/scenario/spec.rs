@@ -18,6 +18,33 @@ pub struct PlantSpec {
     pub b: Vec<Vec<f64>>,
     /// Sampling period $T > 0$ in seconds.
     pub period: f64,
+    /// Names of the states, one per state, unique and non-empty (default
+    /// `x1`…`xn`): used in messages, outputs and figures.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub states: Vec<String>,
+    /// Names of the inputs, one per input, unique and non-empty (default
+    /// `u1`…`um`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<String>,
+    /// Units of the states, one per state (`""`: none; default: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub state_units: Vec<String>,
+    /// Units of the inputs, one per input (`""`: none; default: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub input_units: Vec<String>,
+}
+
+impl PlantSpec {
+    /// The names and units of the states and inputs as written (missing
+    /// names are `x1`…`xn`, `u1`…`um` through [`mpc::Names`]' accessors).
+    pub fn names(&self) -> mpc::Names {
+        mpc::Names {
+            states: self.states.clone(),
+            inputs: self.inputs.clone(),
+            state_units: self.state_units.clone(),
+            input_units: self.input_units.clone(),
+        }
+    }
 }
 
 /// One estimator mode.

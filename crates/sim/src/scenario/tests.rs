@@ -227,7 +227,7 @@ fn initial_condition_must_be_admissible() {
     check_invalid(
         &x0,
         "x0",
-        |r| matches!(r, Reason::NotInSet { set: "S", row: 8, violation } if (violation - 5.0 / 2f64.sqrt()).abs() < 1e-9),
+        |r| matches!(r, Reason::NotInSet { set: "S", row: 8, violation, .. } if (violation - 5.0 / 2f64.sqrt()).abs() < 1e-9),
     );
     let u = edit(&t, "u_prev = [0.0, 0.0]", "u_prev = [0.0, 11.0]");
     check_invalid(&u, "u_prev", |r| matches!(r, Reason::NotInSet { set: "U", .. }));
