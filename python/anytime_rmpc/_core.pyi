@@ -81,6 +81,20 @@ class Scenario:
     def period(self) -> float:
         """Sampling period T (s)."""
     @property
+    def states(self) -> list[str]:
+        """The states' names (``[plant] states``; default ``x1`` … ``xn``):
+        state i is the trace's columns ``x_<i+1>`` and ``xhat_<i+1>``."""
+    @property
+    def inputs(self) -> list[str]:
+        """The inputs' names (``[plant] inputs``; default ``u1`` … ``um``):
+        input j is the trace's column ``u_<j+1>``."""
+    @property
+    def state_units(self) -> list[str]:
+        """The states' units, one per state (``""`` for none)."""
+    @property
+    def input_units(self) -> list[str]:
+        """The inputs' units, one per input (``""`` for none)."""
+    @property
     def modes(self) -> list[dict[str, Any]]:
         """``{"mode", "delay", "eps", "penalty"}`` per mode, mode 1 first.
 

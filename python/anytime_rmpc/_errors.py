@@ -23,8 +23,9 @@ class ScenarioError(RmpcError, ValueError):
     ``<scenario>: field `modes[1].eps`: -1 is outside [0, inf]``.
 
     Attributes:
-        field: the field path (``"modes[1].eps"``; 0-based array indices as
-            in the CLI) for a value that fails validation, else ``None``.
+        field: the field path (``"modes[1].eps"``: modes count from 1,
+            other array indices from 0, as in the CLI) for a value that
+            fails validation, else ``None``.
         reason: why that value is invalid, else ``None``.
         file: the scenario (or replay) file, if any.
     """

@@ -200,6 +200,30 @@ impl PyScenario {
     fn period(&self) -> f64 {
         self.inner.plant.period
     }
+    /// The states' names (`[plant] states`; default `x1`…`xn`): state i is
+    /// the trace's columns `x_<i+1>` and `xhat_<i+1>`.
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        self.inner.names().states
+    }
+    /// The inputs' names (`[plant] inputs`; default `u1`…`um`): input j is
+    /// the trace's column `u_<j+1>`.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.inner.names().inputs
+    }
+    /// The states' units (`[plant] state_units`; `""` for none), one per state.
+    #[getter]
+    fn state_units(&self) -> Vec<String> {
+        let names = self.inner.names();
+        (0..self.inner.n()).map(|i| names.state_unit(i).unwrap_or_default().to_owned()).collect()
+    }
+    /// The inputs' units (`[plant] input_units`; `""` for none), one per input.
+    #[getter]
+    fn input_units(&self) -> Vec<String> {
+        let names = self.inner.names();
+        (0..self.inner.m()).map(|i| names.input_unit(i).unwrap_or_default().to_owned()).collect()
+    }
     /// The modes, mode 1 first: dicts with `mode` (1-based), `delay`, `eps`
     /// (a float, or a list of radii, one per state: a box), `penalty`, and
     /// `error` (the unit shape scaled by `eps`) when the mode has one.

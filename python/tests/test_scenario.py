@@ -22,6 +22,20 @@ def test_builtins_round_trip_through_dict_toml_and_pickle():
     s = ar.Scenario.builtin("paper-scaled-cost")
     assert (s.name, s.n, s.m, s.horizon, s.steps, s.alpha) == ("paper-scaled-cost", 4, 2, 50, 400, 100.0)
     assert [m["mode"] for m in s.modes] == [1, 2, 3]
+    assert (s.states, s.inputs) == (["px", "py", "vx", "vy"], ["ax", "ay"])
+    assert (s.state_units, s.input_units) == (["", "", "", ""], ["", ""])
+
+
+def test_names_and_units_come_from_the_plant_table_and_are_checked():
+    text = ar.Scenario.builtin_toml("paper").replace(
+        'inputs = ["ax", "ay"]', 'inputs = ["ax", "ay"]\ninput_units = ["m/s^2", "m/s^2"]'
+    )
+    s = ar.Scenario.from_toml(text)
+    assert s.input_units == ["m/s^2", "m/s^2"]
+    bad = ar.Scenario.builtin_toml("paper").replace('inputs = ["ax", "ay"]', 'inputs = ["ax", "px"]')
+    with pytest.raises(ar.ScenarioError) as info:
+        ar.Scenario.from_toml(bad)
+    assert info.value.field == "plant.inputs[1]" and "already the name" in info.value.reason
 
 
 def test_dict_accepts_numpy_values_and_file_loading_equals_text(tmp_path):
@@ -40,7 +54,7 @@ def test_dict_accepts_numpy_values_and_file_loading_equals_text(tmp_path):
 
 BAD = [
     # (replace in the paper-scaled TOML, field named in the error)
-    (("eps = 0.005", "eps = -1.0"), "modes[1].eps"),
+    (("eps = 0.005", "eps = -1.0"), "modes[2].eps"),
     (("seed = ", "seedling = "), None),
     (("horizon = 50", "horizon = 0"), "horizon"),
 ]
@@ -76,7 +90,7 @@ def test_field_errors_from_dicts_name_the_field():
     d["modes"][2]["delay"] = 1.0  # above the period
     with pytest.raises(ar.ScenarioError, match=r"field `modes\[2\]\.delay`: 1 is outside") as info:
         ar.Scenario.from_dict(d)
-    assert info.value.field == "modes[2].delay" and "outside" in info.value.reason
+    assert info.value.field == "modes[3].delay" and "outside" in info.value.reason
     d = ar.Scenario.builtin("paper-scaled").to_dict()
     d["x0"] = [0.0, 0.0]
     with pytest.raises(ar.ScenarioError, match=r"field `x0`: expected 4 entries, found 2"):
@@ -113,8 +127,8 @@ def test_vector_eps_and_error_shapes_from_dicts():
         ar.ScenarioError, match=r"field `modes\[0\]\.eps`: expected 4 entries \(one per state\), found 3"
     ) as info:
         ar.Scenario.from_dict(d)
-    assert info.value.field == "modes[0].eps"
+    assert info.value.field == "modes[1].eps"
     d["modes"][0]["eps"] = [0.001, -0.002, 0.01, 0.01]
     with pytest.raises(ar.ScenarioError) as info:
         ar.Scenario.from_dict(d)
-    assert info.value.field == "modes[0].eps[1]" and "outside" in info.value.reason
+    assert info.value.field == "modes[1].eps[1]" and "outside" in info.value.reason

@@ -256,7 +256,7 @@ fn bad_campaign_files_name_the_file_the_field_and_the_reason() {
         (
             "base.toml",
             TINY.replace("\"paper-scaled-cost\"", "\"bad-scenario.toml\""),
-            vec!["base scenario", "bad-scenario.toml", "modes[1].eps"],
+            vec!["base scenario", "bad-scenario.toml", "modes[2].eps"],
         ),
         (
             "missing-base.toml",

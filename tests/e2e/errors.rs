@@ -56,10 +56,10 @@ fn documented_errors() {
         (
             "delay.toml",
             base().replacen("delay = 0.005", "delay = 0.025", 1),
-            "modes[1].delay",
+            "modes[2].delay",
             |e| matches!(e.reason(), Some(Reason::OutOfRange { .. })),
         ),
-        ("eps.toml", base().replacen("eps = 0.01", "eps = -0.01", 1), "modes[2].eps", |e| {
+        ("eps.toml", base().replacen("eps = 0.01", "eps = -0.01", 1), "modes[3].eps", |e| {
             matches!(e.reason(), Some(Reason::OutOfRange { .. }))
         }),
         ("r.toml", base().replacen("[0.1, 0.0],", "[-0.1, 0.0],", 1), "cost.r", |e| {
@@ -179,7 +179,7 @@ fn extreme_magnitudes_are_field_errors() {
         t.replacen(from, to, 1)
     };
     let cases = [
-        ("eps", edit("eps = 0.001", "eps = 1e308"), "modes[0].eps"),
+        ("eps", edit("eps = 0.001", "eps = 1e308"), "modes[1].eps"),
         ("q", edit("q = [\n  [1.0, 0.0, 0.0, 0.0],", "q = [\n  [1e308, 0.0, 0.0, 0.0],"), "cost.q"),
         (
             "a",

@@ -385,13 +385,15 @@ impl Tables {
         let (nx, nu, horizon) = (d.cfg.plant.nx(), d.cfg.plant.nu(), d.cfg.horizon);
         for (i, m) in d.data.iter().enumerate() {
             let Some(m) = m else { continue };
-            m.check_shapes().map_err(|e| ArtifactError::Invalid(format!("mode {i}: {e}")))?;
+            // Modes are numbered from 1 in messages.
+            let k = i + 1;
+            m.check_shapes().map_err(|e| ArtifactError::Invalid(format!("mode {k}: {e}")))?;
             if *m.shape() != d.modes[i].error_shape(&d.cfg) {
-                return bad(format!("mode {i}: its data has another error shape than the mode"));
+                return bad(format!("mode {k}: its data has another error shape than the mode"));
             }
             if (m.delayed().nx(), m.delayed().nu(), m.horizon()) != (nx, nu, horizon) {
                 return bad(format!(
-                    "mode {i} has (n, m, N) = ({}, {}, {}), the configuration ({nx}, {nu}, {horizon})",
+                    "mode {k} has (n, m, N) = ({}, {}, {}), the configuration ({nx}, {nu}, {horizon})",
                     m.delayed().nx(),
                     m.delayed().nu(),
                     m.horizon()
@@ -400,7 +402,8 @@ impl Tables {
         }
         for x in &d.excluded {
             if x.mode >= n || d.data[x.mode].is_some() {
-                return bad(format!("exclusion of mode {} that is not an excluded mode", x.mode));
+                let k = x.mode + 1;
+                return bad(format!("exclusion of mode {k} that is not an excluded mode"));
             }
         }
         if d.data.iter().all(Option::is_none) {

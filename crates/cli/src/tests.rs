@@ -53,7 +53,7 @@ fn bad_files_name_file_and_field() {
         let e = r.unwrap_err();
         let msg = e.to_string();
         assert!(
-            msg.contains("bad.toml") && msg.contains("modes[2].delay") && msg.contains("0.5"),
+            msg.contains("bad.toml") && msg.contains("modes[3].delay") && msg.contains("0.5"),
             "{msg}"
         );
     }

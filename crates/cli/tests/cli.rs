@@ -47,6 +47,6 @@ fn invalid_field_is_reported_with_its_path() {
     ]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("neg-eps.toml") && err.contains("modes[1].eps"), "{err}");
+    assert!(err.contains("neg-eps.toml") && err.contains("modes[2].eps"), "{err}");
     assert!(!dir.join("out").exists(), "nothing is written for an invalid scenario");
 }

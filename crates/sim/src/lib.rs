@@ -25,7 +25,7 @@
 //! // Every field is validated, and errors name the field.
 //! let bad = Scenario::builtin_toml("paper-scaled").unwrap().replacen("eps = 0.005", "eps = -1.0", 1);
 //! let e = Scenario::from_toml_str(&bad).unwrap_err();
-//! assert!(e.to_string().contains("modes[1].eps"));
+//! assert!(e.to_string().contains("modes[2].eps"));
 //! ```
 //!
 //! Running it (a few seconds with the shipped terminal sets):

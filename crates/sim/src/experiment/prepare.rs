@@ -205,7 +205,7 @@ impl Scenario {
         let mut modes = Vec::with_capacity(self.modes.len());
         let mut errors = Vec::with_capacity(self.modes.len());
         for (i, m) in self.modes.iter().enumerate() {
-            let p = FieldPath::key("modes").at(i);
+            let p = FieldPath::mode(i);
             let (eps, shape) = mode_error_set(&p, &m.eps, m.error.as_ref(), n)?;
             let mode = anytime::Mode::new(m.delay, eps, m.penalty);
             let shape_in_force = shape.clone().unwrap_or(mpc::ErrorShape::Ball(norm));
@@ -336,7 +336,7 @@ impl Scenario {
         }
         let n = self.n();
         for (i, md) in self.modes.iter().enumerate() {
-            let p = modes.at(i);
+            let p = FieldPath::mode(i);
             check_range(&p.then("delay"), md.delay, 0.0, t)?;
             let (_, shape) = mode_error_set(&p, &md.eps, md.error.as_ref(), n)?;
             let eps = md.eps.scale();

@@ -10,9 +10,15 @@ pub enum Segment {
     Key(&'static str),
     /// A 0-based array index.
     Index(usize),
+    /// The `[[modes]]` table of the mode with this 0-based index, written
+    /// `modes[<index + 1>]`: modes are numbered from 1 everywhere (as
+    /// `initial_mode`, `fixed-mode-<i>`, the trace's `mode` column and every
+    /// message do), field paths included.
+    Mode(usize),
 }
 
-/// The path of a field inside a scenario, e.g. `modes[2].delay`.
+/// The path of a field inside a scenario, e.g. `modes[2].delay` (mode 2;
+/// modes count from 1, other array indices such as `x0[0]` from 0).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct FieldPath(pub Vec<Segment>);
 
@@ -25,6 +31,10 @@ impl FieldPath {
         let mut v = self.0.clone();
         v.push(Segment::Key(k));
         FieldPath(v)
+    }
+    /// The path of mode `i` (0-based), written `modes[<i + 1>]`.
+    pub fn mode(i: usize) -> Self {
+        FieldPath(vec![Segment::Mode(i)])
     }
     pub(crate) fn at(&self, i: usize) -> Self {
         let mut v = self.0.clone();
@@ -40,6 +50,8 @@ impl fmt::Display for FieldPath {
                 Segment::Key(k) if i == 0 => write!(f, "{k}")?,
                 Segment::Key(k) => write!(f, ".{k}")?,
                 Segment::Index(j) => write!(f, "[{j}]")?,
+                Segment::Mode(j) if i == 0 => write!(f, "modes[{}]", j + 1)?,
+                Segment::Mode(j) => write!(f, ".modes[{}]", j + 1)?,
             }
         }
         Ok(())

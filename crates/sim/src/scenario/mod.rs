@@ -17,8 +17,10 @@
 //! $(x_0, u_{-1}, \text{initial mode})$, the weight $\alpha$ of Algorithm 1,
 //! the random seed and the estimator model.
 //!
-//! Mode numbers (`initial_mode`, `fixed-mode-<i>`) are 1-based as in the
-//! paper; field paths (`modes[2].delay`) use 0-based array indices.
+//! Modes are numbered from 1 everywhere, as in the paper: `initial_mode`,
+//! `fixed-mode-<i>`, the trace's `mode` column, every message, and field
+//! paths (`modes[2].delay` is mode 2, [`Segment::Mode`]); other array
+//! indices in field paths (`x0[0]`, `faults.late.steps[0]`) count from 0.
 //!
 //! The module has three parts: the data of a file ([`spec`], and
 //! [`Scenario`] here, with the parsers, which check syntax, types and keys

@@ -134,18 +134,18 @@ fn mode_fields_are_checked() {
     let t = paper_scaled_text();
     check_invalid(
         &edit(&t, "delay = 0.0025", "delay = 0.03"),
-        "modes[2].delay",
+        "modes[3].delay",
         |r| matches!(r, Reason::OutOfRange { value, hi, .. } if *value == 0.03 && *hi == 0.02),
     );
-    check_invalid(&edit(&t, "delay = 0.01", "delay = -0.001"), "modes[0].delay", |r| {
+    check_invalid(&edit(&t, "delay = 0.01", "delay = -0.001"), "modes[1].delay", |r| {
         matches!(r, Reason::OutOfRange { .. })
     });
     check_invalid(
         &edit(&t, "eps = 0.005", "eps = -1.0"),
-        "modes[1].eps",
+        "modes[2].eps",
         |r| matches!(r, Reason::OutOfRange { value, .. } if *value == -1.0),
     );
-    check_invalid(&edit(&t, "eps = 0.005", "eps = nan"), "modes[1].eps", |r| {
+    check_invalid(&edit(&t, "eps = 0.005", "eps = nan"), "modes[2].eps", |r| {
         matches!(r, Reason::NonFinite { .. })
     });
     check_invalid(&edit(&t, "initial_mode = 1", "initial_mode = 4"), "initial_mode", |r| {
@@ -241,7 +241,7 @@ fn file_errors_name_the_file() {
     std::fs::write(&path, edit(&paper_scaled_text(), "eps = 0.005", "eps = -1.0")).unwrap();
     let e = Scenario::from_toml_file(&path).unwrap_err();
     let msg = e.to_string();
-    assert!(msg.contains("bad.toml") && msg.contains("modes[1].eps"), "{msg}");
+    assert!(msg.contains("bad.toml") && msg.contains("modes[2].eps"), "{msg}");
     std::fs::write(&path, "name = 3").unwrap();
     let msg = Scenario::from_toml_file(&path).unwrap_err().to_string();
     assert!(msg.contains("bad.toml"), "{msg}");

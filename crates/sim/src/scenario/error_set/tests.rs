@@ -81,28 +81,28 @@ fn scalar_vector_and_shaped_eps_are_accepted() {
 #[test]
 fn bad_vectors_name_the_mode_and_the_reason() {
     let (f, r, msg) = invalid(&motor(&format!("{}{}", mode("0.01"), mode("[0.01, 0.2, 0.3]"))));
-    assert_eq!(f, "modes[1].eps");
+    assert_eq!(f, "modes[2].eps");
     assert_eq!(r, Reason::PerState { expected: 2, found: 3 });
-    assert!(msg.contains("`modes[1].eps`: expected 2 entries (one per state), found 3"), "{msg}");
+    assert!(msg.contains("`modes[2].eps`: expected 2 entries (one per state), found 3"), "{msg}");
     let (f, r, _) = invalid(&motor(&mode("[0.01, -0.2]")));
-    assert_eq!(f, "modes[0].eps[1]");
+    assert_eq!(f, "modes[1].eps[1]");
     assert!(matches!(r, Reason::OutOfRange { value, .. } if value == -0.2));
     let (f, r, _) = invalid(&motor(&mode("[nan, 0.2]")));
-    assert_eq!(f, "modes[0].eps[0]");
+    assert_eq!(f, "modes[1].eps[0]");
     assert!(matches!(r, Reason::NonFinite { .. }));
     let shaped = "[[modes]]\ndelay = 0.005\neps = [0.1, 0.2]\nerror = { shape = \"box\", radii = [1.0, 1.0] }\n";
     let (f, r, _) = invalid(&motor(shaped));
-    assert_eq!(f, "modes[0].error");
+    assert_eq!(f, "modes[1].error");
     assert!(matches!(r, Reason::NotApplicable { .. }));
     let zero_w = "[[modes]]\ndelay = 0.005\neps = 0.1\nerror = { shape = \"weighted\", norm = \"1\", weights = [0.0, 1.0] }\n";
     let (f, r, _) = invalid(&motor(zero_w));
-    assert_eq!((f.as_str(), r), ("modes[0].error.weights[0]", Reason::NotPositive { value: 0.0 }));
+    assert_eq!((f.as_str(), r), ("modes[1].error.weights[0]", Reason::NotPositive { value: 0.0 }));
     let no_origin = "[[modes]]\ndelay = 0.005\neps = 0.1\nerror = { shape = \"polytope\", a = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]], b = [1.0, -0.5, 1.0, 1.0] }\n";
     let (f, r, _) = invalid(&motor(no_origin));
-    assert_eq!((f.as_str(), r), ("modes[0].error.b[1]", Reason::NoOrigin));
+    assert_eq!((f.as_str(), r), ("modes[1].error.b[1]", Reason::NoOrigin));
     let open = "[[modes]]\ndelay = 0.005\neps = 0.1\nerror = { shape = \"polytope\", a = [[1.0, 0.0]], b = [1.0] }\n";
     let (f, r, _) = invalid(&motor(open));
-    assert_eq!((f.as_str(), r), ("modes[0].error", Reason::Unbounded));
+    assert_eq!((f.as_str(), r), ("modes[1].error", Reason::Unbounded));
 }
 
 #[test]
