@@ -165,8 +165,11 @@ fn row_text(coords: &[(String, Option<&str>)], a: &[f64], b: f64) -> String {
 /// A number with four significant digits, without trailing zeros
 /// (`2.3`, `-12`, `0.7071`, `1.5e-7`).
 pub fn number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{}", if v == 0.0 { 0.0 } else { v });
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
     }
     let mag = v.abs().log10().floor();
     if (-3.0..6.0).contains(&mag) {
