@@ -49,7 +49,8 @@ pub enum Error {
         detail: mpc::Infeasibility,
         /// The scenario's names of the states and inputs (the message names
         /// the constraint by its meaning, [`mpc::Infeasibility::describe`]).
-        names: mpc::Names,
+        /// (Boxed: the error stays small.)
+        names: Box<mpc::Names>,
     },
     /// Drawing a figure failed.
     #[cfg(feature = "plots")]

@@ -247,7 +247,7 @@ impl Experiment {
                     Some((mode, detail)) => Error::InfeasibleStart {
                         mode: *mode,
                         detail: detail.clone(),
-                        names: self.scenario.plant.names(),
+                        names: Box::new(self.scenario.plant.names()),
                     },
                     None => Error::Anytime(anytime::Error::AllModesExcluded {
                         exclusions: tables.excluded().to_vec(),
