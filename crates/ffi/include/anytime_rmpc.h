@@ -495,16 +495,18 @@ RmpcStatus rmpc_controller_prepare(struct RmpcController *controller, size_t *so
 
 /*
  One step of Algorithm 1 (or of the fixed mode) for the estimate `x_hat`
- (`nx` values) of the mode in force, delivered `latency` seconds after
+ (`nx` values, the states in the order of the scenario's `[plant] states`:
+ `x1` … `xn` by default) of the mode in force, delivered `latency` seconds after
  the sampling instant. An estimate later than the delay δ of the mode in
  force (or a NaN latency) is not used: the step follows the last plan
  (eq. 15) and says so (`estimate_fault = RMPC_ESTIMATE_FAULT_LATE`); pass
  0 if you do not measure latency. An estimate with a NaN or infinite
  entry is handled as a missing one.
 
- Writes the result to `*out`, the input uₖ to `input` (`nu` values) and,
+ Writes the result to `*out`, the input uₖ to `input` (`nu` values, the
+ inputs in the order of `[plant] inputs`: `u1` … `um` by default) and,
  if `costs` is not null, J* + απ(δ) of every mode to `costs` (`n_modes`
- values, by mode index): +∞ for a mode whose problem was solved without
+ values, by mode index: index i is mode i + 1): +∞ for a mode whose problem was solved without
  a feasible solution (infeasible, or stopped by a limit), NaN for a mode
  whose problem was not solved at this step (excluded offline, not a
  candidate of a fixed-mode controller, or a step without a usable
