@@ -10,9 +10,15 @@ pub enum Segment {
     Key(&'static str),
     /// A 0-based array index.
     Index(usize),
+    /// The `[[modes]]` table of the mode with this 0-based index, written
+    /// `modes[<index + 1>]`: modes are numbered from 1 everywhere (as
+    /// `initial_mode`, `fixed-mode-<i>`, the trace's `mode` column and every
+    /// message do), field paths included.
+    Mode(usize),
 }
 
-/// The path of a field inside a scenario, e.g. `modes[2].delay`.
+/// The path of a field inside a scenario, e.g. `modes[2].delay` (mode 2;
+/// modes count from 1, other array indices such as `x0[0]` from 0).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct FieldPath(pub Vec<Segment>);
 
@@ -25,6 +31,10 @@ impl FieldPath {
         let mut v = self.0.clone();
         v.push(Segment::Key(k));
         FieldPath(v)
+    }
+    /// The path of mode `i` (0-based), written `modes[<i + 1>]`.
+    pub fn mode(i: usize) -> Self {
+        FieldPath(vec![Segment::Mode(i)])
     }
     pub(crate) fn at(&self, i: usize) -> Self {
         let mut v = self.0.clone();
@@ -40,6 +50,8 @@ impl fmt::Display for FieldPath {
                 Segment::Key(k) if i == 0 => write!(f, "{k}")?,
                 Segment::Key(k) => write!(f, ".{k}")?,
                 Segment::Index(j) => write!(f, "[{j}]")?,
+                Segment::Mode(j) if i == 0 => write!(f, "modes[{}]", j + 1)?,
+                Segment::Mode(j) => write!(f, ".modes[{}]", j + 1)?,
             }
         }
         Ok(())
@@ -156,14 +168,58 @@ pub enum Reason {
         row: usize,
     },
     /// A point outside the set it must belong to.
-    #[error("not inside {set}: row {row} is violated by {violation}")]
+    #[error("not inside {set}: {bound} is violated by {}", mpc::names::number(*.violation))]
     NotInSet {
         /// The set (`"S"`, `"U"`).
         set: &'static str,
-        /// The most violated row of the set's H-representation.
+        /// The most violated row of the set's H-representation (0-based).
         row: usize,
+        /// That row by its meaning, with the scenario's names
+        /// (`omega ≤ 2 rad/s`, see [`mpc::Names`]).
+        bound: String,
         /// The violation (distance, as rows are normalized).
         violation: f64,
+    },
+    /// A list of names or units with the wrong number of entries.
+    #[error("expected {expected} entries (one per {per}), found {found}")]
+    PerItem {
+        /// The number of states or inputs.
+        expected: usize,
+        /// Length found.
+        found: usize,
+        /// `"state"` or `"input"`.
+        per: &'static str,
+    },
+    /// An empty (or blank) name.
+    #[error("a name must not be empty")]
+    EmptyName,
+    /// A name given twice (among the states and inputs together).
+    #[error("`{name}` is already the name of `plant.{first}`; names must be unique")]
+    DuplicateName {
+        /// The name.
+        name: String,
+        /// Where it was given first (`states[0]`).
+        first: String,
+    },
+    /// A matrix of the wrong shape.
+    #[error(
+        "expected an n × m matrix, {} × {} ({}), found {found_rows} × {found_cols}",
+        .rows,
+        .cols.map_or_else(|| "m".to_owned(), |c| c.to_string()),
+        .what
+    )]
+    MatrixShape {
+        /// The rows expected.
+        rows: usize,
+        /// The columns expected (`None`: not known yet).
+        cols: Option<usize>,
+        /// What the rows and columns are.
+        what: &'static str,
+        /// Rows found.
+        found_rows: usize,
+        /// Columns found (of the first row of another length, or of the
+        /// first row).
+        found_cols: usize,
     },
     /// A set that must be non-empty is empty (or its emptiness test failed).
     #[error("the set is empty")]
@@ -270,7 +326,13 @@ pub enum ScenarioError {
     /// of the wrong type.
     // The parser's message is the whole explanation: it is part of this
     // message and not a separate `source`, so a printed chain shows it once.
-    #[error("{}: {error}", file.as_deref().map_or_else(|| "<scenario>".into(), |f| f.display().to_string()))]
+    // An unknown key or variant near a valid one is followed by "did you
+    // mean `horizon`?" (see `suggest`).
+    #[error(
+        "{}: {error}{}",
+        file.as_deref().map_or_else(|| "<scenario>".into(), |f| f.display().to_string()),
+        super::suggest::hint(error)
+    )]
     Parse {
         /// The file, if any.
         file: Option<PathBuf>,
