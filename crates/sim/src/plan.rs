@@ -41,7 +41,7 @@ impl ControllerSpec {
 }
 
 /// What a run does with a controller whose first step
-/// [`is_infeasible_start`](crate::closed_loop::is_infeasible_start)
+/// [`is_infeasible`](crate::closed_loop::is_infeasible)
 /// (no mode's problem is feasible at $\hat x_0$: Theorem 2 does not apply).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
