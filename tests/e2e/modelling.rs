@@ -80,7 +80,7 @@ fn a_discrete_plant_refuses_a_delay_within_the_period() {
     s.modes[1].delay = 0.004;
     let err = s.validate().unwrap_err();
     let ScenarioError::Invalid { field, .. } = &err else { panic!("{err}") };
-    assert_eq!(field.to_string(), "modes[1].delay");
+    assert_eq!(field.to_string(), "modes[2].delay", "mode 2, numbered from 1");
     let msg = format!("{err}");
     assert!(msg.contains("discrete") && msg.contains("0.004"), "{msg}");
     // The same delay is fine on the continuous plant.
