@@ -187,6 +187,21 @@ pub struct SetsArgs {
     /// (Â, B̂, F̂) and the terminal set as an H-representation.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Also bound the maximal RCI set of each mode from outside: run the
+    /// outside-in iteration for about SECONDS per mode (at least one
+    /// iteration) and report how far the terminal set is from that bound
+    /// (shrink factor λ*, shortfall, volume ratio).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub bracket: Option<std::time::Duration>,
+}
+
+/// A positive, finite number of seconds.
+fn parse_seconds(s: &str) -> Result<std::time::Duration, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("`{s}`: need a positive, finite number of seconds"));
+    }
+    std::time::Duration::try_from_secs_f64(v).map_err(|e| format!("`{s}`: {e}"))
 }
 
 /// Errors of the command line.
@@ -231,6 +246,15 @@ pub enum CliError {
     Solver {
         /// Why.
         reason: String,
+    },
+    /// The bracket of a terminal set (`rmpc sets --bracket`) failed.
+    #[error("the bracket of mode {mode}")]
+    Bracket {
+        /// The mode (from 1).
+        mode: usize,
+        /// Why.
+        #[source]
+        source: sim::study::StudyError,
     },
 }
 
@@ -349,8 +373,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
             let (pb, cb) = offline_progress(a.scenario.log_progress);
             let report = offline_report_of(&exp, Some(st), Some(cb));
             pb.finish_and_clear();
-            let (report, _tables) = report?;
+            let (report, tables) = report?;
             print_offline(&s, &report, out)?;
+            match (a.bracket, &tables) {
+                (Some(budget), Some(tables)) => print_brackets(tables, budget, out)?,
+                (Some(_), None) => writeln!(out, "no mode has a terminal set to bracket")?,
+                (None, _) => {}
+            }
             if let Some(p) = &a.json {
                 write_json(&report, p).map_err(sim::Error::from)?;
                 writeln!(out, "wrote {}", p.display())?;
@@ -553,3 +582,21 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 #[cfg(test)]
 mod tests;
+
+/// `rmpc sets --bracket`: one line per mode with a terminal set
+/// ([`sim::report::BracketText`]).
+fn print_brackets(
+    tables: &anytime::Tables,
+    budget: std::time::Duration,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
+    writeln!(out, "\nmaximal RCI set C∞ of each terminal problem (13), bracketed:")?;
+    for i in 0..tables.modes().len() {
+        let Some(data) = tables.mode_data(i) else { continue };
+        let bracket = sim::study::terminal_bracket(data, budget, 2000, 1)
+            .map_err(|source| CliError::Bracket { mode: i + 1, source })?;
+        let text = sim::report::BracketText { mode: i + 1, bracket: &bracket, budget };
+        writeln!(out, "  {text}")?;
+    }
+    Ok(())
+}

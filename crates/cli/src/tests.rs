@@ -155,3 +155,29 @@ fn qp_export_is_a_consistent_problem() {
     let (r, _) = run_args(&["rmpc", "qp", "--no-cache", "--step", "99999", "--json", path]);
     assert!(r.unwrap_err().to_string().contains("--step 99999"));
 }
+
+/// `rmpc sets --bracket` on the braking cart: outside-in converges within
+/// the budget, so the maximal RCI set is known and brackets the shipped
+/// LQR RPI terminal set from outside (λ* ≤ 1, a shortfall ≥ 0, a volume
+/// share ≤ 1); a budget that is not a positive number is a usage error.
+#[test]
+fn sets_bracket_the_terminal_set_by_the_maximal_one() {
+    let braking = concat!(env!("CARGO_MANIFEST_DIR"), "/../../campaigns/braking.toml");
+    let (r, out) = run_args(&["rmpc", "sets", "-s", braking, "--no-cache", "--bracket", "5"]);
+    r.unwrap();
+    let lines: Vec<&str> = out.lines().filter(|l| l.trim_start().starts_with("mode ")).collect();
+    let brackets: Vec<&&str> = lines.iter().filter(|l| l.contains("C∞ is known")).collect();
+    assert_eq!(brackets.len(), 3, "{out}");
+    for l in brackets {
+        let lambda: f64 =
+            l.split("λ* = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!(lambda > 0.0 && lambda <= 1.0 + 1e-9, "{l}");
+        let share: f64 =
+            l.split("and has ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!(share > 0.0 && share <= 1.0, "{l}");
+    }
+    for bad in ["0", "-1", "nan", "soon"] {
+        let e = Cli::try_parse_from(["rmpc", "sets", "--bracket", bad]).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{bad}");
+    }
+}

@@ -3,7 +3,8 @@
 //! This module owns the wording of every report a front shows: the
 //! command line prints these `Display` values, Python's `str()` returns
 //! them, so the words are written once. [`RunTable`], [`ExclusionText`]
-//! and [`CalibrationText`] are a run's (in `run`); [`OfflineText`] is the
+//! and [`CalibrationText`] are a run's (in `run`); [`BracketText`] is a
+//! terminal set's bracket ([`crate::study::terminal_bracket`]); [`OfflineText`] is the
 //! wording of an [`OfflineReport`]:
 //! per mode its status, the empty set that excluded it (with the rows of its
 //! Farkas certificate), or its data (the candidate gain K(δ), the
@@ -179,4 +180,49 @@ fn terminal(f: &mut Formatter<'_>, d: &ReadyData) -> fmt::Result {
         )?;
     }
     Ok(())
+}
+
+/// A mode's terminal-set bracket as one line ([`Display`]): between which
+/// sets the maximal RCI set lies and how far the terminal set is from the
+/// outer one.
+#[derive(Debug, Clone, Copy)]
+pub struct BracketText<'a> {
+    /// The mode's number (from 1).
+    pub mode: usize,
+    /// The bracket.
+    pub bracket: &'a crate::study::TerminalBracket,
+    /// The budget the outside-in run had.
+    pub budget: std::time::Duration,
+}
+
+impl Display for BracketText<'_> {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        let (o, b) = (&self.bracket.outer, &self.bracket.bracket);
+        write!(f, "mode {}: ", self.mode)?;
+        if o.converged {
+            write!(
+                f,
+                "C ⊆ C∞, and C∞ is known: outside-in converged at iteration {} ({} facets, {:.2} s)",
+                o.iterations,
+                o.set.nrows(),
+                o.elapsed.as_secs_f64()
+            )?;
+        } else {
+            write!(
+                f,
+                "C ⊆ C∞ ⊆ Ω_{} (outside-in stopped by the budget of {} s after {:.2} s; {} facets, not invariant)",
+                o.iterations,
+                self.budget.as_secs_f64(),
+                o.elapsed.as_secs_f64(),
+                o.set.nrows()
+            )?;
+        }
+        write!(
+            f,
+            "; the terminal set holds the bound shrunk by λ* = {:.4} about its centre, \
+             falls short of it by up to {:.4e} (support gap over the bound's facets), and has {:.4} [{:.4}, {:.4}] \
+             of its volume ({} samples)",
+            b.shrink, b.shortfall, b.volume.estimate, b.volume.lo, b.volume.hi, b.volume.samples
+        )
+    }
 }

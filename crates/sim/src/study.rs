@@ -29,7 +29,10 @@
 //! - [`sample_starts`]: initial conditions $z_0 = (x_0, u_{-1})$ uniform in
 //!   $\mathcal Z = \mathcal S \times \mathcal U$ (rejection from its bounding
 //!   box, one seeded ChaCha8 stream), and [`fraction`], the share of them
-//!   that is feasible with its 95 % Wilson interval.
+//!   that is feasible with its 95 % Wilson interval;
+//! - [`terminal_bracket`]: how far a mode's terminal set is from
+//!   $\mathcal C_\infty$ ($\lambda^\star$, shortfall, volume ratio against
+//!   $\Omega_k$), what `rmpc sets --bracket` prints.
 //!
 //! Everything here is deterministic: the same seed gives the same points and
 //! the same verdicts whatever the number of threads (the set recursions
@@ -228,6 +231,41 @@ pub fn outer_bound(data: &ModeData, budget: Duration, max_iter: usize) -> Result
         }),
         Err(e) => Err(e.into()),
     }
+}
+
+/// How far a mode's terminal set $\mathcal C$ is from the maximal RCI set
+/// $\mathcal C_\infty$ of its problem (13): $\mathcal C \subseteq \mathcal
+/// C_\infty \subseteq \Omega_k$ with $\Omega_k$ the [`outer_bound`] within a
+/// budget, measured by [`invariant::bracket()`].
+#[derive(Debug, Clone)]
+pub struct TerminalBracket {
+    /// The outer bound $\Omega_k$ (the maximal set itself when it converged).
+    pub outer: StudySet,
+    /// The gap between the terminal set and $\Omega_k$: the shrink factor
+    /// $\lambda^\star$, the shortfall and the volume ratio.
+    pub bracket: invariant::Bracket,
+}
+
+/// The iteration cap of [`terminal_bracket`]'s outside-in run: the budget is
+/// what stops it.
+const BRACKET_MAX_ITER: usize = 10_000;
+
+/// The bracket of a mode's terminal set: the outside-in iterate within
+/// `budget` (at least one iteration: the budget is checked between them),
+/// then [`invariant::bracket()`] with `samples` Monte Carlo points of the
+/// stream `seed` for the volume ratio.
+///
+/// # Errors
+/// Those of [`outer_bound`] and of [`invariant::bracket()`].
+pub fn terminal_bracket(
+    data: &ModeData,
+    budget: Duration,
+    samples: usize,
+    seed: u64,
+) -> Result<TerminalBracket> {
+    let outer = outer_bound(data, budget, BRACKET_MAX_ITER)?;
+    let bracket = invariant::bracket(&data.terminal().set, &outer.set, samples, seed, data.tol())?;
+    Ok(TerminalBracket { outer, bracket })
 }
 
 /// The inside-out growth $K_{k+1} = \mathcal Z_N \cap \mathrm{Pre}(K_k)$
