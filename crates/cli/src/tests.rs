@@ -181,3 +181,30 @@ fn sets_bracket_the_terminal_set_by_the_maximal_one() {
         assert_eq!(e.exit_code(), 2, "{bad}");
     }
 }
+
+/// `rmpc sets` says when a terminal set is a fallback and why: the braking
+/// cart's outside-in iteration needs about 22 iterations, so with a cap of 3
+/// max-rci falls back to inside-out growth, itself capped at 2 steps.
+#[test]
+fn sets_say_which_method_fell_back_and_why() {
+    let text = include_str!("../../../campaigns/braking.toml").replace(
+        "method = \"max-rpi-lqr\"\nmax_iter = 400\ngrowth_iter = 30",
+        "method = \"max-rci\"\nmax_iter = 3\ngrowth_iter = 2",
+    );
+    assert!(text.contains("max_iter = 3"));
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("capped.toml");
+    std::fs::write(&p, text).unwrap();
+    let (r, out) = run_args(&["rmpc", "sets", "-s", p.to_str().unwrap(), "--no-cache"]);
+    r.unwrap();
+    let notes = out.lines().filter(|l| l.contains("fell back: the scenario asks for max-rci"));
+    let notes: Vec<&str> = notes.collect();
+    assert_eq!(notes.len(), 3, "{out}");
+    assert!(notes.iter().all(|l| l.contains("cap of 3 iterations (`terminal.max_iter`)")), "{out}");
+    assert!(notes.iter().all(|l| l.contains("cap of 2 steps")), "{out}");
+    // The shipped method is what it asks for: no note.
+    let braking = concat!(env!("CARGO_MANIFEST_DIR"), "/../../campaigns/braking.toml");
+    let (r, out) = run_args(&["rmpc", "sets", "-s", braking, "--no-cache"]);
+    r.unwrap();
+    assert!(!out.contains("fell back") && !out.contains("stopped at a cap"), "{out}");
+}

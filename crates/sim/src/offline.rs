@@ -229,7 +229,7 @@ fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-fn method_name(m: TerminalMethod) -> String {
+pub(crate) fn method_name(m: TerminalMethod) -> String {
     match m {
         TerminalMethod::MaxRci => "max-rci",
         TerminalMethod::InsideOutGrowth { converged: true } => "inside-out-growth (converged)",

@@ -18,6 +18,8 @@ pub use run::{CalibrationText, ExclusionText, RunTable};
 
 use crate::Scenario;
 use crate::offline::{EmptyFinding, ModeReport, ModeStatus, OfflineReport, ReadyData};
+use crate::offline::{TerminalReport, method_name};
+use crate::scenario::{TerminalMethodSpec, TerminalSpec};
 use std::fmt::{self, Display, Formatter};
 
 /// The offline report of a scenario as text ([`Display`]).
@@ -48,7 +50,7 @@ impl Display for OfflineText<'_> {
             s.error_norm
         )?;
         for m in &r.modes {
-            mode(f, m)?;
+            mode(f, m, &s.terminal)?;
         }
         let ready = r.ready_modes();
         writeln!(f)?;
@@ -61,7 +63,7 @@ impl Display for OfflineText<'_> {
 }
 
 /// One mode: its line, then why it was excluded or its data.
-fn mode(f: &mut Formatter<'_>, m: &ModeReport) -> fmt::Result {
+fn mode(f: &mut Formatter<'_>, m: &ModeReport, spec: &TerminalSpec) -> fmt::Result {
     writeln!(f)?;
     writeln!(
         f,
@@ -85,6 +87,9 @@ fn mode(f: &mut Formatter<'_>, m: &ModeReport) -> fmt::Result {
     if let Some(d) = &m.data {
         gain_and_tightening(f, d)?;
         terminal(f, d)?;
+        if let Some(why) = terminal_note(spec, &d.terminal) {
+            writeln!(f, "  {why}")?;
+        }
     }
     Ok(())
 }
@@ -180,6 +185,41 @@ fn terminal(f: &mut Formatter<'_>, d: &ReadyData) -> fmt::Result {
         )?;
     }
     Ok(())
+}
+
+/// Why a terminal set is not the one the scenario asked for (a fallback),
+/// or stopped at a cap: `None` when it is what was asked for.
+fn terminal_note(spec: &TerminalSpec, t: &TerminalReport) -> Option<String> {
+    let stopped = method_name(mpc::TerminalMethod::InsideOutGrowth { converged: false });
+    let capped = t.method == stopped;
+    let growth = || {
+        if capped {
+            format!(
+                "inside-out growth from the LQR RPI set, stopped at its cap of {} steps \
+                 (`terminal.growth_iter`) before a fixed point",
+                spec.growth_iter
+            )
+        } else {
+            format!("{} from the LQR RPI set", t.method)
+        }
+    };
+    match spec.method {
+        TerminalMethodSpec::MaxRci if t.method != method_name(mpc::TerminalMethod::MaxRci) => {
+            Some(format!(
+                "fell back: the scenario asks for max-rci, whose outside-in iteration did not \
+                 converge within its cap of {} iterations (`terminal.max_iter`); this set is \
+                 its fallback, {} (robust control invariant, verified above, but not the maximal set)",
+                spec.max_iter,
+                growth()
+            ))
+        }
+        _ if capped => Some(format!(
+            "stopped at a cap: {}; every iterate is RCI, so the set is valid but not the maximal \
+             RCI set containing the seed",
+            growth()
+        )),
+        _ => None,
+    }
 }
 
 /// A mode's terminal-set bracket as one line ([`Display`]): between which
