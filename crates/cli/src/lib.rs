@@ -193,6 +193,15 @@ pub struct SetsArgs {
     /// (shrink factor λ*, shortfall, volume ratio).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub bracket: Option<std::time::Duration>,
+    /// With `--bracket`: make the outside-in run a resumable job, writing
+    /// `DIR/mode-<i>.txt` after every iteration (progress on stderr:
+    /// iteration, facets, cut).
+    #[arg(long, value_name = "DIR", requires = "bracket")]
+    pub checkpoint: Option<PathBuf>,
+    /// With `--checkpoint`: continue the job from its checkpoints (without
+    /// it an existing checkpoint is an error, never overwritten).
+    #[arg(long, requires = "checkpoint")]
+    pub resume: bool,
 }
 
 /// A positive, finite number of seconds.
@@ -246,6 +255,16 @@ pub enum CliError {
     Solver {
         /// Why.
         reason: String,
+    },
+    /// The resumable outside-in job of a mode (`rmpc sets --checkpoint`)
+    /// failed.
+    #[error("the outside-in job of mode {mode}")]
+    Checkpoint {
+        /// The mode (from 1).
+        mode: usize,
+        /// Why.
+        #[source]
+        source: sim::outside_in::OutsideInError,
     },
     /// The bracket of a terminal set (`rmpc sets --bracket`) failed.
     #[error("the bracket of mode {mode}")]
@@ -376,7 +395,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
             let (report, tables) = report?;
             print_offline(&s, &report, out)?;
             match (a.bracket, &tables) {
-                (Some(budget), Some(tables)) => print_brackets(tables, budget, out)?,
+                (Some(budget), Some(tables)) => print_brackets(tables, budget, &a, out)?,
                 (Some(_), None) => writeln!(out, "no mode has a terminal set to bracket")?,
                 (None, _) => {}
             }
@@ -584,18 +603,38 @@ fn build_cmd(a: BuildArgs, out: &mut dyn Write) -> Result<(), CliError> {
 mod tests;
 
 /// `rmpc sets --bracket`: one line per mode with a terminal set
-/// ([`sim::report::BracketText`]).
+/// ([`sim::report::BracketText`]); with `--checkpoint`, the outside-in run
+/// of each mode is the resumable job of [`sim::outside_in`].
 fn print_brackets(
     tables: &anytime::Tables,
     budget: std::time::Duration,
+    a: &SetsArgs,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     writeln!(out, "\nmaximal RCI set C∞ of each terminal problem (13), bracketed:")?;
     for i in 0..tables.modes().len() {
         let Some(data) = tables.mode_data(i) else { continue };
-        let bracket = sim::study::terminal_bracket(data, budget, 2000, 1)
-            .map_err(|source| CliError::Bracket { mode: i + 1, source })?;
-        let text = sim::report::BracketText { mode: i + 1, bracket: &bracket, budget };
+        let mode = i + 1;
+        let bracket = match &a.checkpoint {
+            None => sim::study::terminal_bracket(data, budget, 2000, 1),
+            Some(dir) => {
+                let path = dir.join(format!("mode-{mode}.txt"));
+                let log = &mut |it: &sim::outside_in::Iteration| {
+                    eprintln!(
+                        "mode {mode}: Ω_{}: {} facets, cut {:.3e}, {:.1} s",
+                        it.iteration,
+                        it.facets,
+                        it.cut,
+                        it.elapsed.as_secs_f64()
+                    );
+                };
+                let outer = sim::outside_in::run(data, &path, a.resume, budget, log)
+                    .map_err(|e| CliError::Checkpoint { mode, source: e })?;
+                sim::study::bracket_by(data, outer, 2000, 1)
+            }
+        };
+        let bracket = bracket.map_err(|source| CliError::Bracket { mode, source })?;
+        let text = sim::report::BracketText { mode, bracket: &bracket, budget };
         writeln!(out, "  {text}")?;
     }
     Ok(())

@@ -208,3 +208,36 @@ fn sets_say_which_method_fell_back_and_why() {
     r.unwrap();
     assert!(!out.contains("fell back") && !out.contains("stopped at a cap"), "{out}");
 }
+
+/// `rmpc sets --bracket S --checkpoint DIR` is a resumable job: a
+/// checkpoint per mode after every iteration; running it again without
+/// `--resume` is refused (nothing overwritten), with `--resume` it goes on;
+/// `--resume` needs `--checkpoint`, which needs `--bracket`.
+#[test]
+fn sets_checkpoint_the_outside_in_job_and_resume_it() {
+    let braking = concat!(env!("CARGO_MANIFEST_DIR"), "/../../campaigns/braking.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("ck");
+    let d = dir.to_str().unwrap();
+    let base =
+        ["rmpc", "sets", "-s", braking, "--no-cache", "--bracket", "1e-9", "--checkpoint", d];
+    let (r, out) = run_args(&base);
+    r.unwrap();
+    assert!(out.contains("C ⊆ C∞ ⊆ Ω_1 "), "{out}");
+    let first = std::fs::read_to_string(dir.join("mode-1.txt")).unwrap();
+    assert!(first.contains("\niteration 1\n"), "{first}");
+    let (r, _) = run_args(&base);
+    let e = r.unwrap_err();
+    let chain = anytime::error_chain(&e);
+    assert!(chain.contains("mode-1.txt") && chain.contains("resume it"), "{chain}");
+    assert_eq!(std::fs::read_to_string(dir.join("mode-1.txt")).unwrap(), first);
+    let mut resumed = base.to_vec();
+    resumed.push("--resume");
+    let (r, out) = run_args(&resumed);
+    r.unwrap();
+    assert!(out.contains("C ⊆ C∞ ⊆ Ω_2 "), "{out}");
+    for bad in [vec!["rmpc", "sets", "--resume"], vec!["rmpc", "sets", "--checkpoint", d]] {
+        let e = Cli::try_parse_from(&bad).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{bad:?}");
+    }
+}

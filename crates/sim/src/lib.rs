@@ -67,6 +67,7 @@ pub mod fixtures;
 pub mod metrics;
 pub mod offline;
 pub mod output;
+pub mod outside_in;
 pub mod plan;
 pub mod plant;
 #[cfg(feature = "plots")]

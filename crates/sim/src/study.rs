@@ -263,7 +263,20 @@ pub fn terminal_bracket(
     samples: usize,
     seed: u64,
 ) -> Result<TerminalBracket> {
-    let outer = outer_bound(data, budget, BRACKET_MAX_ITER)?;
+    bracket_by(data, outer_bound(data, budget, BRACKET_MAX_ITER)?, samples, seed)
+}
+
+/// The bracket of a mode's terminal set by an outer bound computed
+/// elsewhere (e.g. the resumable job of [`crate::outside_in`]).
+///
+/// # Errors
+/// Those of [`invariant::bracket()`].
+pub fn bracket_by(
+    data: &ModeData,
+    outer: StudySet,
+    samples: usize,
+    seed: u64,
+) -> Result<TerminalBracket> {
     let bracket = invariant::bracket(&data.terminal().set, &outer.set, samples, seed, data.tol())?;
     Ok(TerminalBracket { outer, bracket })
 }
