@@ -908,3 +908,24 @@ fn one_definition_of_each_idea() {
     assert!(code.len() >= 100, "only {} files read", code.len());
     assert!(twice.is_empty(), "ideas defined more than once:\n{}", twice.join("\n"));
 }
+
+/// One run path: the closed loop (`sim::closed_loop::run_closed_loop*`) is
+/// called in library code by `Experiment::run` only (`sim/src/experiment`),
+/// so every front (CLI, campaign, Python, xtask) goes through it; a front
+/// that looped over controllers itself would show here.
+#[test]
+fn every_front_runs_through_experiment_run() {
+    let code = library_code();
+    let mut callers: Vec<String> = ["run_closed_loop(", "run_closed_loop_with("]
+        .iter()
+        .flat_map(|needle| occurrences(&code, needle))
+        .filter(|p| !p.ends_with("sim/src/closed_loop.rs"))
+        .collect();
+    callers.sort();
+    callers.dedup();
+    assert_eq!(
+        callers,
+        ["crates/sim/src/experiment/mod.rs"],
+        "closed loops run outside Experiment::run"
+    );
+}
