@@ -88,7 +88,7 @@ def test_errors_are_the_cli_errors(rmpc, tmp_path, edit, field):
 def test_field_errors_from_dicts_name_the_field():
     d = ar.Scenario.builtin("paper-scaled").to_dict()
     d["modes"][2]["delay"] = 1.0  # above the period
-    with pytest.raises(ar.ScenarioError, match=r"field `modes\[2\]\.delay`: 1 is outside") as info:
+    with pytest.raises(ar.ScenarioError, match=r"field `modes\[3\]\.delay`: 1 is outside") as info:
         ar.Scenario.from_dict(d)
     assert info.value.field == "modes[3].delay" and "outside" in info.value.reason
     d = ar.Scenario.builtin("paper-scaled").to_dict()
@@ -124,7 +124,7 @@ def test_vector_eps_and_error_shapes_from_dicts():
     assert ar.Scenario.from_toml(s.to_toml()) == s
     d["modes"][0]["eps"] = [0.001, 0.002, 0.01]
     with pytest.raises(
-        ar.ScenarioError, match=r"field `modes\[0\]\.eps`: expected 4 entries \(one per state\), found 3"
+        ar.ScenarioError, match=r"field `modes\[1\]\.eps`: expected 4 entries \(one per state\), found 3"
     ) as info:
         ar.Scenario.from_dict(d)
     assert info.value.field == "modes[1].eps"
