@@ -21,6 +21,7 @@ use std::time::Duration;
 
 mod infeasibility;
 mod offline;
+pub(crate) use offline::rate_hessian;
 mod online;
 pub use infeasibility::Infeasibility;
 pub use online::{AffineMaps, QpOutcome, QpWorkspace};

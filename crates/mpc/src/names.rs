@@ -191,4 +191,4 @@ pub fn number(v: f64) -> String {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

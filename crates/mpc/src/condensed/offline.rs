@@ -10,7 +10,7 @@
 use crate::error::{Error, Result};
 use crate::expanded::ExpandedLti;
 use crate::tighten::Tightening;
-use faer::{Col, Mat};
+use faer::{Col, Mat, MatRef};
 
 /// Rows whose coefficients on $U$ have a norm below this are not normalized
 /// (they do not depend on $U$ at all).
@@ -103,28 +103,52 @@ pub(super) fn add_rate_cost(
     nu: usize,
     n_h: usize,
 ) {
-    if rate.col_iter().all(|c| c.iter().all(|&v| v == 0.0)) {
+    let entries = rate_hessian(rate.as_ref(), nu, n_h);
+    if entries.is_empty() {
         return;
     }
-    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
-    for j in 0..=n_h {
-        let diag = if j < n_h { 4.0 } else { 2.0 };
-        for a in 0..nu {
-            for b in 0..nu {
-                hessian[(j * nu + a, j * nu + b)] += diag * w(a, b);
-                if j < n_h {
-                    hessian[(j * nu + a, (j + 1) * nu + b)] -= 2.0 * w(a, b);
-                    hessian[((j + 1) * nu + a, j * nu + b)] -= 2.0 * w(a, b);
-                }
-            }
-        }
+    for &(row, col, v) in &entries {
+        hessian[(row, col)] += v;
     }
+    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
     for a in 0..nu {
         for b in 0..nu {
             f_z[(a, nx + b)] -= 2.0 * w(a, b);
             c_z[(nx + a, nx + b)] += w(a, b);
         }
     }
+}
+
+/// The entries `(row, col, value)` of the Hessian of the rate cost
+/// $\sum_{j=0}^N \Delta u_j^\top W \Delta u_j$ in the stacked inputs
+/// $(u_0, \dots, u_N)$, with $W$ the symmetric part of `rate`: $4W$ on the
+/// diagonal blocks $j < N$, $2W$ on the last, $-2W$ on the blocks next to
+/// them (upper then lower, per entry of $W$). Empty for an all-zero weight.
+/// The one statement of the rate cost's Hessian: the condensed QP adds it,
+/// clarabel's explicit-state form takes its upper triangle.
+pub(crate) fn rate_hessian(
+    rate: MatRef<'_, f64>,
+    nu: usize,
+    n_h: usize,
+) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    if rate.col_iter().all(|c| c.iter().all(|&v| v == 0.0)) {
+        return out;
+    }
+    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
+    for j in 0..=n_h {
+        let diag = if j < n_h { 4.0 } else { 2.0 };
+        for a in 0..nu {
+            for b in 0..nu {
+                out.push((j * nu + a, j * nu + b, diag * w(a, b)));
+                if j < n_h {
+                    out.push((j * nu + a, (j + 1) * nu + b, -2.0 * w(a, b)));
+                    out.push(((j + 1) * nu + a, j * nu + b, -2.0 * w(a, b)));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The constraint rows of problem (9) before scaling: the rows of

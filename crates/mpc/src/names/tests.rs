@@ -1,6 +1,7 @@
 use super::{Names, number};
 
-fn motor() -> Names {
+/// The DC motor's names (also used by the infeasibility tests).
+pub(crate) fn motor() -> Names {
     Names {
         states: vec!["theta".into(), "omega".into()],
         inputs: vec!["v".into()],

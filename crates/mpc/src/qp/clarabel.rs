@@ -25,6 +25,7 @@
 //! [`dualqp::Status::NumericalError`].
 
 use crate::condensed::CondensedQp;
+use crate::condensed::rate_hessian;
 use crate::error::{Error, Result};
 use crate::qp::QpSolver;
 use clarabel::algebra::CscMatrix;
@@ -135,7 +136,7 @@ fn csc(nrows: usize, ncols: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix
 }
 
 /// The upper-triangle triplets of the rate cost's Hessian on the inputs
-/// $u_j$ at `u_off + j·nu` (see `condensed::offline::add_rate_cost`: $4W$ on
+/// $u_j$ at `u_off + j·nu` (the upper triangle of `condensed::rate_hessian`: $4W$ on
 /// the diagonal blocks $j < N$, $2W$ on the last, $-2W$ next to them; the
 /// linear and constant parts are in $f$ and the constant of the condensed
 /// form). Nothing for an all-zero weight.
@@ -146,22 +147,9 @@ fn rate_terms(
     nu: usize,
     n_h: usize,
 ) {
-    if rate.col_iter().all(|c| c.iter().all(|&v| v == 0.0)) {
-        return;
-    }
-    let w = |a: usize, b: usize| 0.5 * (rate[(a, b)] + rate[(b, a)]);
-    for j in 0..=n_h {
-        let diag = if j < n_h { 4.0 } else { 2.0 };
-        for a in 0..nu {
-            for b in 0..nu {
-                let (row, col) = (u_off + j * nu + a, u_off + j * nu + b);
-                if row <= col && w(a, b) != 0.0 {
-                    pt.push((row, col, diag * w(a, b)));
-                }
-                if j < n_h && w(a, b) != 0.0 {
-                    pt.push((row, col + nu, -2.0 * w(a, b)));
-                }
-            }
+    for (row, col, v) in rate_hessian(rate, nu, n_h) {
+        if row <= col && v != 0.0 {
+            pt.push((u_off + row, u_off + col, v));
         }
     }
 }

@@ -1,15 +1,6 @@
 use super::Infeasibility;
 use crate::diagnostics::EmptyStage;
-use crate::names::Names;
-
-fn motor() -> Names {
-    Names {
-        states: vec!["theta".into(), "omega".into()],
-        inputs: vec!["v".into()],
-        state_units: vec!["rad".into(), "rad/s".into()],
-        input_units: vec!["V".into()],
-    }
-}
+use crate::names::tests::motor;
 
 #[test]
 fn the_constraint_that_cannot_be_met_is_named_by_its_meaning() {
