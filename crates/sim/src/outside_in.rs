@@ -147,15 +147,20 @@ impl Checkpoint {
     /// # Errors
     /// [`CheckpointError`] for a file that cannot be written.
     pub fn write(&self, path: &Path) -> Result<(), CheckpointError> {
-        let err =
-            |e: std::io::Error| CheckpointError { path: path.to_path_buf(), reason: e.to_string() };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(err)?;
-        }
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, self.to_text()).map_err(err)?;
-        std::fs::rename(&tmp, path).map_err(err)
+        write_text(path, &self.to_text())
     }
+}
+
+/// Writes `text` to `path` through a temporary file renamed over it.
+fn write_text(path: &Path, text: &str) -> Result<(), CheckpointError> {
+    let err =
+        |e: std::io::Error| CheckpointError { path: path.to_path_buf(), reason: e.to_string() };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
 }
 
 /// One iteration of a [`run`], as its progress callback sees it.
@@ -235,11 +240,12 @@ pub fn run(
                 Err(e) => return Err(e.into()),
             };
         let next = Checkpoint { iteration: cp.iteration + steps.max(1), set, converged, ..cp };
-        next.write(path)?;
+        let text = next.to_text();
+        write_text(path, &text)?;
         // Go on from the set as the checkpoint holds it (rows through
         // `Polytope::new` once more), as a resumed run does: both runs then
         // take the same steps, bit for bit.
-        cp = Checkpoint::from_text(&next.to_text(), path)?;
+        cp = Checkpoint::from_text(&text, path)?;
         on_iteration(&Iteration {
             iteration: cp.iteration,
             facets: cp.set.nrows(),
