@@ -389,7 +389,9 @@ impl Controller {
     }
 
     /// Prepares the solvers for a run that starts near `x_hat`: solves every
-    /// (current, candidate) problem once at $(\hat x, u_{k-1})$, so that the
+    /// (current, candidate) problem once at $(\hat x, u_{k-1})$ (and those of
+    /// the mode in force a second time, warm, to leave the first step's data
+    /// in cache), so that the
     /// first online step of each pair is warm-started from the working set
     /// of a nearby problem instead of a cold one. The controller's state
     /// (mode, $u_{k-1}$, plan) is unchanged, and so are the decisions up to
@@ -413,10 +415,18 @@ impl Controller {
         self.prepared = true;
         let Controller { tables, pairs, slots, u_prev, current, .. } = self;
         let modes = tables.modes();
-        // The problems of the mode in force last, so that their data is the
-        // most recently used when the first step comes.
+        // Every pair once, the problems of the mode in force last; then those
+        // once more, warm from the working sets just found at the same point
+        // (one iteration each, same working sets: the decisions are those of
+        // a single pass, bit for bit). The cold first solves touch far more
+        // of the workspace and the problem data than a step does, so after
+        // them the first step's data is partly out of cache; the second pass
+        // touches what a step touches. Measured by callgrind's cache model
+        // (2 MiB last level) on `paper-scaled-cost` at N = 100: step 0's
+        // misses 10,163 → 641, the same instructions (`worst_case` bench).
         let n_rows = pairs.len();
-        for c in (0..n_rows).map(|i| (*current + 1 + i) % n_rows) {
+        let order = (0..n_rows).map(|i| (*current + 1 + i) % n_rows).chain([*current]);
+        for c in order {
             let row = &mut pairs[c];
             let problems = tables.pairs(c);
             for (i, p) in row.iter_mut().enumerate() {

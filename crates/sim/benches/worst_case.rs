@@ -20,7 +20,9 @@
 //!
 //! Run with `cargo bench -p anytime-rmpc-sim --bench worst_case` (release;
 //! `RMPC_WC_CASES=paper20,paper,paper100,paper200,braking` picks cases, `RMPC_WC_ERRORS=vertex`
-//! one error model).
+//! one error model; `RMPC_WC_STEPS=FILE` writes every step as a CSV row:
+//! case, errors, seed, k, mode (1-based), switch, iterations, step and
+//! prepare µs, in the order of the callgrind profiles below).
 //! For instruction counts that do not depend on the machine's noise, run
 //! the bench binary under callgrind with collection on inside the step
 //! only and one profile written after every step:
@@ -43,6 +45,7 @@ use sim::closed_loop::ControllerId;
 use sim::offline::SetStore;
 use sim::scenario::EstimatorSpec;
 use sim::{ControllerSpec, RunPlan};
+use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -55,6 +58,8 @@ struct Sample {
     micros: f64,
     /// The preparation phase after the step (µs).
     prepare: f64,
+    /// The mode chosen (0-based).
+    mode: usize,
 }
 
 /// The nearest-rank percentile of a non-empty sorted sample.
@@ -85,6 +90,11 @@ fn main() {
         ("braking", "braking", "braking", None),
     ];
     let store = Arc::new(SetStore::standard(None));
+    let mut steps_csv = std::env::var_os("RMPC_WC_STEPS").map(|path| {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("RMPC_WC_STEPS"));
+        writeln!(f, "case,errors,seed,k,mode,switch,iterations,step_us,prepare_us").expect("write");
+        f
+    });
     println!(
         "{:<34} {:>6} | {:>4} {:>4} {:>4} | {:>7} {:>7} {:>8} {:>7} {:>7} | {:>10} | slowest step",
         "case (loops)",
@@ -144,8 +154,25 @@ fn main() {
                         iterations: r.qp_iterations,
                         micros: median(&|x| x.step_time.as_secs_f64() * 1e6),
                         prepare: median(&|x| x.prepare_time.as_secs_f64() * 1e6),
+                        mode: r.mode,
                     });
                     prev = r.mode;
+                }
+            }
+            if let Some(f) = steps_csv.as_mut() {
+                for s in &samples {
+                    writeln!(
+                        f,
+                        "{id},{ename},{},{},{},{},{},{:.2},{:.2}",
+                        s.seed,
+                        s.k,
+                        s.mode + 1,
+                        s.switch,
+                        s.iterations,
+                        s.micros,
+                        s.prepare
+                    )
+                    .expect("write");
                 }
             }
             let mut it: Vec<u32> = samples.iter().map(|s| s.iterations).collect();
