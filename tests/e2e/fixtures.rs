@@ -1,4 +1,5 @@
-//! The golden fixtures and the shipped terminal sets are current.
+//! The golden fixtures and the shipped terminal sets are current, and the
+//! braking cart of `campaigns/braking.toml` ships its maximal RCI set.
 //!
 //! Tolerances: offline numbers agree to a relative 1e-9, closed-loop
 //! metrics to 1e-6 (a 400-step closed loop amplifies round-off differences
@@ -6,8 +7,8 @@
 
 use std::sync::{Arc, Mutex};
 
-use invariant::{System, verify_feedback};
-use mpc::{ModeData, TerminalKey, TerminalRecord, TerminalStore};
+use invariant::{System, VerifyOptions, verify_feedback, verify_rci};
+use mpc::{ModeData, TerminalChoice, TerminalKey, TerminalMethod, TerminalRecord, TerminalStore};
 use polytope::{LinearMap, Tol};
 use sim::Scenario;
 use sim::fixtures::{fixtures, json_mismatch};
@@ -103,4 +104,63 @@ fn shipped_terminal_sets_are_current_and_invariant() {
     let misses = probe.misses.lock().unwrap();
     assert!(misses.is_empty(), "no shipped terminal set for keys {misses:?}; {STALE}");
     assert_eq!(checked, 6);
+}
+
+/// The braking cart (`campaigns/braking.toml`) ships the converged
+/// outside-in maximal RCI set C∞ in every mode, as the feasible-region
+/// study picks (docs/reproduction.md, "What a bigger terminal set buys":
+/// with it N = 5 has the region the LQR RPI set needs N = 50 for). Each set
+/// is computed here (no store), its recorded verdict holds within the
+/// mode's tolerance (a margin ≥ −tol: `invariant::Verdict::worst_margin` is
+/// a slack, negative when violated), an independent exact RCI verification
+/// of eq. (13) holds, it lies in Z_N(ε, ε) and contains the LQR RPI set.
+/// Fails if the method is reverted to `max-rpi-lqr` or falls back.
+#[test]
+fn braking_ships_the_maximal_rci_set_in_every_mode() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../campaigns/braking.toml");
+    let s = Scenario::read_toml_file(&path).unwrap();
+    let cfg = s.rmpc_config().unwrap();
+    assert_eq!(
+        cfg.terminal.choice,
+        TerminalChoice::MaxRci { fallback: true },
+        "method = \"max-rci\""
+    );
+    let mut rpi_cfg = cfg.clone();
+    rpi_cfg.terminal.choice = TerminalChoice::MaxRpiLqr;
+    let mut go = |_: &mpc::Progress| std::ops::ControlFlow::Continue(());
+    assert_eq!(s.modes.len(), 3);
+    for (i, m) in s.modes.iter().enumerate() {
+        let eps = m.eps.scale();
+        let data = ModeData::build(&cfg, m.delay, eps, None, &mut go).unwrap();
+        let term = data.terminal();
+        let tol = data.tol();
+        assert_eq!(term.method, TerminalMethod::MaxRci, "mode {}: not the converged C∞", i + 1);
+        assert!(
+            term.iterations > 0 && term.iterations < cfg.terminal.max_iter,
+            "mode {}: {} iterations",
+            i + 1,
+            term.iterations
+        );
+        let margin = term.verified.expect("the terminal set is verified");
+        assert!(margin >= -tol.abs, "mode {}: recorded margin {margin} < −{}", i + 1, tol.abs);
+        // Independent exact check of eq. (13a): C is RCI for
+        // z⁺ = Âz + B̂u + L_N F̂ ŵ, ŵ ∈ Ŵ(ε, ε), and lies in Z_N(ε, ε).
+        let t = data.tightening();
+        let w = LinearMap::new(t.lf_n().to_owned(), t.w_hat(eps, eps).unwrap());
+        let e = data.expanded();
+        let sys = System::new(e.a_hat.clone(), e.b_hat.clone(), w).unwrap();
+        let v = verify_rci(&sys, &term.set, None, &VerifyOptions { tol, ..Default::default() })
+            .unwrap();
+        assert!(v.holds, "mode {}: C∞ is not RCI (margin {})", i + 1, v.worst_margin);
+        let zn = t.stage_set(s.horizon, eps, eps);
+        assert!(term.set.is_subset_of(&zn, tol).unwrap(), "mode {}: C ⊄ Z_N(ε, ε)", i + 1);
+        // The maximal RCI set contains every RCI set in Z_N, the RPI one included.
+        let rpi = ModeData::build(&rpi_cfg, m.delay, eps, None, &mut go).unwrap();
+        assert_eq!(rpi.terminal().method, TerminalMethod::MaxRpiLqr);
+        assert!(
+            rpi.terminal().set.is_subset_of(&term.set, tol).unwrap(),
+            "mode {}: RPI ⊄ C∞",
+            i + 1
+        );
+    }
 }

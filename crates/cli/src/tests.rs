@@ -157,24 +157,46 @@ fn qp_export_is_a_consistent_problem() {
 }
 
 /// `rmpc sets --bracket` on the braking cart: outside-in converges within
-/// the budget, so the maximal RCI set is known and brackets the shipped
-/// LQR RPI terminal set from outside (λ* ≤ 1, a shortfall ≥ 0, a volume
-/// share ≤ 1); a budget that is not a positive number is a usage error.
+/// the budget, so the maximal RCI set C∞ is known and brackets the terminal
+/// set from outside (λ* ≤ 1, a shortfall ≥ 0, a volume share ≤ 1). The
+/// shipped set is C∞ itself (`method = "max-rci"`): λ* = 1, no shortfall,
+/// all of the volume; the LQR RPI set, asked for instead, is well inside
+/// it (λ* ≈ 0.09–0.11, 14–18 % of its volume). A budget that is not a
+/// positive number is a usage error.
 #[test]
 fn sets_bracket_the_terminal_set_by_the_maximal_one() {
+    // (λ*, shortfall, volume share) of each mode's bracket line.
+    let brackets = |scenario: &str| -> Vec<(f64, f64, f64)> {
+        let (r, out) = run_args(&["rmpc", "sets", "-s", scenario, "--no-cache", "--bracket", "5"]);
+        r.unwrap();
+        let lines: Vec<&str> = out.lines().filter(|l| l.contains("C∞ is known")).collect();
+        assert_eq!(lines.len(), 3, "{out}");
+        let after = |l: &str, tag: &str| -> f64 {
+            l.split(tag).nth(1).unwrap().split(' ').next().unwrap().parse().unwrap()
+        };
+        lines
+            .iter()
+            .map(|l| {
+                (after(l, "λ* = "), after(l, "falls short of it by up to "), after(l, "and has "))
+            })
+            .collect()
+    };
     let braking = concat!(env!("CARGO_MANIFEST_DIR"), "/../../campaigns/braking.toml");
-    let (r, out) = run_args(&["rmpc", "sets", "-s", braking, "--no-cache", "--bracket", "5"]);
-    r.unwrap();
-    let lines: Vec<&str> = out.lines().filter(|l| l.trim_start().starts_with("mode ")).collect();
-    let brackets: Vec<&&str> = lines.iter().filter(|l| l.contains("C∞ is known")).collect();
-    assert_eq!(brackets.len(), 3, "{out}");
-    for l in brackets {
-        let lambda: f64 =
-            l.split("λ* = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-        assert!(lambda > 0.0 && lambda <= 1.0 + 1e-9, "{l}");
-        let share: f64 =
-            l.split("and has ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-        assert!(share > 0.0 && share <= 1.0, "{l}");
+    for (lambda, short, share) in brackets(braking) {
+        assert!((lambda - 1.0).abs() <= 1e-4, "shipped C is C∞: λ* = {lambda}");
+        assert!((0.0..=1e-9).contains(&short), "shipped C is C∞: shortfall {short}");
+        assert!((0.999..=1.0).contains(&share), "shipped C is C∞: volume share {share}");
+    }
+    let text = include_str!("../../../campaigns/braking.toml")
+        .replace("method = \"max-rci\"\n", "method = \"max-rpi-lqr\"\n");
+    assert!(text.contains("method = \"max-rpi-lqr\"\n"));
+    let tmp = tempfile::tempdir().unwrap();
+    let rpi = tmp.path().join("rpi.toml");
+    std::fs::write(&rpi, text).unwrap();
+    for (lambda, short, share) in brackets(rpi.to_str().unwrap()) {
+        assert!(lambda > 0.0 && lambda < 0.5, "the RPI set is well inside C∞: λ* = {lambda}");
+        assert!(short > 1.0, "the RPI set is well inside C∞: shortfall {short}");
+        assert!(share > 0.0 && share < 0.5, "the RPI set is well inside C∞: share {share}");
     }
     for bad in ["0", "-1", "nan", "soon"] {
         let e = Cli::try_parse_from(["rmpc", "sets", "--bracket", bad]).unwrap_err();
@@ -183,12 +205,13 @@ fn sets_bracket_the_terminal_set_by_the_maximal_one() {
 }
 
 /// `rmpc sets` says when a terminal set is a fallback and why: the braking
-/// cart's outside-in iteration needs about 22 iterations, so with a cap of 3
-/// max-rci falls back to inside-out growth, itself capped at 2 steps.
+/// cart's outside-in iteration needs 22–26 iterations, so with a cap of 3
+/// its shipped max-rci falls back to inside-out growth, itself capped at 2
+/// steps; with the shipped caps (400, 30) it converges and says nothing.
 #[test]
 fn sets_say_which_method_fell_back_and_why() {
     let text = include_str!("../../../campaigns/braking.toml").replace(
-        "method = \"max-rpi-lqr\"\nmax_iter = 400\ngrowth_iter = 30",
+        "method = \"max-rci\"\nmax_iter = 400\ngrowth_iter = 30",
         "method = \"max-rci\"\nmax_iter = 3\ngrowth_iter = 2",
     );
     assert!(text.contains("max_iter = 3"));
@@ -202,11 +225,12 @@ fn sets_say_which_method_fell_back_and_why() {
     assert_eq!(notes.len(), 3, "{out}");
     assert!(notes.iter().all(|l| l.contains("cap of 3 iterations (`terminal.max_iter`)")), "{out}");
     assert!(notes.iter().all(|l| l.contains("cap of 2 steps")), "{out}");
-    // The shipped method is what it asks for: no note.
+    // The shipped method is what it asks for, converged: no note.
     let braking = concat!(env!("CARGO_MANIFEST_DIR"), "/../../campaigns/braking.toml");
     let (r, out) = run_args(&["rmpc", "sets", "-s", braking, "--no-cache"]);
     r.unwrap();
     assert!(!out.contains("fell back") && !out.contains("stopped at a cap"), "{out}");
+    assert_eq!(out.matches("terminal set C(δ, ε): max-rci, ").count(), 3, "{out}");
 }
 
 /// `rmpc sets --bracket S --checkpoint DIR` is a resumable job: a
