@@ -44,6 +44,7 @@ fn config(horizon: usize) -> RmpcConfig {
         q: Mat::identity(4, 4),
         r: Mat::from_fn(2, 2, |i, j| if i == j { 0.1 } else { 0.0 }),
         rate: Mat::zeros(2, 2),
+        mixed: Default::default(),
         horizon,
         feedback: Feedback::Lqr {
             q: fq,

@@ -15,9 +15,12 @@
 //! products; version 2 had a continuous plant only (before
 //! [`mpc::PlantModel`]) and a terminal-set key in every mode, where version
 //! 3 has an optional one ([`mpc::ModeData::terminal_key`]) under the one
-//! fingerprint scheme ([`wire::Fingerprint`]).
+//! fingerprint scheme ([`wire::Fingerprint`]); version 3 had no mixed rows
+//! (rate limits, outputs with feedthrough: [`mpc::MixedRows`] in the
+//! configuration, their tightening in every mode and their rows in every
+//! condensed QP, all present, possibly empty, in version 4).
 //!
-//! # Format (version 3)
+//! # Format (version 4)
 //! All integers little-endian.
 //!
 //! | bytes | content |
@@ -66,7 +69,7 @@ use crate::tables::{PairTable, Tables, validate_modes};
 /// The first 8 bytes of a tables file.
 pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The length of the header, in bytes.
 pub const HEADER_LEN: usize = 56;
 
@@ -297,6 +300,7 @@ impl Tables {
     ///     q: mat![[1.0]],
     ///     r: mat![[0.1]],
     ///     rate: mat![[0.0]],
+    ///     mixed: Default::default(),
     ///     horizon: 5,
     ///     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
     ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },

@@ -91,6 +91,7 @@ pub(crate) struct PairTable {
 ///     q: mat![[1.0]],
 ///     r: mat![[0.1]],
 ///     rate: mat![[0.0]],
+///     mixed: Default::default(),
 ///     horizon: 5,
 ///     feedback: Feedback::Lqr { q: Mat::identity(2, 2), r: mat![[1.0]] },
 ///     terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },

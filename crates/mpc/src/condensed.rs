@@ -52,6 +52,10 @@ pub struct CondensedQp {
     row_stage: Vec<usize>,
     #[serde(with = "polytope::serde_faer::mat")]
     row_normal: Mat<f64>,
+    /// The normals of the mixed rows on $(\bar z_j, u_j)$, after the rows
+    /// of `row_normal` (stage-major, stages $0..N$).
+    #[serde(with = "polytope::serde_faer::mat")]
+    mixed_normal: Mat<f64>,
     n_stage_rows: usize,
     #[serde(with = "polytope::serde_faer::mat")]
     phi: Mat<f64>,
@@ -217,7 +221,12 @@ impl CondensedQp {
         };
         let mut rows = offline::constraint_rows(t, nz, n_h, eps, own_g.as_ref())?;
         let (g_z, row_scale) = offline::scale_rows(&mut rows, &phi, &gamma, nz);
-        let offline::ConstraintRows { row_normal, row_stage, h0, hg } = rows;
+        let mixed_g = if shape_k == mode.shape() { None } else { Some(mode.mixed_g_for(shape_k)?) };
+        let mixed = offline::mixed_rows(mode.mixed(), n_h, eps, mixed_g.as_ref(), (&phi, &gamma, nx));
+        let offline::ConstraintRows { row_normal, mut row_stage, h0, hg } = rows;
+        let (g_z, row_scale, h0, hg) = offline::append_mixed(&mixed, (g_z, row_scale, h0, hg));
+        row_stage.extend_from_slice(&mixed.stage);
+        let mixed_normal = mixed.normal;
         Ok(CondensedQp {
             nx,
             nu,
@@ -234,6 +243,7 @@ impl CondensedQp {
             row_scale,
             row_stage,
             row_normal,
+            mixed_normal,
             n_stage_rows: z.nrows() * n_h,
             phi,
             gamma,
@@ -277,7 +287,7 @@ impl CondensedQp {
             ("hg rows", self.hg.nrows(), m),
             ("row scale rows", self.row_scale.nrows(), m),
             ("row stages", self.row_stage.len(), m),
-            ("row normals rows", self.row_normal.nrows(), m),
+            ("row normals rows", self.row_normal.nrows() + self.mixed_normal.nrows(), m),
             ("row normals columns", self.row_normal.ncols(), nz),
             ("stage rows", self.n_stage_rows.min(m), self.n_stage_rows),
             ("Φ rows", self.phi.nrows(), stacked),
@@ -322,11 +332,24 @@ impl CondensedQp {
                 return Err(Error::Shape { what, expected, found });
             }
         }
-        if let Some(&s) = self.row_stage.iter().find(|&&s| s == 0 || s > n_h.saturating_add(1)) {
+        let rzc = self.row_normal.nrows().min(m);
+        if let Some(&s) =
+            self.row_stage[..rzc].iter().find(|&&s| s == 0 || s > n_h.saturating_add(1))
+        {
             return Err(Error::Shape {
                 what: "row stage (1..=N+1)",
                 expected: n_h.saturating_add(1),
                 found: s,
+            });
+        }
+        if let Some(&s) = self.row_stage[rzc..].iter().find(|&&s| s > n_h) {
+            return Err(Error::Shape { what: "mixed-row stage (0..=N)", expected: n_h, found: s });
+        }
+        if self.mixed_normal.nrows() > 0 && self.mixed_normal.ncols() != nz.saturating_add(nu) {
+            return Err(Error::Shape {
+                what: "mixed-row normal columns",
+                expected: nz.saturating_add(nu),
+                found: self.mixed_normal.ncols(),
             });
         }
         Ok(())
@@ -344,11 +367,10 @@ impl CondensedQp {
     /// the solver its own, [`crate::DualSetup`]); this allocates the
     /// $r \times m(N+1)$ matrix, for backends and exports that need it.
     pub fn constraint_matrix(&self) -> Mat<f64> {
-        let (nz, nv) = (self.nz, self.nvars());
+        let nv = self.nvars();
         let mut g = Mat::<f64>::zeros(self.nrows(), nv);
         for r in 0..self.nrows() {
-            let gr = self.row_normal.as_ref().row(r)
-                * self.gamma.as_ref().subrows(self.row_stage[r] * nz, nz);
+            let gr = self.row_on_u(r);
             for c in 0..nv {
                 g[(r, c)] = gr[c] / self.row_scale[r];
             }
@@ -356,17 +378,49 @@ impl CondensedQp {
         g
     }
 
+    /// Row `r` of $G$ before scaling: its normal times $\Gamma_j$ of its
+    /// stage (and, for a mixed row, its input part times the rows of
+    /// $\Gamma_{j+1}$ that hold $u_j$).
+    fn row_on_u(&self, r: usize) -> faer::Row<f64> {
+        let (nz, nx, nu) = (self.nz, self.nx, self.nu);
+        let s = self.row_stage[r];
+        let rz = self.row_normal.nrows();
+        if r < rz {
+            return self.row_normal.as_ref().row(r) * self.gamma.as_ref().subrows(s * nz, nz);
+        }
+        let n = self.mixed_normal.as_ref().row(r - rz);
+        n.subcols(0, nz) * self.gamma.as_ref().subrows(s * nz, nz)
+            + n.subcols(nz, nu) * self.gamma.as_ref().subrows((s + 1) * nz + nx, nu)
+    }
+
+    /// The normals of the mixed rows on $(\bar z_j, u_j)$ of their stage
+    /// $j$ ([`CondensedQp::row_stage`] of rows `row_normals().nrows()..`),
+    /// unscaled (see [`crate::mixed`]).
+    pub fn mixed_normals(&self) -> MatRef<'_, f64> {
+        self.mixed_normal.as_ref()
+    }
+
     /// $GU$ from the factors of $G$: the stacked $\Gamma U$ once, then one
     /// normal per row (a distance per row, as the rows of $G$ have unit
     /// norm).
     fn constraint_times(&self, u: ColRef<'_, f64>) -> Col<f64> {
-        let nz = self.nz;
+        let (nz, nx, rz) = (self.nz, self.nx, self.row_normal.nrows());
         let y: Col<f64> = &self.gamma * u;
         Col::from_fn(self.nrows(), |r| {
             let s = self.row_stage[r];
             let mut v = 0.0;
-            for k in 0..nz {
-                v += self.row_normal[(r, k)] * y[s * nz + k];
+            if r < rz {
+                for k in 0..nz {
+                    v += self.row_normal[(r, k)] * y[s * nz + k];
+                }
+            } else {
+                let n = self.mixed_normal.as_ref().row(r - rz);
+                for k in 0..nz {
+                    v += n[k] * y[s * nz + k];
+                }
+                for k in 0..self.nu {
+                    v += n[nz + k] * y[(s + 1) * nz + nx + k];
+                }
             }
             v / self.row_scale[r]
         })
@@ -407,11 +461,14 @@ impl CondensedQp {
     pub fn eps_first(&self) -> f64 {
         self.eps_k
     }
-    /// The stage (1..N, or N+1 for terminal rows) of each row.
+    /// The stage of each row: 1..N for the rows of $\mathcal Z_j$, N+1 for
+    /// terminal rows, then 0..N for the mixed rows (rows
+    /// `row_normals().nrows()..`, on $(\bar z_j, u_j)$).
     pub fn row_stage(&self) -> &[usize] {
         &self.row_stage
     }
-    /// The unit normals (rows of $\mathcal Z$ or $\mathcal C$) of each row on $\bar z_{\text{stage}}$.
+    /// The unit normals (rows of $\mathcal Z$ or $\mathcal C$) on $\bar z_{\text{stage}}$ of the
+    /// rows before the mixed rows ([`CondensedQp::mixed_normals`]).
     pub fn row_normals(&self) -> MatRef<'_, f64> {
         self.row_normal.as_ref()
     }
@@ -431,6 +488,7 @@ impl CondensedQp {
             &self.c_z,
             &self.g_z,
             &self.row_normal,
+            &self.mixed_normal,
             &self.phi,
             &self.gamma,
             &self.z_rows,

@@ -30,6 +30,8 @@ pub enum EmptyStage {
     Invariant,
     /// $\mathcal Z_f(\varepsilon, \varepsilon)$.
     Terminal,
+    /// The mixed rows ([`crate::MixedRows`]) at stage $j$.
+    Mixed(usize),
 }
 
 impl std::fmt::Display for EmptyStage {
@@ -38,6 +40,7 @@ impl std::fmt::Display for EmptyStage {
             EmptyStage::Stage(j) => write!(f, "stage Z_{j}(ε, ε)"),
             EmptyStage::Invariant => write!(f, "invariant C(δ, ε)"),
             EmptyStage::Terminal => write!(f, "terminal Z_f(ε, ε)"),
+            EmptyStage::Mixed(j) => write!(f, "mixed rows at stage {j}"),
         }
     }
 }

@@ -126,6 +126,27 @@ pub enum Error {
     /// A progress callback asked to stop.
     #[error("cancelled")]
     Cancelled,
+    /// Mixed rows (rate limits, outputs with feedthrough) need the terminal
+    /// set's control law to be the terminal gain, so that the rows of stage
+    /// N hold on the terminal set (see [`crate::mixed`]); another method was
+    /// asked.
+    #[error(
+        "rate limits and mixed state-input rows need the terminal method max-rpi-lqr \
+         (the rows must hold under the terminal control law), found {method}"
+    )]
+    MixedRowsTerminal {
+        /// The method asked for.
+        method: &'static str,
+    },
+    /// A mixed row is $0 \le b$ with $b < 0$ on the terminal set under the
+    /// terminal gain: no terminal set can meet it.
+    #[error("mixed row {row} cannot hold under the terminal gain at stage N (0 ≤ {rhs})")]
+    MixedRowInfeasible {
+        /// The row (0-based, in the order of [`crate::MixedRows`]).
+        row: usize,
+        /// Its right-hand side at stage N.
+        rhs: f64,
+    },
     /// The terminal-set computation did not produce a usable invariant set
     /// (the requested method did not converge and no fallback was allowed).
     #[error("terminal set: {method:?} did not converge in {iterations} iterations")]

@@ -76,6 +76,7 @@ pub mod error;
 pub mod error_shape;
 pub mod expanded;
 pub mod lqr;
+pub mod mixed;
 pub mod mode;
 pub mod model;
 pub mod names;
@@ -100,6 +101,7 @@ pub use invariant::Parallelism;
 /// How a terminal set used the block structure of its problem
 /// ([`TerminalSet::structure`]).
 pub use invariant::Structure;
+pub use mixed::{MixedRows, MixedTightening};
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, DiscreteLti, PlantModel, discretize};

@@ -13,8 +13,9 @@ use crate::error::{Error, Result, check_finite, empty_error};
 use crate::error_shape::ErrorShape;
 use crate::expanded::ExpandedLti;
 use crate::lqr::{DareOptions, dlqr, transition_matrices};
+use crate::mixed::{MixedInputs, MixedRows, MixedTightening};
 use crate::model::{DelayedLti, PlantModel};
-use crate::terminal::method::TerminalOptions;
+use crate::terminal::method::{TerminalChoice, TerminalOptions};
 use crate::terminal::{
     KeyInputs, TerminalKey, TerminalProblem, TerminalRecord, TerminalSet, TerminalStore,
 };
@@ -74,6 +75,13 @@ pub struct RmpcConfig {
     /// constraints, so Theorem 2 holds as without it.
     #[serde(with = "polytope::serde_faer::mat")]
     pub rate: Mat<f64>,
+    /// Rows on $(x_k, u_{k-1}, u_k)$ at every stage $k = 0..N$: rate limits
+    /// on $\Delta u_k$, mixed state–input rows, outputs with feedthrough
+    /// ([`crate::mixed`]); none by default. They are tightened like the rows
+    /// of $\mathcal Z$ and enter the terminal set under the terminal gain,
+    /// so Theorem 2 holds with them; they need
+    /// [`crate::TerminalChoice::MaxRpiLqr`].
+    pub mixed: MixedRows,
     /// Horizon N ≥ 1.
     pub horizon: usize,
     /// Candidate feedback.
@@ -132,6 +140,7 @@ impl RmpcConfig {
         check_finite("Q", self.q.as_ref())?;
         check_finite("R", self.r.as_ref())?;
         check_finite("rate weight", self.rate.as_ref())?;
+        self.mixed.check_width(n, m)?;
         match &self.feedback {
             Feedback::Lqr { q, r } => {
                 for (what, found, expected) in [
@@ -227,6 +236,50 @@ fn stage_diagnostics(
         return Err(e);
     }
     Ok(diagnostics)
+}
+
+/// The set $\Omega$ the terminal set is computed inside (eq. 13b):
+/// $\mathcal Z_N(\varepsilon, \varepsilon)$, and with mixed rows also
+/// their rows of stage $N$ under the terminal gain
+/// ([`MixedTightening::terminal_rows`]).
+///
+/// # Errors
+/// [`Error::MixedRowsTerminal`] for mixed rows with a terminal method
+/// other than [`TerminalChoice::MaxRpiLqr`]; [`Error::MixedRowInfeasible`]
+/// for a row that vanishes under the gain with a negative right-hand side.
+fn terminal_constraints(
+    tightening: &Tightening,
+    mixed: &MixedTightening,
+    opts: &TerminalOptions,
+    gain: &Mat<f64>,
+    eps: f64,
+) -> Result<Polytope> {
+    let z_n = tightening.stage_set(tightening.horizon(), eps, eps);
+    if mixed.is_empty() {
+        return Ok(z_n);
+    }
+    let method = match &opts.choice {
+        TerminalChoice::MaxRpiLqr => None,
+        TerminalChoice::MaxRci { .. } => Some("max-rci"),
+        TerminalChoice::InsideOutGrowth => Some("inside-out growth"),
+        TerminalChoice::Given(_) => Some("a given set"),
+    };
+    if let Some(method) = method {
+        return Err(Error::MixedRowsTerminal { method });
+    }
+    let (rows, rhs) = mixed.terminal_rows(gain.as_ref(), eps);
+    let keep: Vec<usize> = (0..rows.nrows())
+        .filter(|&i| rows.row(i).iter().any(|v| v.abs() > polytope::Tol::DEFAULT.abs))
+        .collect();
+    if let Some(i) = (0..rows.nrows()).find(|i| !keep.contains(i) && !(rhs[*i] >= 0.0)) {
+        return Err(Error::MixedRowInfeasible { row: i, rhs: rhs[i] });
+    }
+    if !rhs.is_all_finite() {
+        return Err(Error::BadEps { eps });
+    }
+    let a = Mat::from_fn(keep.len(), rows.ncols(), |i, j| rows[(keep[i], j)]);
+    let b = faer::Col::from_fn(keep.len(), |i| rhs[keep[i]]);
+    Ok(z_n.intersection(&Polytope::new(a, b)?))
 }
 
 /// The terminal set of eq. (13) stored under the `cache`'s key, if any. A
@@ -422,6 +475,7 @@ pub struct ModeData {
     #[serde(with = "polytope::serde_faer::mats")]
     ls: Vec<Mat<f64>>,
     tightening: Tightening,
+    mixed: MixedTightening,
     terminal: TerminalSet,
     key: Option<TerminalKey>,
     diagnostics: Diagnostics,
@@ -508,7 +562,14 @@ impl ModeData {
         )?;
         let tol = cfg.tol;
         let mut diagnostics = stage_diagnostics(&tightening, n_h, eps, tol)?;
-        let z_n = tightening.stage_set(n_h, eps, eps);
+        let inputs = MixedInputs {
+            a: delayed.a.as_ref(),
+            f_hat: expanded.f_hat.as_ref(),
+            ls: &ls,
+            gains: &gains,
+        };
+        let mixed = MixedTightening::new(&cfg.mixed, &inputs, &cfg.disturbance, shape)?;
+        let z_n = terminal_constraints(&tightening, &mixed, &cfg.terminal, &terminal_gain, eps)?;
         let w_hat = tightening.w_hat(eps, eps)?;
         let key = KeyInputs {
             a_hat: expanded.a_hat.as_ref(),
@@ -550,6 +611,7 @@ impl ModeData {
             terminal_gain,
             ls,
             tightening,
+            mixed,
             terminal,
             key,
             diagnostics,
@@ -600,7 +662,8 @@ impl ModeData {
                 return Err(Error::Shape { what, expected, found });
             }
         }
-        self.tightening.check_shapes(nz)
+        self.tightening.check_shapes(nz)?;
+        self.mixed.check_shapes(nz, nu, n_h.saturating_add(1))
     }
 
     /// δ.
@@ -648,6 +711,26 @@ impl ModeData {
     /// The tightening vectors, with the terminal set attached.
     pub fn tightening(&self) -> &Tightening {
         &self.tightening
+    }
+    /// The tightening of the mixed rows ([`RmpcConfig::mixed`]; no rows
+    /// when there are none).
+    pub fn mixed(&self) -> &MixedTightening {
+        &self.mixed
+    }
+    /// The coefficients $g_j$ ($j = 0..N$, in columns) of $\varepsilon_k$
+    /// of the mixed rows for a current mode whose unit error set is
+    /// `shape_k` (as [`Tightening::g_for`] for the rows of $\mathcal Z$).
+    ///
+    /// # Errors
+    /// Those of [`ErrorShape::support`].
+    pub(crate) fn mixed_g_for(&self, shape_k: &ErrorShape) -> Result<Mat<f64>> {
+        let inputs = MixedInputs {
+            a: self.delayed.a.as_ref(),
+            f_hat: self.expanded.f_hat.as_ref(),
+            ls: &self.ls,
+            gains: &self.gains,
+        };
+        MixedTightening::g_columns(self.mixed.rows(), &inputs, shape_k)
     }
     /// The terminal invariant set and how it was computed.
     pub fn terminal(&self) -> &TerminalSet {

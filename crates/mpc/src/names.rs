@@ -105,6 +105,35 @@ impl Names {
     }
 }
 
+impl Names {
+    /// The row $a^\top (x_k, u_{k-1}, u_k) \le b$ of [`crate::MixedRows`]
+    /// with `n` states and `m` inputs, by its meaning: a rate limit on one
+    /// input reads `rate of v ≤ 0.5 V` (per step: $u_k - u_{k-1}$), any
+    /// other row its linear form over the states, `v(k-1)` and `v(k)`.
+    pub fn mixed_row(&self, n: usize, m: usize, a: &[f64], b: f64) -> String {
+        let largest = a.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let live: Vec<usize> = (0..a.len()).filter(|&i| a[i].abs() > NEGLIGIBLE * largest).collect();
+        if let &[p, c] = live.as_slice()
+            && p >= n
+            && p < n + m
+            && c == p + m
+            && (a[p] + a[c]).abs() <= NEGLIGIBLE * largest
+        {
+            let i = p - n;
+            let coords = [(format!("rate of {}", self.input(i)), self.input_unit(i))];
+            return row_text(&coords, &[a[c]], b);
+        }
+        let coords: Vec<(String, Option<&str>)> = (0..a.len())
+            .map(|i| match i {
+                i if i < n => (self.state(i), self.state_unit(i)),
+                i if i < n + m => (format!("{}(k-1)", self.input(i - n)), self.input_unit(i - n)),
+                i => (format!("{}(k)", self.input(i - n - m)), self.input_unit(i - n - m)),
+            })
+            .collect();
+        row_text(&coords, a, b)
+    }
+}
+
 fn default_name(prefix: &str, i: usize) -> String {
     format!("{prefix}{}", i + 1)
 }

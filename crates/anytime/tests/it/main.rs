@@ -24,6 +24,7 @@ fn double_integrator() -> RmpcConfig {
         q: Mat::identity(2, 2),
         r: mat![[0.1]],
         rate: mat![[0.0]],
+        mixed: Default::default(),
         horizon: 20,
         feedback: Feedback::Lqr {
             q: Mat::from_fn(3, 3, |i, j| if i == j && i < 2 { 1.0 } else { 0.0 }),

@@ -49,8 +49,13 @@ impl Infeasibility {
     /// ≤ 2.3 cannot be met …`). [`Display`](std::fmt::Display) is this text
     /// with the default names `x1`…, `u1`….
     pub fn describe(&self, names: &Names) -> String {
-        let row = names.z_row(self.nx, &self.normal, self.bound);
         let by = number(self.violation);
+        if let EmptyStage::Mixed(j) = self.stage {
+            let nu = self.normal.len().saturating_sub(self.nx) / 2;
+            let row = names.mixed_row(self.nx, nu, &self.normal, self.bound);
+            return format!("stage {j}: the tightened {row} cannot be met (violated by at least {by})");
+        }
+        let row = names.z_row(self.nx, &self.normal, self.bound);
         match self.stage {
             EmptyStage::Stage(0) => format!(
                 "the initial state (x̂_0, u_-1) violates the tightened bound {row} (row {} of Z_0) by {by}",
@@ -144,8 +149,19 @@ impl CondensedQp {
         }
         let (violation, i) = worst;
         let stage = self.row_stage()[i];
-        // The row on z̄ of its stage: normal · z̄ − bound = violation.
         let zbar = self.states(x_hat, u_prev, u);
+        let rzc = self.row_normal.nrows();
+        if i >= rzc {
+            // A mixed row on (z̄_j, u_j): normal · (z̄_j, u_j) − bound = violation.
+            let normal: Vec<f64> = self.mixed_normal.row(i - rzc).iter().copied().collect();
+            let at: f64 = (0..self.nz).map(|j| normal[j] * zbar[(j, stage)]).sum::<f64>()
+                + (0..self.nu).map(|c| normal[self.nz + c] * u[stage * self.nu + c]).sum::<f64>();
+            let per_stage = (self.nrows() - rzc) / (self.horizon + 1);
+            let row = (i - rzc) % per_stage.max(1);
+            let (stage, bound) = (EmptyStage::Mixed(stage), at - violation);
+            return Ok(Some(Infeasibility { stage, row, violation, normal, bound, nx: self.nx }));
+        }
+        // The row on z̄ of its stage: normal · z̄ − bound = violation.
         let normal: Vec<f64> = (0..self.nz).map(|j| self.row_normal[(i, j)]).collect();
         let at: f64 = (0..self.nz).map(|j| normal[j] * zbar[(j, stage)]).sum();
         let bound = at - violation;

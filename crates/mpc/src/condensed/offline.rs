@@ -9,6 +9,7 @@
 
 use crate::error::{Error, Result};
 use crate::expanded::ExpandedLti;
+use crate::mixed::MixedTightening;
 use crate::tighten::Tightening;
 use faer::{Col, Mat, MatRef};
 
@@ -242,4 +243,90 @@ pub(super) fn scale_rows(
         rows.hg[r] /= scale;
     }
     (g_z, row_scale)
+}
+
+/// The mixed rows of problem (9) (rows on $(\bar z_j, u_j)$, $j = 0..N$,
+/// [`crate::mixed`]), scaled to unit norm on $U$ as [`scale_rows`] does.
+pub(super) struct MixedQpRows {
+    /// The unscaled normals on $(\bar z_j, u_j)$, stage-major.
+    pub normal: Mat<f64>,
+    /// The stage $j$ of each row.
+    pub stage: Vec<usize>,
+    /// The scaled coefficients on $\bar z_0$.
+    pub g_z: Mat<f64>,
+    /// The factor of each row.
+    pub scale: Col<f64>,
+    /// The scaled right-hand side at $\varepsilon_k = 0$.
+    pub h0: Col<f64>,
+    /// The scaled coefficient of $\varepsilon_k$.
+    pub hg: Col<f64>,
+}
+
+/// The rows of the mixed tightening `t` at every stage $j = 0..N$ of a mode
+/// with error bound `eps`; `g_k`, when given, replaces its coefficients
+/// $g_j$ (columns) by those of the current mode's error shape. Row $i$ at
+/// stage $j$ is $h_{z,i}^\top \bar z_j + h_{v,i}^\top u_j \le b_i - c_{j,i}
+/// - \varepsilon d_{j,i} - \varepsilon_k g_{j,i}$ with $\bar z_j = \Phi_j
+/// \bar z_0 + \Gamma_j U$ and $u_j$ the input rows of $\bar z_{j+1}$.
+pub(super) fn mixed_rows(
+    t: &MixedTightening,
+    n_h: usize,
+    eps: f64,
+    g_k: Option<&Mat<f64>>,
+    (phi, gamma, nx): (&Mat<f64>, &Mat<f64>, usize),
+) -> MixedQpRows {
+    let rows = t.rows();
+    let (r, nz) = (rows.nrows(), phi.ncols());
+    let nu = nz - nx;
+    let total = r * (n_h + 1);
+    let width = if r == 0 { 0 } else { nz + nu };
+    let mut out = MixedQpRows {
+        normal: Mat::zeros(total, width),
+        stage: Vec::with_capacity(total),
+        g_z: Mat::zeros(total, nz),
+        scale: Col::zeros(total),
+        h0: Col::zeros(total),
+        hg: Col::zeros(total),
+    };
+    for j in 0..=n_h {
+        let rhs = t.stage_rhs(j, 0.0, eps);
+        let g = g_k.map_or_else(|| t.g(j), |g| g.col(j).to_owned());
+        let on = |m: &Mat<f64>, row: faer::RowRef<'_, f64>| -> faer::Row<f64> {
+            row.subcols(0, nz) * m.as_ref().subrows(j * nz, nz)
+                + row.subcols(nz, nu) * m.as_ref().subrows((j + 1) * nz + nx, nu)
+        };
+        for i in 0..r {
+            let k = j * r + i;
+            let a = rows.a().row(i);
+            out.normal.as_mut().row_mut(k).copy_from(a);
+            out.stage.push(j);
+            let (gu, gz) = (on(gamma, a), on(phi, a));
+            let norm = gu.norm_l2();
+            let scale = if norm > ZERO_ROW { norm } else { 1.0 };
+            out.scale[k] = scale;
+            for c in 0..nz {
+                out.g_z[(k, c)] = gz[c] / scale;
+            }
+            out.h0[k] = rhs[i] / scale;
+            out.hg[k] = g[i] / scale;
+        }
+    }
+    out
+}
+
+/// `(G_z, scale, h_0, h_g)` of the other rows followed by those of `mixed`.
+pub(super) fn append_mixed(
+    mixed: &MixedQpRows,
+    (g_z, scale, h0, hg): (Mat<f64>, Col<f64>, Col<f64>, Col<f64>),
+) -> (Mat<f64>, Col<f64>, Col<f64>, Col<f64>) {
+    if mixed.stage.is_empty() {
+        return (g_z, scale, h0, hg);
+    }
+    let r0 = g_z.nrows();
+    let total = r0 + mixed.stage.len();
+    let cat = |a: &Col<f64>, b: &Col<f64>| Col::from_fn(total, |i| if i < r0 { a[i] } else { b[i - r0] });
+    let g = Mat::from_fn(total, g_z.ncols(), |i, c| {
+        if i < r0 { g_z[(i, c)] } else { mixed.g_z[(i - r0, c)] }
+    });
+    (g, cat(&scale, &mixed.scale), cat(&h0, &mixed.h0), cat(&hg, &mixed.hg))
 }

@@ -49,3 +49,16 @@ fn numbers_have_four_significant_digits() {
     assert_eq!(number(2.5e9), "2.5e9");
     assert_eq!(number(0.0), "0");
 }
+
+#[test]
+fn mixed_rows_read_as_rates_or_linear_forms() {
+    let names = Names {
+        states: vec!["theta".into(), "omega".into()],
+        inputs: vec!["v".into()],
+        state_units: vec![],
+        input_units: vec!["V".into()],
+    };
+    assert_eq!(names.mixed_row(2, 1, &[0.0, 0.0, -1.0, 1.0], 0.5), "rate of v ≤ 0.5 V");
+    assert_eq!(names.mixed_row(2, 1, &[0.0, 0.0, 2.0, -2.0], 1.0), "rate of v ≥ -0.5 V");
+    assert_eq!(names.mixed_row(2, 1, &[1.0, 0.0, 0.0, 0.1], 1.0), "theta + 0.1·v(k) ≤ 1");
+}

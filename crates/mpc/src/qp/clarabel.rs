@@ -277,11 +277,29 @@ impl ClarabelQp {
         let ineq_off = n_zeta;
         let normals = qp.row_normals();
         let stage = qp.row_stage();
-        for r in 0..qp.nrows() {
+        let rzc = normals.nrows();
+        for r in 0..rzc {
             for c in 0..nz {
                 let v = normals[(r, c)];
                 if v != 0.0 {
                     at.push((ineq_off + r, zeta(stage[r]) + c, v));
+                }
+            }
+        }
+        // Mixed rows on (ζ_j, u_j): ζ_0 is no variable (its part is in h).
+        let mixed = qp.mixed_normals();
+        for r in rzc..qp.nrows() {
+            let j = stage[r];
+            for c in 0..nz {
+                let v = mixed[(r - rzc, c)];
+                if v != 0.0 && j >= 1 {
+                    at.push((ineq_off + r, zeta(j) + c, v));
+                }
+            }
+            for c in 0..nu {
+                let v = mixed[(r - rzc, nz + c)];
+                if v != 0.0 {
+                    at.push((ineq_off + r, u_off + j * nu + c, v));
                 }
             }
         }

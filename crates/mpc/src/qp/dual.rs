@@ -89,24 +89,34 @@ impl DualSetup {
         let stages = qp.row_stage();
         let horizon = qp.horizon();
         let block = qp.n_stage_rows().checked_div(horizon).unwrap_or(0);
+        let rzc = qp.row_normals().nrows();
+        let per_stage = (m - rzc) / (horizon + 1);
         let shift: Vec<Option<usize>> = (0..m)
             .map(|r| match stages[r] {
+                // Mixed rows: stage j ≥ 1 onto the same row of stage j − 1.
+                j if r >= rzc => (j >= 1).then(|| r - per_stage),
                 j if j >= 2 && j <= horizon && r >= block => Some(r - block),
                 j if j > horizon => Some(r),
                 _ => None,
             })
             .collect();
-        // The stage basis Γ_1..Γ_{N+1} and the rows' normals a_r / c_r.
-        let basis = qp.prediction_map().subrows(nz, nz * (horizon + 1));
-        let sizes = vec![nz; horizon + 1];
-        let row_block: Vec<usize> = stages.iter().map(|&s| s - 1).collect();
+        // The stage basis Γ_1..Γ_{N+1} and the rows' normals a_r / c_r; with
+        // mixed rows also the blocks (Γ_j; the rows of Γ_{j+1} holding u_j),
+        // j = 0..N, of n + 2m rows.
+        let (basis, sizes) = mixed_basis(qp, nz, horizon);
+        let mut row_block: Vec<usize> = stages[..rzc].iter().map(|&s| s - 1).collect();
+        row_block.extend(stages[rzc..].iter().map(|&s| horizon + 1 + s));
         let (normals_z, scale) = (qp.row_normals(), qp.row_scale());
-        let normals: Vec<f64> =
-            (0..m).flat_map(|r| (0..nz).map(move |k| normals_z[(r, k)] / scale[r])).collect();
+        let mut normals: Vec<f64> =
+            (0..rzc).flat_map(|r| (0..nz).map(move |k| normals_z[(r, k)] / scale[r])).collect();
+        let mixed = qp.mixed_normals();
+        normals.extend(
+            (rzc..m).flat_map(|r| (0..mixed.ncols()).map(move |k| mixed[(r - rzc, k)] / scale[r])),
+        );
         let problem = if dense {
             Problem::new(qp.hessian(), qp.constraint_matrix().as_ref())?
         } else {
-            let rows = dualqp::StagedRows::new(basis, &sizes, &row_block, &normals);
+            let rows = dualqp::StagedRows::new(basis.as_ref(), &sizes, &row_block, &normals);
             Problem::staged(qp.hessian(), rows)?
         };
         let problem = problem
@@ -124,6 +134,27 @@ impl DualSetup {
     pub fn heap_bytes(&self) -> usize {
         self.problem.heap_bytes()
     }
+}
+
+/// The stage basis of `qp` and its block sizes: $\Gamma_1, …, \Gamma_{N+1}$
+/// (blocks of $n + m$ rows), then, when `qp` has mixed rows, the blocks
+/// $(\Gamma_j; P\Gamma_{j+1})$ for $j = 0..N$ ($P$ the rows of $u_j$ in
+/// $\bar z_{j+1}$; blocks of $n + 2m$ rows) that the mixed rows' normals on
+/// $(\bar z_j, u_j)$ apply to.
+fn mixed_basis(qp: &CondensedQp, nz: usize, horizon: usize) -> (faer::Mat<f64>, Vec<usize>) {
+    let gamma = qp.prediction_map();
+    let mut sizes = vec![nz; horizon + 1];
+    if qp.mixed_normals().nrows() == 0 {
+        return (gamma.subrows(nz, nz * (horizon + 1)).to_owned(), sizes);
+    }
+    let (nx, nu) = (qp.nx(), qp.nu());
+    let mut src: Vec<usize> = (nz..nz * (horizon + 2)).collect();
+    for j in 0..=horizon {
+        src.extend(j * nz..(j + 1) * nz);
+        src.extend((j + 1) * nz + nx..(j + 1) * nz + nx + nu);
+        sizes.push(nz + nu);
+    }
+    (faer::Mat::from_fn(src.len(), gamma.ncols(), |i, c| gamma[(src[i], c)]), sizes)
 }
 
 /// The dual active-set solver of one controller for one [`CondensedQp`]: an

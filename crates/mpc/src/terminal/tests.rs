@@ -36,6 +36,7 @@ fn separable(choice: TerminalChoice) -> RmpcConfig {
         q: Mat::identity(4, 4),
         r: Mat::<f64>::identity(2, 2) * 0.1,
         rate: Mat::zeros(2, 2),
+        mixed: Default::default(),
         horizon: 10,
         feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
         terminal: TerminalOptions { choice, ..Default::default() },

@@ -34,6 +34,7 @@ pub fn case_study(horizon: usize, choice: TerminalChoice) -> RmpcConfig {
         q: Mat::identity(4, 4),
         r: Mat::<f64>::identity(2, 2) * 0.1,
         rate: Mat::zeros(2, 2),
+        mixed: Default::default(),
         horizon,
         feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
         terminal: TerminalOptions { choice, ..Default::default() },
@@ -86,6 +87,7 @@ pub fn config_1d(horizon: usize, delay: f64, w: f64) -> RmpcConfig {
         q: Mat::identity(2, 2),
         r: mat![[0.5]],
         rate: mat![[0.0]],
+        mixed: Default::default(),
         horizon,
         feedback: Feedback::Gain(deadbeat_gain(delay)),
         terminal: TerminalOptions {

@@ -5,7 +5,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use faer::{Col, ColRef, Mat, col};
+use faer::{Col, ColRef, Mat, col, mat};
 use mpc::*;
 use polytope::Polytope;
 use std::sync::Arc;
@@ -506,4 +506,70 @@ fn rate_cost_matches_its_definition_and_both_forms_agree() {
     cfg.rate = Mat::zeros(2, 2);
     let zero = CondensedQp::build(&modes[1], &modes[2], &cfg).unwrap();
     assert_eq!(zero.hessian(), plain.hessian());
+}
+
+/// Mixed rows (rate limits |u_j − u_{j−1}| ≤ 0.4 and the mixed row
+/// |p + 0.5·u_j| ≤ 6) in the condensed QP: the dual active-set solver and
+/// both clarabel forms (the explicit one places them on (ζ_j, u_j) itself)
+/// find the same optimum, every returned plan meets the rate rows at every
+/// stage (stage 0 exactly: u_{−1} is known) and the rate limit binds at some
+/// of the sampled points.
+#[test]
+fn mixed_rows_agree_across_solvers_and_bind() {
+    let mut cfg = config_1d_lqr(6, 0.01, TerminalChoice::MaxRpiLqr);
+    let rate = MixedRows::rate_limits(2, &[-0.4], &[0.4]).unwrap();
+    let out = MixedRows::new(mat![[1.0, 0.0, 0.0, 0.5], [-1.0, 0.0, 0.0, -0.5]], col![6.0, 6.0])
+        .unwrap();
+    cfg.mixed = rate.stacked(out).unwrap();
+    let build = |d: f64, e: f64| ModeData::build(&cfg, d, e, None, &mut no_progress).unwrap();
+    let (first, mode) = (build(0.1, 0.01), build(0.2, 0.02));
+    assert_eq!(mode.mixed().rows().nrows(), 4);
+    let qp = CondensedQp::build(&first, &mode, &cfg).unwrap();
+    assert_eq!(qp.nrows(), qp.row_normals().nrows() + 4 * (qp.horizon() + 1));
+    let mut g = Lcg(5);
+    let (mut solved, mut binding) = (0, 0);
+    for _ in 0..40 {
+        let x = col![g.uniform(-6.0, 6.0), g.uniform(-2.0, 2.0)];
+        let u_prev = col![g.uniform(-2.0, 2.0)];
+        let mut dual = DualActiveSet::for_condensed(&qp, DualSettings::default()).unwrap();
+        let sol = qp.solve(&mut dual, x.as_ref(), u_prev.as_ref(), first.eps());
+        let mut explicit = ClarabelQp::new(&qp, QpForm::ExplicitState).unwrap();
+        let reference = qp.solve(&mut explicit, x.as_ref(), u_prev.as_ref(), first.eps());
+        let mut condensed = ClarabelQp::new(&qp, QpForm::Condensed).unwrap();
+        let other = qp.solve(&mut condensed, x.as_ref(), u_prev.as_ref(), first.eps());
+        assert_eq!(sol.status, reference.status, "x {x:?}, u_prev {u_prev:?}");
+        assert_eq!(other.status, reference.status, "x {x:?}, u_prev {u_prev:?}");
+        if sol.status != QpStatus::Solved {
+            continue;
+        }
+        solved += 1;
+        for c in [reference.cost, other.cost] {
+            assert!((sol.cost - c).abs() < 1e-5 * (1.0 + c.abs()), "{} vs {c}", sol.cost);
+        }
+        for j in 0..=qp.horizon() {
+            let before = if j == 0 { u_prev[0] } else { sol.inputs[(0, j - 1)] };
+            let du = sol.inputs[(0, j)] - before;
+            assert!(du.abs() <= 0.4 + 1e-9, "stage {j}: Δu = {du}");
+            assert!((sol.states[(0, j)] + 0.5 * sol.inputs[(0, j)]).abs() <= 6.0 + 1e-9);
+            if du.abs() > 0.4 - 1e-7 {
+                binding += 1;
+            }
+        }
+        // Reference plan: the same rows, by the explicit form.
+        let du0 = reference.inputs[(0, 0)] - u_prev[0];
+        assert!(du0.abs() <= 0.4 + 1e-6, "clarabel: Δu_0 = {du0}");
+    }
+    assert!(solved >= 10, "{solved} of 40 solved");
+    assert!(binding > 0, "the rate limit never binds");
+}
+
+/// Mixed rows need the terminal gain as the terminal set's control law.
+#[test]
+fn mixed_rows_refuse_other_terminal_methods() {
+    let mut cfg = config_1d_lqr(4, 0.01, TerminalChoice::MaxRci { fallback: true });
+    cfg.mixed = MixedRows::rate_limits(2, &[-0.4], &[0.4]).unwrap();
+    let err = ModeData::build(&cfg, 0.1, 0.01, None, &mut no_progress).unwrap_err();
+    assert!(matches!(err, Error::MixedRowsTerminal { method: "max-rci" }), "{err}");
+    cfg.mixed = MixedRows::rate_limits(3, &[-0.4], &[0.4]).unwrap();
+    assert!(matches!(cfg.validate(), Err(Error::Shape { .. })));
 }

@@ -117,6 +117,7 @@ impl Scenario {
             q: to_mat(&self.cost.q),
             r: to_mat(&self.cost.r),
             rate: self.rate_weight(),
+            mixed: self.mixed_rows(n, self.m())?,
             horizon: self.horizon,
             feedback,
             terminal: self.terminal_options(),
@@ -394,6 +395,7 @@ impl Scenario {
         let c = FieldPath::key("constraints");
         let s = set_polytope(&c.then("state"), &self.constraints.state, n)?;
         let s = self.with_output_rows(s, n, m)?;
+        self.mixed_rows(n, m)?;
         let u = set_polytope(&c.then("input"), &self.constraints.input, m)?;
 
         // The stage cost on the sets: x'Qx over S, u'Ru over U (and the

@@ -47,7 +47,7 @@ pub use error::{FieldPath, Reason, ScenarioError, Segment};
 pub use error_set::{EpsSpec, ErrorSpec};
 pub use spec::{
     ConstraintsSpec, CostSpec, DisturbanceSpec, ErrorNorm, EstimatorSpec, FeedbackSpec, ModeSpec,
-    OutputSpec, PlantKind, PlantSpec, SetSpec, TerminalMethodSpec, TerminalSpec,
+    OutputSpec, PlantKind, PlantSpec, RateSpec, SetSpec, TerminalMethodSpec, TerminalSpec,
 };
 
 /// A complete closed-loop experiment.

@@ -167,9 +167,29 @@ pub struct ConstraintsSpec {
     pub state: SetSpec,
     /// The input set $\mathcal U$.
     pub input: SetSpec,
-    /// Bounds on outputs $y = C x$ (default none), added to $\mathcal S$.
+    /// Bounds on outputs $y = C x + D u$ (default none): rows of
+    /// $\mathcal S$ where $D = 0$, mixed rows on $(x_k, u_k)$ otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output: Option<OutputSpec>,
+    /// Rate limits $lo \le u_k - u_{k-1} \le hi$ (default none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate: Option<RateSpec>,
+}
+
+/// Rate limits $lo_i \le u_{k,i} - u_{k-1,i} \le hi_i$, one pair per input,
+/// at every step: $u_{k-1}$ is the input of the previous step (`u_prev` at
+/// the first), $u_k$ the one decided at step $k$. They are rows on
+/// $(z_k, u_k)$ of problem (9), exact at the first stage and tightened at
+/// the later ones by the shifted candidate's feedback (`mpc::mixed`), so
+/// Theorem 2 covers them; they need `[terminal] method = "max-rpi-lqr"`
+/// and `lo ≤ 0 ≤ hi`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RateSpec {
+    /// Lower bounds, `m` entries (≤ 0).
+    pub lo: Vec<f64>,
+    /// Upper bounds, `m` entries (≥ 0).
+    pub hi: Vec<f64>,
 }
 
 /// Bounds $lo \le y \le hi$ on the outputs $y = C x + D u$ of the plant.
@@ -177,15 +197,17 @@ pub struct ConstraintsSpec {
 /// With $D = 0$ (or `d` left out) each output bound is a row on $x$: the
 /// rows $\pm c_i^\top x \le \pm$ bound are added to $\mathcal S$, and are
 /// then tightened, checked and reported as every row of $\mathcal S$ is
-/// (eq. 10, 12, 14), so Theorem 2 covers them. A non-zero $D$ (a row
-/// mixing $x_k$ and $u_k$, which the expanded state $z_k = (x_k, u_{k-1})$
-/// of eq. 8 does not hold at one stage) is refused.
+/// (eq. 10, 12, 14), so Theorem 2 covers them. An output whose row of $D$
+/// is not zero is $y_k = C x_k + D u_k$ with $u_k$ the input decided at
+/// step $k$ (applied at $kT + \delta$; the discrete-time convention): a
+/// mixed row on $(x_k, u_k)$ at every stage, tightened on its $x$ part
+/// (`mpc::mixed`); such rows need `[terminal] method = "max-rpi-lqr"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     /// $C$, `p × n`, row-major (no zero row).
     pub c: Vec<Vec<f64>>,
-    /// $D$, `p × m` (default zero; must be zero).
+    /// $D$, `p × m` (default zero).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d: Option<Vec<Vec<f64>>>,
     /// Lower bounds, `p` entries.
