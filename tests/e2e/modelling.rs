@@ -1,5 +1,5 @@
 //! Modelling keys of issue 28, item 3: a plant given in discrete time, a
-//! rate cost on Δu and output rows.
+//! rate cost on Δu, output rows, rate limits and mixed rows.
 //!
 //! A discrete plant whose $(A, B)$ are the sampling of the DC motor of
 //! `dc-motor.toml` decides, step for step, as the continuous plant does
@@ -210,13 +210,155 @@ fn output_rows_hold_in_closed_loop_over_a_thousand_loops() {
     assert_eq!(violations, 0);
 }
 
+/// The motor's closed loops with `extra` appended to its scenario, from
+/// random starts in S (skipping infeasible ones) until `loops` loops ran:
+/// per step the true state, the applied input and the input before it, and
+/// whether the step kept S and U.
+fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<(Vec<f64>, f64, f64, bool)>> {
+    let text = format!("{}{extra}", include_str!("dc-motor.toml"));
+    let mut s = Scenario::from_toml_str(&text).unwrap();
+    s.steps = 15;
+    s.horizon = 10;
+    let exp = s.prepare().unwrap();
+    let tables = Arc::new(exp.build_tables(None, None).unwrap());
+    assert!(tables.excluded().is_empty(), "{:?}", tables.excluded());
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()])
+        .with_infeasible_start(sim::plan::InfeasibleStart::Skip);
+    let tol = polytope::Tol::DEFAULT.abs * 10.0;
+    let mut rng = testkit::Lcg::new(seed);
+    let (mut out, mut tried) = (Vec::new(), 0u64);
+    while out.len() < loops {
+        tried += 1;
+        assert!(tried < 10 * loops as u64, "too few feasible starts: {} of {tried}", out.len());
+        let x0 = [rng.uniform(-1.5, 1.5), rng.uniform(-15.0, 15.0)];
+        let u0 = rng.uniform(-6.0, 6.0);
+        let run = exp.clone().with_seed(tried).with_x0(&x0).unwrap().with_u_prev(&[u0]).unwrap();
+        let trace = run.run(&tables, &plan).unwrap();
+        let Some(r) = trace.runs.first() else { continue };
+        let mut prev = u0;
+        let mut steps = Vec::new();
+        for rec in &r.records {
+            let kept = rec.feasible && rec.state_margin >= -tol && rec.input_margin >= 0.0;
+            steps.push((rec.x.clone(), rec.u[0], prev, kept));
+            prev = rec.u[0];
+        }
+        if r.final_state_margin < -tol {
+            steps.push((r.x_final.clone(), prev, prev, false));
+        }
+        out.push(steps);
+    }
+    out
+}
+
+/// Rate limits |u_k − u_{k−1}| ≤ 1.5 V per step (the motor chatters by
+/// 10 V and more without them) hold for the true inputs over 1,000 closed
+/// loops from random starts and random previous inputs, with S and U, and
+/// they bind.
+#[test]
+fn rate_limits_hold_in_closed_loop_over_a_thousand_loops() {
+    let extra = "\n[constraints.rate]\nlo = [-1.5]\nhi = [1.5]\n";
+    let loops = motor_mixed_loops(extra, 1000, 21);
+    let (mut violations, mut binding, mut worst, mut steps) = (0, 0, 0.0f64, 0);
+    for l in &loops {
+        for (_, u, prev, kept) in l {
+            steps += 1;
+            let du = u - prev;
+            worst = worst.max(du.abs());
+            if !kept || du.abs() > 1.5 + 1e-9 {
+                violations += 1;
+            }
+            if du.abs() > 1.5 - 1e-6 {
+                binding += 1;
+            }
+        }
+    }
+    eprintln!(
+        "rate limits: {} loops, {steps} steps, largest |Δu| {worst:.6}, {binding} steps on the limit, {violations} violations",
+        loops.len()
+    );
+    assert_eq!(violations, 0);
+    assert!(binding > 0, "the rate limit never binds");
+}
+
+/// A motor output with feedthrough, y_k = 0.5·omega_k + 1.0·v_k (v_k the
+/// input decided at step k), bounded |y| ≤ 10: the true y_k holds over
+/// 1,000 closed loops, with S and U, and binds.
+#[test]
+fn mixed_rows_hold_in_closed_loop_over_a_thousand_loops() {
+    let extra = "\n[constraints.output]\nc = [[0.0, 0.5]]\nd = [[1.0]]\nlo = [-10.0]\nhi = [10.0]\n";
+    let loops = motor_mixed_loops(extra, 1000, 23);
+    let (mut violations, mut binding, mut worst) = (0, 0, 0.0f64);
+    for l in &loops {
+        for (x, u, _, kept) in l {
+            let y = 0.5 * x[1] + u;
+            worst = worst.max(y.abs());
+            if !kept || y.abs() > 10.0 + 1e-9 {
+                violations += 1;
+            }
+            if y.abs() > 10.0 - 1e-3 {
+                binding += 1;
+            }
+        }
+    }
+    eprintln!(
+        "mixed rows: {} loops, largest |y| {worst:.6}, {binding} steps on the bound, {violations} violations",
+        loops.len()
+    );
+    assert_eq!(violations, 0);
+    assert!(binding > 0, "the mixed row never binds");
+}
+
+#[test]
+fn bad_rate_limits_are_field_errors() {
+    let base = include_str!("dc-motor.toml");
+    for (extra, field) in [
+        ("\n[constraints.rate]\nlo = [-1.0, -1.0]\nhi = [1.0]\n", "constraints.rate.lo"),
+        ("\n[constraints.rate]\nlo = [-1.0]\nhi = []\n", "constraints.rate.hi"),
+        ("\n[constraints.rate]\nlo = [1.0]\nhi = [-1.0]\n", "constraints.rate.lo"),
+        ("\n[constraints.rate]\nlo = [-1.0]\nhi = [nan]\n", "constraints.rate.hi"),
+        ("\n[constraints.rate]\nlo = [-inf]\nhi = [1.0]\n", "constraints.rate.lo"),
+        ("\n[constraints.rate]\nlo = [0.5]\nhi = [1.0]\n", "constraints.rate.lo"),
+        ("\n[constraints.rate]\nlo = [-1.0]\nhi = [-0.5]\n", "constraints.rate.hi"),
+        ("\n[constraints.rate]\nlo = [-1.0]\nhi = [1.0]\nstep = 2\n", "constraints.rate"),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[0.5, 1.0]]\nlo = [-1.0]\nhi = [1.0]\n",
+            "constraints.output.d",
+        ),
+        (
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[inf]]\nlo = [-1.0]\nhi = [1.0]\n",
+            "constraints.output.d",
+        ),
+    ] {
+        let err = Scenario::from_toml_str(&format!("{base}{extra}")).unwrap_err();
+        if field == "constraints.rate" {
+            // An unknown key is a parse error that names it.
+            assert!(err.to_string().contains("step"), "{extra}: {err}");
+            continue;
+        }
+        let ScenarioError::Invalid { field: f, .. } = &err else { panic!("{extra}: {err}") };
+        assert_eq!(f.to_string(), field, "{extra}: {err}");
+    }
+    // Rate limits and feedthrough need the terminal gain's RPI set.
+    let other = base.replace("method = \"max-rpi-lqr\"", "method = \"max-rci\"");
+    assert_ne!(other, base);
+    for extra in [
+        "\n[constraints.rate]\nlo = [-1.0]\nhi = [1.0]\n",
+        "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[0.5]]\nlo = [-1.0]\nhi = [1.0]\n",
+    ] {
+        let err = Scenario::from_toml_str(&format!("{other}{extra}")).unwrap_err();
+        let ScenarioError::Invalid { field: f, .. } = &err else { panic!("{extra}: {err}") };
+        assert_eq!(f.to_string(), "terminal.method", "{extra}: {err}");
+        assert!(err.to_string().contains("max-rpi-lqr"), "{err}");
+    }
+}
+
 #[test]
 fn bad_output_rows_are_field_errors() {
     let base = include_str!("dc-motor.toml");
     for (extra, field) in [
         ("\n[constraints.output]\nc = [[1.0]]\nlo = [-1.0]\nhi = [1.0]\n", "constraints.output.c"),
         (
-            "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[0.5]]\nlo = [-1.0]\nhi = [1.0]\n",
+            "\n[constraints.output]\nc = [[1.0, 0.0]]\nd = [[0.5], [1.0]]\nlo = [-1.0]\nhi = [1.0]\n",
             "constraints.output.d",
         ),
         (

@@ -111,6 +111,19 @@ impl Experiment {
         Ok(self)
     }
 
+    /// The same experiment from another previous input $u_{-1}$, which must
+    /// have $m$ finite entries and lie in $\mathcal U$ (the rate limits of
+    /// the first step are taken from it).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] on `u_prev`.
+    pub fn with_u_prev(mut self, u_prev: &[f64]) -> Result<Self, ScenarioError> {
+        prepare::check_u_prev(&self.setup.input_set, u_prev, &self.scenario.plant.names())?;
+        self.scenario.u_prev = u_prev.to_vec();
+        self.setup.u_prev = crate::scenario::to_col(u_prev);
+        Ok(self)
+    }
+
     /// Builds the offline tables (the one build path of the offline data).
     ///
     /// # Errors

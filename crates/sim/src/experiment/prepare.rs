@@ -748,3 +748,12 @@ pub(super) fn check_x0(s: &Polytope, x0: &[f64], names: &mpc::Names) -> R<()> {
     check_magnitudes(&p, x0, "the stage cost")?;
     check_member(&p, s, x0, "S", &|a, b| names.state_row(a, b))
 }
+
+/// `u_prev`: $m$ finite entries in $\mathcal U$ (`u`), below the magnitude
+/// limit.
+pub(super) fn check_u_prev(u: &Polytope, u_prev: &[f64], names: &mpc::Names) -> R<()> {
+    let p = FieldPath::key("u_prev");
+    check_vec(&p, u_prev, u.dim())?;
+    check_magnitudes(&p, u_prev, "the stage cost")?;
+    check_member(&p, u, u_prev, "U", &|a, b| names.input_row(a, b))
+}
