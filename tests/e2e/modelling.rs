@@ -285,7 +285,8 @@ fn rate_limits_hold_in_closed_loop_over_a_thousand_loops() {
 /// 1,000 closed loops, with S and U, and binds.
 #[test]
 fn mixed_rows_hold_in_closed_loop_over_a_thousand_loops() {
-    let extra = "\n[constraints.output]\nc = [[0.0, 0.5]]\nd = [[1.0]]\nlo = [-10.0]\nhi = [10.0]\n";
+    let extra =
+        "\n[constraints.output]\nc = [[0.0, 0.5]]\nd = [[1.0]]\nlo = [-10.0]\nhi = [10.0]\n";
     let loops = motor_mixed_loops(extra, 1000, 23);
     let (mut violations, mut binding, mut worst) = (0, 0, 0.0f64);
     for l in &loops {

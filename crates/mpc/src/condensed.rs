@@ -222,7 +222,8 @@ impl CondensedQp {
         let mut rows = offline::constraint_rows(t, nz, n_h, eps, own_g.as_ref())?;
         let (g_z, row_scale) = offline::scale_rows(&mut rows, &phi, &gamma, nz);
         let mixed_g = if shape_k == mode.shape() { None } else { Some(mode.mixed_g_for(shape_k)?) };
-        let mixed = offline::mixed_rows(mode.mixed(), n_h, eps, mixed_g.as_ref(), (&phi, &gamma, nx));
+        let mixed =
+            offline::mixed_rows(mode.mixed(), n_h, eps, mixed_g.as_ref(), (&phi, &gamma, nx));
         let offline::ConstraintRows { row_normal, mut row_stage, h0, hg } = rows;
         let (g_z, row_scale, h0, hg) = offline::append_mixed(&mixed, (g_z, row_scale, h0, hg));
         row_stage.extend_from_slice(&mixed.stage);

@@ -101,8 +101,8 @@ pub use invariant::Parallelism;
 /// How a terminal set used the block structure of its problem
 /// ([`TerminalSet::structure`]).
 pub use invariant::Structure;
-pub use mixed::{MixedRows, MixedTightening};
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
+pub use mixed::{MixedRows, MixedTightening};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, DiscreteLti, PlantModel, discretize};
 pub use names::Names;

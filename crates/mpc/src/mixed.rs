@@ -318,7 +318,11 @@ impl MixedTightening {
     pub(crate) fn check_shapes(&self, nz: usize, m: usize, stages: usize) -> Result<()> {
         let r = self.rows.nrows();
         let checks = [
-            ("mixed-row columns", self.rows.a.ncols(), if r == 0 { self.rows.a.ncols() } else { nz + m }),
+            (
+                "mixed-row columns",
+                self.rows.a.ncols(),
+                if r == 0 { self.rows.a.ncols() } else { nz + m },
+            ),
             ("mixed-row bounds", self.rows.b.nrows(), r),
             ("mixed c rows", self.c.nrows(), r),
             ("mixed d rows", self.d.nrows(), r),

@@ -112,7 +112,8 @@ impl Names {
     /// other row its linear form over the states, `v(k-1)` and `v(k)`.
     pub fn mixed_row(&self, n: usize, m: usize, a: &[f64], b: f64) -> String {
         let largest = a.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-        let live: Vec<usize> = (0..a.len()).filter(|&i| a[i].abs() > NEGLIGIBLE * largest).collect();
+        let live: Vec<usize> =
+            (0..a.len()).filter(|&i| a[i].abs() > NEGLIGIBLE * largest).collect();
         if let &[p, c] = live.as_slice()
             && p >= n
             && p < n + m

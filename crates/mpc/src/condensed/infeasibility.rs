@@ -53,7 +53,9 @@ impl Infeasibility {
         if let EmptyStage::Mixed(j) = self.stage {
             let nu = self.normal.len().saturating_sub(self.nx) / 2;
             let row = names.mixed_row(self.nx, nu, &self.normal, self.bound);
-            return format!("stage {j}: the tightened {row} cannot be met (violated by at least {by})");
+            return format!(
+                "stage {j}: the tightened {row} cannot be met (violated by at least {by})"
+            );
         }
         let row = names.z_row(self.nx, &self.normal, self.bound);
         match self.stage {

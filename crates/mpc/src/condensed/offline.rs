@@ -324,9 +324,15 @@ pub(super) fn append_mixed(
     }
     let r0 = g_z.nrows();
     let total = r0 + mixed.stage.len();
-    let cat = |a: &Col<f64>, b: &Col<f64>| Col::from_fn(total, |i| if i < r0 { a[i] } else { b[i - r0] });
-    let g = Mat::from_fn(total, g_z.ncols(), |i, c| {
-        if i < r0 { g_z[(i, c)] } else { mixed.g_z[(i - r0, c)] }
-    });
+    let cat =
+        |a: &Col<f64>, b: &Col<f64>| Col::from_fn(total, |i| if i < r0 { a[i] } else { b[i - r0] });
+    let g =
+        Mat::from_fn(
+            total,
+            g_z.ncols(),
+            |i, c| {
+                if i < r0 { g_z[(i, c)] } else { mixed.g_z[(i - r0, c)] }
+            },
+        );
     (g, cat(&scale, &mixed.scale), cat(&h0, &mixed.h0), cat(&hg, &mixed.hg))
 }

@@ -47,12 +47,13 @@ fn a_row_on_x_alone_is_tightened_as_a_row_of_z() {
         terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
         tol: polytope::Tol::DEFAULT,
     };
-    let mode =
-        ModeData::build(&cfg, 0.1, 0.02, None, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
+    let mode = ModeData::build(&cfg, 0.1, 0.02, None, &mut |_| std::ops::ControlFlow::Continue(()))
+        .unwrap();
     let i = (0..z.nrows()).find(|&i| z.a()[(i, 0)] > 0.5).unwrap();
     let t = mode.mixed();
     for j in 0..=5 {
-        let (ours, theirs) = (t.stage_rhs(j, 0.03, 0.02)[0], mode.tightening().stage_rhs(j, 0.03, 0.02)[i]);
+        let (ours, theirs) =
+            (t.stage_rhs(j, 0.03, 0.02)[0], mode.tightening().stage_rhs(j, 0.03, 0.02)[i]);
         assert!((ours - theirs).abs() < 1e-12, "stage {j}: {ours} vs {theirs}");
         let rate_rhs = t.stage_rhs(j, 0.03, 0.02);
         if j == 0 {

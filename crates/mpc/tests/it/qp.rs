@@ -518,8 +518,8 @@ fn rate_cost_matches_its_definition_and_both_forms_agree() {
 fn mixed_rows_agree_across_solvers_and_bind() {
     let mut cfg = config_1d_lqr(6, 0.01, TerminalChoice::MaxRpiLqr);
     let rate = MixedRows::rate_limits(2, &[-0.4], &[0.4]).unwrap();
-    let out = MixedRows::new(mat![[1.0, 0.0, 0.0, 0.5], [-1.0, 0.0, 0.0, -0.5]], col![6.0, 6.0])
-        .unwrap();
+    let out =
+        MixedRows::new(mat![[1.0, 0.0, 0.0, 0.5], [-1.0, 0.0, 0.0, -0.5]], col![6.0, 6.0]).unwrap();
     cfg.mixed = rate.stacked(out).unwrap();
     let build = |d: f64, e: f64| ModeData::build(&cfg, d, e, None, &mut no_progress).unwrap();
     let (first, mode) = (build(0.1, 0.01), build(0.2, 0.02));

@@ -137,7 +137,8 @@ impl Scenario {
                     let i = mixed[r / 2];
                     if r % 2 == 0 { out.hi[i] } else { -out.lo[i] }
                 });
-                let outs = MixedRows::new(a, b).map_err(|_| invalid(p.clone(), Reason::EmptySet))?;
+                let outs =
+                    MixedRows::new(a, b).map_err(|_| invalid(p.clone(), Reason::EmptySet))?;
                 rows = rows.stacked(outs).map_err(|_| invalid(p.clone(), Reason::EmptySet))?;
             }
         }
