@@ -52,8 +52,7 @@ pub struct CondensedQp {
     row_stage: Vec<usize>,
     #[serde(with = "polytope::serde_faer::mat")]
     row_normal: Mat<f64>,
-    /// The normals of the mixed rows on $(\bar z_j, u_j)$, after the rows
-    /// of `row_normal` (stage-major, stages $0..N$).
+    /// Normals of the mixed rows on $(\bar z_j, u_j)$, stage-major, after `row_normal`'s.
     #[serde(with = "polytope::serde_faer::mat")]
     mixed_normal: Mat<f64>,
     n_stage_rows: usize,
@@ -379,9 +378,8 @@ impl CondensedQp {
         g
     }
 
-    /// Row `r` of $G$ before scaling: its normal times $\Gamma_j$ of its
-    /// stage (and, for a mixed row, its input part times the rows of
-    /// $\Gamma_{j+1}$ that hold $u_j$).
+    /// Row `r` of $G$ unscaled: normal times $\Gamma_j$ (a mixed row's input
+    /// part times the rows of $\Gamma_{j+1}$ holding $u_j$).
     fn row_on_u(&self, r: usize) -> faer::Row<f64> {
         let (nz, nx, nu) = (self.nz, self.nx, self.nu);
         let s = self.row_stage[r];
@@ -462,9 +460,8 @@ impl CondensedQp {
     pub fn eps_first(&self) -> f64 {
         self.eps_k
     }
-    /// The stage of each row: 1..N for the rows of $\mathcal Z_j$, N+1 for
-    /// terminal rows, then 0..N for the mixed rows (rows
-    /// `row_normals().nrows()..`, on $(\bar z_j, u_j)$).
+    /// The stage of each row: 1..N for $\mathcal Z_j$, N+1 for terminal rows,
+    /// then 0..N for the mixed rows (`row_normals().nrows()..`).
     pub fn row_stage(&self) -> &[usize] {
         &self.row_stage
     }
