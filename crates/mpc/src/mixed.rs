@@ -256,6 +256,9 @@ impl MixedTightening {
         let nz = p.f_hat.nrows();
         let r = rows.nrows();
         let mut g = Mat::zeros(r, n_h + 1);
+        if r == 0 {
+            return Ok(g);
+        }
         let hz = rows.a.as_ref().subcols(0, nz.min(rows.a.ncols()));
         let eta0: Mat<f64> = p.f_hat.transpose() * hz.transpose();
         for i in 0..r {
