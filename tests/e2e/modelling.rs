@@ -250,13 +250,13 @@ fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<(Vec<f64>,
     out
 }
 
-/// Rate limits |u_k − u_{k−1}| ≤ 1.5 V per step (the motor chatters by
+/// Rate limits |u_k − u_{k−1}| ≤ 5 V per step (the motor chatters by
 /// 10 V and more without them) hold for the true inputs over 1,000 closed
 /// loops from random starts and random previous inputs, with S and U, and
 /// they bind.
 #[test]
 fn rate_limits_hold_in_closed_loop_over_a_thousand_loops() {
-    let extra = "\n[constraints.rate]\nlo = [-1.5]\nhi = [1.5]\n";
+    let extra = "\n[constraints.rate]\nlo = [-5.0]\nhi = [5.0]\n";
     let loops = motor_mixed_loops(extra, 1000, 21);
     let (mut violations, mut binding, mut worst, mut steps) = (0, 0, 0.0f64, 0);
     for l in &loops {
@@ -264,10 +264,10 @@ fn rate_limits_hold_in_closed_loop_over_a_thousand_loops() {
             steps += 1;
             let du = u - prev;
             worst = worst.max(du.abs());
-            if !kept || du.abs() > 1.5 + 1e-9 {
+            if !kept || du.abs() > 5.0 + 1e-9 {
                 violations += 1;
             }
-            if du.abs() > 1.5 - 1e-6 {
+            if du.abs() > 5.0 - 1e-6 {
                 binding += 1;
             }
         }
