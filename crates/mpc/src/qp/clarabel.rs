@@ -93,6 +93,35 @@ impl std::fmt::Debug for ClarabelQp {
     }
 }
 
+/// The mixed rows of `qp` on $(\zeta_j, u_j)$ in the explicit form's
+/// inequality block at `ineq_off` ($\zeta_0$ is no variable: its part is in
+/// $h$), as triplets of `at`.
+fn mixed_entries(
+    qp: &CondensedQp,
+    at: &mut Vec<(usize, usize, f64)>,
+    ineq_off: usize,
+    u_off: usize,
+) {
+    let (nz, nu) = (qp.nz(), qp.nu());
+    let (mixed, stage) = (qp.mixed_normals(), qp.row_stage());
+    let rzc = qp.row_normals().nrows();
+    for r in rzc..qp.nrows() {
+        let j = stage[r];
+        for c in 0..nz {
+            let v = mixed[(r - rzc, c)];
+            if v != 0.0 && j >= 1 {
+                at.push((ineq_off + r, (j - 1) * nz + c, v));
+            }
+        }
+        for c in 0..nu {
+            let v = mixed[(r - rzc, nz + c)];
+            if v != 0.0 {
+                at.push((ineq_off + r, u_off + j * nu + c, v));
+            }
+        }
+    }
+}
+
 fn settings(tol: Option<f64>, limits: Limits) -> DefaultSettings<f64> {
     let mut b = DefaultSettingsBuilder::default();
     b.verbose(false)
@@ -286,23 +315,7 @@ impl ClarabelQp {
                 }
             }
         }
-        // Mixed rows on (ζ_j, u_j): ζ_0 is no variable (its part is in h).
-        let mixed = qp.mixed_normals();
-        for r in rzc..qp.nrows() {
-            let j = stage[r];
-            for c in 0..nz {
-                let v = mixed[(r - rzc, c)];
-                if v != 0.0 && j >= 1 {
-                    at.push((ineq_off + r, zeta(j) + c, v));
-                }
-            }
-            for c in 0..nu {
-                let v = mixed[(r - rzc, nz + c)];
-                if v != 0.0 {
-                    at.push((ineq_off + r, u_off + j * nu + c, v));
-                }
-            }
-        }
+        mixed_entries(qp, &mut at, ineq_off, u_off);
         let m = n_zeta + qp.nrows();
         ClarabelQp {
             form: QpForm::ExplicitState,
