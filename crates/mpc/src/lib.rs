@@ -76,6 +76,7 @@ pub mod error;
 pub mod error_shape;
 pub mod expanded;
 pub mod lqr;
+pub mod mixed;
 pub mod mode;
 pub mod model;
 pub mod names;
@@ -101,6 +102,7 @@ pub use invariant::Parallelism;
 /// ([`TerminalSet::structure`]).
 pub use invariant::Structure;
 pub use lqr::{DareOptions, Lqr, WEIGHT_TOL, dlqr, transition_matrices, weight_scale};
+pub use mixed::{MixedRows, MixedTightening};
 pub use mode::{Feedback, ModeData, Phase, Progress, RmpcConfig};
 pub use model::{ContinuousLti, DelayedLti, DiscreteLti, PlantModel, discretize};
 pub use names::Names;

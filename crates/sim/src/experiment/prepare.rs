@@ -117,6 +117,7 @@ impl Scenario {
             q: to_mat(&self.cost.q),
             r: to_mat(&self.cost.r),
             rate: self.rate_weight(),
+            mixed: self.mixed_rows(n, self.m())?,
             horizon: self.horizon,
             feedback,
             terminal: self.terminal_options(),
@@ -394,6 +395,7 @@ impl Scenario {
         let c = FieldPath::key("constraints");
         let s = set_polytope(&c.then("state"), &self.constraints.state, n)?;
         let s = self.with_output_rows(s, n, m)?;
+        self.mixed_rows(n, m)?;
         let u = set_polytope(&c.then("input"), &self.constraints.input, m)?;
 
         // The stage cost on the sets: x'Qx over S, u'Ru over U (and the
@@ -745,4 +747,13 @@ pub(super) fn check_x0(s: &Polytope, x0: &[f64], names: &mpc::Names) -> R<()> {
     check_vec(&p, x0, s.dim())?;
     check_magnitudes(&p, x0, "the stage cost")?;
     check_member(&p, s, x0, "S", &|a, b| names.state_row(a, b))
+}
+
+/// `u_prev`: $m$ finite entries in $\mathcal U$ (`u`), below the magnitude
+/// limit.
+pub(super) fn check_u_prev(u: &Polytope, u_prev: &[f64], names: &mpc::Names) -> R<()> {
+    let p = FieldPath::key("u_prev");
+    check_vec(&p, u_prev, u.dim())?;
+    check_magnitudes(&p, u_prev, "the stage cost")?;
+    check_member(&p, u, u_prev, "U", &|a, b| names.input_row(a, b))
 }
