@@ -210,11 +210,14 @@ fn output_rows_hold_in_closed_loop_over_a_thousand_loops() {
     assert_eq!(violations, 0);
 }
 
+/// One step of a closed loop: the true state, the applied input, the input
+/// before it, and whether the step kept S and U.
+type MixedStep = (Vec<f64>, f64, f64, bool);
+
 /// The motor's closed loops with `extra` appended to its scenario, from
-/// random starts in S (skipping infeasible ones) until `loops` loops ran:
-/// per step the true state, the applied input and the input before it, and
-/// whether the step kept S and U.
-fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<(Vec<f64>, f64, f64, bool)>> {
+/// random starts in S (skipping infeasible ones) until `loops` loops ran,
+/// each as its steps.
+fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<MixedStep>> {
     let text = format!("{}{extra}", include_str!("dc-motor.toml"));
     let mut s = Scenario::from_toml_str(&text).unwrap();
     s.steps = 15;

@@ -271,7 +271,9 @@ fn terminal_constraints(
     let keep: Vec<usize> = (0..rows.nrows())
         .filter(|&i| rows.row(i).iter().any(|v| v.abs() > polytope::Tol::DEFAULT.abs))
         .collect();
-    if let Some(i) = (0..rows.nrows()).find(|i| !keep.contains(i) && !(rhs[*i] >= 0.0)) {
+    if let Some(i) = (0..rows.nrows())
+        .find(|i| !keep.contains(i) && rhs[*i].partial_cmp(&0.0).is_none_or(|o| o.is_lt()))
+    {
         return Err(Error::MixedRowInfeasible { row: i, rhs: rhs[i] });
     }
     if !rhs.is_all_finite() {

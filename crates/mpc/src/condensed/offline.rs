@@ -265,9 +265,9 @@ pub(super) struct MixedQpRows {
 /// The rows of the mixed tightening `t` at every stage $j = 0..N$ of a mode
 /// with error bound `eps`; `g_k`, when given, replaces its coefficients
 /// $g_j$ (columns) by those of the current mode's error shape. Row $i$ at
-/// stage $j$ is $h_{z,i}^\top \bar z_j + h_{v,i}^\top u_j \le b_i - c_{j,i}
-/// - \varepsilon d_{j,i} - \varepsilon_k g_{j,i}$ with $\bar z_j = \Phi_j
-/// \bar z_0 + \Gamma_j U$ and $u_j$ the input rows of $\bar z_{j+1}$.
+/// stage $j$ is $h_{z,i}^\top \bar z_j + h_{v,i}^\top u_j \le b_i -
+/// c_{j,i} - \varepsilon d_{j,i} - \varepsilon_k g_{j,i}$ with $\bar z_j =
+/// \Phi_j \bar z_0 + \Gamma_j U$ and $u_j$ the input rows of $\bar z_{j+1}$.
 pub(super) fn mixed_rows(
     t: &MixedTightening,
     n_h: usize,
