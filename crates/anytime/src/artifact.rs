@@ -15,9 +15,10 @@
 //! products; version 2 had a continuous plant only (before
 //! [`mpc::PlantModel`]) and a terminal-set key in every mode, where version
 //! 3 has an optional one ([`mpc::ModeData::terminal_key`]) under the one
-//! fingerprint scheme ([`wire::Fingerprint`]).
+//! fingerprint scheme ([`wire::Fingerprint`]); version 4 adds the
+//! set-point ([`Tables::operating_point`]) after the pairs.
 //!
-//! # Format (version 3)
+//! # Format (version 4)
 //! All integers little-endian.
 //!
 //! | bytes | content |
@@ -27,7 +28,7 @@
 //! | 12..16 | CRC-32 (IEEE) of the payload |
 //! | 16..24 | payload length in bytes (`u64`) |
 //! | 24..56 | fingerprint of the offline problem (SHA-256, [`problem_fingerprint`]) |
-//! | 56.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x, then, only when a mode has an error shape of its own, the postcard `Vec<Option<ErrorShape>>` of the modes' shapes |
+//! | 56.. | payload: the tables in [postcard](https://docs.rs/postcard) 1.x (configuration, modes, mode data, exclusions, pairs, and the optional operating point $(x_s, u_s)$), then, only when a mode has an error shape of its own, the postcard `Vec<Option<ErrorShape>>` of the modes' shapes |
 //!
 //! The checksum detects damage (every burst of up to 32 flipped bits, all
 //! but 2⁻³² of the others) at memory speed (crc32fast); the identity of
@@ -61,12 +62,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Exclusion;
 use crate::mode::Mode;
+use crate::operating::OperatingPoint;
 use crate::tables::{PairTable, Tables, validate_modes};
 
 /// The first 8 bytes of a tables file.
 pub const MAGIC: [u8; 8] = *b"RMPCTBL\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The length of the header, in bytes.
 pub const HEADER_LEN: usize = 56;
 
@@ -166,10 +168,28 @@ pub enum ArtifactError {
 /// # Errors
 /// [`ArtifactError::Encode`] for a configuration that cannot be serialized.
 pub fn problem_fingerprint(cfg: &RmpcConfig, modes: &[Mode]) -> Result<String, ArtifactError> {
-    Ok(hex(&fingerprint_bytes(cfg, modes)?))
+    problem_fingerprint_at(cfg, modes, None)
 }
 
-fn fingerprint_bytes(cfg: &RmpcConfig, modes: &[Mode]) -> Result<[u8; 32], ArtifactError> {
+/// [`problem_fingerprint`] of the problem of [`Tables::build_at`]: with a
+/// set-point, its $(x_s, u_s)$ enters the fingerprint too (without one, the
+/// fingerprint is [`problem_fingerprint`]'s, unchanged).
+///
+/// # Errors
+/// As [`problem_fingerprint`].
+pub fn problem_fingerprint_at(
+    cfg: &RmpcConfig,
+    modes: &[Mode],
+    operating: Option<&OperatingPoint>,
+) -> Result<String, ArtifactError> {
+    Ok(hex(&fingerprint_bytes(cfg, modes, operating)?))
+}
+
+fn fingerprint_bytes(
+    cfg: &RmpcConfig,
+    modes: &[Mode],
+    operating: Option<&OperatingPoint>,
+) -> Result<[u8; 32], ArtifactError> {
     let enc = |e: postcard::Error| ArtifactError::Encode(e.to_string());
     let mut f = wire::Fingerprint::new("anytime-rmpc/tables-problem/v1")
         .part(cfg)
@@ -178,6 +198,9 @@ fn fingerprint_bytes(cfg: &RmpcConfig, modes: &[Mode]) -> Result<[u8; 32], Artif
         .map_err(enc)?;
     if let Some(shapes) = shape_extension(modes) {
         f = f.bytes(b"error-shapes").part(&shapes).map_err(enc)?;
+    }
+    if let Some(op) = operating {
+        f = f.bytes(b"operating-point").part(op).map_err(enc)?;
     }
     Ok(f.finish())
 }
@@ -200,6 +223,7 @@ struct TablesRef<'a> {
     data: &'a [Option<ModeData>],
     excluded: &'a [Exclusion],
     pairs: Vec<Vec<PairRef<'a>>>,
+    operating: Option<&'a OperatingPoint>,
 }
 
 #[derive(Serialize)]
@@ -216,6 +240,7 @@ struct TablesData {
     data: Vec<Option<ModeData>>,
     excluded: Vec<Exclusion>,
     pairs: Vec<Vec<PairData>>,
+    operating: Option<OperatingPoint>,
 }
 
 #[derive(Deserialize)]
@@ -227,12 +252,13 @@ struct PairData {
 
 impl Tables {
     /// The fingerprint of the problem these tables were built from
-    /// ([`problem_fingerprint`] of [`Tables::config`] and [`Tables::modes`]).
+    /// ([`problem_fingerprint_at`] of [`Tables::config`], [`Tables::modes`]
+    /// and [`Tables::operating_point`]).
     ///
     /// # Errors
     /// [`ArtifactError::Encode`] for a configuration that cannot be serialized.
     pub fn fingerprint(&self) -> Result<String, ArtifactError> {
-        problem_fingerprint(&self.cfg, &self.modes)
+        problem_fingerprint_at(&self.cfg, &self.modes, self.operating.as_ref())
     }
 
     /// The tables as the bytes of a tables file (see the [module
@@ -256,13 +282,14 @@ impl Tables {
                         .collect()
                 })
                 .collect(),
+            operating: self.operating.as_ref(),
         };
         let enc = |e: postcard::Error| ArtifactError::Encode(e.to_string());
         let mut payload = postcard::to_stdvec(&view).map_err(enc)?;
         if let Some(shapes) = shape_extension(&self.modes) {
             payload.extend(postcard::to_stdvec(&shapes).map_err(enc)?);
         }
-        let fp = fingerprint_bytes(&self.cfg, &self.modes)?;
+        let fp = fingerprint_bytes(&self.cfg, &self.modes, self.operating.as_ref())?;
         let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
         out.extend_from_slice(&MAGIC);
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -378,6 +405,9 @@ impl Tables {
         let bad = |what: String| Err(ArtifactError::Invalid(what));
         d.cfg.validate().map_err(|e| ArtifactError::Invalid(format!("configuration: {e}")))?;
         validate_modes(&d.cfg, &d.modes).map_err(|e| ArtifactError::Invalid(e.to_string()))?;
+        if let Some(op) = &d.operating {
+            op.check(&d.cfg, &d.modes).map_err(|e| ArtifactError::Invalid(e.to_string()))?;
+        }
         let n = d.modes.len();
         if d.data.len() != n || d.pairs.len() != n {
             return bad(format!(
@@ -442,6 +472,13 @@ impl Tables {
             }
             pairs.push(out);
         }
-        Ok(Tables { cfg: d.cfg, modes: d.modes, data: d.data, excluded: d.excluded, pairs })
+        Ok(Tables {
+            cfg: d.cfg,
+            modes: d.modes,
+            data: d.data,
+            excluded: d.excluded,
+            pairs,
+            operating: d.operating,
+        })
     }
 }

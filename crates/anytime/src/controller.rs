@@ -11,7 +11,10 @@
 //! [`Controller::calibrate`]) and the shifted plan of eq. (15) (`shifted`).
 
 mod calibrate;
+mod coordinates;
 mod shifted;
+
+use coordinates::{clip_to_input_set, deviation, input_rows};
 
 use crate::error::{Error, Exclusion, Result};
 use crate::limits::SolverLimits;
@@ -94,7 +97,14 @@ pub struct Controller {
     initial_mode: usize,
     parallelism: Parallelism,
     current: usize,
+    /// $u_{k-1}$ in the tables' coordinates ($u_{k-1} - u_s$ with a
+    /// set-point, see `coordinates`).
     u_prev: Col<f64>,
+    /// $u_{k-1}$ in the plant's coordinates (what [`Decision::Apply`] and
+    /// [`Controller::previous_input`] give).
+    applied: Col<f64>,
+    /// $\hat x_k - x_s$ of a step (with a set-point; $n_x$).
+    x_dev: Col<f64>,
     plan: Plan,
     /// The shifted plan being followed after a fallback.
     shifted: Option<shifted::ShiftedPlan>,
@@ -122,31 +132,6 @@ pub struct Controller {
     /// Whether [`Controller::prepare`] has nothing (left) to do: set by it
     /// and by `prime`, cleared by every step that solved its problems.
     prepared: bool,
-}
-
-/// Moves `u` onto the violated rows of $\mathcal U$ that it violates by at
-/// most `tol` (round-off of the QP solution; rows have unit norm), so that
-/// the applied input lies in $\mathcal U$. For a box this is exact
-/// clipping. A larger violation is left as it is, to be seen in the margins.
-fn clip_to_input_set(rows: &[(Col<f64>, f64)], tol: f64, u: &mut Col<f64>) {
-    for (a, b) in rows {
-        let v = (0..u.nrows()).map(|i| a[i] * u[i]).sum::<f64>() - b;
-        if v > 0.0 && v <= tol {
-            for i in 0..u.nrows() {
-                u[i] -= v * a[i];
-            }
-        }
-    }
-}
-
-/// The rows of $\mathcal Z$ that constrain $u_{k-1}$ only (those of $\mathcal U$).
-fn input_rows(cfg: &mpc::RmpcConfig) -> Vec<(Col<f64>, f64)> {
-    let (nx, nu) = (cfg.plant.nx(), cfg.plant.nu());
-    let z = &cfg.constraints;
-    (0..z.nrows())
-        .filter(|&i| (0..nx).all(|j| z.a()[(i, j)] == 0.0))
-        .map(|i| (Col::from_fn(nu, |j| z.a()[(i, nx + j)]), z.b()[i]))
-        .collect()
 }
 
 const _: () = {
@@ -260,6 +245,11 @@ impl Controller {
             slots.push(row_slots);
         }
         let (nz, nv) = (cfg.plant.nx() + nu, nu * (cfg.horizon + 1));
+        let applied = u_prev.clone();
+        let u_prev = match tables.operating_point() {
+            Some(op) => Col::from_fn(nu, |i| u_prev[i] - op.u()[i]),
+            None => u_prev,
+        };
         Ok(Controller {
             alpha: o.alpha,
             pairs,
@@ -269,6 +259,8 @@ impl Controller {
             parallelism: o.parallelism,
             current: o.initial_mode,
             u_prev,
+            applied,
+            x_dev: Col::zeros(cfg.plant.nx()),
             plan: Plan { current: 0, slot: 0, z0: Col::zeros(nz), u: Col::zeros(nv), valid: false },
             shifted: None,
             input_rows: input_rows(cfg),
@@ -337,13 +329,16 @@ impl Controller {
         self.current
     }
 
-    /// The input applied at the previous step, $u_{k-1}$.
+    /// The input applied at the previous step, $u_{k-1}$ (in the plant's
+    /// coordinates, with a set-point too).
     pub fn previous_input(&self) -> ColRef<'_, f64> {
-        self.u_prev.as_ref()
+        self.applied.as_ref()
     }
 
     /// The full solution (inputs and nominal states) of the mode chosen at
-    /// the last step, rebuilt from the stored plan (this allocates).
+    /// the last step, rebuilt from the stored plan (this allocates), in the
+    /// tables' coordinates (deviations from [`Tables::operating_point`]
+    /// with a set-point, as [`Controller::last_inputs`]).
     pub fn last_solution(&self) -> Option<MpcSolution> {
         if !self.plan.valid {
             return None;
@@ -411,6 +406,9 @@ impl Controller {
         // Every pair is now warm near x_hat: nothing to carry over.
         self.last_row = None;
         self.prepared = true;
+        let offset = self.tables.operating_point().map(|op| op.x().to_owned());
+        let mut dev = Col::zeros(x_hat.nrows());
+        let x_hat = deviation(x_hat, offset.as_ref().map(|c| c.as_ref()), &mut dev);
         let Controller { tables, pairs, slots, u_prev, current, .. } = self;
         let modes = tables.modes();
         // The problems of the mode in force last, so that their data is the
@@ -483,7 +481,7 @@ impl Controller {
         }
         self.current = mode;
         // In place: a reset between episodes allocates nothing.
-        self.u_prev.copy_from(u_prev);
+        self.set_previous(u_prev);
         self.plan.valid = false;
         self.shifted = None;
         self.cap_next = false;
@@ -535,6 +533,9 @@ impl Controller {
             self.step_without_estimate(EstimateFault::NonFinite, out);
             return;
         }
+        // The tables' coordinates: x̂ − x_s with a set-point (no allocation).
+        let mut dev = std::mem::replace(&mut self.x_dev, Col::zeros(0));
+        let x_hat = deviation(x_hat, self.x_s(), &mut dev);
         if self.cap_next {
             self.apply_limits(Some(0), self.limits.time_budget());
             self.solve_step(x_hat, out);
@@ -543,6 +544,7 @@ impl Controller {
         } else {
             self.solve_step(x_hat, out);
         }
+        self.x_dev = dev;
     }
 
     /// [`Controller::step_into`] for an estimate that arrived `latency`
@@ -591,7 +593,7 @@ impl Controller {
         match self.shifted_plan_input(None) {
             Some(mode) => {
                 out.fallback = true;
-                set_apply(&mut out.decision, mode, self.u_prev.as_ref());
+                self.apply(&mut out.decision, mode);
             }
             None => out.decision = Decision::NoneFeasible,
         }
@@ -760,13 +762,13 @@ impl Controller {
                 self.plan.valid = true;
                 self.shifted = None;
                 self.current = mode;
-                set_apply(&mut out.decision, mode, self.u_prev.as_ref());
+                self.apply(&mut out.decision, mode);
             }
             None if undecided && (self.plan.valid || self.shifted.is_some()) => {
                 match self.shifted_plan_input(Some(x_hat)) {
                     Some(mode) => {
                         out.fallback = true;
-                        set_apply(&mut out.decision, mode, self.u_prev.as_ref());
+                        self.apply(&mut out.decision, mode);
                     }
                     None => out.decision = Decision::NoneFeasible,
                 }
@@ -785,15 +787,5 @@ fn two_rows(pairs: &mut [Vec<Pair>], a: usize, b: usize) -> (&[Pair], &mut [Pair
     } else {
         let (lo, hi) = pairs.split_at_mut(a);
         (&hi[0], &mut lo[b])
-    }
-}
-
-fn set_apply(decision: &mut Decision, mode: usize, u: ColRef<'_, f64>) {
-    match decision {
-        Decision::Apply { mode: m, input } if input.nrows() == u.nrows() => {
-            *m = mode;
-            input.copy_from(u);
-        }
-        _ => *decision = Decision::Apply { mode, input: u.to_owned() },
     }
 }

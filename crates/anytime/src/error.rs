@@ -87,6 +87,13 @@ pub enum Error {
         /// Expected length.
         expected: usize,
     },
+    /// The operating point of a set-point is unusable (dimensions, a
+    /// non-finite entry, not a steady state of every mode's model).
+    #[error("operating point (x_s, u_s) {reason}")]
+    BadOperatingPoint {
+        /// Why.
+        reason: String,
+    },
     /// Every mode has an empty tightened or terminal set.
     #[error("every mode is excluded (first: mode {} at {})", .exclusions[0].mode + 1, .exclusions[0].stage)]
     AllModesExcluded {

@@ -118,13 +118,14 @@ mod controller;
 mod error;
 mod limits;
 mod mode;
+mod operating;
 mod options;
 mod parallel;
 pub mod selection;
 mod step;
 mod tables;
 
-pub use artifact::{ArtifactError, problem_fingerprint};
+pub use artifact::{ArtifactError, problem_fingerprint, problem_fingerprint_at};
 pub use controller::{CALIBRATION_STEPS, Controller};
 pub use error::{Error, Exclusion, Result, error_chain};
 pub use limits::SolverLimits;
@@ -132,6 +133,7 @@ pub use mode::Mode;
 /// How the per-mode solves of a step are spread over threads (the one
 /// enum of the workspace; [`ControllerOptions`] defaults to sequential).
 pub use mpc::Parallelism;
+pub use operating::OperatingPoint;
 pub use options::{Backend, ControllerOptions};
 pub use parallel::{Calibration, RAYON_MARGIN};
 pub use selection::SelectionRule;

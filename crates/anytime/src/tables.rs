@@ -18,6 +18,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Exclusion, Result};
 use crate::mode::Mode;
+use crate::operating::OperatingPoint;
 
 /// A progress callback for offline work: `(mode index, progress)`, possibly
 /// called from several threads at once. Returning
@@ -116,6 +117,9 @@ pub struct Tables {
     /// mode is `c` (every mode can be current: an excluded one only at the
     /// first step).
     pub(crate) pairs: Vec<Vec<PairTable>>,
+    /// The set-point $(x_s, u_s)$ the problem is posed around (`None`: the
+    /// origin, the paper's regulation problem).
+    pub(crate) operating: Option<OperatingPoint>,
 }
 
 const _: () = {
@@ -159,7 +163,31 @@ impl Tables {
     /// progress callback breaks; [`Error::Mpc`] when an offline computation
     /// fails otherwise.
     pub fn build(cfg: &RmpcConfig, modes: &[Mode], options: &TablesOptions) -> Result<Tables> {
+        Self::build_at(cfg, modes, None, options)
+    }
+
+    /// [`Tables::build`] for regulation to a set-point: `cfg` is the problem
+    /// in deviation coordinates (its $\mathcal Z$ is $(\mathcal S - x_s)
+    /// \times (\mathcal U - u_s)$; the error and disturbance sets, the
+    /// weights and the plant as for the raw problem), and `operating` is
+    /// $(x_s, u_s)$, which must be a steady state of every mode's delayed
+    /// model ([`OperatingPoint::check`]). The tables carry it
+    /// ([`Tables::operating_point`], the tables file and its fingerprint),
+    /// and a [`Controller`](crate::Controller) on them takes and returns
+    /// raw estimates and inputs. `None` is [`Tables::build`].
+    ///
+    /// # Errors
+    /// As [`Tables::build`]; [`Error::BadOperatingPoint`].
+    pub fn build_at(
+        cfg: &RmpcConfig,
+        modes: &[Mode],
+        operating: Option<OperatingPoint>,
+        options: &TablesOptions,
+    ) -> Result<Tables> {
         validate_modes(cfg, modes)?;
+        if let Some(op) = &operating {
+            op.check(cfg, modes)?;
+        }
         let store = options.store.as_deref();
         let built: Vec<(usize, mpc::Result<ModeData>)> = modes
             .par_iter()
@@ -235,12 +263,19 @@ impl Tables {
         for (c, p) in built_pairs {
             pairs[c].push(p?);
         }
-        Ok(Tables { cfg: cfg.clone(), modes: modes.to_vec(), data, excluded, pairs })
+        Ok(Tables { cfg: cfg.clone(), modes: modes.to_vec(), data, excluded, pairs, operating })
     }
 
     /// The configuration the tables were built from.
     pub fn config(&self) -> &RmpcConfig {
         &self.cfg
+    }
+
+    /// The set-point $(x_s, u_s)$ the problem is posed around, if any
+    /// ([`Tables::build_at`]): the configuration's $\mathcal Z$, the QPs,
+    /// the terminal sets and the plans are in the deviations from it.
+    pub fn operating_point(&self) -> Option<&OperatingPoint> {
+        self.operating.as_ref()
     }
 
     /// The mode table.

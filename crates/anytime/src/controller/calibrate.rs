@@ -36,7 +36,7 @@ impl Controller {
         let twin = |parallelism| {
             let options = ControllerOptions {
                 initial_mode: self.current,
-                u_prev: Some(self.u_prev.clone()),
+                u_prev: Some(self.applied.clone()),
                 parallelism,
                 ..self.options.clone()
             };
@@ -51,7 +51,9 @@ impl Controller {
         let mut outs = [Step::empty(), Step::empty()];
         let mut x = x_hat.to_owned();
         for i in 0..steps {
-            let (mode, u_prev) = (twins[0].current, twins[0].u_prev.clone());
+            // In the plant's coordinates, as the estimates: with a set-point
+            // (x_s, u_s) is a steady state of eq. (2), so the raw model holds.
+            let (mode, u_prev) = (twins[0].current, twins[0].applied.clone());
             // Alternate which goes first, so that neither always runs on a
             // cache the other warmed.
             let order = if i % 2 == 0 { [0, 1] } else { [1, 0] };

@@ -4,7 +4,8 @@
 use faer::{Col, ColRef, Mat};
 use mpc::{ModeData, MpcSolution, QpStatus};
 
-use super::{Controller, clip_to_input_set};
+use super::Controller;
+use super::coordinates::clip_to_input_set;
 
 impl Controller {
     /// Follows the shifted previous plan (eq. 15) for one step: returns the

@@ -1,0 +1,154 @@
+//! The operating point of a set-point: the tables' problem in deviation
+//! coordinates.
+//!
+//! This module owns [`OperatingPoint`] $(x_s, u_s)$, a steady state of the
+//! plant with its input, and the translation between the plant's
+//! coordinates and the deviations $\tilde x = x - x_s$, $\tilde u = u -
+//! u_s$ in which tables built with one ([`Tables::build_at`]) pose
+//! problem (9). The plant is linear, so with $x_s = A x_s + (B_1(\delta) +
+//! B_2(\delta)) u_s$ the deviations obey the same delayed model (eq. 2, 8)
+//! as the raw states, for every delay δ: a constant input $u_{k-1} = u_k =
+//! u_s$ keeps $x_s$ steady whatever part of the period each is applied
+//! for, so one $(x_s, u_s)$ serves every mode. The error $x - \hat x$ and
+//! the disturbance are differences and are not moved; $\mathcal S$ and
+//! $\mathcal U$ become $\mathcal S - x_s$ and $\mathcal U - u_s$ (the
+//! caller's configuration, see [`Tables::build_at`]), so Theorems 1 and 2
+//! hold for the deviations exactly as for the raw states, hence for
+//! $x = x_s + \tilde x \in \mathcal S$ and $u \in \mathcal U$.
+//!
+//! The [`Controller`](crate::Controller) takes raw estimates and raw
+//! previous inputs, subtracts $(x_s, u_s)$ before its solves and adds $u_s$
+//! to the input it returns, so its users do not change.
+
+use faer::{Col, ColRef};
+use mpc::RmpcConfig;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::mode::Mode;
+#[cfg(doc)]
+use crate::tables::Tables;
+
+/// A steady state $x_s$ of the plant and its input $u_s$: the set-point of
+/// tables built by [`Tables::build_at`], which pose problem (9) in the
+/// deviations $x - x_s$, $u - u_s$ (the same delayed model for every mode,
+/// since $u_{k-1} = u_k = u_s$ keeps $x_s$ steady for any delay).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OperatingPoint {
+    /// $x_s$, one entry per state.
+    #[serde(with = "polytope::serde_faer::col")]
+    x: Col<f64>,
+    /// $u_s$, one entry per input.
+    #[serde(with = "polytope::serde_faer::col")]
+    u: Col<f64>,
+}
+
+impl OperatingPoint {
+    /// The operating point $(x_s, u_s)$.
+    ///
+    /// # Errors
+    /// [`Error::BadOperatingPoint`] for a non-finite entry.
+    pub fn new(x: Col<f64>, u: Col<f64>) -> Result<Self> {
+        if !(x.is_all_finite() && u.is_all_finite()) {
+            return Err(Error::BadOperatingPoint { reason: "has a non-finite entry".into() });
+        }
+        Ok(OperatingPoint { x, u })
+    }
+
+    /// $x_s$.
+    pub fn x(&self) -> ColRef<'_, f64> {
+        self.x.as_ref()
+    }
+
+    /// $u_s$.
+    pub fn u(&self) -> ColRef<'_, f64> {
+        self.u.as_ref()
+    }
+
+    /// For each mode, the largest steady-state residual $|((A - I) x_s +
+    /// (B_1(\delta) + B_2(\delta)) u_s)_i|$ of its delayed model (eq. 2)
+    /// divided by the norm of row $i$ of $[A - I,\ B_1 + B_2]$ (a distance
+    /// in state units; 0 for a zero row), with the row.
+    ///
+    /// # Errors
+    /// [`Error::BadOperatingPoint`] for the wrong dimensions;
+    /// [`Error::Mpc`] when a mode's model cannot be formed.
+    pub fn residuals(&self, cfg: &RmpcConfig, modes: &[Mode]) -> Result<Vec<(usize, f64)>> {
+        let (nx, nu) = (cfg.plant.nx(), cfg.plant.nu());
+        if self.x.nrows() != nx || self.u.nrows() != nu {
+            return Err(Error::BadOperatingPoint {
+                reason: format!(
+                    "has {} states and {} inputs, the plant {nx} and {nu}",
+                    self.x.nrows(),
+                    self.u.nrows()
+                ),
+            });
+        }
+        let mut out = Vec::with_capacity(modes.len());
+        for (mode, m) in modes.iter().enumerate() {
+            let d = cfg.plant.delayed(cfg.period, m.delay).map_err(|source| Error::Mpc { mode, source })?;
+            let mut worst = (0, 0.0f64);
+            for i in 0..nx {
+                let mut r = -self.x[i];
+                let mut norm2 = 0.0;
+                for j in 0..nx {
+                    let a = d.a[(i, j)] - if i == j { 1.0 } else { 0.0 };
+                    r += d.a[(i, j)] * self.x[j];
+                    norm2 += a * a;
+                }
+                for j in 0..nu {
+                    let b = d.b1[(i, j)] + d.b2[(i, j)];
+                    r += b * self.u[j];
+                    norm2 += b * b;
+                }
+                let dist = if norm2 > 0.0 { r.abs() / norm2.sqrt() } else { r.abs() };
+                if !(dist <= worst.1) {
+                    worst = (i, dist);
+                }
+            }
+            out.push(worst);
+        }
+        Ok(out)
+    }
+
+    /// Checks that $(x_s, u_s)$ is a steady state of every mode's delayed
+    /// model: every residual of [`OperatingPoint::residuals`] at most
+    /// `cfg.tol.abs` times $\max(1, \|(x_s, u_s)\|_\infty)$ (the abs-or-rel
+    /// convention of point membership, `polytope::Tol::le`).
+    ///
+    /// # Errors
+    /// [`Error::BadOperatingPoint`] naming the mode (from 1) and the state
+    /// row; as [`OperatingPoint::residuals`].
+    pub fn check(&self, cfg: &RmpcConfig, modes: &[Mode]) -> Result<()> {
+        let scale = self.x.iter().chain(self.u.iter()).fold(1.0f64, |m, v| m.max(v.abs()));
+        for (mode, (row, r)) in self.residuals(cfg, modes)?.into_iter().enumerate() {
+            if !(r <= cfg.tol.abs * scale) {
+                return Err(Error::BadOperatingPoint {
+                    reason: format!(
+                        "is not a steady state of mode {}'s model: state row {} has residual {r:e}",
+                        mode + 1,
+                        row + 1
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `out = v − c` (entry by entry; allocates nothing).
+pub(crate) fn subtract_into(v: ColRef<'_, f64>, c: ColRef<'_, f64>, out: &mut Col<f64>) {
+    for i in 0..out.nrows() {
+        out[i] = v[i] - c[i];
+    }
+}
+
+/// `out = v + c` (entry by entry; allocates nothing).
+pub(crate) fn add_into(v: ColRef<'_, f64>, c: ColRef<'_, f64>, out: &mut Col<f64>) {
+    for i in 0..out.nrows() {
+        out[i] = v[i] + c[i];
+    }
+}
+
+#[cfg(test)]
+mod tests;
