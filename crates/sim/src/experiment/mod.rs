@@ -25,6 +25,7 @@
 mod output_rows;
 mod plant_model;
 mod prepare;
+mod setpoint;
 
 pub use prepare::{MAGNITUDE_LIMIT, PRODUCT_LIMIT};
 
@@ -57,6 +58,9 @@ pub struct Experiment {
     setup: LoopSetup,
     estimator: Estimator,
     disturbance: Disturbance,
+    /// The set-point $(x_s, u_s)$ of `[setpoint]`, if any: the problem of
+    /// `config` is in the deviations from it.
+    operating: Option<anytime::OperatingPoint>,
 }
 
 impl Experiment {
@@ -64,7 +68,13 @@ impl Experiment {
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
-    /// The robust MPC problem apart from the modes.
+    /// The set-point $(x_s, u_s)$ of `[setpoint]`, if any.
+    pub fn operating_point(&self) -> Option<&anytime::OperatingPoint> {
+        self.operating.as_ref()
+    }
+    /// The robust MPC problem apart from the modes (in the deviations from
+    /// the set-point, if there is one: $\mathcal Z = (\mathcal S - x_s)
+    /// \times (\mathcal U - u_s)$).
     pub fn config(&self) -> &RmpcConfig {
         &self.config
     }
@@ -116,7 +126,9 @@ impl Experiment {
     /// # Errors
     /// [`Error::Anytime`] with [`anytime::Error::AllModesExcluded`] when no
     /// mode remains (the exclusions say which set is empty for each), other
-    /// offline failures.
+    /// offline failures; with a set-point, [`ScenarioError::Invalid`] at
+    /// `setpoint.x` when a mode's first problem at the set-point itself is
+    /// infeasible (the set-point is not admissible for that mode).
     pub fn build_tables(
         &self,
         store: Option<Arc<dyn TerminalStore>>,
@@ -125,7 +137,9 @@ impl Experiment {
         let mut topts = TablesOptions::default();
         topts.store = store;
         topts.on_progress = on_progress;
-        Ok(Tables::build(&self.config, &self.modes, &topts)?)
+        let tables = Tables::build_at(&self.config, &self.modes, self.operating.clone(), &topts)?;
+        setpoint::check_admissible(&self.scenario, &tables)?;
+        Ok(tables)
     }
 
     /// The fingerprint of this experiment's offline problem (configuration
@@ -136,7 +150,7 @@ impl Experiment {
     /// # Errors
     /// [`Error::Artifact`] if the configuration cannot be serialized.
     pub fn fingerprint(&self) -> Result<String, Error> {
-        Ok(anytime::problem_fingerprint(&self.config, &self.modes)?)
+        Ok(anytime::problem_fingerprint_at(&self.config, &self.modes, self.operating.as_ref())?)
     }
 
     /// Reads the tables file `path` (written by `rmpc build` or
@@ -329,13 +343,18 @@ fn closest_mode(
     only: Option<usize>,
 ) -> Result<Option<(usize, mpc::Infeasibility)>, Error> {
     let eps_k = setup.eps[current];
+    // The tables' coordinates: deviations from the set-point, if any.
+    let (x_hat, u_prev) = match tables.operating_point() {
+        Some(op) => (x_hat - op.x(), &setup.u_prev - op.u()),
+        None => (x_hat.to_owned(), setup.u_prev.clone()),
+    };
     let mut best: Option<(usize, mpc::Infeasibility)> = None;
     for mode in 0..tables.modes().len() {
         if only.is_some_and(|m| m != mode) {
             continue;
         }
         let Some(qp) = tables.qp(current, mode) else { continue };
-        let d = qp.infeasibility(x_hat, setup.u_prev.as_ref(), eps_k)?;
+        let d = qp.infeasibility(x_hat.as_ref(), u_prev.as_ref(), eps_k)?;
         if let Some(d) = d
             && best.as_ref().is_none_or(|(_, b)| d.violation < b.violation)
         {

@@ -22,6 +22,7 @@ use mpc::{ErrorShape, Feedback, RmpcConfig, TerminalChoice, TerminalOptions};
 use polytope::{Ball, Hyperrectangle, Point, Polytope, Tol};
 
 use super::Experiment;
+use super::setpoint::translated;
 use crate::closed_loop::LoopSetup;
 use crate::estimator::{Disturbance, Estimator, ModeErrors};
 use crate::faults::FaultDraws;
@@ -100,6 +101,7 @@ impl Scenario {
     /// cannot be read.
     pub fn prepare(&self) -> R<Experiment> {
         let (s_set, u_set) = self.check()?;
+        let operating = self.operating_point(&s_set, &u_set)?;
         let n = self.n();
         let delays: Vec<f64> = self.modes.iter().map(|m| m.delay).collect();
         let (sys, plant) = self.plant_models(&delays)?;
@@ -110,8 +112,14 @@ impl Scenario {
         let config = RmpcConfig {
             plant: sys,
             period: self.plant.period,
-            constraints: z_product(&s_set, &u_set)
-                .map_err(|_| invalid(FieldPath::key("constraints"), Reason::EmptySet))?,
+            // With a set-point, the problem in deviations: (S − x_s) × (U − u_s).
+            constraints: match &operating {
+                None => z_product(&s_set, &u_set),
+                Some(op) => translated(&s_set, &op.x().to_owned())
+                    .and_then(|s| Ok((s, translated(&u_set, &op.u().to_owned())?)))
+                    .and_then(|(s, u)| z_product(&s, &u)),
+            }
+            .map_err(|_| invalid(FieldPath::key("constraints"), Reason::EmptySet))?,
             disturbance: self.disturbance_set()?,
             error_norm: self.error_norm.norm(),
             q: to_mat(&self.cost.q),
@@ -152,6 +160,7 @@ impl Scenario {
             setup,
             estimator,
             disturbance,
+            operating,
         })
     }
 

@@ -188,7 +188,8 @@ pub(crate) fn trajectory_figure(
 
 /// Fig. 4: one panel per state over time: every controller's true state,
 /// Algorithm 1's estimate as dots, dashed lines at the bounds S puts on that
-/// state alone.
+/// state alone, and a black dashed line at the set-point `[setpoint] x`, if
+/// any.
 ///
 /// # Errors
 /// [`PlotError`].
@@ -214,6 +215,11 @@ pub(crate) fn states_figure(
     let panels = (0..trace.scenario.n())
         .map(|i| {
             let mut series = bound_lines(&bounds, i, span(trace), "bound of S");
+            if let Some(x_s) = trace.scenario.setpoint.as_ref().and_then(|sp| sp.x.get(i)) {
+                let (t0, t1) = span(trace);
+                let points = vec![(t0, *x_s), (t1, *x_s)];
+                series.push(Series { label: "set-point".into(), color: BLACK, style: Style::Dashed, points });
+            }
             // The estimates below the true states (dense dots would hide them).
             series.push(Series {
                 label: "anytime (estimated)".into(),

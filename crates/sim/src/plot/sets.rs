@@ -30,12 +30,28 @@ impl Sets {
     }
 
     /// These sets with every mode's terminal set C(δ, ε) of `tables` (the
-    /// modes excluded offline have none), named `C, mode i` (1-based).
+    /// modes excluded offline have none), named `C, mode i` (1-based); with
+    /// a set-point, moved from the tables' deviations to the plant's
+    /// coordinates ($\mathcal C + (x_s, u_s)$).
     #[must_use]
     pub fn with_terminal_sets(mut self, tables: &anytime::Tables) -> Self {
         for i in 0..tables.modes().len() {
             if let Some(d) = tables.mode_data(i) {
-                self.terminal.push((format!("C, mode {}", i + 1), d.terminal().set.clone()));
+                let set = &d.terminal().set;
+                let set = match tables.operating_point() {
+                    None => Some(set.clone()),
+                    Some(op) => {
+                        let c = faer::Col::from_fn(set.dim(), |j| match j < op.x().nrows() {
+                            true => op.x()[j],
+                            false => op.u()[j - op.x().nrows()],
+                        });
+                        let b = set.b() + set.a() * &c;
+                        Polytope::new(set.a().to_owned(), b).ok()
+                    }
+                };
+                if let Some(set) = set {
+                    self.terminal.push((format!("C, mode {}", i + 1), set));
+                }
             }
         }
         self

@@ -295,6 +295,68 @@ pub enum Reason {
         /// Rows needed.
         needed: usize,
     },
+    /// A set-point that is not a steady state of the plant (`[setpoint]`).
+    #[error(
+        "x_s is not a steady state of the plant: {} {}, the row of `{state}` in {} is left at \
+         {} (a distance in state units; at most the tolerance 1e-7, relative above 1, is \
+         allowed)",
+        if *.given { "with the given u_s" } else { "with the best (least-squares) u_s" },
+        if *.given { "of setpoint.u" } else { "computed from it" },
+        if *.discrete { "(A − I) x_s + B u_s = 0" } else { "A x_s + B u_s = 0" },
+        mpc::names::number(*.residual)
+    )]
+    NotSteady {
+        /// The state whose row has the largest residual (by name).
+        state: String,
+        /// That residual divided by the norm of the row.
+        residual: f64,
+        /// Whether the plant is discrete.
+        discrete: bool,
+        /// Whether `u` was given (else computed).
+        given: bool,
+    },
+    /// A set-point that is not strictly inside $\mathcal S$.
+    #[error(
+        "x_s is not in the interior of S: {bound} holds with margin {} (a set-point must lie \
+         inside S by more than the tolerance 1e-7)",
+        mpc::names::number(*.margin)
+    )]
+    NotInterior {
+        /// The row of $\mathcal S$ by its meaning.
+        bound: String,
+        /// Its margin $b - a^\top x_s$ (negative: outside).
+        margin: f64,
+    },
+    /// A steady input outside $\mathcal U$.
+    #[error(
+        "the steady input u_s = {} ({}) is not inside U: {bound} is violated by {}",
+        .input,
+        if *.given { "as given" } else { "computed from setpoint.x" },
+        mpc::names::number(*.violation)
+    )]
+    SteadyInputOutside {
+        /// $u_s$, written out.
+        input: String,
+        /// Whether `setpoint.u` was given.
+        given: bool,
+        /// The most violated row of $\mathcal U$ by its meaning.
+        bound: String,
+        /// The violation (a distance).
+        violation: f64,
+    },
+    /// A set-point at which a mode's first problem is infeasible.
+    #[error(
+        "the set-point is not admissible for mode {}: its first problem at the set-point itself \
+         (deviation 0, u_-1 = u_s, ε of the mode) is infeasible: {detail} (bounds in deviations \
+         from the set-point)",
+        .mode + 1
+    )]
+    SetpointInadmissible {
+        /// The mode (0-based; written from 1).
+        mode: usize,
+        /// The constraint that cannot be met, by its meaning.
+        detail: String,
+    },
     /// A mode's delay that a discrete-time plant cannot represent.
     #[error(
         "the plant is discrete (kind = \"discrete\"), which admits only the delays 0 and the \

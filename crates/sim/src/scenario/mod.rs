@@ -16,7 +16,8 @@
 //! candidate feedback (LQR weights on the expanded state of eq. 8 or an
 //! explicit gain), the horizon $N$, the run length, the initial condition
 //! $(x_0, u_{-1}, \text{initial mode})$, the weight $\alpha$ of Algorithm 1,
-//! the random seed and the estimator model.
+//! the random seed and the estimator model, and optionally a set-point
+//! $(x_s, u_s)$ to regulate to instead of the origin ([`setpoint`]).
 //!
 //! Modes are numbered from 1 everywhere, as in the paper: `initial_mode`,
 //! `fixed-mode-<i>`, the trace's `mode` column, every message, and field
@@ -39,12 +40,14 @@ use crate::faults::FaultsSpec;
 pub mod error;
 pub mod error_set;
 mod names;
+pub mod setpoint;
 pub mod spec;
 mod suggest;
 
 pub(crate) use error::invalid;
 pub use error::{FieldPath, Reason, ScenarioError, Segment};
 pub use error_set::{EpsSpec, ErrorSpec};
+pub use setpoint::SetpointSpec;
 pub use spec::{
     ConstraintsSpec, CostSpec, DisturbanceSpec, ErrorNorm, EstimatorSpec, FeedbackSpec, ModeSpec,
     OutputSpec, PlantKind, PlantSpec, SetSpec, TerminalMethodSpec, TerminalSpec,
@@ -105,6 +108,10 @@ pub struct Scenario {
     /// default; see [`crate::faults`]).
     #[serde(default, skip_serializing_if = "FaultsSpec::is_empty")]
     pub faults: FaultsSpec,
+    /// The steady state to regulate to, with its input (none by default:
+    /// the origin; see [`setpoint`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub setpoint: Option<SetpointSpec>,
 }
 
 /// The memory a scenario may ask for, for its offline tables and for its
