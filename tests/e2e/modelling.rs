@@ -252,3 +252,113 @@ fn bad_output_rows_are_field_errors() {
         assert_eq!(field.to_string(), "cost.rate", "{rate}: {err}");
     }
 }
+
+/// The motor regulated to θ = 1 rad (`[setpoint]`, issue 28 item 4).
+const SETPOINT: &str = "\n[setpoint]\nx = [1.0, 0.0]\n";
+
+/// Closed loops of the motor regulated to θ = 1 rad from random starts in
+/// S: `(loops, violations of S or U in the plant's coordinates, largest
+/// |θ − 1| and |ω| at the last step)`.
+fn setpoint_loops(s: &Scenario, loops: usize, seed: u64) -> (usize, usize, f64, f64) {
+    let exp = s.prepare().unwrap();
+    assert!(exp.operating_point().is_some());
+    let tables = Arc::new(exp.build_tables(None, None).unwrap());
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()])
+        .with_infeasible_start(sim::plan::InfeasibleStart::Skip);
+    let tol = polytope::Tol::DEFAULT.abs * 10.0;
+    let mut rng = testkit::Lcg::new(seed);
+    let (mut done, mut tried, mut violations) = (0, 0, 0);
+    let (mut theta, mut omega) = (0.0f64, 0.0f64);
+    while done < loops {
+        tried += 1;
+        assert!(tried < 4 * loops as u64 + 100, "too few feasible starts: {done} of {tried}");
+        let x0 = [rng.uniform(-1.4, 1.4), rng.uniform(-15.0, 15.0)];
+        let run = exp.clone().with_seed(tried).with_x0(&x0).unwrap();
+        let trace = run.run(&tables, &plan).unwrap();
+        let Some(r) = trace.runs.first() else { continue };
+        done += 1;
+        for rec in &r.records {
+            let outside_s = rec.x[0].abs() > 1.6 + 1e-9 || rec.x[1].abs() > 20.0 + 1e-9;
+            let outside_u = rec.u[0].abs() > 12.0 + 1e-9;
+            if !rec.feasible || rec.state_margin < -tol || rec.input_margin < 0.0 {
+                violations += 1;
+            } else if outside_s || outside_u {
+                violations += 1;
+            }
+        }
+        if r.final_state_margin < -tol {
+            violations += 1;
+        }
+        theta = theta.max((r.x_final[0] - 1.0).abs());
+        omega = omega.max(r.x_final[1].abs());
+    }
+    (done, violations, theta, omega)
+}
+
+/// A set-point keeps Theorem 2 (the problem is posed in the deviations
+/// x − x_s, u − u_s, with S − x_s and U − u_s, and the deviations obey the
+/// same delayed model for every mode): over 1,100 closed loops, 1,000 with
+/// estimation errors (uniform in each mode's box) and disturbances and 100
+/// nominal ones, no true state leaves S and no input leaves U, in the
+/// plant's coordinates.
+///
+/// Reaching the set-point: in the nominal loops (no error, no disturbance)
+/// the deviations follow the nominal model exactly, and (x_s, u_s) is an
+/// equilibrium of the controller (at deviation 0 the inputs 0 are feasible
+/// with cost 0, the unique optimum as R ≻ 0), so the bound is 0 up to the
+/// QP's round-off: |θ − 1| ≤ 1e-6 rad after 150 steps. With errors and
+/// disturbances the state stays near, not at, the set-point; the largest
+/// distance at the last step is printed, not bounded by the test.
+#[test]
+fn a_set_point_is_reached_and_theorem_2_holds_over_a_thousand_loops() {
+    let text = format!("{}{SETPOINT}", include_str!("dc-motor.toml"));
+    let mut s = Scenario::from_toml_str(&text).unwrap();
+    s.steps = 30;
+    let (loops, violations, theta, omega) = setpoint_loops(&s, 1000, 21);
+    eprintln!(
+        "set-point, errors and disturbances: {loops} loops, {violations} violations, \
+         last step |θ − 1| ≤ {theta:.3e}, |ω| ≤ {omega:.3e}"
+    );
+    assert_eq!(violations, 0);
+    let mut nominal = s.clone();
+    nominal.steps = 150;
+    nominal.estimator = sim::scenario::EstimatorSpec::Zero {};
+    nominal.disturbance = sim::scenario::DisturbanceSpec::None {};
+    let (loops, violations, theta, omega) = setpoint_loops(&nominal, 100, 22);
+    eprintln!(
+        "set-point, nominal: {loops} loops, {violations} violations, last step |θ − 1| ≤ \
+         {theta:.3e}, |ω| ≤ {omega:.3e}"
+    );
+    assert_eq!(violations, 0);
+    assert!(theta <= 1e-6 && omega <= 1e-6, "|θ − 1| = {theta:e}, |ω| = {omega:e}");
+}
+
+/// Tables with a set-point through the tables file decide bit for bit as
+/// the built ones, in the plant's coordinates; a scenario without the
+/// set-point (or with another) refuses them.
+#[test]
+fn set_point_tables_round_trip_through_the_tables_file() {
+    let text = format!("{}{SETPOINT}", include_str!("dc-motor.toml"));
+    let mut s = Scenario::from_toml_str(&text).unwrap();
+    s.steps = 40;
+    s.x0 = vec![-0.5, 0.0];
+    let exp = s.prepare().unwrap();
+    let built = Arc::new(exp.build_tables(None, None).unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("motor.rmpc");
+    sim::TablesFile::save(&*built, &path).unwrap();
+    let loaded = Arc::new(exp.load_tables(&path).unwrap());
+    let op = loaded.operating_point().expect("the set-point travels with the tables");
+    assert_eq!(op.x()[0].to_bits(), 1.0f64.to_bits());
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()]);
+    let (a, b) = (exp.run(&built, &plan).unwrap(), exp.run(&loaded, &plan).unwrap());
+    let bits = |t: &sim::Trace| -> Vec<u64> {
+        t.runs[0].records.iter().flat_map(|r| r.x.iter().chain(&r.u)).map(|v| v.to_bits()).collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert!(a.runs[0].records.iter().any(|r| r.x[0] > 0.5), "the loop moves towards θ = 1");
+    let mut plain = s.clone();
+    plain.setpoint = None;
+    let e = plain.prepare().unwrap().load_tables(&path).unwrap_err();
+    assert!(anytime::error_chain(&e).contains("another problem"), "{}", anytime::error_chain(&e));
+}

@@ -86,7 +86,10 @@ impl OperatingPoint {
         }
         let mut out = Vec::with_capacity(modes.len());
         for (mode, m) in modes.iter().enumerate() {
-            let d = cfg.plant.delayed(cfg.period, m.delay).map_err(|source| Error::Mpc { mode, source })?;
+            let d = cfg
+                .plant
+                .delayed(cfg.period, m.delay)
+                .map_err(|source| Error::Mpc { mode, source })?;
             let mut worst = (0, 0.0f64);
             for i in 0..nx {
                 let mut r = -self.x[i];

@@ -7,6 +7,7 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+mod setpoint;
 
 use std::ffi::CStr;
 use std::ptr;

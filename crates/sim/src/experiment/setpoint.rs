@@ -54,11 +54,10 @@ impl Scenario {
         let uc = to_col(&u_s);
         if !u.contains(uc.as_ref(), Tol::DEFAULT) {
             let r = u.a() * &uc - u.b();
-            let (row, violation) = r
-                .iter()
-                .copied()
-                .enumerate()
-                .fold((0, f64::NEG_INFINITY), |acc, (i, v)| if v > acc.1 { (i, v) } else { acc });
+            let (row, violation) =
+                r.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |acc, (i, v)| {
+                    if v > acc.1 { (i, v) } else { acc }
+                });
             let a: Vec<f64> = (0..m).map(|j| u.a()[(row, j)]).collect();
             let bound = names.input_row(&a, u.b()[row]);
             let input = format!(

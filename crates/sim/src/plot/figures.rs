@@ -218,7 +218,12 @@ pub(crate) fn states_figure(
             if let Some(x_s) = trace.scenario.setpoint.as_ref().and_then(|sp| sp.x.get(i)) {
                 let (t0, t1) = span(trace);
                 let points = vec![(t0, *x_s), (t1, *x_s)];
-                series.push(Series { label: "set-point".into(), color: BLACK, style: Style::Dashed, points });
+                series.push(Series {
+                    label: "set-point".into(),
+                    color: BLACK,
+                    style: Style::Dashed,
+                    points,
+                });
             }
             // The estimates below the true states (dense dots would hide them).
             series.push(Series {
