@@ -80,8 +80,10 @@ pub(super) fn translated(set: &Polytope, c: &Col<f64>) -> polytope::Result<Polyt
     Polytope::new(set.a().to_owned(), b)
 }
 
-/// Every non-excluded mode's first problem at the set-point itself
-/// (deviation 0, $u_{-1} = u_s$, the mode's own ε) must be feasible.
+/// Every mode must survive the build in the deviations (a mode whose
+/// tightened or terminal set is empty around the set-point is not
+/// admissible), and its first problem at the set-point itself (deviation
+/// 0, $u_{-1} = u_s$, the mode's own ε) must be feasible.
 ///
 /// # Errors
 /// [`Reason::SetpointInadmissible`] at `setpoint.x`, naming the mode and
@@ -95,13 +97,27 @@ pub(super) fn check_admissible(scenario: &Scenario, tables: &Tables) -> R<()> {
     let names = scenario.plant.names();
     let field = FieldPath::key("setpoint").then("x");
     for (mode, m) in tables.modes().iter().enumerate() {
+        // A mode whose sets are empty in the deviations is not admissible:
+        // no problem of it is feasible around the set-point.
+        if let Some(x) = tables.exclusion(mode) {
+            let detail = format!(
+                "its sets around the set-point are empty ({} at {}); move the set-point away \
+                 from the bounds or remove the mode",
+                x.cause, x.stage
+            );
+            return Err(invalid(field, Reason::SetpointInadmissible { mode, detail }));
+        }
         let Some(qp) = tables.qp(mode, mode) else { continue };
         let found = qp.infeasibility(x0.as_ref(), u0.as_ref(), m.eps).map_err(|e| {
             let detail = format!("its first problem could not be analysed ({e})");
             invalid(field.clone(), Reason::SetpointInadmissible { mode, detail })
         })?;
         if let Some(d) = found {
-            let detail = d.describe(&names);
+            let detail = format!(
+                "its first problem at the set-point itself (deviation 0, u_-1 = u_s, ε of the \
+                 mode) is infeasible: {}",
+                d.describe(&names)
+            );
             return Err(invalid(field, Reason::SetpointInadmissible { mode, detail }));
         }
     }

@@ -346,9 +346,8 @@ pub enum Reason {
     },
     /// A set-point at which a mode's first problem is infeasible.
     #[error(
-        "the set-point is not admissible for mode {}: its first problem at the set-point itself \
-         (deviation 0, u_-1 = u_s, ε of the mode) is infeasible: {detail} (bounds in deviations \
-         from the set-point)",
+        "the set-point is not admissible for mode {}: {detail} (bounds in deviations from the \
+         set-point)",
         .mode + 1
     )]
     SetpointInadmissible {

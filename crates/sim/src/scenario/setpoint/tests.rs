@@ -152,9 +152,8 @@ fn bad_set_points_are_field_errors() {
 #[test]
 fn a_set_point_inadmissible_for_a_mode_is_refused_naming_the_mode() {
     // theta_s = 1.595 rad is 5 mrad inside S. Mode 1 (ε = 0) is admissible
-    // there; mode 2 (ε = 0.01 rad) survives the offline build (its sets are
-    // not empty), but at the set-point its first stage, tightened by ε,
-    // asks for theta ≤ 1.6 − 0.01 < 1.595: its first problem is infeasible.
+    // there; mode 2 (ε = 0.01 rad) is not: tightened by ε, its terminal set
+    // around the set-point is empty (without the set-point it is not).
     let text = motor("continuous", "\n[setpoint]\nx = [1.595, 0.0]\n").replace(
         "[[modes]]\ndelay = 0.0\neps = 0.001\n",
         "[[modes]]\ndelay = 0.0\neps = 0.0\n\n[[modes]]\ndelay = 0.0\neps = 0.01\n",
@@ -165,7 +164,7 @@ fn a_set_point_inadmissible_for_a_mode_is_refused_naming_the_mode() {
             assert_eq!(e.field().map(ToString::to_string).as_deref(), Some("setpoint.x"));
             let m = e.to_string();
             assert!(m.contains("not admissible for mode 2"), "{m}");
-            assert!(m.contains("theta ≤"), "{m}");
+            assert!(m.contains("sets around the set-point are empty"), "{m}");
         }
         Err(e) => panic!("expected a set-point error, got {e}"),
         Ok(t) => panic!("the set-point was accepted (excluded: {:?})", t.excluded()),
