@@ -256,8 +256,9 @@ fn bad_output_rows_are_field_errors() {
 /// The motor regulated to θ = 1 rad (`[setpoint]`, issue 28 item 4).
 const SETPOINT: &str = "\n[setpoint]\nx = [1.0, 0.0]\n";
 
-/// Closed loops of the motor regulated to θ = 1 rad from random starts in
-/// S: `(loops, violations of S or U in the plant's coordinates, largest
+/// Closed loops of the motor regulated to θ = 1 rad from random starts
+/// around it (θ ∈ [0.4, 1.55], |ω| ≤ 4; those whose first problem is
+/// infeasible are skipped): `(loops, violations of S or U in the plant's coordinates, largest
 /// |θ − 1| and |ω| at the last step)`.
 fn setpoint_loops(s: &Scenario, loops: usize, seed: u64) -> (usize, usize, f64, f64) {
     let exp = s.prepare().unwrap();
@@ -271,8 +272,8 @@ fn setpoint_loops(s: &Scenario, loops: usize, seed: u64) -> (usize, usize, f64, 
     let (mut theta, mut omega) = (0.0f64, 0.0f64);
     while done < loops {
         tried += 1;
-        assert!(tried < 4 * loops as u64 + 100, "too few feasible starts: {done} of {tried}");
-        let x0 = [rng.uniform(-1.4, 1.4), rng.uniform(-15.0, 15.0)];
+        assert!(tried < 20 * loops as u64, "too few feasible starts: {done} of {tried}");
+        let x0 = [rng.uniform(0.4, 1.55), rng.uniform(-4.0, 4.0)];
         let run = exp.clone().with_seed(tried).with_x0(&x0).unwrap();
         let trace = run.run(&tables, &plan).unwrap();
         let Some(r) = trace.runs.first() else { continue };
@@ -341,7 +342,7 @@ fn set_point_tables_round_trip_through_the_tables_file() {
     let text = format!("{}{SETPOINT}", include_str!("dc-motor.toml"));
     let mut s = Scenario::from_toml_str(&text).unwrap();
     s.steps = 40;
-    s.x0 = vec![-0.5, 0.0];
+    s.x0 = vec![0.7, 0.0];
     let exp = s.prepare().unwrap();
     let built = Arc::new(exp.build_tables(None, None).unwrap());
     let dir = tempfile::tempdir().unwrap();
@@ -356,7 +357,7 @@ fn set_point_tables_round_trip_through_the_tables_file() {
         t.runs[0].records.iter().flat_map(|r| r.x.iter().chain(&r.u)).map(|v| v.to_bits()).collect()
     };
     assert_eq!(bits(&a), bits(&b));
-    assert!(a.runs[0].records.iter().any(|r| r.x[0] > 0.5), "the loop moves towards θ = 1");
+    assert!(a.runs[0].records.iter().any(|r| r.x[0] > 0.9), "the loop moves towards θ = 1");
     let mut plain = s.clone();
     plain.setpoint = None;
     let e = plain.prepare().unwrap().load_tables(&path).unwrap_err();

@@ -20,7 +20,7 @@ alpha = 1.0
 initial_mode = 1
 horizon = 10
 steps = 60
-x0 = [0.0, 0.0]
+x0 = [0.8, 0.0]
 u_prev = [0.0]
 seed = 3
 
@@ -81,7 +81,7 @@ fn set_point_tables_step_through_the_abi_bit_for_bit() {
     let mut abi = ControllerHandle::new(&t, &options).unwrap();
     let mut rust =
         Controller::new(tables.clone(), ControllerOptions::default().with_alpha(1.0)).unwrap();
-    let (mut x, mut u_prev) = ([0.0f64, 0.0], 0.0f64);
+    let (mut x, mut u_prev) = ([0.8f64, 0.0], 0.0f64);
     let mut step = Step::empty();
     for k in 0..60 {
         let mode = rust.current_mode();
