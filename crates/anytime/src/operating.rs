@@ -4,7 +4,7 @@
 //! This module owns [`OperatingPoint`] $(x_s, u_s)$, a steady state of the
 //! plant with its input, and the translation between the plant's
 //! coordinates and the deviations $\tilde x = x - x_s$, $\tilde u = u -
-//! u_s$ in which tables built with one ([`Tables::build_at`]) pose
+//! u_s$ in which tables built with one ([`Tables::build_at`](crate::Tables::build_at)) pose
 //! problem (9). The plant is linear, so with $x_s = A x_s + (B_1(\delta) +
 //! B_2(\delta)) u_s$ the deviations obey the same delayed model (eq. 2, 8)
 //! as the raw states, for every delay δ: a constant input $u_{k-1} = u_k =
@@ -12,7 +12,7 @@
 //! for, so one $(x_s, u_s)$ serves every mode. The error $x - \hat x$ and
 //! the disturbance are differences and are not moved; $\mathcal S$ and
 //! $\mathcal U$ become $\mathcal S - x_s$ and $\mathcal U - u_s$ (the
-//! caller's configuration, see [`Tables::build_at`]), so Theorems 1 and 2
+//! caller's configuration, see [`Tables::build_at`](crate::Tables::build_at)), so Theorems 1 and 2
 //! hold for the deviations exactly as for the raw states, hence for
 //! $x = x_s + \tilde x \in \mathcal S$ and $u \in \mathcal U$.
 //!
@@ -26,11 +26,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::mode::Mode;
-#[cfg(doc)]
-use crate::tables::Tables;
 
 /// A steady state $x_s$ of the plant and its input $u_s$: the set-point of
-/// tables built by [`Tables::build_at`], which pose problem (9) in the
+/// tables built by [`Tables::build_at`](crate::Tables::build_at), which pose problem (9) in the
 /// deviations $x - x_s$, $u - u_s$ (the same delayed model for every mode,
 /// since $u_{k-1} = u_k = u_s$ keeps $x_s$ steady for any delay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
