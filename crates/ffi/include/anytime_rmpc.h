@@ -503,6 +503,13 @@ RmpcStatus rmpc_controller_prepare(struct RmpcController *controller, size_t *so
  0 if you do not measure latency. An estimate with a NaN or infinite
  entry is handled as a missing one.
 
+ Estimates and inputs are in the plant's own coordinates, with a
+ set-point too: tables built for a scenario with `[setpoint]` carry
+ (x_s, u_s), and the controller subtracts x_s from `x_hat` and u_s from
+ u₋₁ before it solves and adds u_s to the input it writes (`u_prev` of
+ the options and of `rmpc_controller_reset`, and
+ `rmpc_controller_previous_input`, are raw inputs as well).
+
  Writes the result to `*out`, the input uₖ to `input` (`nu` values, the
  inputs in the order of `[plant] inputs`: `u1` … `um` by default) and,
  if `costs` is not null, J* + απ(δ) of every mode to `costs` (`n_modes`
