@@ -427,9 +427,9 @@ fn setpoint_loops(s: &Scenario, loops: usize, seed: u64) -> (usize, usize, f64, 
         for rec in &r.records {
             let outside_s = rec.x[0].abs() > 1.6 + 1e-9 || rec.x[1].abs() > 20.0 + 1e-9;
             let outside_u = rec.u[0].abs() > 12.0 + 1e-9;
-            if !rec.feasible || rec.state_margin < -tol || rec.input_margin < 0.0 {
-                violations += 1;
-            } else if outside_s || outside_u {
+            // The reported margins and the plant's own bounds, both.
+            let reported = !rec.feasible || rec.state_margin < -tol || rec.input_margin < 0.0;
+            if reported || outside_s || outside_u {
                 violations += 1;
             }
         }

@@ -103,7 +103,7 @@ impl OperatingPoint {
                     norm2 += b * b;
                 }
                 let dist = if norm2 > 0.0 { r.abs() / norm2.sqrt() } else { r.abs() };
-                if !(dist <= worst.1) {
+                if dist.partial_cmp(&worst.1).is_none_or(|o| o.is_gt()) {
                     worst = (i, dist);
                 }
             }
@@ -123,7 +123,7 @@ impl OperatingPoint {
     pub fn check(&self, cfg: &RmpcConfig, modes: &[Mode]) -> Result<()> {
         let scale = self.x.iter().chain(self.u.iter()).fold(1.0f64, |m, v| m.max(v.abs()));
         for (mode, (row, r)) in self.residuals(cfg, modes)?.into_iter().enumerate() {
-            if !(r <= cfg.tol.abs * scale) {
+            if r.partial_cmp(&(cfg.tol.abs * scale)).is_none_or(|o| o.is_gt()) {
                 return Err(Error::BadOperatingPoint {
                     reason: format!(
                         "is not a steady state of mode {}'s model: state row {} has residual {r:e}",

@@ -22,6 +22,7 @@ fn motor(plant: mpc::PlantModel) -> RmpcConfig {
         q: mat![[1.0, 0.0], [0.0, 0.1]],
         r: mat![[0.01]],
         rate: mat![[0.0]],
+        mixed: Default::default(),
         horizon: 5,
         feedback: Feedback::Lqr { q: faer::Mat::identity(3, 3), r: mat![[1.0]] },
         terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },

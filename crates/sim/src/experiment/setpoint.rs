@@ -45,7 +45,7 @@ impl Scenario {
             .copied()
             .enumerate()
             .fold((0, f64::INFINITY), |acc, (i, v)| if v < acc.1 { (i, v) } else { acc });
-        if !(margin > Tol::DEFAULT.abs) {
+        if margin.partial_cmp(&Tol::DEFAULT.abs).is_none_or(|o| o.is_le()) {
             let a: Vec<f64> = (0..n).map(|j| s.a()[(row, j)]).collect();
             let bound = names.state_row(&a, s.b()[row]);
             return Err(invalid(p.then("x"), Reason::NotInterior { bound, margin }));

@@ -72,7 +72,9 @@ impl Scenario {
             let norm = (0..n).map(|j| a[(i, j)].powi(2)).sum::<f64>()
                 + (0..m).map(|j| b[(i, j)].powi(2)).sum::<f64>();
             let dist = if norm > 0.0 { r.abs() / norm.sqrt() } else { r.abs() };
-            if !(dist <= Tol::DEFAULT.abs * scale) && worst.is_none_or(|(_, w)| dist > w) {
+            if dist.partial_cmp(&(Tol::DEFAULT.abs * scale)).is_none_or(|o| o.is_gt())
+                && worst.is_none_or(|(_, w)| dist > w)
+            {
                 worst = Some((i, dist));
             }
         }
@@ -99,7 +101,7 @@ fn min_norm_solve(b: &Mat<f64>, r: &Col<f64>, m: usize) -> Vec<f64> {
     let smax = s.iter().copied().fold(0.0f64, f64::max);
     let mut out = vec![0.0; m];
     for k in 0..s.nrows() {
-        if !(s[k] > RANK_TOL * smax) {
+        if s[k].partial_cmp(&(RANK_TOL * smax)).is_none_or(|o| o.is_le()) {
             continue;
         }
         let c = (0..u.nrows()).map(|i| u[(i, k)] * r[i]).sum::<f64>() / s[k];
