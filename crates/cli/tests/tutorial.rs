@@ -1,6 +1,7 @@
-//! Runs `docs/tutorial.md`, so that the tutorial cannot go stale.
+//! Runs `docs/tutorial.md` and `docs/modelling.md`, so that neither can go
+//! stale.
 //!
-//! The tutorial's fenced code blocks are taken in document order, in one
+//! A page's fenced code blocks are taken in document order, in one
 //! fresh temporary working directory:
 //!
 //! - a block whose info string carries `file=PATH` (`toml file=quadrotor.toml`,
@@ -27,7 +28,7 @@
 //! - `CC`: the C compiler, the test's `CC` if set, else `cc`;
 //! - `LC_ALL=C`, so that sort, awk and grep behave the same everywhere.
 //!
-//! On failure the test reports the block's line in `docs/tutorial.md`, its
+//! On failure the test reports the block's line in the page, its
 //! text, its exit status, stdout and stderr. With `RMPC_TUTORIAL_KEEP=1` the
 //! working directory is kept and its path printed.
 //!
@@ -181,8 +182,9 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("the repository root")
 }
 
-fn tutorial() -> (PathBuf, Vec<(Block, Kind)>) {
-    let path = repo().join("docs/tutorial.md");
+/// The blocks of `docs/<page>`, with what the harness does with each.
+fn page(name: &str) -> (PathBuf, Vec<(Block, Kind)>) {
+    let path = repo().join("docs").join(name);
     let md = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     let blocks = parse(&md).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -221,9 +223,44 @@ fn block_env() -> Vec<(&'static str, String)> {
     ]
 }
 
+fn tutorial() -> (PathBuf, Vec<(Block, Kind)>) {
+    page("tutorial.md")
+}
+
 #[test]
 fn tutorial_runs() {
-    let (path, blocks) = tutorial();
+    run_page(tutorial());
+}
+
+/// Every feature the modelling page documents, by a key or a command that
+/// some block must contain, with its section.
+const MODELLING: &[(&str, &str)] = &[
+    ("states = [", "1. names"),
+    ("state_units = [", "1. units"),
+    ("eps = [", "2. an error bound per state"),
+    ("rate = [[", "3. a rate cost"),
+    ("[constraints.rate]", "3. rate limits"),
+    ("[constraints.output]", "4. outputs"),
+    ("kind = \"discrete\"", "5. a discrete-time plant"),
+    ("rmpc simulate", "6. reading the results"),
+];
+
+#[test]
+fn modelling_page_runs() {
+    let (path, blocks) = page("modelling.md");
+    let missing: Vec<String> = MODELLING
+        .iter()
+        .filter(|(key, _)| {
+            !blocks.iter().any(|(b, k)| *k != Kind::Illustrative && b.text.contains(key))
+        })
+        .map(|(key, what)| format!("`{key}` ({what})"))
+        .collect();
+    assert!(missing.is_empty(), "{}: no block shows {}", path.display(), missing.join(", "));
+    run_page((path, blocks));
+}
+
+/// Runs the blocks of a page in document order in one fresh folder.
+fn run_page((path, blocks): (PathBuf, Vec<(Block, Kind)>)) {
     let dir =
         tempfile::Builder::new().prefix("rmpc-tutorial-").tempdir().expect("a temporary folder");
     let keep = std::env::var_os("RMPC_TUTORIAL_KEEP").is_some();
