@@ -242,7 +242,8 @@ const MODELLING: &[(&str, &str)] = &[
     ("[constraints.rate]", "3. rate limits"),
     ("[constraints.output]", "4. outputs"),
     ("kind = \"discrete\"", "5. a discrete-time plant"),
-    ("rmpc simulate", "6. reading the results"),
+    ("[setpoint]", "6. a set-point"),
+    ("rmpc simulate", "7. reading the results"),
 ];
 
 #[test]
