@@ -413,15 +413,11 @@ impl Controller {
         let x_hat = deviation(x_hat, offset.as_ref().map(|c| c.as_ref()), &mut dev);
         let Controller { tables, pairs, slots, u_prev, current, .. } = self;
         let modes = tables.modes();
-        // Every pair once, the problems of the mode in force last; then those
-        // once more, warm from the working sets just found at the same point
-        // (one iteration each, same working sets: the decisions are those of
-        // a single pass, bit for bit). The cold first solves touch far more
-        // of the workspace and the problem data than a step does, so after
-        // them the first step's data is partly out of cache; the second pass
-        // touches what a step touches. Measured by callgrind's cache model
-        // (2 MiB last level) on `paper-scaled-cost` at N = 100: step 0's
-        // misses 10,163 → 641, the same instructions (`worst_case` bench).
+        // Every pair once, the mode in force's last; then those once more,
+        // warm at the same point (one iteration each, same working sets and
+        // decisions). The cold solves leave the first step's data partly out
+        // of cache; the second pass touches what a step touches (callgrind,
+        // 2 MiB cache, N = 100: step 0's misses 10,163 → 400, `worst_case`).
         let n_rows = pairs.len();
         let order = (0..n_rows).map(|i| (*current + 1 + i) % n_rows).chain([*current]);
         for c in order {
