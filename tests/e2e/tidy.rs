@@ -10,6 +10,9 @@
 //!   (`python/`, its own workspace, where pyo3 links to Python) is outside
 //!   it, and its lock pins the very versions of the root lock for every
 //!   package the two share.
+//! - The documentation build and the Python extension's build resolve each
+//!   package they share with the test build with the test build's features
+//!   (so CI compiles each once; `tests/Cargo.toml` names the union).
 //! - One crate, one name stem: every member's folder, package name (without
 //!   the `anytime-rmpc-` prefix of the published crates) and library name
 //!   agree, with one exception, the C library of `anytime-rmpc-ffi`
@@ -26,6 +29,7 @@
 //! - No library function is over 100 lines (its `fn` line to its closing
 //!   brace), outside unit tests.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 const PURE: [&str; 6] = ["wire", "polytope", "invariant", "dualqp", "mpc", "anytime"];
@@ -251,6 +255,56 @@ fn python_lock_agrees_with_the_root_lock() {
     }
     assert!(py.iter().any(|(n, _)| n == "pyo3"));
     assert!(!root.iter().any(|(n, _)| n.starts_with("pyo3")), "pyo3 in the root lock");
+}
+
+/// `name version` → the feature lists `cargo tree` resolves it with (one per
+/// build unit: a package built for the host and for the target, or with two
+/// feature sets, shows up twice).
+fn resolved_features(manifest: &Path, edges: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["tree", "--locked", "--offline", "--prefix", "none", "-f", "{p} [{f}]"])
+        .args(["-e", edges, "--target", "x86_64-unknown-linux-gnu", "--manifest-path"])
+        .arg(manifest)
+        .args(if manifest.ends_with("python/Cargo.toml") { &[][..] } else { &["--workspace"][..] })
+        .current_dir(workspace())
+        .output()
+        .expect("run cargo tree");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut map: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let Some((head, features)) = line.split_once(" [") else { continue };
+        let mut words = head.split_whitespace();
+        let (Some(name), Some(version)) = (words.next(), words.next()) else { continue };
+        let features = features.trim_end_matches(" (*)").trim_end_matches(']');
+        map.entry(format!("{name} {version}")).or_default().insert(features.to_owned());
+    }
+    map
+}
+
+/// The documentation build (no dev-dependencies) and the Python extension's
+/// build resolve every package they share with the test build with the
+/// features the test build has, so CI compiles each package once and not
+/// three times: `tests/Cargo.toml` and `python/Cargo.toml` name the union
+/// (see the comments there). A new dependency that turns on a feature in
+/// one build only fails here, naming the package and both feature lists.
+#[test]
+fn the_three_builds_share_their_compiled_packages() {
+    let root = workspace().join("Cargo.toml");
+    let test = resolved_features(&root, "normal,build,dev");
+    let doc = resolved_features(&root, "normal,build");
+    let python = resolved_features(&workspace().join("python").join("Cargo.toml"), "normal,build");
+    assert!(test.len() > 100 && python.len() > 100, "{} and {}", test.len(), python.len());
+    let mut differ = Vec::new();
+    for (build, graph) in [("cargo doc", &doc), ("python", &python)] {
+        for (package, variants) in graph {
+            let Some(in_test) = test.get(package) else { continue };
+            if !variants.is_subset(in_test) {
+                differ.push(format!("{build}: {package} {variants:?}, test build {in_test:?}"));
+            }
+        }
+    }
+    assert!(differ.is_empty(), "features differ from the test build's: {differ:#?}");
 }
 
 /// No crate built for this platform links a native library: the only
