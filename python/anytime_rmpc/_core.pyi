@@ -83,11 +83,13 @@ class Scenario:
     @property
     def states(self) -> list[str]:
         """The states' names (``[plant] states``; default ``x1`` … ``xn``):
-        state i is the trace's columns ``x_<i+1>`` and ``xhat_<i+1>``."""
+        a state named ``theta`` is the trace's columns ``x_theta`` and
+        ``xhat_theta`` (``x_<i+1>`` and ``xhat_<i+1>`` without names)."""
     @property
     def inputs(self) -> list[str]:
         """The inputs' names (``[plant] inputs``; default ``u1`` … ``um``):
-        input j is the trace's column ``u_<j+1>``."""
+        an input named ``v`` is the trace's column ``u_v`` (``u_<j+1>``
+        without names)."""
     @property
     def state_units(self) -> list[str]:
         """The states' units, one per state (``""`` for none)."""

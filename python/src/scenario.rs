@@ -200,14 +200,15 @@ impl PyScenario {
     fn period(&self) -> f64 {
         self.inner.plant.period
     }
-    /// The states' names (`[plant] states`; default `x1`…`xn`): state i is
-    /// the trace's columns `x_<i+1>` and `xhat_<i+1>`.
+    /// The states' names (`[plant] states`; default `x1`…`xn`): a state
+    /// named `theta` is the trace's columns `x_theta` and `xhat_theta`
+    /// (`x_<i+1>` and `xhat_<i+1>` for a plant without names).
     #[getter]
     fn states(&self) -> Vec<String> {
         self.inner.names().states
     }
-    /// The inputs' names (`[plant] inputs`; default `u1`…`um`): input j is
-    /// the trace's column `u_<j+1>`.
+    /// The inputs' names (`[plant] inputs`; default `u1`…`um`): an input
+    /// named `v` is the trace's column `u_v` (`u_<j+1>` without names).
     #[getter]
     fn inputs(&self) -> Vec<String> {
         self.inner.names().inputs

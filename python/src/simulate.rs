@@ -242,7 +242,7 @@ fn column_array<'py>(py: Python<'py>, col: Column) -> PyResult<Bound<'py, PyAny>
     })
 }
 
-/// The float columns of a family (`x_1` … `x_n`) as one `rows × n` matrix.
+/// The float columns of a family (`x_px` … or `x_1` …) as one `rows × n` matrix.
 fn family_matrix<'py>(
     py: Python<'py>,
     col: TraceColumn,
@@ -330,9 +330,9 @@ impl PyTrace {
     }
 
     /// The columns of `trace.csv` as numpy arrays, in file order: a dict
-    /// from the header's names (`controller`, `k`, `mode`, `x_1`…, `xhat_1`…,
-    /// `u_1`…, `cost`, …, `J_1`…) to arrays typed by the row schema (text
-    /// as str objects, `""` for none; int64; bool; float64, NaN for an
+    /// from the header's names (`controller`, `k`, `mode`, `x_<state>`…,
+    /// `xhat_<state>`…, `u_<input>`…, `cost`, …, `J_1`…) to arrays typed
+    /// by the row schema (text as str objects, `""` for none; int64; bool; float64, NaN for an
     /// empty `J_i`), from the typed rows, not from the CSV text.
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);

@@ -133,7 +133,7 @@ def test_trace_columns_equal_the_cli_trace_csv(trace, cli_out, tmp_path):
     assert cols["faults"].dtype == object and set(cols["faults"]) == {""}
     run = trace.run("anytime")
     sel = cols["controller"] == "anytime"
-    assert np.array_equal(cols["x_1"][sel], run["x"][:, 0])
+    assert np.array_equal(cols["x_px"][sel], run["x"][:, 0])
     assert np.array_equal(cols["mode"][sel], run["mode"])
     sj, tc = trace.write(tmp_path / "out")
     assert without_timing(tc.read_text()) == without_timing(text)
@@ -159,8 +159,12 @@ def test_run_is_the_columns_of_one_controller(trace, scenario):
         sel = cols["controller"] == controller
         for key, value in run.items():
             if key in RUN_FAMILIES:
-                members = [c for c in cols if c.rsplit("_", 1)[0] == RUN_FAMILIES[key]
-                           and c.rsplit("_", 1)[-1].isdigit()]
+                # Named by the plant's names (the scenario declares them), the
+                # modes numbered from 1.
+                labels = {"x": scenario.states, "x_hat": scenario.states, "u": scenario.inputs,
+                          "mode_costs": [str(k + 1) for k in range(len(scenario.modes))]}[key]
+                members = [f"{RUN_FAMILIES[key]}_{label}" for label in labels]
+                assert all(m in cols for m in members), (key, members)
                 assert value.shape == (sel.sum(), len(members)), key
                 for j, name in enumerate(members):
                     assert np.array_equal(value[:, j], cols[name][sel], equal_nan=True), (key, name)

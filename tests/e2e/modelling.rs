@@ -509,3 +509,81 @@ fn set_point_tables_round_trip_through_the_tables_file() {
     let e = plain.prepare().unwrap().load_tables(&path).unwrap_err();
     assert!(anytime::error_chain(&e).contains("another problem"), "{}", anytime::error_chain(&e));
 }
+
+/// A rate limit too tight for a mode's tightening empties the terminal
+/// constraint set Ω of eq. (13b) (Z_N with the mixed rows under u = Kz): that
+/// mode is excluded offline, named with the mixed rows of its Farkas
+/// certificate, and the others still run; it is not an error of the build.
+#[test]
+fn a_rate_limit_too_tight_for_a_mode_excludes_that_mode() {
+    let extra = "\n[constraints.rate]\nlo = [-2.0]\nhi = [2.0]\n";
+    let mut s =
+        Scenario::from_toml_str(&format!("{}{extra}", include_str!("dc-motor.toml"))).unwrap();
+    s.steps = 20;
+    s.initial_mode = 1;
+    let exp = s.prepare().unwrap();
+    let tables = Arc::new(exp.build_tables(None, None).unwrap());
+    let excluded: Vec<usize> = (0..3).filter(|&i| tables.exclusion(i).is_some()).collect();
+    assert!(!excluded.is_empty() && excluded.len() < 3, "excluded: {excluded:?}");
+    for &i in &excluded {
+        let x = tables.exclusion(i).unwrap();
+        assert_eq!(x.stage, mpc::EmptyStage::Mixed(15), "mode {}: {}", i + 1, x.stage);
+        let text = sim::report::ExclusionText { scenario: &s, exclusion: x }.to_string();
+        assert!(text.contains("mixed row") && text.contains("u = Kz"), "{text}");
+    }
+    let plan = RunPlan::new(vec![ControllerSpec::anytime()]);
+    let trace = exp.run(&tables, &plan).unwrap();
+    let run = &trace.runs[0];
+    assert!(run.records.iter().all(|r| r.feasible && !excluded.contains(&r.mode)));
+}
+
+/// A set-point around which every mode's sets are empty is refused at
+/// `setpoint.x`, naming a mode and the empty set, not with the generic "no
+/// mode left" of a scenario without one.
+#[test]
+fn a_set_point_that_empties_every_mode_is_a_field_error() {
+    let text = format!("{}\n[setpoint]\nx = [1.55, 0.0]\n", include_str!("dc-motor.toml"));
+    let exp = Scenario::from_toml_str(&text).unwrap().prepare().unwrap();
+    let err = exp.build_tables(None, None).unwrap_err();
+    let sim::Error::Scenario(ScenarioError::Invalid { field, .. }) = &err else {
+        panic!("{}", anytime::error_chain(&err))
+    };
+    assert_eq!(field.to_string(), "setpoint.x");
+    let m = err.to_string();
+    assert!(m.contains("mode 1") && m.contains("around the set-point are empty"), "{m}");
+}
+
+/// The phase plot's feasible set (issue 28, item 5): every vertex that
+/// [`sim::plot::FeasibleSlice`] traces with the controller's dual
+/// active-set solver lies on the boundary of the feasible set of the first
+/// problem as clarabel (an interior-point solver, independent) sees it:
+/// feasible 0.1 % inside along its ray, infeasible 0.1 % outside. The
+/// motor's set is smaller than S (some vertex is well inside it).
+#[test]
+fn the_feasible_slice_lies_on_the_boundary_of_the_feasible_set() {
+    let exp = Scenario::from_toml_str(include_str!("dc-motor.toml")).unwrap().prepare().unwrap();
+    let tables = exp.build_tables(None, None).unwrap();
+    let s = exp.setup().state_set.clone();
+    let mode = 2;
+    let f = sim::plot::FeasibleSlice::of_mode(&tables, mode, (0, 1), &s).expect("traced");
+    assert!(f.points.len() >= 16 && f.label == "X_N, mode 3", "{f:?}");
+    let qp = tables.qp(mode, mode).unwrap();
+    let eps = tables.mode_data(mode).unwrap().eps();
+    let mut clarabel = mpc::ClarabelQp::new(qp, mpc::QpForm::default()).unwrap();
+    let mut ws = mpc::QpWorkspace::new(qp);
+    let u_prev = faer::Col::<f64>::zeros(1);
+    let mut feasible = |p: (f64, f64)| {
+        let x = faer::Col::from_fn(2, |k| [p.0, p.1][k]);
+        qp.solve_into(&mut clarabel, x.as_ref(), u_prev.as_ref(), eps, &mut ws).status
+            == mpc::QpStatus::Solved
+    };
+    let mut inside_s = 0;
+    for &(a, b) in &f.points {
+        assert!(feasible((0.999 * a, 0.999 * b)), "({a}, {b}) inside");
+        assert!(!feasible((1.001 * a, 1.001 * b)), "({a}, {b}) outside");
+        let x = faer::Col::from_fn(2, |k| [a, b][k]);
+        let margin = (s.b() - s.a() * &x).iter().copied().fold(f64::INFINITY, f64::min);
+        inside_s += usize::from(margin > 1e-2);
+    }
+    assert!(inside_s > 0, "every vertex on S's boundary: {f:?}");
+}

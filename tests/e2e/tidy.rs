@@ -305,6 +305,20 @@ fn the_three_builds_share_their_compiled_packages() {
         }
     }
     assert!(differ.is_empty(), "features differ from the test build's: {differ:#?}");
+    // A dev-dependency that builds syn for the target (cbindgen) makes the
+    // test build share the host's proc-macro2 with the target's, which the
+    // documentation build (no dev-dependencies) cannot: it would recompile
+    // every derive macro and the crates above them. cbindgen is therefore a
+    // normal dependency of `testkit`, a documented library.
+    let manifest = std::fs::read_to_string(workspace().join("crates/testkit/Cargo.toml")).unwrap();
+    let dependencies = manifest.split("[dependencies]").nth(1).unwrap_or("");
+    assert!(dependencies.contains("\ncbindgen.workspace = true"), "cbindgen left testkit");
+    for member in ["crates/ffi", "tests", "crates/cli", "crates/sim"] {
+        let m = std::fs::read_to_string(workspace().join(member).join("Cargo.toml")).unwrap();
+        let dev =
+            m.split("[dev-dependencies]").nth(1).unwrap_or("").split("\n[").next().unwrap_or("");
+        assert!(!dev.contains("cbindgen"), "{member} has cbindgen as a dev-dependency");
+    }
 }
 
 /// No crate built for this platform links a native library: the only

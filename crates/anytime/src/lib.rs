@@ -134,7 +134,7 @@ pub use mode::Mode;
 /// How the per-mode solves of a step are spread over threads (the one
 /// enum of the workspace; [`ControllerOptions`] defaults to sequential).
 pub use mpc::Parallelism;
-pub use operating::OperatingPoint;
+pub use operating::{OperatingPoint, steady_bound, steady_residual};
 pub use options::{Backend, ControllerOptions};
 pub use parallel::{Calibration, RAYON_MARGIN};
 pub use selection::SelectionRule;

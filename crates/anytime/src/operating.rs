@@ -20,7 +20,7 @@
 //! previous inputs, subtracts $(x_s, u_s)$ before its solves and adds $u_s$
 //! to the input it returns, so its users do not change.
 
-use faer::{Col, ColRef};
+use faer::{Col, ColRef, MatRef};
 use mpc::RmpcConfig;
 use serde::{Deserialize, Serialize};
 
@@ -88,26 +88,10 @@ impl OperatingPoint {
                 .plant
                 .delayed(cfg.period, m.delay)
                 .map_err(|source| Error::Mpc { mode, source })?;
-            let mut worst = (0, 0.0f64);
-            for i in 0..nx {
-                let mut r = -self.x[i];
-                let mut norm2 = 0.0;
-                for j in 0..nx {
-                    let a = d.a[(i, j)] - if i == j { 1.0 } else { 0.0 };
-                    r += d.a[(i, j)] * self.x[j];
-                    norm2 += a * a;
-                }
-                for j in 0..nu {
-                    let b = d.b1[(i, j)] + d.b2[(i, j)];
-                    r += b * self.u[j];
-                    norm2 += b * b;
-                }
-                let dist = if norm2 > 0.0 { r.abs() / norm2.sqrt() } else { r.abs() };
-                if dist.partial_cmp(&worst.1).is_none_or(|o| o.is_gt()) {
-                    worst = (i, dist);
-                }
-            }
-            out.push(worst);
+            let a_minus_i =
+                faer::Mat::from_fn(nx, nx, |i, j| d.a[(i, j)] - if i == j { 1.0 } else { 0.0 });
+            let b = &d.b1 + &d.b2;
+            out.push(steady_residual(a_minus_i.as_ref(), b.as_ref(), self.x(), self.u()));
         }
         Ok(out)
     }
@@ -121,9 +105,9 @@ impl OperatingPoint {
     /// [`Error::BadOperatingPoint`] naming the mode (from 1) and the state
     /// row; as [`OperatingPoint::residuals`].
     pub fn check(&self, cfg: &RmpcConfig, modes: &[Mode]) -> Result<()> {
-        let scale = self.x.iter().chain(self.u.iter()).fold(1.0f64, |m, v| m.max(v.abs()));
+        let bound = steady_bound(cfg.tol, self.x(), self.u());
         for (mode, (row, r)) in self.residuals(cfg, modes)?.into_iter().enumerate() {
-            if r.partial_cmp(&(cfg.tol.abs * scale)).is_none_or(|o| o.is_gt()) {
+            if r.partial_cmp(&bound).is_none_or(|o| o.is_gt()) {
                 return Err(Error::BadOperatingPoint {
                     reason: format!(
                         "is not a steady state of mode {}'s model: state row {} has residual {r:e}",
@@ -135,6 +119,56 @@ impl OperatingPoint {
         }
         Ok(())
     }
+}
+
+/// The largest steady-state residual of a model whose steady states solve
+/// $D x + E u = 0$ ($D = A - I$, $E = B$ in discrete time, or $D = A_c$,
+/// $E = B_c$ in continuous time), with its row: $|(D x_s + E u_s)_i|$
+/// divided by the norm of row $i$ of $[D\ E]$, a distance in state units
+/// as every row of the workspace is (`polytope::tol`; the plain residual
+/// for a zero row). The one definition of "steady": the scenario's check of
+/// `[setpoint]` (on the continuous model) and [`OperatingPoint::check`] (on
+/// every mode's sampled model) both use it with [`steady_bound`].
+///
+/// # Example
+/// ```
+/// use faer::{col, mat};
+/// // ẋ = -x + u holds x = 2 with u = 2; the row's norm is √2.
+/// let (d, e) = (mat![[-1.0]], mat![[1.0]]);
+/// let (row, r) = anytime::steady_residual(d.as_ref(), e.as_ref(), col![2.0].as_ref(), col![2.5].as_ref());
+/// assert_eq!(row, 0);
+/// assert!((r - 0.5 / 2f64.sqrt()).abs() < 1e-15);
+/// ```
+pub fn steady_residual(
+    d: MatRef<'_, f64>,
+    e: MatRef<'_, f64>,
+    x: ColRef<'_, f64>,
+    u: ColRef<'_, f64>,
+) -> (usize, f64) {
+    let mut worst = (0, 0.0f64);
+    for i in 0..d.nrows() {
+        let (mut r, mut norm2) = (0.0, 0.0);
+        for j in 0..d.ncols() {
+            r += d[(i, j)] * x[j];
+            norm2 += d[(i, j)] * d[(i, j)];
+        }
+        for j in 0..e.ncols() {
+            r += e[(i, j)] * u[j];
+            norm2 += e[(i, j)] * e[(i, j)];
+        }
+        let dist = if norm2 > 0.0 { f64::abs(r) / norm2.sqrt() } else { f64::abs(r) };
+        if dist.partial_cmp(&worst.1).is_none_or(|o| o.is_gt()) {
+            worst = (i, dist);
+        }
+    }
+    worst
+}
+
+/// The largest [`steady_residual`] of a steady state: `tol.abs` times
+/// $\max(1, \|(x_s, u_s)\|_\infty)$, the abs-or-rel convention of a
+/// point's membership (`polytope::Tol::le`).
+pub fn steady_bound(tol: polytope::Tol, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> f64 {
+    tol.abs * x.iter().chain(u.iter()).fold(1.0f64, |m, v| m.max(v.abs()))
 }
 
 /// `out = v − c` (entry by entry; allocates nothing).

@@ -505,7 +505,8 @@ fn simulate_cmd(a: SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
 }
 
 /// The figures of `rmpc simulate` (over S, U and, with `tables`, the
-/// terminal sets) and the line that lists them.
+/// terminal sets and the initial mode's feasible set) and the line that
+/// lists them.
 fn write_figures(
     exp: &sim::Experiment,
     tables: Option<&anytime::Tables>,
@@ -514,11 +515,11 @@ fn write_figures(
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let setup = exp.setup();
+    let labels = plot::Labels::from_scenario(&trace.scenario);
     let mut sets = plot::Sets::new(setup.state_set.clone(), setup.input_set.clone());
     if let Some(t) = tables {
-        sets = sets.with_terminal_sets(t);
+        sets = sets.with_terminal_sets(t).with_feasible_set(t, setup.initial_mode, &labels);
     }
-    let labels = plot::Labels::from_scenario(&trace.scenario);
     let figs = plot::all(trace, &labels, &sets, dir).map_err(sim::Error::from)?;
     let text = figs.iter().all(|f| f.text);
     let mut stems: Vec<String> = Vec::new();

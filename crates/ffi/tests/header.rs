@@ -1,5 +1,6 @@
 //! The checked-in C header, `include/anytime_rmpc.h`, is what cbindgen
-//! generates from the crate now (with `cbindgen.toml`): the test generates
+//! generates from the crate now (with `cbindgen.toml`,
+//! [`testkit::c_header`]): the test generates
 //! it in memory and fails when the file differs. `UPDATE_HEADER=1` writes
 //! the file instead:
 //!
@@ -12,15 +13,7 @@ use std::path::Path;
 #[test]
 fn checked_in_header_is_up_to_date() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).expect("cbindgen.toml");
-    let mut generated = Vec::new();
-    cbindgen::Builder::new()
-        .with_crate(dir)
-        .with_config(config)
-        .generate()
-        .expect("cbindgen generates the header")
-        .write(&mut generated);
-    let generated = String::from_utf8(generated).expect("the header is UTF-8");
+    let generated = testkit::c_header(dir).unwrap_or_else(|e| panic!("{e}"));
     let path = dir.join("include").join("anytime_rmpc.h");
     if std::env::var_os("UPDATE_HEADER").is_some_and(|v| v == "1") {
         std::fs::write(&path, &generated).expect("write the header");

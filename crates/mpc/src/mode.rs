@@ -284,6 +284,28 @@ fn terminal_constraints(
     Ok(z_n.intersection(&Polytope::new(a, b)?))
 }
 
+/// With mixed rows, the emptiness check of Ω (eq. 13b: $\mathcal Z_N$ with
+/// the mixed rows of stage `horizon` under the terminal gain), appended to
+/// `diagnostics`: an empty Ω excludes the mode, as an empty stage set does,
+/// instead of failing the invariant-set recursion.
+///
+/// # Errors
+/// [`Error::EmptySet`] at [`EmptyStage::Mixed`]`(horizon)`; those of the
+/// check's LP.
+fn check_omega(
+    omega: &Polytope,
+    mixed: &MixedTightening,
+    horizon: usize,
+    tol: polytope::Tol,
+    diagnostics: &mut Diagnostics,
+) -> Result<()> {
+    if mixed.is_empty() {
+        return Ok(());
+    }
+    diagnostics.checks.push(check_set(omega, EmptyStage::Mixed(horizon), tol)?);
+    empty_error(diagnostics).map_or(Ok(()), Err)
+}
+
 /// The terminal set of eq. (13) stored under the `cache`'s key, if any. A
 /// record that is not a polytope of dimension `dim` (a corrupted cache
 /// entry) is a miss.
@@ -572,6 +594,7 @@ impl ModeData {
         };
         let mixed = MixedTightening::new(&cfg.mixed, &inputs, &cfg.disturbance, shape)?;
         let z_n = terminal_constraints(&tightening, &mixed, &cfg.terminal, &terminal_gain, eps)?;
+        check_omega(&z_n, &mixed, tightening.horizon(), tol, &mut diagnostics)?;
         let w_hat = tightening.w_hat(eps, eps)?;
         let key = KeyInputs {
             a_hat: expanded.a_hat.as_ref(),

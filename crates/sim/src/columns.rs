@@ -150,11 +150,25 @@ impl TraceColumn {
     }
 
     /// The names of its file columns for `n` states, `m` inputs and `modes`
-    /// modes (`x_1` … `x_n` for a family, 1-based).
+    /// modes, numbered (`x_1` … `x_n` for a family, 1-based).
     pub fn names(self, n: usize, m: usize, modes: usize) -> Vec<String> {
+        let numbers = |count: usize| (1..=count).map(|i| i.to_string()).collect::<Vec<_>>();
+        self.labelled(&numbers(n), &numbers(m), modes)
+    }
+
+    /// The names of its file columns with the states' and the inputs' labels
+    /// ([`column_labels`]): `x_<label>` for the states' family, `u_<label>`
+    /// for the inputs', `J_1` … `J_K` for the modes' (modes are numbered
+    /// from 1 everywhere).
+    pub fn labelled(self, states: &[String], inputs: &[String], modes: usize) -> Vec<String> {
+        let family = |labels: &[String]| -> Vec<String> {
+            labels.iter().map(|l| format!("{}_{l}", self.name())).collect()
+        };
         match self.repeat() {
             Repeat::One => vec![self.name().to_owned()],
-            _ => (1..=self.width(n, m, modes)).map(|i| format!("{}_{i}", self.name())).collect(),
+            Repeat::PerState => family(states),
+            Repeat::PerInput => family(inputs),
+            Repeat::PerMode => (1..=modes).map(|i| format!("{}_{i}", self.name())).collect(),
         }
     }
 
@@ -165,5 +179,18 @@ impl TraceColumn {
             Repeat::One => self.name().to_owned(),
             _ => format!("{}_*", self.name()),
         }
+    }
+}
+
+/// The labels of a family's columns: the declared names (`[plant] states`
+/// or `inputs`) when there is one per member, else the numbers 1 … `count`.
+/// The paper's plant declares `px, py, vx, vy` and `ax, ay`, so its trace
+/// has `x_px` … `xhat_vy`, `u_ax`, `u_ay`; a plant without names has
+/// `x_1` … `x_n`.
+pub fn column_labels(declared: &[String], count: usize) -> Vec<String> {
+    if declared.len() == count {
+        declared.to_vec()
+    } else {
+        (1..=count).map(|i| i.to_string()).collect()
     }
 }

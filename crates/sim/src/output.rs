@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::{ControllerId, Run, StepRecord};
-use crate::columns::TraceColumn;
+use crate::columns::{TraceColumn, column_labels};
 use crate::metrics::{ControllerMetrics, Metrics};
 use crate::scenario::ModeSpec;
 use crate::trace::Trace;
@@ -203,8 +203,10 @@ pub fn replace_atomically(
     Ok(())
 }
 
-/// The header of `trace.csv` for `n` states, `m` inputs and `modes` modes:
-/// the names of [`TraceColumn::ALL`]'s file columns, in order.
+/// The header of `trace.csv` for `n` states, `m` inputs and `modes` modes
+/// without declared names: the names of [`TraceColumn::ALL`]'s file
+/// columns, in order (a plant with names has them as the families'
+/// suffixes: [`column_labels`]).
 pub fn trace_header(n: usize, m: usize, modes: usize) -> Vec<String> {
     TraceColumn::ALL.iter().flat_map(|c| c.names(n, m, modes)).collect()
 }
@@ -315,6 +317,8 @@ fn values(col: TraceColumn, j: usize, rows: &[RowRef<'_>]) -> Values {
 fn file_columns(trace: &Trace, runs: &[&Run]) -> Vec<(TraceColumn, Vec<(String, Values)>)> {
     let s = &trace.scenario;
     let (n, m, k) = (s.n(), s.m(), s.modes.len());
+    let states = column_labels(&s.plant.states, n);
+    let inputs = column_labels(&s.plant.inputs, m);
     let names: Vec<String> = runs.iter().map(|r| r.controller.to_string()).collect();
     let rows: Vec<RowRef<'_>> = runs
         .iter()
@@ -325,7 +329,7 @@ fn file_columns(trace: &Trace, runs: &[&Run]) -> Vec<(TraceColumn, Vec<(String, 
         .iter()
         .map(|&col| {
             let files = col
-                .names(n, m, k)
+                .labelled(&states, &inputs, k)
                 .into_iter()
                 .enumerate()
                 .map(|(j, name)| (name, values(col, j, &rows)));
@@ -373,7 +377,7 @@ pub fn trace_columns(trace: &Trace) -> Vec<(String, Column)> {
 
 /// The columns of `trace.csv` for the rows of one run, grouped by declared
 /// column in file order: one typed column for a single column, one per
-/// member for a family (`x_1` … `x_n`). Python's `Trace.run` is built from
+/// member for a family (`x_<state>` …). Python's `Trace.run` is built from
 /// it.
 pub fn run_columns(trace: &Trace, run: &Run) -> Vec<(TraceColumn, Vec<Column>)> {
     file_columns(trace, &[run])

@@ -37,11 +37,13 @@ use std::path::{Path, PathBuf};
 use crate::trace::Trace;
 
 mod chart;
+mod feasible;
 mod figures;
 pub mod raster;
 mod sets;
 pub mod style;
 
+pub use feasible::FeasibleSlice;
 pub use figures::{inputs, modes, states, trajectory};
 pub use raster::Raster;
 pub use sets::{Sets, coordinate_bounds, safe_polygon, slice_polygon};

@@ -327,11 +327,22 @@ impl<'t> FirstProblem<'t> {
     /// [`StudyError::Excluded`] without that pair, [`StudyError::Solver`]
     /// when the solver cannot be set up.
     pub fn new(tables: &'t Tables) -> Result<Self> {
-        let qp =
-            tables.qp(0, 0).ok_or_else(|| StudyError::Excluded("no QP of mode 1".to_owned()))?;
+        Self::of_mode(tables, 0)
+    }
+
+    /// The problem of the pair (`mode`, `mode`) of `tables` (0-based), with
+    /// that mode's ε: the first problem of a loop that starts in `mode`.
+    ///
+    /// # Errors
+    /// [`StudyError::Excluded`] without that pair, [`StudyError::Solver`]
+    /// when the solver cannot be set up.
+    pub fn of_mode(tables: &'t Tables, mode: usize) -> Result<Self> {
+        let excluded = || StudyError::Excluded(format!("no QP of mode {}", mode + 1));
+        let qp = tables.qp(mode, mode).ok_or_else(excluded)?;
+        let eps = tables.mode_data(mode).ok_or_else(excluded)?.eps();
         let solver = DualActiveSet::for_condensed(qp, DualSettings::default())
             .map_err(|e| StudyError::Solver(format!("{e:?}")))?;
-        Ok(FirstProblem { qp, solver, ws: QpWorkspace::new(qp), eps: mode_data(tables)?.eps() })
+        Ok(FirstProblem { qp, solver, ws: QpWorkspace::new(qp), eps })
     }
 
     /// The status of the problem at $\hat x_0 = $ `x0` (the first `n`

@@ -60,3 +60,24 @@ impl Lcg {
         m
     }
 }
+
+/// The C header cbindgen generates for the crate in `crate_dir` with its
+/// `cbindgen.toml` (the ABI's `include/anytime_rmpc.h`, checked by the
+/// `header` test of `anytime-rmpc-ffi`).
+///
+/// # Errors
+/// The configuration file cannot be read, or cbindgen cannot parse the
+/// crate (the message says which).
+pub fn c_header(crate_dir: &std::path::Path) -> Result<String, String> {
+    let config_path = crate_dir.join("cbindgen.toml");
+    let config = cbindgen::Config::from_file(&config_path)
+        .map_err(|e| format!("{}: {e}", config_path.display()))?;
+    let mut out = Vec::new();
+    cbindgen::Builder::new()
+        .with_crate(crate_dir)
+        .with_config(config)
+        .generate()
+        .map_err(|e| format!("cbindgen on {}: {e}", crate_dir.display()))?
+        .write(&mut out);
+    String::from_utf8(out).map_err(|e| format!("the header is not UTF-8: {e}"))
+}

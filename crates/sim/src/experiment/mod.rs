@@ -140,7 +140,8 @@ impl Experiment {
     /// [`Error::Anytime`] with [`anytime::Error::AllModesExcluded`] when no
     /// mode remains (the exclusions say which set is empty for each), other
     /// offline failures; with a set-point, [`ScenarioError::Invalid`] at
-    /// `setpoint.x` when a mode's first problem at the set-point itself is
+    /// `setpoint.x` when a mode's sets are empty around it (every mode's:
+    /// the first is named) or its first problem at the set-point itself is
     /// infeasible (the set-point is not admissible for that mode).
     pub fn build_tables(
         &self,
@@ -150,7 +151,16 @@ impl Experiment {
         let mut topts = TablesOptions::default();
         topts.store = store;
         topts.on_progress = on_progress;
-        let tables = Tables::build_at(&self.config, &self.modes, self.operating.clone(), &topts)?;
+        let built = Tables::build_at(&self.config, &self.modes, self.operating.clone(), &topts);
+        let tables = match built {
+            // With a set-point, no mode left means the set-point is the cause.
+            Err(anytime::Error::AllModesExcluded { exclusions })
+                if self.operating.is_some() && !exclusions.is_empty() =>
+            {
+                return Err(setpoint::inadmissible(&exclusions[0]).into());
+            }
+            other => other?,
+        };
         setpoint::check_admissible(&self.scenario, &tables)?;
         Ok(tables)
     }

@@ -16,7 +16,7 @@ use faer::Col;
 use polytope::{Polytope, Tol};
 
 use super::prepare::{check_magnitudes, check_vec};
-use crate::scenario::{FieldPath, R, Reason, Scenario, invalid, to_col};
+use crate::scenario::{FieldPath, R, Reason, Scenario, ScenarioError, invalid, to_col};
 
 impl Scenario {
     /// The operating point of `[setpoint]` (`None` without one): $x_s$ of
@@ -80,6 +80,17 @@ pub(super) fn translated(set: &Polytope, c: &Col<f64>) -> polytope::Result<Polyt
     Polytope::new(set.a().to_owned(), b)
 }
 
+/// The error of a set-point around which mode `x.mode`'s sets are empty.
+pub(super) fn inadmissible(x: &anytime::Exclusion) -> ScenarioError {
+    let detail = format!(
+        "its sets around the set-point are empty ({} at {}); move the set-point away from the \
+         bounds or remove the mode",
+        x.cause, x.stage
+    );
+    let field = FieldPath::key("setpoint").then("x");
+    invalid(field, Reason::SetpointInadmissible { mode: x.mode, detail })
+}
+
 /// Every mode must survive the build in the deviations (a mode whose
 /// tightened or terminal set is empty around the set-point is not
 /// admissible), and its first problem at the set-point itself (deviation
@@ -100,12 +111,7 @@ pub(super) fn check_admissible(scenario: &Scenario, tables: &Tables) -> R<()> {
         // A mode whose sets are empty in the deviations is not admissible:
         // no problem of it is feasible around the set-point.
         if let Some(x) = tables.exclusion(mode) {
-            let detail = format!(
-                "its sets around the set-point are empty ({} at {}); move the set-point away \
-                 from the bounds or remove the mode",
-                x.cause, x.stage
-            );
-            return Err(invalid(field, Reason::SetpointInadmissible { mode, detail }));
+            return Err(inadmissible(x));
         }
         let Some(qp) = tables.qp(mode, mode) else { continue };
         let found = qp.infeasibility(x0.as_ref(), u0.as_ref(), m.eps).map_err(|e| {

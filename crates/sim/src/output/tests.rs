@@ -56,7 +56,7 @@ fn csv_has_the_documented_columns() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "controller,k,mode,x_1,x_2,x_3,x_4,xhat_1,xhat_2,xhat_3,xhat_4,u_1,u_2,cost,estimation_cost,feasible,held,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1,J_2,J_3"
+        "controller,k,mode,x_px,x_py,x_vx,x_vy,xhat_px,xhat_py,xhat_vx,xhat_vy,u_ax,u_ay,cost,estimation_cost,feasible,held,state_margin,input_margin,fallback,faults,estimate_fault,step_time_us,prepare_time_us,qp_iterations,J_1,J_2,J_3"
     );
     assert_eq!(lines.len(), 1 + 4);
     assert_eq!(
@@ -66,6 +66,32 @@ fn csv_has_the_documented_columns() {
     assert!(lines[3].starts_with("fixed-mode-2,0,1,"));
     let cols = lines[0].split(',').count();
     assert!(lines.iter().all(|l| l.split(',').count() == cols));
+}
+
+/// The families are named by the plant's declared names, and numbered
+/// without them (or with a list that does not fit, which validation
+/// refuses before a trace exists).
+#[test]
+fn families_are_named_by_the_declared_names() {
+    let mut t = trace();
+    let named = trace_columns(&t);
+    let names: Vec<&str> = named.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        &names[3..13],
+        [
+            "x_px", "x_py", "x_vx", "x_vy", "xhat_px", "xhat_py", "xhat_vx", "xhat_vy", "u_ax",
+            "u_ay"
+        ]
+    );
+    t.scenario.plant.states.clear();
+    t.scenario.plant.inputs.clear();
+    let numbered: Vec<String> = trace_columns(&t).into_iter().map(|(n, _)| n).collect();
+    assert_eq!(numbered, trace_header(4, 2, 3));
+    // The same values under either name (NaN for an empty `J_i`, so compared
+    // as text).
+    for ((a, va), (b, vb)) in named.iter().zip(trace_columns(&t)) {
+        assert_eq!(format!("{va:?}"), format!("{vb:?}"), "{a} and {b}");
+    }
 }
 
 #[test]

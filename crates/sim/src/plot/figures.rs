@@ -14,6 +14,9 @@ use crate::trace::Trace;
 
 /// Black: the outline of S.
 const BLACK: (u8, u8, u8) = (0, 0, 0);
+/// The feasible set's dashed outline on the phase plot (a grey apart from the
+/// palette's colours).
+const FEASIBLE: (u8, u8, u8) = (110, 110, 110);
 /// Dark grey: bound lines.
 const BOUND: (u8, u8, u8) = (80, 80, 80);
 
@@ -140,6 +143,12 @@ pub(crate) fn trajectory_figure(
     if let Some((dim, poly)) = state {
         let label = if dim == 2 { "S".to_owned() } else { "S (slice at 0)".to_owned() };
         series.push(Series { label, color: BLACK, style: Style::Region, points: poly });
+    }
+    if let Some(f) = sets.feasible.as_ref().filter(|f| f.pair == (i, j)) {
+        let label = if n == 2 { f.label.clone() } else { format!("{} (slice at 0)", f.label) };
+        let mut points = f.points.clone();
+        points.extend(f.points.first().copied());
+        series.push(Series { label, color: FEASIBLE, style: Style::Dashed, points });
     }
     for ((name, c), &color) in sets.terminal.iter().zip(&colors.terminal) {
         if let Some(poly) = slice_polygon(c, (i, j)) {

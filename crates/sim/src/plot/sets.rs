@@ -9,6 +9,8 @@
 
 use polytope::{Polytope, Tol};
 
+use super::FeasibleSlice;
+
 /// The sets a figure can draw: S on x (phase plot and state bound lines), U
 /// on u (input bound lines) and each mode's terminal set (phase plot), all
 /// optional.
@@ -21,12 +23,34 @@ pub struct Sets {
     /// Terminal sets with their legend names (e.g. `"C, mode 1"`), on
     /// z = (x, u₋₁) or on x: the first n coordinates are the state.
     pub terminal: Vec<(String, Polytope)>,
+    /// The feasible set of the initial mode's first problem on the phase
+    /// plot's plane ([`Sets::with_feasible_set`]).
+    pub feasible: Option<FeasibleSlice>,
 }
 
 impl Sets {
     /// S and U, without terminal sets.
     pub fn new(state: Polytope, input: Polytope) -> Self {
-        Sets { state: Some(state), input: Some(input), terminal: Vec::new() }
+        Sets { state: Some(state), input: Some(input), terminal: Vec::new(), feasible: None }
+    }
+
+    /// These sets with the slice of the feasible set of mode `mode`'s
+    /// (0-based) first problem on the phase plot's plane of `labels` for a
+    /// plant of `tables` ([`FeasibleSlice::of_mode`]); unchanged without S,
+    /// with a pair that is not two states, or when the slice cannot be
+    /// traced.
+    #[must_use]
+    pub fn with_feasible_set(
+        mut self,
+        tables: &anytime::Tables,
+        mode: usize,
+        labels: &super::Labels,
+    ) -> Self {
+        let n = tables.config().plant.nx();
+        if let (Some(s), Ok(pair)) = (&self.state, labels.phase_pair(n)) {
+            self.feasible = FeasibleSlice::of_mode(tables, mode, pair, s);
+        }
+        self
     }
 
     /// These sets with every mode's terminal set C(δ, ε) of `tables` (the

@@ -156,7 +156,22 @@ impl Display for ExclusionText<'_> {
             x.stage
         )?;
         match (&x.cause, x.stage) {
-            (mpc::EmptyCause::Conflict(c), mpc::EmptyStage::Stage(_)) => {
+            (
+                mpc::EmptyCause::Conflict(c),
+                mpc::EmptyStage::Stage(_) | mpc::EmptyStage::Mixed(_),
+            ) => {
+                // The rows of Z come first; after them, with mixed rows,
+                // those of the rate limits and outputs under u = Kz.
+                let rz =
+                    s.state_set().map_or(0, |p| p.nrows()) + s.input_set().map_or(0, |p| p.nrows());
+                let meaning = |row: usize| match x.stage {
+                    mpc::EmptyStage::Mixed(_) if row >= rz => format!(
+                        "mixed row {} (a rate limit or an output with feedthrough) under the \
+                         terminal gain u = Kz",
+                        row - rz + 1
+                    ),
+                    _ => crate::offline::describe_z_row(s, row),
+                };
                 let rows: Vec<String> = c
                     .rows
                     .iter()
@@ -164,7 +179,7 @@ impl Display for ExclusionText<'_> {
                         format!(
                             "row {} ({}; tightened rhs {:.4e}, multiplier {:.3})",
                             r.row,
-                            crate::offline::describe_z_row(s, r.row),
+                            meaning(r.row),
                             r.rhs,
                             r.multiplier
                         )

@@ -7,11 +7,10 @@
 //! $10^{-12}\,\sigma_{\max}$ count as zero). When $B$ has a null space the
 //! solution is not unique and the minimum-norm $u_s$ is taken. The residual
 //! of each state's row, divided by the norm of that row of $[A_c\ B_c]$
-//! (or $[A - I\ B]$), is a distance in state units as every row of the
-//! workspace is (`polytope::tol`): it must be at most `Tol::DEFAULT.abs`
-//! times $\max(1, \|(x_s, u_s)\|_\infty)$, the abs-or-rel convention of a
-//! point's membership, else $x_s$ is not a steady state. A given `u` is
-//! checked with the same residual.
+//! (or $[A - I\ B]$), is a distance in state units
+//! ([`anytime::steady_residual`], the one definition): it must be at most
+//! [`anytime::steady_bound`] with `Tol::DEFAULT`, else $x_s$ is not a
+//! steady state. A given `u` is checked with the same residual.
 //!
 //! For every delay δ of eq. (2) the sampled model then has $x_s = A x_s +
 //! (B_1(\delta) + B_2(\delta)) u_s$ (a constant input keeps a steady state
@@ -58,26 +57,18 @@ impl Scenario {
                 a[(i, i)] -= 1.0;
             }
         }
-        let x = Col::from_fn(n, |i| sp.x[i]);
-        let rhs: Col<f64> = -(&a * &x);
+        let rhs: Col<f64> = -(&a * Col::from_fn(n, |i| sp.x[i]));
         let (u, field) = match &sp.u {
             Some(u) => (u.clone(), "u"),
             None => (min_norm_solve(&b, &rhs, m), "x"),
         };
         let names = self.plant.names();
-        let scale = sp.x.iter().chain(&u).fold(1.0f64, |s, v| s.max(v.abs()));
-        let mut worst: Option<(usize, f64)> = None;
-        for i in 0..n {
-            let r = (0..m).map(|j| b[(i, j)] * u[j]).sum::<f64>() - rhs[i];
-            let norm = (0..n).map(|j| a[(i, j)].powi(2)).sum::<f64>()
-                + (0..m).map(|j| b[(i, j)].powi(2)).sum::<f64>();
-            let dist = if norm > 0.0 { r.abs() / norm.sqrt() } else { r.abs() };
-            if dist.partial_cmp(&(Tol::DEFAULT.abs * scale)).is_none_or(|o| o.is_gt())
-                && worst.is_none_or(|(_, w)| dist > w)
-            {
-                worst = Some((i, dist));
-            }
-        }
+        let (xc, uc) = (Col::from_fn(n, |i| sp.x[i]), Col::from_fn(m, |j| u[j]));
+        let (row, residual) =
+            anytime::steady_residual(a.as_ref(), b.as_ref(), xc.as_ref(), uc.as_ref());
+        let bound = anytime::steady_bound(Tol::DEFAULT, xc.as_ref(), uc.as_ref());
+        let worst =
+            residual.partial_cmp(&bound).is_none_or(|o| o.is_gt()).then_some((row, residual));
         match worst {
             None => Ok(u),
             Some((i, residual)) => Err(invalid(
