@@ -253,6 +253,33 @@ fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<MixedStep>
     out
 }
 
+/// A bound |value| ≤ `bound` over the steps of closed loops: how many steps,
+/// the largest |value|, how many within `bind` of the bound, and how many
+/// violated it (beyond 1e-9) or left S or U.
+struct Tally {
+    steps: usize,
+    worst: f64,
+    binding: usize,
+    violations: usize,
+}
+
+fn tally(
+    loops: &[Vec<MixedStep>],
+    value: impl Fn(&MixedStep) -> f64,
+    bound: f64,
+    bind: f64,
+) -> Tally {
+    let mut t = Tally { steps: 0, worst: 0.0, binding: 0, violations: 0 };
+    for step in loops.iter().flatten() {
+        let v = value(step).abs();
+        t.steps += 1;
+        t.worst = t.worst.max(v);
+        t.violations += usize::from(!step.3 || v > bound + 1e-9);
+        t.binding += usize::from(v > bound - bind);
+    }
+    t
+}
+
 /// Rate limits |u_k − u_{k−1}| ≤ 5 V per step (the motor chatters by
 /// 10 V and more without them) hold for the true inputs over 1,000 closed
 /// loops from random starts and random previous inputs, with S and U, and
@@ -261,20 +288,8 @@ fn motor_mixed_loops(extra: &str, loops: usize, seed: u64) -> Vec<Vec<MixedStep>
 fn rate_limits_hold_in_closed_loop_over_a_thousand_loops() {
     let extra = "\n[constraints.rate]\nlo = [-5.0]\nhi = [5.0]\n";
     let loops = motor_mixed_loops(extra, 1000, 21);
-    let (mut violations, mut binding, mut worst, mut steps) = (0, 0, 0.0f64, 0);
-    for l in &loops {
-        for (_, u, prev, kept) in l {
-            steps += 1;
-            let du = u - prev;
-            worst = worst.max(du.abs());
-            if !kept || du.abs() > 5.0 + 1e-9 {
-                violations += 1;
-            }
-            if du.abs() > 5.0 - 1e-6 {
-                binding += 1;
-            }
-        }
-    }
+    let Tally { steps, worst, binding, violations } =
+        tally(&loops, |(_, u, prev, _)| u - prev, 5.0, 1e-6);
     eprintln!(
         "rate limits: {} loops, {steps} steps, largest |Δu| {worst:.6}, {binding} steps on the limit, {violations} violations",
         loops.len()
@@ -291,19 +306,8 @@ fn mixed_rows_hold_in_closed_loop_over_a_thousand_loops() {
     let extra =
         "\n[constraints.output]\nc = [[0.0, 0.5]]\nd = [[1.0]]\nlo = [-10.0]\nhi = [10.0]\n";
     let loops = motor_mixed_loops(extra, 1000, 23);
-    let (mut violations, mut binding, mut worst) = (0, 0, 0.0f64);
-    for l in &loops {
-        for (x, u, _, kept) in l {
-            let y = 0.5 * x[1] + u;
-            worst = worst.max(y.abs());
-            if !kept || y.abs() > 10.0 + 1e-9 {
-                violations += 1;
-            }
-            if y.abs() > 10.0 - 1e-3 {
-                binding += 1;
-            }
-        }
-    }
+    let Tally { worst, binding, violations, .. } =
+        tally(&loops, |(x, u, _, _)| 0.5 * x[1] + u, 10.0, 1e-3);
     eprintln!(
         "mixed rows: {} loops, largest |y| {worst:.6}, {binding} steps on the bound, {violations} violations",
         loops.len()
