@@ -83,6 +83,7 @@ pub mod names;
 pub mod qp;
 pub mod terminal;
 pub mod tighten;
+pub mod tracking;
 
 pub use candidate::{Candidate, shifted_candidate};
 pub use condensed::{AffineMaps, CondensedQp, Infeasibility, MpcSolution, QpOutcome, QpWorkspace};
@@ -112,3 +113,4 @@ pub use qp::{QpSolver, QpStatus, Summary};
 pub use terminal::method::{TerminalChoice, TerminalMethod, TerminalOptions};
 pub use terminal::{MemoryStore, TerminalKey, TerminalRecord, TerminalSet, TerminalStore};
 pub use tighten::{TerminalTightening, Tightening, w_hat};
+pub use tracking::{SteadyStates, TrackingTerminalSet};
