@@ -59,9 +59,9 @@ fn lag(rate: bool) -> RmpcConfig {
     }
 }
 
-/// A DC motor (angle, speed): $\dot\theta = \omega$, $\dot\omega = -5\omega
-/// + 5v$, steady at any angle with $v = 0$; $\theta \in [-3, 3]$, $|\omega|
-/// \le 4$, $|v| \le 2$.
+/// A DC motor (angle, speed): $\dot\theta = \omega$, $\dot\omega =
+/// 5v - 5\omega$, steady at any angle with $v = 0$; $\theta \in [-3, 3]$,
+/// $|\omega| \le 4$, $|v| \le 2$.
 fn motor() -> RmpcConfig {
     let a = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [0.0, -5.0]][i][j]);
     let b = Mat::from_fn(2, 1, |i, _| [0.0, 5.0][i]);
@@ -329,11 +329,13 @@ fn testkit_plant() -> PlantModel {
 
 /// The case study of `scenarios/paper-scaled-cost.toml` (its first mode, δ =
 /// 0.01, ε = 0.001, N = 50, no process noise): how long one mode's tracking
-/// set takes next to its LQR maximal RPI set. Seconds to minutes, so run by
-/// hand: `cargo test -p anytime-rmpc-mpc --profile ci-test --lib
+/// set takes next to its LQR maximal RPI set, for λ from `TRACKING_LAMBDA`
+/// (default 0.9: with λ = 0.99 Gilbert–Tan needs more than its default cap
+/// of 1000 steps here), with a cap of 4000 steps. Seconds to minutes, so
+/// run by hand: `cargo test -p anytime-rmpc-mpc --profile ci-test --lib
 /// tracking::tests::case_study -- --ignored --nocapture`.
 #[test]
-#[ignore = "the case study's 8-dimensional set takes seconds or more"]
+#[ignore = "the case study's 8-dimensional set takes seconds to minutes"]
 fn case_study_tracking_set_timing() {
     let qk = Mat::from_fn(6, 6, |i, j| if i == j && i < 4 { 1.0 } else { 0.0 });
     let cfg = RmpcConfig {
@@ -348,21 +350,27 @@ fn case_study_tracking_set_timing() {
         mixed: Default::default(),
         horizon: 50,
         feedback: Feedback::Lqr { q: qk, r: Mat::<f64>::identity(2, 2) * 10.0 },
-        terminal: TerminalOptions { choice: TerminalChoice::MaxRpiLqr, ..Default::default() },
+        terminal: TerminalOptions {
+            choice: TerminalChoice::MaxRpiLqr,
+            rpi_max_iter: 4000,
+            ..Default::default()
+        },
         tol: Tol::DEFAULT,
     };
     let mode = ModeData::build(&cfg, 0.01, 0.001, None, &mut go).unwrap();
     let s = SteadyStates::new(&cfg.plant).unwrap();
-    let t = TrackingTerminalSet::build(&mode, &cfg, &s, DEFAULT_LAMBDA).unwrap();
+    let lambda: f64 = std::env::var("TRACKING_LAMBDA").map_or(0.9, |v| v.parse().unwrap());
+    let t = TrackingTerminalSet::build(&mode, &cfg, &s, lambda).unwrap();
+    let c = mode.terminal();
     println!(
-        "LQR max RPI: {} facets, {} iterations, {:?}; tracking: {} facets, {} iterations, {:?}",
-        mode.terminal().facets,
-        mode.terminal().iterations,
-        mode.terminal().elapsed,
+        "λ = {lambda}: LQR max RPI {} facets, {} steps, {:?}; tracking {} facets, {} steps, {:?}",
+        c.facets,
+        c.iterations,
+        c.elapsed,
         t.set().nrows(),
         t.iterations(),
         t.elapsed()
     );
     let slice = t.slice(Col::zeros(2).as_ref(), cfg.tol).unwrap();
-    assert!(slice.is_subset_of(&mode.terminal().set, Tol { abs: 1e-6, ..cfg.tol }).unwrap());
+    assert!(slice.is_subset_of(&c.set, Tol { abs: 1e-6, ..cfg.tol }).unwrap());
 }
