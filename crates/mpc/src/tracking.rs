@@ -53,6 +53,14 @@
 //! augmented [`invariant::System`], the disturbance embedded by a
 //! [`polytope::LinearMap`] $[L_N\hat F;\ 0]$; the rows of $\Omega$ are unit
 //! norm, as every [`Polytope`].
+//!
+//! # Cost
+//! λ trades the admissible steady states for the work of the recursion: the
+//! margin $(1 - \lambda) b$ that ends it shrinks with $1 - \lambda$. On the
+//! case study (first mode of `paper-scaled-cost`, 8 dimensions) the set
+//! takes 529 Gilbert–Tan steps and 13 s with λ = 0.9 (2238 facets), but 1419
+//! steps and about 8 minutes with λ = 0.99 (6936 facets), beyond the default
+//! cap `rpi_max_iter = 1000`; the mode's own LQR set takes 154 steps, 1.3 s.
 
 use crate::diagnostics::{EmptyCause, EmptyStage};
 use crate::error::{Error, Result, ShapeProblem, check_finite};

@@ -225,12 +225,18 @@ fn the_slice_at_theta_zero_is_the_modes_lqr_terminal_set() {
         assert_eq!((t.nz(), t.n_theta(), t.lambda()), (3, s.dim(), DEFAULT_LAMBDA));
         let slice = t.slice(Col::zeros(s.dim()).as_ref(), cfg.tol).unwrap();
         let c = &mode.terminal().set;
-        assert!(slice.is_subset_of(c, Tol { abs: 1e-6, ..cfg.tol }).unwrap());
-        for j in 0..2 * t.nz() {
-            let d = Col::from_fn(t.nz(), |i| {
-                if i == j / 2 { if j % 2 == 0 { 1.0 } else { -1.0 } } else { 0.0 }
-            });
-            let (hs, hc) = (slice.support(d.as_ref()).unwrap(), c.support(d.as_ref()).unwrap());
+        let tol = Tol { abs: 1e-6, ..cfg.tol };
+        assert!(slice.is_subset_of(c, tol).unwrap());
+        // With θ = 0 held, the loop and the constraints are the LQR set's
+        // own (the λ rows hold at θ = 0): the slice is that set.
+        assert!(c.is_subset_of(&slice, tol).unwrap());
+        let mut rng = testkit::Lcg::new(3);
+        let axes = Mat::from_fn(t.nz(), 2 * t.nz(), |i, j| {
+            if i == j / 2 { if j % 2 == 0 { 1.0 } else { -1.0 } } else { 0.0 }
+        });
+        let dirs = [axes, rng.mat(t.nz(), 6)];
+        for (j, d) in dirs.iter().flat_map(|d| d.col_iter()).enumerate() {
+            let (hs, hc) = (slice.support(d).unwrap(), c.support(d).unwrap());
             assert!(hs >= 0.9 * hc, "direction {j}: slice {hs}, LQR set {hc}");
         }
     }
@@ -331,8 +337,10 @@ fn testkit_plant() -> PlantModel {
 /// 0.01, ε = 0.001, N = 50, no process noise): how long one mode's tracking
 /// set takes next to its LQR maximal RPI set, for λ from `TRACKING_LAMBDA`
 /// (default 0.9: with λ = 0.99 Gilbert–Tan needs more than its default cap
-/// of 1000 steps here), with a cap of 4000 steps. Seconds to minutes, so
-/// run by hand: `cargo test -p anytime-rmpc-mpc --profile ci-test --lib
+/// of 1000 steps here), with a cap of 4000 steps. Measured (ci-test
+/// profile, 2 shared cores): the LQR set 154 steps, 565 facets, 1.3 s;
+/// λ = 0.9: 529 steps, 2238 facets, 13 s; λ = 0.99: 1419 steps, 6936
+/// facets, 490 s. Seconds to minutes, so run by hand: `cargo test -p anytime-rmpc-mpc --profile ci-test --lib
 /// tracking::tests::case_study -- --ignored --nocapture`.
 #[test]
 #[ignore = "the case study's 8-dimensional set takes seconds to minutes"]
