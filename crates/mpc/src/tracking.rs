@@ -63,7 +63,7 @@
 //! cap `rpi_max_iter = 1000`; the mode's own LQR set takes 154 steps, 1.3 s.
 
 use crate::diagnostics::{EmptyCause, EmptyStage};
-use crate::error::{Error, Result, ShapeProblem, check_finite};
+use crate::error::{Error, Result, check_finite};
 use crate::mode::{ModeData, RmpcConfig};
 use crate::model::PlantModel;
 use crate::terminal::method::TerminalMethod;
@@ -72,6 +72,9 @@ use invariant::{Options, System, Termination};
 use polytope::{LinearMap, Polytope};
 use std::ops::ControlFlow;
 use std::time::Duration;
+
+mod qp;
+pub use qp::TrackingQp;
 
 /// The relative size below which a singular value of $[A - I,\ B]$ (or
 /// $[A_c,\ B_c]$) counts as zero: $\sigma_i \le 10^{-10}\,\sigma_{\max}$.
@@ -244,18 +247,12 @@ pub struct TrackingTerminalSet {
 /// Checks that λ lies in the open interval (0, 1).
 ///
 /// # Errors
-/// [`Error::BadErrorShape`] with [`ShapeProblem::Entry`] naming λ: the
-/// crate has no error of its own for this scale, and this one carries a
-/// value and its requirement.
+/// [`Error::BadTrackingLambda`].
 fn check_lambda(lambda: f64) -> Result<()> {
     if lambda > 0.0 && lambda < 1.0 {
         return Ok(());
     }
-    Err(Error::BadErrorShape(ShapeProblem::Entry {
-        index: 0,
-        value: lambda,
-        requirement: "λ of the tracking terminal set must lie in the open interval (0, 1)",
-    }))
+    Err(Error::BadTrackingLambda { lambda })
 }
 
 /// Rows on $(\Delta z, \theta)$ and their right-hand sides, grown row by row.
@@ -383,8 +380,7 @@ impl TrackingTerminalSet {
     /// shape is checked).
     ///
     /// # Errors
-    /// [`Error::BadErrorShape`] unless $0 < \lambda < 1$ (see
-    /// [`ShapeProblem::Entry`]); [`Error::Shape`] when `steady` is not of
+    /// [`Error::BadTrackingLambda`] unless $0 < \lambda < 1$; [`Error::Shape`] when `steady` is not of
     /// the mode's plant; [`Error::EmptySet`] when the recursion empties the
     /// set; [`Error::TerminalNotConverged`] when it stops at the cap or the
     /// budget; [`Error::MixedRowInfeasible`], [`Error::BadEps`]; those of

@@ -320,7 +320,7 @@ fn a_bad_lambda_is_an_error() {
     let s = SteadyStates::new(&cfg.plant).unwrap();
     for lambda in [0.0, 1.0, f64::NAN, 1.5, -0.5, f64::INFINITY] {
         let r = TrackingTerminalSet::build(&mode, &cfg, &s, lambda);
-        assert!(matches!(r, Err(Error::BadErrorShape(_))), "λ = {lambda}: {r:?}");
+        assert!(matches!(r, Err(Error::BadTrackingLambda { .. })), "λ = {lambda}: {r:?}");
     }
     // Steady states of another plant.
     let other = SteadyStates::new(&testkit_plant()).unwrap();
@@ -382,3 +382,5 @@ fn case_study_tracking_set_timing() {
     let slice = t.slice(Col::zeros(2).as_ref(), cfg.tol).unwrap();
     assert!(slice.is_subset_of(&c.set, Tol { abs: 1e-6, ..cfg.tol }).unwrap());
 }
+
+mod qp;
