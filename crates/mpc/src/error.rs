@@ -67,12 +67,15 @@ pub enum Error {
     /// The shape of an error set $\bar{\mathcal E}$ is unusable.
     #[error("error set: {0}")]
     BadErrorShape(ShapeProblem),
-    /// The λ of a terminal set for tracking
-    /// ([`crate::TrackingTerminalSet::build`]) is not in $(0, 1)$.
-    #[error("the λ of the terminal set for tracking must lie in (0, 1), found {lambda}")]
-    BadTrackingLambda {
+    /// A parameter of a terminal set for tracking (λ of
+    /// [`crate::TrackingTerminalSet::build`], σ of
+    /// [`crate::TrackingTerminalSet::product`]) is not in $(0, 1)$.
+    #[error("the {what} of the terminal set for tracking must lie in (0, 1), found {value}")]
+    BadTrackingParameter {
+        /// "λ" or "σ".
+        what: &'static str,
         /// The value given.
-        lambda: f64,
+        value: f64,
     },
     /// The MPC horizon is zero.
     #[error("the horizon must be at least 1")]

@@ -113,4 +113,4 @@ pub use qp::{QpSolver, QpStatus, Summary};
 pub use terminal::method::{TerminalChoice, TerminalMethod, TerminalOptions};
 pub use terminal::{MemoryStore, TerminalKey, TerminalRecord, TerminalSet, TerminalStore};
 pub use tighten::{TerminalTightening, Tightening, w_hat};
-pub use tracking::{SteadyStates, TrackingQp, TrackingTerminalSet};
+pub use tracking::{SteadyStates, TrackingMethod, TrackingQp, TrackingTerminalSet};

@@ -61,6 +61,15 @@
 //! takes 529 Gilbert–Tan steps and 13 s with λ = 0.9 (2238 facets), but 1419
 //! steps and about 8 minutes with λ = 0.99 (6936 facets), beyond the default
 //! cap `rpi_max_iter = 1000`; the mode's own LQR set takes 154 steps, 1.3 s.
+//! The product set [`TrackingTerminalSet::product`] (σ = 0.5) takes 155
+//! steps and 0.9 s there, with 577 facets: the mode's LQR set for the
+//! constraints scaled by σ, times the steady states that leave room for it
+//! (smaller than the maximal set; the first choice where the maximal one
+//! is too slow or too large for the online QP).
+//!
+//! # The problem
+//! [`TrackingQp`] is problem (9) of one mode pair with θ as decision
+//! variables and either set as its terminal constraint.
 
 use crate::diagnostics::{EmptyCause, EmptyStage};
 use crate::error::{Error, Result, check_finite};
@@ -73,6 +82,7 @@ use polytope::{LinearMap, Polytope};
 use std::ops::ControlFlow;
 use std::time::Duration;
 
+mod product;
 mod qp;
 pub use qp::TrackingQp;
 
@@ -85,6 +95,28 @@ pub const STEADY_RANK_TOL: f64 = 1e-10;
 /// [`TrackingTerminalSet`] (Limon 2008 takes λ close to 1: the admissible
 /// steady states are $\lambda\mathcal Z_N$).
 pub const DEFAULT_LAMBDA: f64 = 0.99;
+
+/// σ of [`TrackingTerminalSet::product`] when there is no reason for
+/// another: half of every constraint for the deviation, the rest for the
+/// steady states.
+pub const DEFAULT_SIGMA: f64 = 0.5;
+
+/// How a [`TrackingTerminalSet`] was built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackingMethod {
+    /// The maximal RPI set of the augmented loop with the λ-tightening of
+    /// the steady states ([`TrackingTerminalSet::build`]).
+    Maximal {
+        /// λ ∈ (0, 1).
+        lambda: f64,
+    },
+    /// The product $\mathcal C_\sigma \times \Theta_\sigma$
+    /// ([`TrackingTerminalSet::product`]).
+    Product {
+        /// σ ∈ (0, 1).
+        sigma: f64,
+    },
+}
 
 /// The steady states of the plant, $(x_s, u_s) = M\theta$ (module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -238,7 +270,7 @@ pub struct TrackingTerminalSet {
     constraints: Polytope,
     closed_loop: Mat<f64>,
     basis: Mat<f64>,
-    lambda: f64,
+    method: TrackingMethod,
     iterations: usize,
     verified: Option<f64>,
     elapsed: Duration,
@@ -247,12 +279,28 @@ pub struct TrackingTerminalSet {
 /// Checks that λ lies in the open interval (0, 1).
 ///
 /// # Errors
-/// [`Error::BadTrackingLambda`].
+/// [`Error::BadTrackingParameter`].
 fn check_lambda(lambda: f64) -> Result<()> {
     if lambda > 0.0 && lambda < 1.0 {
         return Ok(());
     }
-    Err(Error::BadTrackingLambda { lambda })
+    Err(Error::BadTrackingParameter { what: "λ", value: lambda })
+}
+
+/// `steady` must be of the mode's plant.
+///
+/// # Errors
+/// [`Error::Shape`] otherwise.
+fn check_basis(mode: &ModeData, steady: &SteadyStates) -> Result<()> {
+    let nz = mode.expanded().nz();
+    if steady.basis().nrows() != nz || steady.nx() != mode.expanded().nx() {
+        return Err(Error::Shape {
+            what: "steady-state basis rows",
+            expected: nz,
+            found: steady.basis().nrows(),
+        });
+    }
+    Ok(())
 }
 
 /// Rows on $(\Delta z, \theta)$ and their right-hand sides, grown row by row.
@@ -380,7 +428,7 @@ impl TrackingTerminalSet {
     /// shape is checked).
     ///
     /// # Errors
-    /// [`Error::BadTrackingLambda`] unless $0 < \lambda < 1$; [`Error::Shape`] when `steady` is not of
+    /// [`Error::BadTrackingParameter`] unless $0 < \lambda < 1$; [`Error::Shape`] when `steady` is not of
     /// the mode's plant; [`Error::EmptySet`] when the recursion empties the
     /// set; [`Error::TerminalNotConverged`] when it stops at the cap or the
     /// budget; [`Error::MixedRowInfeasible`], [`Error::BadEps`]; those of
@@ -394,13 +442,7 @@ impl TrackingTerminalSet {
         let start = std::time::Instant::now();
         check_lambda(lambda)?;
         let nz = mode.expanded().nz();
-        if steady.basis().nrows() != nz || steady.nx() != mode.expanded().nx() {
-            return Err(Error::Shape {
-                what: "steady-state basis rows",
-                expected: nz,
-                found: steady.basis().nrows(),
-            });
-        }
+        check_basis(mode, steady)?;
         let nth = steady.dim();
         let dim = nz + nth;
         let e = mode.expanded();
@@ -429,7 +471,7 @@ impl TrackingTerminalSet {
             constraints,
             closed_loop,
             basis: steady.basis().to_owned(),
-            lambda,
+            method: TrackingMethod::Maximal { lambda },
             iterations: report.iterations,
             verified: report.verdict.map(|v| v.worst_margin),
             elapsed: start.elapsed(),
@@ -451,8 +493,15 @@ impl TrackingTerminalSet {
         self.closed_loop.as_ref()
     }
     /// λ of the steady-state tightening.
-    pub fn lambda(&self) -> f64 {
-        self.lambda
+    pub fn lambda(&self) -> Option<f64> {
+        match self.method {
+            TrackingMethod::Maximal { lambda } => Some(lambda),
+            TrackingMethod::Product { .. } => None,
+        }
+    }
+    /// How the set was built.
+    pub fn method(&self) -> TrackingMethod {
+        self.method
     }
     /// $n_z = n + m$.
     pub fn nz(&self) -> usize {

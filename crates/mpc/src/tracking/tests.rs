@@ -3,7 +3,7 @@
 //! LQR maximal RPI set (θ = 0), an exact RPI check of Ω by LPs written
 //! here, and its θ range.
 
-use super::{DEFAULT_LAMBDA, SteadyStates, TrackingTerminalSet};
+use super::{DEFAULT_LAMBDA, DEFAULT_SIGMA, SteadyStates, TrackingMethod, TrackingTerminalSet};
 use crate::{
     ContinuousLti, DiscreteLti, Error, Feedback, MixedRows, ModeData, PlantModel, Progress,
     RmpcConfig, TerminalChoice, TerminalOptions,
@@ -222,7 +222,7 @@ fn constraint_rows(mode: &ModeData, s: &SteadyStates, lambda: f64) -> Vec<(Col<f
 fn the_slice_at_theta_zero_is_the_modes_lqr_terminal_set() {
     for cfg in [lag(false), lag(true), motor()] {
         let (mode, s, t) = built(&cfg, DEFAULT_LAMBDA);
-        assert_eq!((t.nz(), t.n_theta(), t.lambda()), (3, s.dim(), DEFAULT_LAMBDA));
+        assert_eq!((t.nz(), t.n_theta(), t.lambda()), (3, s.dim(), Some(DEFAULT_LAMBDA)));
         let slice = t.slice(Col::zeros(s.dim()).as_ref(), cfg.tol).unwrap();
         let c = &mode.terminal().set;
         let tol = Tol { abs: 1e-6, ..cfg.tol };
@@ -244,8 +244,14 @@ fn the_slice_at_theta_zero_is_the_modes_lqr_terminal_set() {
 
 #[test]
 fn omega_is_robust_positively_invariant_and_inside_its_constraints() {
-    for cfg in [lag(false), lag(true), motor()] {
+    // The maximal set, then the product set of the same mode.
+    let cases = [lag(false), lag(true), motor()].into_iter().flat_map(|cfg| {
         let (mode, s, t) = built(&cfg, DEFAULT_LAMBDA);
+        let p = TrackingTerminalSet::product(&mode, &cfg, &s, DEFAULT_SIGMA).unwrap();
+        assert!(matches!(p.method(), TrackingMethod::Product { .. }));
+        [(cfg.clone(), mode.clone(), s.clone(), t), (cfg, mode, s, p)]
+    });
+    for (cfg, mode, s, t) in cases {
         let omega = t.set();
         let (nz, dim) = (t.nz(), omega.dim());
         // Rows unit norm.
@@ -271,7 +277,9 @@ fn omega_is_robust_positively_invariant_and_inside_its_constraints() {
                 omega.b()[i]
             );
         }
-        for (k, (row, b)) in constraint_rows(&mode, &s, t.lambda()).into_iter().enumerate() {
+        for (k, (row, b)) in
+            constraint_rows(&mode, &s, t.lambda().unwrap_or(1.0)).into_iter().enumerate()
+        {
             if row.norm_l2() < 1e-9 {
                 continue;
             }
@@ -314,13 +322,44 @@ fn omega_admits_steady_states_far_from_the_origin() {
 }
 
 #[test]
+fn the_product_set_holds_the_steady_states_within_one_minus_sigma_of_every_bound() {
+    // On the steady-state line of each plant: (0, θ) is in the product set
+    // up to the (1 − σ)-scaled bounds, and no steady state beyond the full
+    // bounds is.
+    for cfg in [lag(false), lag(true), motor()] {
+        let (mode, s, _) = built(&cfg, DEFAULT_LAMBDA);
+        let p = TrackingTerminalSet::product(&mode, &cfg, &s, DEFAULT_SIGMA).unwrap();
+        let rows = constraint_rows(&mode, &s, 1.0);
+        let nz = p.nz();
+        for sign in [1.0, -1.0] {
+            let dir = Col::from_fn(s.dim(), |i| if i == 0 { sign } else { 0.0 });
+            // The largest t with q_i·(t dir) ≤ f b_i for every row.
+            let reach = |f: f64| {
+                rows.iter()
+                    .filter_map(|(row, b)| {
+                        let q: f64 = (0..s.dim()).map(|j| row[nz + j] * dir[j]).sum();
+                        (q > 1e-12).then(|| f * b / q)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let (inner, outer) = (reach(1.0 - DEFAULT_SIGMA), reach(1.0));
+            assert!(inner.is_finite() && inner > 0.0);
+            let dz = Col::<f64>::zeros(nz);
+            let at = |t: f64| Col::from_fn(s.dim(), |j| t * dir[j]);
+            assert!(p.contains(dz.as_ref(), at(0.999 * inner).as_ref(), cfg.tol).unwrap());
+            assert!(!p.contains(dz.as_ref(), at(1.001 * outer).as_ref(), cfg.tol).unwrap());
+        }
+    }
+}
+
+#[test]
 fn a_bad_lambda_is_an_error() {
     let cfg = lag(false);
     let mode = ModeData::build(&cfg, DELAY, EPS, None, &mut go).unwrap();
     let s = SteadyStates::new(&cfg.plant).unwrap();
     for lambda in [0.0, 1.0, f64::NAN, 1.5, -0.5, f64::INFINITY] {
         let r = TrackingTerminalSet::build(&mode, &cfg, &s, lambda);
-        assert!(matches!(r, Err(Error::BadTrackingLambda { .. })), "λ = {lambda}: {r:?}");
+        assert!(matches!(r, Err(Error::BadTrackingParameter { .. })), "λ = {lambda}: {r:?}");
     }
     // Steady states of another plant.
     let other = SteadyStates::new(&testkit_plant()).unwrap();
@@ -381,6 +420,13 @@ fn case_study_tracking_set_timing() {
     );
     let slice = t.slice(Col::zeros(2).as_ref(), cfg.tol).unwrap();
     assert!(slice.is_subset_of(&c.set, Tol { abs: 1e-6, ..cfg.tol }).unwrap());
+    let p = TrackingTerminalSet::product(&mode, &cfg, &s, DEFAULT_SIGMA).unwrap();
+    println!(
+        "σ = {DEFAULT_SIGMA}: product {} facets, {} steps, {:?}",
+        p.set().nrows(),
+        p.iterations(),
+        p.elapsed()
+    );
 }
 
 mod qp;

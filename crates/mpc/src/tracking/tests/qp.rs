@@ -6,7 +6,9 @@
 //! changes, an inadmissible one included.
 
 use super::{go, lag};
-use crate::tracking::{DEFAULT_LAMBDA, SteadyStates, TrackingQp, TrackingTerminalSet};
+use crate::tracking::{
+    DEFAULT_LAMBDA, DEFAULT_SIGMA, SteadyStates, TrackingQp, TrackingTerminalSet,
+};
 use crate::{ModeData, MpcSolution, QpStatus, RmpcConfig, shifted_candidate};
 use dualqp::{Problem, Settings, Status, Workspace};
 use faer::{Col, ColRef, Mat};
@@ -35,12 +37,21 @@ const W_RADIUS: f64 = 0.002;
 const FIRST: (f64, f64) = (0.06, 0.004);
 
 fn fixture() -> &'static Fixture {
-    static F: OnceLock<Fixture> = OnceLock::new();
-    F.get_or_init(|| {
+    fixture_of(0)
+}
+
+/// `kind` 0: the maximal terminal set for tracking; 1: the product set.
+fn fixture_of(kind: usize) -> &'static Fixture {
+    static F: [OnceLock<Fixture>; 2] = [OnceLock::new(), OnceLock::new()];
+    F[kind].get_or_init(|| {
         let cfg = lag(false);
         let mode = ModeData::build(&cfg, DELAY, EPS, None, &mut go).unwrap();
         let steady = SteadyStates::new(&cfg.plant).unwrap();
-        let omega = TrackingTerminalSet::build(&mode, &cfg, &steady, DEFAULT_LAMBDA).unwrap();
+        let omega = if kind == 0 {
+            TrackingTerminalSet::build(&mode, &cfg, &steady, DEFAULT_LAMBDA).unwrap()
+        } else {
+            TrackingTerminalSet::product(&mode, &cfg, &steady, DEFAULT_SIGMA).unwrap()
+        };
         let offset = Mat::<f64>::identity(2, 2) * 100.0;
         let qp =
             TrackingQp::build(&mode, &mode, &cfg, steady.basis(), omega.set(), offset.as_ref())
@@ -144,11 +155,12 @@ fn the_tracking_solution_meets_its_kkt_conditions() {
 
 #[test]
 fn the_shifted_candidate_is_feasible_whatever_the_next_reference() {
-    // From the pair (mode, mode) and from a switch (first, mode) to it.
-    let f = fixture();
-    for (qp, problem, eps_k) in [(&f.qp, &f.problem, EPS), (&f.qp_first, &f.problem_first, FIRST.1)]
-    {
-        candidates_are_feasible(f, (qp, problem, eps_k));
+    // From the pair (mode, mode) and from a switch (first, mode) to it,
+    // with either terminal set for tracking.
+    for f in [fixture_of(0), fixture_of(1)] {
+        for pair in [(&f.qp, &f.problem, EPS), (&f.qp_first, &f.problem_first, FIRST.1)] {
+            candidates_are_feasible(f, pair);
+        }
     }
 }
 
@@ -241,13 +253,20 @@ fn an_admissible_reference_is_reached_and_an_inadmissible_one_is_not_followed_ou
 fn a_thousand_robust_loops_with_changing_references_keep_s_and_u_and_stay_feasible() {
     // The plant of eq. (2) in the mode's delay, x̂ = x − e with e in the ε
     // box and w in 𝒲 (vertices half of the time), from rest; the reference
-    // jumps every 10 steps to a random point of [−3, 3]², admissible or not.
-    let f = fixture();
+    // jumps every 10 steps to a random point of [−3, 3]², admissible or not;
+    // half of the loops on the product terminal set.
+    for (kind, runs) in [(0, 0..500), (1, 500..1000)] {
+        robust_loops(fixture_of(kind), runs);
+    }
+}
+
+fn robust_loops(f: &Fixture, runs: std::ops::Range<usize>) {
     let d = f.mode.delayed();
     let mut ws = Workspace::new(&f.problem, Settings::default());
     let mut g = Lcg::new(2026);
     let (mut steps, mut worst) = (0usize, f64::NEG_INFINITY);
-    for run in 0..1000 {
+    let n_runs = runs.len();
+    for run in runs {
         let (mut x, mut u_prev) = (Col::<f64>::zeros(2), Col::<f64>::zeros(1));
         let mut r = Col::<f64>::zeros(2);
         let vertex = run % 2 == 0;
@@ -278,6 +297,6 @@ fn a_thousand_robust_loops_with_changing_references_keep_s_and_u_and_stay_feasib
             steps += 1;
         }
     }
-    assert_eq!(steps, 40_000);
+    assert_eq!(steps, 40 * n_runs);
     assert!(worst <= 1e-9, "S × U violated by {worst}");
 }
