@@ -9,9 +9,10 @@ use super::{go, lag};
 use crate::tracking::{
     DEFAULT_LAMBDA, DEFAULT_SIGMA, SteadyStates, TrackingQp, TrackingTerminalSet,
 };
-use crate::{ModeData, MpcSolution, QpStatus, RmpcConfig, shifted_candidate};
+use crate::{ErrorShape, ModeData, MpcSolution, QpStatus, RmpcConfig, shifted_candidate};
 use dualqp::{Problem, Settings, Status, Workspace};
 use faer::{Col, ColRef, Mat};
+use polytope::Norm;
 use std::sync::OnceLock;
 use std::time::Duration;
 use testkit::Lcg;
@@ -26,6 +27,11 @@ struct Fixture {
     /// The pair (first, mode): a slower, rougher current mode.
     qp_first: TrackingQp,
     problem_first: Problem,
+    /// The pair (round, mode): the current mode of `first`'s δ_k, ε_k with
+    /// a Euclidean error ball (the candidate's is the ∞-norm ball), so that
+    /// the terminal rows are tightened through `Tightening::g_for`.
+    qp_round: TrackingQp,
+    problem_round: Problem,
 }
 
 /// δ and ε of the fixture's mode (those of the parent's fixtures).
@@ -62,7 +68,14 @@ fn fixture_of(kind: usize) -> &'static Fixture {
             TrackingQp::build(&first, &mode, &cfg, steady.basis(), omega.set(), offset.as_ref())
                 .unwrap();
         let problem_first = Problem::new(qp_first.hessian(), qp_first.constraint_matrix()).unwrap();
-        Fixture { cfg, mode, steady, qp, problem, qp_first, problem_first }
+        let ball = ErrorShape::Ball(Norm::Two);
+        let round =
+            ModeData::build_with_shape(&cfg, FIRST.0, FIRST.1, &ball, None, &mut go).unwrap();
+        let qp_round =
+            TrackingQp::build(&round, &mode, &cfg, steady.basis(), omega.set(), offset.as_ref())
+                .unwrap();
+        let problem_round = Problem::new(qp_round.hessian(), qp_round.constraint_matrix()).unwrap();
+        Fixture { cfg, mode, steady, qp, problem, qp_first, problem_first, qp_round, problem_round }
     })
 }
 
@@ -155,16 +168,23 @@ fn the_tracking_solution_meets_its_kkt_conditions() {
 
 #[test]
 fn the_shifted_candidate_is_feasible_whatever_the_next_reference() {
-    // From the pair (mode, mode) and from a switch (first, mode) to it,
-    // with either terminal set for tracking.
+    // From the pair (mode, mode) and from a switch (first, mode) to it, and
+    // from a current mode with a Euclidean error ball, with either terminal
+    // set for tracking.
     for f in [fixture_of(0), fixture_of(1)] {
-        for pair in [(&f.qp, &f.problem, EPS), (&f.qp_first, &f.problem_first, FIRST.1)] {
-            candidates_are_feasible(f, pair);
-        }
+        candidates_are_feasible(f, (&f.qp, &f.problem, EPS), false);
+        candidates_are_feasible(f, (&f.qp_first, &f.problem_first, FIRST.1), false);
+        candidates_are_feasible(f, (&f.qp_round, &f.problem_round, FIRST.1), true);
     }
 }
 
-fn candidates_are_feasible(f: &Fixture, (qp, problem, eps_k): (&TrackingQp, &Problem, f64)) {
+/// `round`: e_k in the Euclidean ball of radius ε_k (on its boundary every
+/// other case), else in the ∞-norm ball.
+fn candidates_are_feasible(
+    f: &Fixture,
+    (qp, problem, eps_k): (&TrackingQp, &Problem, f64),
+    round: bool,
+) {
     let b = qp.base();
     let mut ws = Workspace::new(problem, Settings::default());
     let mut next_ws = Workspace::new(&f.problem, Settings::default());
@@ -185,7 +205,14 @@ fn candidates_are_feasible(f: &Fixture, (qp, problem, eps_k): (&TrackingQp, &Pro
                 if case % 2 == 0 { rad * s.signum() } else { rad * s }
             })
         };
-        let (e_k, e_next, w_k) = (draw(&mut g, eps_k), draw(&mut g, EPS), draw(&mut g, W_RADIUS));
+        let e_k = if round {
+            let (phi, r) = (g.uniform(0.0, std::f64::consts::TAU), g.uniform(0.0, 1.0));
+            let r = if case % 2 == 0 { eps_k } else { eps_k * r };
+            Col::from_fn(2, |i| r * if i == 0 { phi.cos() } else { phi.sin() })
+        } else {
+            draw(&mut g, eps_k)
+        };
+        let (e_next, w_k) = (draw(&mut g, EPS), draw(&mut g, W_RADIUS));
         let sol = base_solution(qp, x.as_ref(), u.as_ref(), v.as_ref());
         let cand =
             shifted_candidate(&sol, &f.mode, e_k.as_ref(), e_next.as_ref(), w_k.as_ref()).unwrap();
