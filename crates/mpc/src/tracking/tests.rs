@@ -427,6 +427,29 @@ fn case_study_tracking_set_timing() {
         p.iterations(),
         p.elapsed()
     );
+    // One tracking QP of the pair (mode, mode) on the product set, dense
+    // rows: its size and a warm solve from (30, 30, 0, 0) towards (0, 0).
+    let offset = Mat::<f64>::identity(4, 4) * 100.0;
+    let qp =
+        super::TrackingQp::build(&mode, &mode, &cfg, s.basis(), p.set(), offset.as_ref()).unwrap();
+    let problem = dualqp::Problem::new(qp.hessian(), qp.constraint_matrix()).unwrap();
+    let mut ws = dualqp::Workspace::new(&problem, dualqp::Settings::default());
+    let x = Col::from_fn(4, |i| if i < 2 { 30.0 } else { 0.0 });
+    let (u, r) = (Col::<f64>::zeros(2), Col::<f64>::zeros(4));
+    let (f, h) =
+        (qp.linear_term(x.as_ref(), u.as_ref(), r.as_ref()), qp.rhs(x.as_ref(), u.as_ref(), 0.001));
+    let solves = 200;
+    let start = std::time::Instant::now();
+    for _ in 0..solves {
+        let sol = ws.solve(&problem, f.as_ref(), h.as_ref());
+        assert_eq!(sol.status(), dualqp::Status::Solved);
+    }
+    println!(
+        "tracking QP: {} variables, {} rows, warm solve {:?}",
+        qp.nvars(),
+        qp.constraint_matrix().nrows(),
+        start.elapsed() / solves
+    );
 }
 
 mod qp;
