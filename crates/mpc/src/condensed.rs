@@ -421,6 +421,12 @@ impl CondensedQp {
         self.gamma.as_ref()
     }
 
+    /// The stacked $\Phi = (\Phi_0; …; \Phi_{N+1})$, $(n+m)(N+2) \times
+    /// (n+m)$, of $\bar z_j = \Phi_j \bar z_0 + \Gamma_j U$.
+    pub(crate) fn state_map(&self) -> MatRef<'_, f64> {
+        self.phi.as_ref()
+    }
+
     /// The heap memory of this QP's data, in bytes (its matrices and
     /// vectors; the solver's set-up is counted by [`crate::DualSetup::heap_bytes`]).
     pub fn heap_bytes(&self) -> usize {
@@ -485,7 +491,7 @@ impl CondensedQp {
         z
     }
 
-    fn z0_vec(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Vec<f64> {
+    pub(crate) fn z0_vec(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Vec<f64> {
         if self.nz <= 64 {
             self.z0(x_hat, u_prev)[..self.nz].to_vec()
         } else {

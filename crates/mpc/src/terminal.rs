@@ -311,7 +311,7 @@ type Computed = (Polytope, TerminalMethod, usize, Option<invariant::Structure>);
 /// The options of one invariant-set recursion of the terminal set: the MPC's
 /// tolerance `tol`, the iteration cap `max_iter` and the time budget of
 /// `opts`.
-fn recursion_options(tol: Tol, max_iter: usize, opts: &TerminalOptions) -> Options {
+pub(crate) fn recursion_options(tol: Tol, max_iter: usize, opts: &TerminalOptions) -> Options {
     Options { tol, max_iter, time_budget: opts.time_budget, ..Default::default() }
 }
 

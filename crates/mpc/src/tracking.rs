@@ -76,8 +76,9 @@ use crate::error::{Error, Result, check_finite};
 use crate::mode::{ModeData, RmpcConfig};
 use crate::model::PlantModel;
 use crate::terminal::method::TerminalMethod;
+use crate::terminal::recursion_options;
 use faer::{Col, ColRef, Mat, MatRef};
-use invariant::{Options, System, Termination};
+use invariant::{System, Termination};
 use polytope::{LinearMap, Polytope};
 use std::ops::ControlFlow;
 use std::time::Duration;
@@ -287,6 +288,23 @@ fn check_lambda(lambda: f64) -> Result<()> {
     Err(Error::BadTrackingParameter { what: "λ", value: lambda })
 }
 
+/// $\hat A + \hat BK$ of the mode's terminal gain (the loop of its
+/// `max-rpi-lqr` set, eq. 13).
+fn terminal_loop(mode: &ModeData) -> Mat<f64> {
+    let e = mode.expanded();
+    &e.a_hat + &e.b_hat * mode.terminal_gain()
+}
+
+/// $\mathrm{diag}(A_K, I_{n_\theta})$: the loop on $(\Delta z, \theta)$ with θ held.
+fn augmented_loop(a_k: &Mat<f64>, nth: usize) -> Mat<f64> {
+    let nz = a_k.nrows();
+    Mat::from_fn(nz + nth, nz + nth, |i, j| match (i < nz, j < nz) {
+        (true, true) => a_k[(i, j)],
+        (false, false) if i == j => 1.0,
+        _ => 0.0,
+    })
+}
+
 /// `steady` must be of the mode's plant.
 ///
 /// # Errors
@@ -445,25 +463,14 @@ impl TrackingTerminalSet {
         check_basis(mode, steady)?;
         let nth = steady.dim();
         let dim = nz + nth;
-        let e = mode.expanded();
-        let a_k: Mat<f64> = &e.a_hat + &e.b_hat * mode.terminal_gain();
-        let closed_loop = Mat::from_fn(dim, dim, |i, j| match (i < nz, j < nz) {
-            (true, true) => a_k[(i, j)],
-            (false, false) if i == j => 1.0,
-            _ => 0.0,
-        });
+        let closed_loop = augmented_loop(&terminal_loop(mode), nth);
         let tightening = mode.tightening();
         let lf_n = tightening.lf_n();
         let embed = Mat::from_fn(dim, lf_n.ncols(), |i, j| if i < nz { lf_n[(i, j)] } else { 0.0 });
         let w = LinearMap::new(embed, tightening.w_hat(mode.eps(), mode.eps())?);
         let sys = System::autonomous(closed_loop.clone(), w)?;
         let constraints = constraint_set(mode, steady, lambda)?;
-        let opts = Options {
-            tol: cfg.tol,
-            max_iter: cfg.terminal.rpi_max_iter,
-            time_budget: cfg.terminal.time_budget,
-            ..Default::default()
-        };
+        let opts = recursion_options(cfg.tol, cfg.terminal.rpi_max_iter, &cfg.terminal);
         let report = invariant::max_rpi(&sys, &constraints, &opts, |_| ControlFlow::Continue(()))
             .map_err(recursion_error)?;
         Ok(TrackingTerminalSet {

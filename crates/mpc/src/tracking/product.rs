@@ -26,11 +26,15 @@
 //! state has room), and its recursion is the one of a mode's own terminal
 //! set, on $n + m$ dimensions, with no marginally stable θ block.
 
-use super::{SteadyStates, TrackingMethod, TrackingTerminalSet, constraint_set, recursion_error};
+use super::{
+    SteadyStates, TrackingMethod, TrackingTerminalSet, augmented_loop, constraint_set, nonzero,
+    recursion_error, terminal_loop,
+};
 use crate::error::{Error, Result};
 use crate::mode::{ModeData, RmpcConfig};
+use crate::terminal::recursion_options;
 use faer::{Col, Mat};
-use invariant::{Options, System};
+use invariant::System;
 use polytope::{LinearMap, Polytope};
 use std::ops::ControlFlow;
 
@@ -63,22 +67,19 @@ impl TrackingTerminalSet {
         // θ parts with the full bound; they are implied).
         let rows = constraint_set(mode, steady, 1.0)?;
         let (a, b) = (rows.a(), rows.b());
-        let on_dz: Vec<usize> =
-            (0..a.nrows()).filter(|&i| (0..nz).any(|c| a[(i, c)] != 0.0)).collect();
+        let part = |i: usize, cols: std::ops::Range<usize>| -> Vec<f64> {
+            cols.map(|c| a[(i, c)]).collect()
+        };
+        let on_dz: Vec<usize> = (0..a.nrows()).filter(|&i| nonzero(&part(i, 0..nz))).collect();
         let x = Polytope::new(
             Mat::from_fn(on_dz.len(), nz, |i, c| a[(on_dz[i], c)]),
             Col::from_fn(on_dz.len(), |i| sigma * b[on_dz[i]]),
         )?;
-        let a_k: Mat<f64> = &e.a_hat + &e.b_hat * mode.terminal_gain();
+        let a_k = terminal_loop(mode);
         let t = mode.tightening();
         let w = LinearMap::new(t.lf_n().to_owned(), t.w_hat(mode.eps(), mode.eps())?);
         let sys = System::autonomous(a_k.clone(), w)?;
-        let opts = Options {
-            tol: cfg.tol,
-            max_iter: cfg.terminal.rpi_max_iter,
-            time_budget: cfg.terminal.time_budget,
-            ..Default::default()
-        };
+        let opts = recursion_options(cfg.tol, cfg.terminal.rpi_max_iter, &cfg.terminal);
         let report = invariant::max_rpi(&sys, &x, &opts, |_| ControlFlow::Continue(()))
             .map_err(recursion_error)?;
         let c = report.set;
@@ -87,7 +88,7 @@ impl TrackingTerminalSet {
         // Ω's rows: C_σ's on Δz, then Θ_σ's on θ (rows with no θ part are
         // implied: h_C(p_i) ≤ σ b_i ≤ b_i).
         let on_theta: Vec<usize> =
-            (0..a.nrows()).filter(|&i| (nz..nz + nth).any(|c| a[(i, c)].abs() > 1e-14)).collect();
+            (0..a.nrows()).filter(|&i| nonzero(&part(i, nz..nz + nth))).collect();
         let nc = c.nrows();
         let dim = nz + nth;
         let omega = Polytope::new(
@@ -101,11 +102,7 @@ impl TrackingTerminalSet {
             }),
         )?;
         let omega = omega.remove_redundant(cfg.tol)?;
-        let closed_loop = Mat::from_fn(dim, dim, |i, j| match (i < nz, j < nz) {
-            (true, true) => a_k[(i, j)],
-            (false, false) if i == j => 1.0,
-            _ => 0.0,
-        });
+        let closed_loop = augmented_loop(&a_k, nth);
         Ok(TrackingTerminalSet {
             set: omega,
             constraints: rows,

@@ -67,8 +67,8 @@ pub struct TrackingQp {
     f_ref: Mat<f64>,
     /// The base's stage rows (indices into its rows), then the mixed rows.
     kept: Vec<usize>,
-    /// Terminal rows on $V$ (normalized), their $G_z$ rows, $h_0$, $h_g$.
-    term_g: Mat<f64>,
+    /// The number of terminal rows, and their $G_z$ rows, $h_0$, $h_g$.
+    n_term: usize,
     term_gz: Mat<f64>,
     term_h0: Col<f64>,
     term_hg: Col<f64>,
@@ -106,14 +106,14 @@ impl TrackingQp {
         shape("offset weight rows", nx, offset.nrows())?;
         shape("offset weight columns", nx, offset.ncols())?;
         let nvu = base.nvars();
-        let phi = stage_maps(&base);
+        let phi = base.state_map();
         let gamma = base.prediction_map();
         let (q, r) = base.weights();
         let (hessian, f_theta, f_ref) =
-            tracking_cost(&base, &phi, steady, offset, (q, r), (nx, nu, nz, n_h, nvu));
+            tracking_cost(&base, phi, steady, offset, (q, r), (nx, nu, nz, n_h, nvu));
         let rz = base.row_normals().nrows();
         let kept: Vec<usize> = (0..base.n_stage_rows()).chain(rz..base.nrows()).collect();
-        let term = terminal_rows(first, mode, &base, &phi, gamma, steady, omega)?;
+        let term = terminal_rows(first, mode, &base, phi, gamma, steady, omega)?;
         let nv = nvu + ntheta;
         let gb = base.constraint_matrix();
         let nk = kept.len();
@@ -128,7 +128,7 @@ impl TrackingQp {
             f_theta,
             f_ref,
             kept,
-            term_g: term.g,
+            n_term: term.g.nrows(),
             term_gz: term.gz,
             term_h0: term.h0,
             term_hg: term.hg,
@@ -165,7 +165,7 @@ impl TrackingQp {
     }
     /// The number of terminal rows (the last rows of $G$).
     pub fn n_terminal_rows(&self) -> usize {
-        self.term_g.nrows()
+        self.n_term
     }
     /// The positive factor each row was divided by (the base's for its rows).
     pub fn row_scale(&self) -> Col<f64> {
@@ -188,7 +188,7 @@ impl TrackingQp {
         x_ref: ColRef<'_, f64>,
     ) -> Col<f64> {
         let fu = self.base.linear_term(x_hat, u_prev);
-        let z0 = z0(x_hat, u_prev);
+        let z0 = self.z0(x_hat, u_prev);
         let ft: Col<f64> = &self.f_theta * &z0 + &self.f_ref * x_ref;
         let nvu = self.base.nvars();
         Col::from_fn(self.nvars(), |i| if i < nvu { fu[i] } else { ft[i - nvu] })
@@ -202,7 +202,7 @@ impl TrackingQp {
     #[track_caller]
     pub fn rhs(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>, eps_k: f64) -> Col<f64> {
         let hb = self.base.rhs(x_hat, u_prev, eps_k);
-        let z0 = z0(x_hat, u_prev);
+        let z0 = self.z0(x_hat, u_prev);
         let gz: Col<f64> = &self.term_gz * &z0;
         let nk = self.kept.len();
         Col::from_fn(nk + self.term_h0.nrows(), |i| {
@@ -255,26 +255,16 @@ impl TrackingQp {
     }
 }
 
+impl TrackingQp {
+    /// $\bar z_0 = (\hat x_k, u_{k-1})$.
+    fn z0(&self, x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Col<f64> {
+        let z = self.base.z0_vec(x_hat, u_prev);
+        Col::from_fn(z.len(), |i| z[i])
+    }
+}
+
 fn shape(what: &'static str, expected: usize, found: usize) -> Result<()> {
     if expected == found { Ok(()) } else { Err(Error::Shape { what, expected, found }) }
-}
-
-fn z0(x_hat: ColRef<'_, f64>, u_prev: ColRef<'_, f64>) -> Col<f64> {
-    let nx = x_hat.nrows();
-    Col::from_fn(nx + u_prev.nrows(), |i| if i < nx { x_hat[i] } else { u_prev[i - nx] })
-}
-
-/// $\Phi_j$, $j = 0..N+1$ (eq. 9b): $\Phi_0 = I$, $\Phi_1 = \hat
-/// A(\delta_k)$, $\Phi_{j+1} = \hat A(\delta)\Phi_j$.
-fn stage_maps(base: &CondensedQp) -> Vec<Mat<f64>> {
-    let [(a_first, _), (a_mode, _)] = base.models();
-    let mut phi = vec![Mat::<f64>::identity(base.nz(), base.nz())];
-    phi.push(a_first.to_owned());
-    for j in 1..=base.horizon() {
-        let next = a_mode * &phi[j];
-        phi.push(next);
-    }
-    phi
 }
 
 /// The Hessian on $V$ and the θ rows of the linear term (see the module
@@ -285,7 +275,7 @@ fn stage_maps(base: &CondensedQp) -> Vec<Mat<f64>> {
 /// - $F_{\theta} = -2\sum_j M^\top\tilde Q\Phi_j$ and $F_r = -2M_x^\top T$.
 fn tracking_cost(
     base: &CondensedQp,
-    phi: &[Mat<f64>],
+    phi: MatRef<'_, f64>,
     m: MatRef<'_, f64>,
     t: MatRef<'_, f64>,
     (q, r): (MatRef<'_, f64>, MatRef<'_, f64>),
@@ -307,7 +297,7 @@ fn tracking_cost(
                 h_ut[(j * nu + a, c)] -= 2.0 * rmu[(a, c)];
             }
         }
-        f_theta -= qm.transpose() * &phi[j] * 2.0;
+        f_theta -= qm.transpose() * phi.subrows(j * nz, nz) * 2.0;
     }
     let per_stage: Mat<f64> = m.transpose() * &qm + mu.transpose() * &rmu;
     let h_tt: Mat<f64> = per_stage * (2.0 * (n_h + 1) as f64) + mx.transpose() * t * mx * 2.0;
@@ -342,7 +332,7 @@ fn terminal_rows(
     first: &ModeData,
     mode: &ModeData,
     base: &CondensedQp,
-    phi: &[Mat<f64>],
+    phi: MatRef<'_, f64>,
     gamma: MatRef<'_, f64>,
     m: MatRef<'_, f64>,
     omega: &Polytope,
@@ -377,7 +367,7 @@ fn terminal_rows(
     let g_n1 = gamma.subrows((n_h + 1) * nz, nz);
     let gu: Mat<f64> = a_dz * g_n1;
     let gt: Mat<f64> = a.subcols(nz, nth) - a_dz * m;
-    let gz_raw: Mat<f64> = a_dz * &phi[n_h + 1];
+    let gz_raw: Mat<f64> = a_dz * phi.subrows((n_h + 1) * nz, nz);
     let eps = mode.eps();
     let mut scale = Col::<f64>::zeros(nr);
     for i in 0..nr {
